@@ -1,0 +1,44 @@
+cmake_minimum_required(VERSION 3.25)
+# C is enabled for the idlc-generated DDS type support (toolchain.md: without it the .c is not compiled).
+project(coop VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(COOP_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(COOP_BUILD_TESTS "Build the tests" ON)
+option(COOP_BUILD_BENCH "Build the benchmarks" ON)
+option(COOP_WERROR "Treat warnings in our code as errors" OFF)
+
+# Warnings for our targets only (third-party headers come in as SYSTEM includes).
+add_library(coop_warnings INTERFACE)
+target_compile_options(coop_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${COOP_WERROR}>:-Werror>)
+
+if(COOP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(nodes)
+
+if(COOP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(COOP_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

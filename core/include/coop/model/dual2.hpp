@@ -1,0 +1,84 @@
+#pragma once
+// Dual2: a second-order forward-mode automatic-differentiation scalar (value, gradient, Hessian).
+//
+// Used for the small geometric terms (manipulability, ellipsoid separation) whose hand-written second
+// derivatives would be long and fragile. Storage is on the stack (at most kMaxInputs inputs), so evaluating
+// a term allocates nothing. Every term that uses it is also checked against central differences in
+// tests/unit/test_terms.cpp.
+#include <Eigen/Core>
+#include <cmath>
+
+namespace coop::model {
+
+class Dual2 {
+ public:
+  static constexpr int kMaxInputs = 12;
+  using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxInputs, 1>;
+  using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxInputs, kMaxInputs>;
+
+  Dual2() : Dual2(0.0, 0) {}
+  /// A constant with `inputs` zero derivatives.
+  Dual2(double value, int inputs) : v_(value), g_(Vector::Zero(inputs)), h_(Matrix::Zero(inputs, inputs)) {}
+  /// The independent variable number `index` of `inputs`, at `value`.
+  static Dual2 variable(double value, int index, int inputs) {
+    Dual2 d(value, inputs);
+    d.g_(index) = 1.0;
+    return d;
+  }
+
+  double value() const { return v_; }
+  const Vector& gradient() const { return g_; }
+  const Matrix& hessian() const { return h_; }
+  int inputs() const { return static_cast<int>(g_.size()); }
+
+  Dual2 constant(double c) const { return Dual2(c, inputs()); }
+
+  friend Dual2 operator+(const Dual2& a, const Dual2& b) { return Dual2(a.v_ + b.v_, a.g_ + b.g_, a.h_ + b.h_); }
+  friend Dual2 operator-(const Dual2& a, const Dual2& b) { return Dual2(a.v_ - b.v_, a.g_ - b.g_, a.h_ - b.h_); }
+  friend Dual2 operator-(const Dual2& a) { return Dual2(-a.v_, -a.g_, -a.h_); }
+  friend Dual2 operator*(const Dual2& a, const Dual2& b) {
+    Matrix cross = a.g_ * b.g_.transpose();
+    return Dual2(a.v_ * b.v_, a.g_ * b.v_ + b.g_ * a.v_, a.h_ * b.v_ + b.h_ * a.v_ + cross + cross.transpose());
+  }
+  friend Dual2 operator/(const Dual2& a, const Dual2& b) { return a * reciprocal(b); }
+
+  friend Dual2 operator+(const Dual2& a, double c) { return Dual2(a.v_ + c, a.g_, a.h_); }
+  friend Dual2 operator+(double c, const Dual2& a) { return a + c; }
+  friend Dual2 operator-(const Dual2& a, double c) { return Dual2(a.v_ - c, a.g_, a.h_); }
+  friend Dual2 operator-(double c, const Dual2& a) { return Dual2(c - a.v_, -a.g_, -a.h_); }
+  friend Dual2 operator*(const Dual2& a, double c) { return Dual2(a.v_ * c, a.g_ * c, a.h_ * c); }
+  friend Dual2 operator*(double c, const Dual2& a) { return a * c; }
+  friend Dual2 operator/(const Dual2& a, double c) { return a * (1.0 / c); }
+
+  Dual2& operator+=(const Dual2& b) { return *this = *this + b; }
+  Dual2& operator-=(const Dual2& b) { return *this = *this - b; }
+  Dual2& operator*=(const Dual2& b) { return *this = *this * b; }
+
+  /// f(a) by the chain rule, given f(a), f'(a) and f''(a).
+  static Dual2 chain(const Dual2& a, double f, double df, double d2f) {
+    return Dual2(f, a.g_ * df, a.h_ * df + (a.g_ * a.g_.transpose()) * d2f);
+  }
+  friend Dual2 sin(const Dual2& a) { return chain(a, std::sin(a.v_), std::cos(a.v_), -std::sin(a.v_)); }
+  friend Dual2 cos(const Dual2& a) { return chain(a, std::cos(a.v_), -std::sin(a.v_), -std::cos(a.v_)); }
+  friend Dual2 sqrt(const Dual2& a) {
+    const double r = std::sqrt(a.v_);
+    return chain(a, r, 0.5 / r, -0.25 / (r * a.v_));
+  }
+  friend Dual2 reciprocal(const Dual2& a) {
+    const double r = 1.0 / a.v_;
+    return chain(a, r, -r * r, 2.0 * r * r * r);
+  }
+
+ private:
+  Dual2(double v, Vector g, Matrix h) : v_(v), g_(std::move(g)), h_(std::move(h)) {}
+  double v_;
+  Vector g_;
+  Matrix h_;
+};
+
+// Plain doubles take the same templated code paths.
+inline double reciprocal(double a) { return 1.0 / a; }
+inline double zero_like(double) { return 0.0; }
+inline Dual2 zero_like(const Dual2& like) { return like.constant(0.0); }
+
+}  // namespace coop::model

@@ -1,0 +1,116 @@
+#pragma once
+// A scenario: everything one run needs (docs/scenario.md; contracts.md). Loading validates every key and
+// collects every problem, each with the file, the key path (agents[1].links, 0-based) and what is wrong.
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "coop/core/error.hpp"
+#include "coop/model/agent.hpp"
+#include "coop/model/geometry.hpp"
+
+namespace coop::scenario {
+
+enum class Model { kinematic, dynamic };
+enum class Scheme { dnmpc, cnmpc };
+enum class Clock { lockstep, realtime };
+
+struct Tolerance {
+  double position_m = 0.0;
+  double angle_rad = 0.0;
+};
+
+/// Dynamic model only (the thesis gives no masses; scenario files state them with their source).
+struct AgentDynamics {
+  double base_mass_kg = 0.0;
+  double base_inertia_kgm2 = 0.0;  ///< about the base's z axis
+  std::vector<double> link_masses_kg;
+  double load_share = 0.0;  ///< c_i in [0, 1], sum over agents 1 (2.44)
+};
+
+struct AgentSpec {
+  int id = 0;
+  int priority = 0;  ///< 1 = leader
+  std::vector<double> links_m;
+  Eigen::Vector3d grasp_offset_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d grasp_rotation_rpy_rad = Eigen::Vector3d::Zero();
+  Eigen::VectorXd initial, goal;                           ///< q(0), q_des
+  Eigen::VectorXd state_min, state_max;                    ///< default -inf / +inf
+  Eigen::VectorXd input_min, input_max;                    ///< default -inf / +inf (velocities, or torques)
+  Eigen::VectorXd Q, P, R;                                 ///< DNMPC diagonal weights (empty for CNMPC)
+  std::optional<model::AgentBound> bound;                  ///< bounding ellipsoid for agent-agent/obstacle
+  std::optional<AgentDynamics> dynamics;
+
+  int dof() const { return 3 + static_cast<int>(links_m.size()); }
+  model::AgentModel model() const;
+};
+
+struct ObjectSpec {
+  double bounding_radius_m = 0.0;
+  std::optional<double> mass_kg;
+  std::optional<Eigen::Vector3d> inertia_kgm2;  ///< principal moments, object frame
+};
+
+struct CnmpcSpec {
+  model::Pose5 object_goal = model::Pose5::Zero();
+  Eigen::VectorXd input_min, input_max;  ///< object twist (kinematic) or acceleration (dynamic), 5 entries
+  Eigen::VectorXd Q, P, R;
+};
+
+struct SimulationSpec {
+  Clock clock = Clock::lockstep;
+  double position_noise_std_m = 0.0;
+  double angle_noise_std_rad = 0.0;
+  double delay_s = 0.0;
+  std::uint64_t seed = 1;
+};
+
+struct Scenario {
+  std::string name;
+  Model model = Model::kinematic;
+  Scheme scheme = Scheme::dnmpc;
+  double sampling_time_s = 0.0;
+  int horizon = 0;
+  double duration_s = 0.0;
+  Tolerance goal_tolerance{0.01, 0.03};
+  ObjectSpec object;
+  std::vector<AgentSpec> agents;
+  std::optional<Tolerance> coupling_tolerance;
+  std::vector<model::Ellipsoid> obstacles;
+  std::optional<CnmpcSpec> cnmpc;
+  SimulationSpec simulation;
+
+  int steps() const;  ///< duration / sampling time, rounded
+};
+
+/// One thing wrong with a scenario file.
+struct Problem {
+  std::string file;
+  std::string key_path;  ///< e.g. agents[1].links; empty for the whole file
+  std::string message;
+  std::string to_string() const;
+};
+
+class ScenarioError : public Error {
+ public:
+  explicit ScenarioError(std::vector<Problem> problems);
+  const std::vector<Problem>& problems() const { return problems_; }
+
+ private:
+  std::vector<Problem> problems_;
+};
+
+/// Parses and validates scenario text; `file` names it in the problems. Throws ScenarioError.
+Scenario parse_scenario(const std::string& text, const std::string& file);
+/// Reads and parses a file. Throws ScenarioError (also for an unreadable file).
+Scenario load_scenario(const std::string& path);
+/// All problems of a file; empty when it is valid.
+std::vector<Problem> validate_scenario_file(const std::string& path);
+
+std::string to_string(Model m);
+std::string to_string(Scheme s);
+std::string to_string(Clock c);
+
+}  // namespace coop::scenario

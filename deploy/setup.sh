@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package coop needs to build, test and run. Idempotent; fails loudly.
+# Usage (as root, or with sudo available): deploy/setup.sh
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config git
+  cyclonedds-dev cyclonedds-tools          # DDS C API + idlc
+  libeigen3-dev                            # linear algebra
+  coinor-libipopt-dev                      # Ipopt 3.11 with MUMPS
+  libsundials-dev                          # CVODE for the simulator
+  libspdlog-dev                            # logging
+  libyaml-cpp-dev                          # scenario files
+  libcli11-dev                             # command line
+  libgtest-dev libgmock-dev libbenchmark-dev   # tests and benchmarks
+  iproute2                                 # network namespaces for multi-host tests
+)
+
+sudo_cmd=()
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "setup.sh: need root or sudo to install packages" >&2; exit 1; }
+  sudo_cmd=(sudo)
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ "${#missing[@]}" -eq 0 ]; then
+  echo "setup.sh: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+
+echo "setup.sh: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -q
+"${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
+
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" \
+    || { echo "setup.sh: package $p did not install" >&2; exit 1; }
+done
+echo "setup.sh: done"

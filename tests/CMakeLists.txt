@@ -1,0 +1,19 @@
+# Unit tests of core/ (and later sim/, drivers/) and the command's behaviour on bad input.
+add_executable(coop_unit_tests
+  unit/test_agent.cpp
+  unit/test_geometry.cpp
+  unit/test_scenario.cpp
+  unit/test_terms.cpp
+)
+# WHOLE_ARCHIVE keeps every self-registering term of the static library (terms.hpp).
+target_link_libraries(coop_unit_tests PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,coop::core>" GTest::gtest_main coop_warnings)
+target_compile_definitions(coop_unit_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+include(GoogleTest)
+gtest_discover_tests(coop_unit_tests PROPERTIES LABELS unit)
+
+add_executable(coop_cli_tests cli/test_validate.cpp)
+target_link_libraries(coop_cli_tests PRIVATE GTest::gtest_main coop_warnings)
+target_compile_definitions(coop_cli_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                  COOP_BINARY="$<TARGET_FILE:coop>")
+add_dependencies(coop_cli_tests coop)
+gtest_discover_tests(coop_cli_tests PROPERTIES LABELS cli)

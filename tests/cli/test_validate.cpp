@@ -1,0 +1,70 @@
+// `coop validate` as a user runs it: OK for the shipped scenarios (exit 0), exit 2 and the key named for
+// every file of the bad-input table.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+namespace {
+
+struct Result {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(COOP_BINARY) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return r;
+}
+
+const std::string kSource = COOP_SOURCE_DIR;
+
+}  // namespace
+
+TEST(CoopValidate, ShippedScenariosAreAllOk) {
+  const Result r = run("validate " + kSource + "/scenarios/*.yaml");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  size_t oks = 0;
+  for (size_t pos = r.output.find("OK "); pos != std::string::npos; pos = r.output.find("OK ", pos + 1)) ++oks;
+  EXPECT_EQ(oks, 6u) << r.output;
+}
+
+TEST(CoopValidate, EveryBadFileExitsTwoNamingTheKey) {
+  std::ifstream in(kSource + "/tests/data/bad/expected.tsv");
+  std::string line;
+  int rows = 0;
+  while (std::getline(in, line)) {
+    const auto tab = line.find('\t');
+    const std::string file = line.substr(0, tab), expected = line.substr(tab + 1);
+    SCOPED_TRACE(file);
+    const Result r = run("validate '" + kSource + "/tests/data/bad/" + file + "'");
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("OK "), std::string::npos);
+    ++rows;
+  }
+  EXPECT_GE(rows, 20);
+}
+
+TEST(CoopValidate, OneBadFileAmongGoodOnesFailsTheWhole) {
+  const Result r = run("validate " + kSource + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml " + kSource +
+                       "/tests/data/bad/duplicate-id.yaml");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("OK "), std::string::npos);
+}
+
+TEST(CoopValidate, NoFilesIsAUsageError) {
+  const Result r = run("validate");
+  EXPECT_EQ(r.exit_code, 2);
+}
