@@ -12,6 +12,7 @@ packages=(
   libspdlog-dev                            # logging
   libyaml-cpp-dev                          # scenario files
   libcli11-dev                             # command line
+  nlohmann-json3-dev                       # summary.json
   libgtest-dev libgmock-dev libbenchmark-dev   # tests and benchmarks
   iproute2                                 # network namespaces for multi-host tests
 )

@@ -91,6 +91,12 @@ AgentModel::AgentModel(std::vector<double> link_lengths_m, Grasp grasp)
   grasp_roll_rad_ = std::atan2(r(2, 1), roll_sign_ * r(1, 1));
 }
 
+void AgentModel::align_angles(const Pose5& reference, const Eigen::Ref<const Eigen::VectorXd>& q) {
+  const Pose5 pose = object_pose(q);
+  grasp_roll_rad_ += reference(3) - pose(3) - wrap_angle(reference(3) - pose(3));
+  grasp_yaw_rad_ += reference(4) - pose(4) - wrap_angle(reference(4) - pose(4));
+}
+
 void AgentModel::check_state(const Eigen::Ref<const Eigen::VectorXd>& q) const {
   if (q.size() != dof())
     throw Error("AgentModel: state has " + std::to_string(q.size()) + " entries, expected n = " +
@@ -113,21 +119,10 @@ void AgentModel::object_pose_jacobian(const Eigen::Ref<const Eigen::VectorXd>& q
   check_state(q);
   if (jacobian.rows() != kPoseDim || jacobian.cols() != dof())
     throw Error("AgentModel::object_pose_jacobian: output must be 5 x " + std::to_string(dof()));
-  const ArmSums a = arm_sums(link_lengths_m_, grasp_.translation_m, q);
-  const double psi = q(2), c = std::cos(psi), s = std::sin(psi);
-  const double rx = grasp_.translation_m.x(), ry = a.y0(0);
-  jacobian.setZero();
-  jacobian(0, 0) = 1.0;
-  jacobian(1, 1) = 1.0;
-  jacobian(0, 2) = -s * rx - c * ry;
-  jacobian(1, 2) = c * rx - s * ry;
-  jacobian(4, 2) = 1.0;
-  for (int k = 0; k < links(); ++k) {
-    jacobian(0, kBaseDof + k) = -s * a.y1(k);
-    jacobian(1, kBaseDof + k) = c * a.y1(k);
-    jacobian(2, kBaseDof + k) = a.z1(k);
-    jacobian(3, kBaseDof + k) = roll_sign_;
-  }
+  Eigen::Matrix<double, kPoseDim, Eigen::Dynamic, 0, kPoseDim, Dual2::kMaxInputs> j(kPoseDim, dof());
+  const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, Dual2::kMaxInputs, 1> qv = q;
+  object_pose_jacobian_generic(qv.data(), j.data());
+  jacobian = j;
 }
 
 void AgentModel::object_pose_hessian(const Eigen::Ref<const Eigen::VectorXd>& q, const Pose5& w,
@@ -228,6 +223,19 @@ void AgentModel::arm_manipulability_derivatives(const Eigen::Ref<const Eigen::Ve
   const Dual2 w = arm_gram_determinant<Dual2>(a.data());
   gradient = w.gradient();
   hessian = w.hessian();
+}
+
+namespace {
+double margin_scale(const std::vector<double>& l) { return l.size() >= 2 ? l[0] * l[1] : l[0] * l[0]; }
+}  // namespace
+
+double AgentModel::singularity_margin(const Eigen::Ref<const Eigen::VectorXd>& q) const {
+  return std::sqrt(std::max(0.0, arm_manipulability(q))) / margin_scale(link_lengths_m_);
+}
+
+double AgentModel::manipulability_for_margin(double margin) const {
+  const double w = margin * margin_scale(link_lengths_m_);
+  return w * w;
 }
 
 double AgentModel::agent_manipulability(const Eigen::Ref<const Eigen::VectorXd>& q) const {

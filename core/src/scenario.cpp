@@ -499,7 +499,7 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
   Scenario sc;
   const std::set<std::string> top = {"name",       "model",    "scheme",    "sampling_time",      "horizon",
                                      "duration",   "goal_tolerance", "object", "agents", "coupling_tolerance",
-                                     "obstacles",  "cnmpc",    "simulation"};
+                                     "obstacles",  "cnmpc",    "controller", "simulation"};
   if (!r.check_map(root, "", top, {"name", "model", "scheme", "sampling_time", "horizon", "duration", "agents"}))
     return sc;
   bool kinds_known = true;
@@ -636,6 +636,37 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
     if (std::abs(share - 1.0) > 1e-9) r.problem("agents", "load_share values must sum to 1, they sum to " + fmt_double(share));
   }
 
+  if (root["controller"]) {
+    const YAML::Node c = root["controller"];
+    ControllerSpec& spec = sc.controller;
+    if (r.check_map(c, "controller", {"integrator", "singularity_margin", "soft_constraints", "time_budget", "max_iterations"}, {})) {
+      if (c["integrator"])
+        if (auto v = r.choice<bool>(c["integrator"], "controller.integrator", {{"rk4", true}, {"euler", false}})) spec.rk4 = *v;
+      if (c["singularity_margin"])
+        if (auto v = r.non_negative(c["singularity_margin"], "controller.singularity_margin")) {
+          if (*v >= 1.0) r.problem("controller.singularity_margin", "must be below 1 (1 is a right-angled elbow)");
+          spec.singularity_margin = *v;
+        }
+      if (c["soft_constraints"]) {
+        const YAML::Node s = c["soft_constraints"];
+        if (r.check_map(s, "controller.soft_constraints", {"coupling", "obstacles", "penalty"}, {})) {
+          if (s["coupling"])
+            if (auto v = r.choice<bool>(s["coupling"], "controller.soft_constraints.coupling", {{"true", true}, {"false", false}}))
+              spec.soft_coupling = *v;
+          if (s["obstacles"])
+            if (auto v = r.choice<bool>(s["obstacles"], "controller.soft_constraints.obstacles", {{"true", true}, {"false", false}}))
+              spec.soft_obstacles = *v;
+          if (s["penalty"])
+            if (auto v = r.positive(s["penalty"], "controller.soft_constraints.penalty")) spec.soft_penalty = *v;
+        }
+      }
+      if (c["time_budget"])
+        if (auto v = r.positive(c["time_budget"], "controller.time_budget")) spec.time_budget_s = *v;
+      if (c["max_iterations"])
+        if (auto v = r.integer(c["max_iterations"], "controller.max_iterations", 1, 10000)) spec.max_iterations = static_cast<int>(*v);
+    }
+  }
+
   if (root["simulation"]) {
     const YAML::Node s = root["simulation"];
     if (r.check_map(s, "simulation", {"clock", "noise", "delay", "seed"}, {})) {
@@ -669,6 +700,15 @@ model::AgentModel AgentSpec::model() const {
   g.translation_m = grasp_offset_m;
   g.rotation = model::rpy_to_matrix(grasp_rotation_rpy_rad);
   return model::AgentModel(links_m, g);
+}
+
+std::vector<model::AgentModel> Scenario::agent_models() const {
+  std::vector<model::AgentModel> models;
+  for (const auto& a : agents) {
+    models.push_back(a.model());
+    if (models.size() > 1) models.back().align_angles(models.front().object_pose(agents.front().initial), a.initial);
+  }
+  return models;
 }
 
 int Scenario::steps() const { return static_cast<int>(std::lround(duration_s / sampling_time_s)); }

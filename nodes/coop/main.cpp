@@ -7,12 +7,122 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "coop/run/recorder.hpp"
 #include "coop/scenario/scenario.hpp"
+#include "coop/sim/inproc_run.hpp"
 
 namespace {
 
 constexpr int kExitOk = 0;
+constexpr int kExitTaskFailed = 1;
 constexpr int kExitBadInput = 2;
+constexpr int kExitParticipantFailed = 3;
+
+struct RunOptions {
+  std::string scenario;
+  std::string out_dir;
+  std::string transport = "inproc";
+  bool quiet = false;
+};
+
+std::string default_out_dir(const std::string& name) {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&now, &tm);
+  std::ostringstream s;
+  s << "runs/" << name << "-" << std::put_time(&tm, "%Y%m%d-%H%M%S");
+  return s.str();
+}
+
+// One updating line on a terminal, a plain line per simulated second otherwise, nothing when quiet.
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(bool quiet) : quiet_(quiet), tty_(isatty(STDERR_FILENO) == 1) {}
+  void operator()(const coop::sim::Progress& p) {
+    if (quiet_) return;
+    const double eta = p.sim_time_s > 0 ? p.wall_time_s * (p.duration_s - p.sim_time_s) / p.sim_time_s : 0.0;
+    char line[160];
+    std::snprintf(line, sizeof line, "t = %6.2f / %.2f s   object error %.4f m   last solve %6.2f ms   ETA %.1f s",
+                  p.sim_time_s, p.duration_s, p.object_error_m, p.last_solve_ms, eta);
+    if (tty_) {
+      std::fprintf(stderr, "\r%s", line);
+    } else if (std::floor(p.sim_time_s + 1e-9) > last_whole_second_) {
+      last_whole_second_ = std::floor(p.sim_time_s + 1e-9);
+      std::fprintf(stderr, "%s\n", line);
+    }
+  }
+  void finish() {
+    if (!quiet_ && tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool quiet_, tty_;
+  double last_whole_second_ = 0.0;
+};
+
+int run(const RunOptions& options) {
+  coop::scenario::Scenario sc;
+  try {
+    sc = coop::scenario::load_scenario(options.scenario);
+  } catch (const coop::scenario::ScenarioError& e) {
+    for (const auto& p : e.problems()) std::cerr << p.to_string() << "\n";
+    return kExitBadInput;
+  }
+  if (options.transport == "dds") {
+    std::cerr << "coop run: the DDS transport is not built yet; run with --transport inproc\n";
+    return kExitBadInput;
+  }
+  if (sc.model != coop::scenario::Model::kinematic) {
+    std::cerr << "coop run: " << options.scenario << ": the dynamic model is not implemented yet (kinematic only)\n";
+    return kExitBadInput;
+  }
+  const std::string out = options.out_dir.empty() ? default_out_dir(sc.name) : options.out_dir;
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) {
+    std::cerr << "coop run: cannot create " << out << ": " << ec.message() << "\n";
+    return kExitBadInput;
+  }
+  coop::run::Recorder recorder(sc);
+  ProgressPrinter printer(options.quiet);
+  coop::sim::InprocResult result;
+  try {
+    result = coop::sim::run_inproc(sc, recorder, [&](const coop::sim::Progress& p) { printer(p); });
+  } catch (const std::exception& e) {
+    printer.finish();
+    std::cerr << "coop run: " << e.what() << "\n";
+    return kExitParticipantFailed;
+  }
+  printer.finish();
+  const coop::run::Summary& s = result.summary;
+  std::ofstream(out + "/summary.json") << s.to_json();
+  recorder.write_csv(out + "/trajectory.csv");
+  const auto failures = s.failures();
+  if (!options.quiet) {
+    std::printf("%s (%s %s, %d agents, %s): %s\n", s.scenario.c_str(), s.model.c_str(), s.scheme.c_str(), s.agents,
+                s.transport.c_str(), failures.empty() ? "converged" : "FAILED");
+    if (s.converged) std::printf("  converged at %.1f s", s.converged_at_s);
+    std::printf("  final object error %.2e m / %.2e rad, min clearance %.4f m, max grasp error %.2e m\n",
+                s.final_error_position_m, s.final_error_angle_rad, s.min_obstacle_clearance_m, s.max_grasp_error_position_m);
+    for (const auto& [name, st] : s.solve_time_ms)
+      std::printf("  %s solve: median %.2f ms, p90 %.2f ms, max %.2f ms\n", name.c_str(), st.median, st.p90, st.max);
+    std::printf("  %d steps in %.2f s of wall time; fallbacks %d, solver failures %d\n", s.steps, s.wall_time_s, s.fallbacks,
+                s.solver_failures);
+    for (const auto& f : failures) std::printf("  failed: %s\n", f.c_str());
+    std::printf("  results in %s\n", out.c_str());
+  }
+  return failures.empty() ? kExitOk : kExitTaskFailed;
+}
 
 int validate(const std::vector<std::string>& files) {
   bool all_valid = true;
@@ -41,6 +151,18 @@ int main(int argc, char** argv) {
                                                           "valid file, else every problem; exit 0 when all are valid, 2 otherwise");
   validate_cmd->add_option("SCENARIO", files, "scenario files (YAML)")->required();
 
+  RunOptions run_options;
+  CLI::App* run_cmd = app.add_subcommand("run", "run a scenario with simulated participants and write DIR/summary.json "
+                                                "and DIR/trajectory.csv; exit 0 converged with no collision and no bound "
+                                                "violation, 1 task failed, 2 bad input, 3 participant failure");
+  run_cmd->add_option("SCENARIO", run_options.scenario, "scenario file (YAML)")->required();
+  run_cmd->add_option("--out", run_options.out_dir, "output folder (default runs/<name>-<timestamp>)");
+  run_cmd->add_option("--transport", run_options.transport,
+                      "inproc: controllers and plant in this process; dds: every participant its own DDS process "
+                      "(not built yet)")
+      ->check(CLI::IsMember({"inproc", "dds"}));
+  run_cmd->add_flag("-q,--quiet", run_options.quiet, "print nothing while running");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -50,6 +172,7 @@ int main(int argc, char** argv) {
   spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
   try {
     if (validate_cmd->parsed()) return validate(files);
+    if (run_cmd->parsed()) return run(run_options);
   } catch (const std::exception& e) {
     spdlog::error("coop: {}", e.what());
     return kExitBadInput;

@@ -11,7 +11,11 @@
 //   roll = sigma s_m + alpha, yaw = psiB + gamma, sigma = cos(gamma) = +-1.
 // The constructor refuses any other grasp rotation with an Error naming it.
 #include <Eigen/Core>
+#include <array>
+#include <cmath>
 #include <vector>
+
+#include "coop/model/dual2.hpp"
 
 namespace coop::model {
 
@@ -57,10 +61,25 @@ class AgentModel {
   void arm_manipulability_derivatives(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> gradient,
                                       Eigen::Ref<Eigen::MatrixXd> hessian) const;
 
+  /// sqrt(arm_manipulability) / (l1 l2) (l1^2 with one link): for the thesis' arm exactly |sin a2|, so 0 at
+  /// the singularity and 1 at a right-angled elbow. The scale used by `singularity_margin` in scenarios.
+  double singularity_margin(const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  /// The manipulability that a margin corresponds to: (margin * scale)^2.
+  double manipulability_for_margin(double margin) const;
+
   /// The thesis' (2.55) measure on the whole agent: det(J J^T) of the 5 x n pose Jacobian (det(J^T J) when
   /// n < 5). The base's own y motion makes up for the arm, so this does NOT vanish at a2 = 0: use
   /// arm_manipulability for singularity avoidance (see docs/model.md).
   double agent_manipulability(const Eigen::Ref<const Eigen::VectorXd>& q) const;
+
+  /// J for any scalar type (double, Dual2T): q has n entries, `jac` is 5 x n column-major. No checks: the
+  /// callers size their arrays from dof().
+  template <class S>
+  void object_pose_jacobian_generic(const S* q, S* jac) const;
+
+  /// Roll and yaw are unwrapped angles, defined up to 2 pi by the grasp: shifts this agent's branch so that
+  /// object_pose(q)'s roll and yaw lie within pi of `reference`'s (a teammate's pose of the same object).
+  void align_angles(const Pose5& reference, const Eigen::Ref<const Eigen::VectorXd>& q);
 
   /// Throws coop::Error naming the size when q has not n entries.
   void check_state(const Eigen::Ref<const Eigen::VectorXd>& q) const;
@@ -75,6 +94,46 @@ class AgentModel {
   double grasp_yaw_rad_ = 0.0;   ///< gamma, 0 or pi
   double roll_sign_ = 1.0;       ///< sigma
 };
+
+template <class S>
+void AgentModel::object_pose_jacobian_generic(const S* q, S* jac) const {
+  using std::cos;
+  using std::sin;
+  const int m = links(), n = dof();
+  const S zero = zero_like(q[0]);
+  for (int i = 0; i < kPoseDim * n; ++i) jac[i] = zero;
+  auto at = [&](int r, int c) -> S& { return jac[c * kPoseDim + r]; };
+  S s_m = zero;
+  for (int j = 0; j < m; ++j) s_m += q[kBaseDof + j];
+  const S cm = cos(s_m), sm = sin(s_m);
+  const Eigen::Vector3d& t = grasp_.translation_m;
+  // r = tip + Rx(s_m) t in the base's y-z plane: value (y0) and suffix sums of derivatives (y1, z1)
+  S y0 = t.y() * cm - t.z() * sm, y1 = -t.y() * sm - t.z() * cm, z1 = t.y() * cm - t.z() * sm;
+  std::array<S, Dual2::kMaxInputs> col_y, col_z;
+  S s = s_m;
+  for (int j = m - 1; j >= 0; --j) {
+    const S c = cos(s), sn = sin(s);
+    y0 -= link_lengths_m_[j] * sn;
+    y1 -= link_lengths_m_[j] * c;
+    z1 -= link_lengths_m_[j] * sn;
+    col_y[j] = y1;
+    col_z[j] = z1;
+    s -= q[kBaseDof + j];
+  }
+  const S cp = cos(q[2]), sp = sin(q[2]);
+  const double rx = t.x();
+  at(0, 0) = zero + 1.0;
+  at(1, 1) = zero + 1.0;
+  at(0, 2) = -(sp * rx) - cp * y0;
+  at(1, 2) = cp * rx - sp * y0;
+  at(4, 2) = zero + 1.0;
+  for (int k = 0; k < m; ++k) {
+    at(0, kBaseDof + k) = -(sp * col_y[k]);
+    at(1, kBaseDof + k) = cp * col_y[k];
+    at(2, kBaseDof + k) = col_z[k];
+    at(3, kBaseDof + k) = zero + roll_sign_;
+  }
+}
 
 /// Weighted pseudo-inverse J^+ = W^-1 J^T (J W^-1 J^T)^-1 (thesis 2.26-2.27) of a full-row-rank J; W is
 /// symmetric positive definite, n x n. Throws coop::Error when J W^-1 J^T is singular.

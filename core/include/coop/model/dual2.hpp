@@ -10,15 +10,18 @@
 
 namespace coop::model {
 
-class Dual2 {
+/// Inputs: N at compile time, or Eigen::Dynamic for a run-time count of at most kMaxDynamicInputs.
+template <int N>
+class Dual2T {
  public:
-  static constexpr int kMaxInputs = 12;
-  using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxInputs, 1>;
-  using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxInputs, kMaxInputs>;
+  static constexpr int kMaxInputs = N == Eigen::Dynamic ? 12 : N;
+  using Vector = Eigen::Matrix<double, N, 1, 0, kMaxInputs, 1>;
+  using Matrix = Eigen::Matrix<double, N, N, 0, kMaxInputs, kMaxInputs>;
+  using Dual2 = Dual2T<N>;
 
-  Dual2() : Dual2(0.0, 0) {}
+  Dual2T() : Dual2T(0.0, N == Eigen::Dynamic ? 0 : N) {}
   /// A constant with `inputs` zero derivatives.
-  Dual2(double value, int inputs) : v_(value), g_(Vector::Zero(inputs)), h_(Matrix::Zero(inputs, inputs)) {}
+  Dual2T(double value, int inputs) : v_(value), g_(Vector::Zero(inputs)), h_(Matrix::Zero(inputs, inputs)) {}
   /// The independent variable number `index` of `inputs`, at `value`.
   static Dual2 variable(double value, int index, int inputs) {
     Dual2 d(value, inputs);
@@ -70,15 +73,20 @@ class Dual2 {
   }
 
  private:
-  Dual2(double v, Vector g, Matrix h) : v_(v), g_(std::move(g)), h_(std::move(h)) {}
+  Dual2T(double v, Vector g, Matrix h) : v_(v), g_(std::move(g)), h_(std::move(h)) {}
   double v_;
   Vector g_;
   Matrix h_;
 };
 
+using Dual2 = Dual2T<Eigen::Dynamic>;
+
 // Plain doubles take the same templated code paths.
 inline double reciprocal(double a) { return 1.0 / a; }
 inline double zero_like(double) { return 0.0; }
-inline Dual2 zero_like(const Dual2& like) { return like.constant(0.0); }
+template <int N>
+Dual2T<N> zero_like(const Dual2T<N>& like) {
+  return like.constant(0.0);
+}
 
 }  // namespace coop::model

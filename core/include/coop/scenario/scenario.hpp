@@ -59,6 +59,17 @@ struct CnmpcSpec {
   Eigen::VectorXd Q, P, R;
 };
 
+/// Controller options (optional key `controller`; docs/scenario.md).
+struct ControllerSpec {
+  bool rk4 = true;                  ///< CNMPC discretization of q' = J^+ u: rk4 (default) or euler
+  double singularity_margin = 0.0;  ///< > 0: constrain AgentModel::singularity_margin >= this (else bounds only)
+  bool soft_coupling = false;       ///< exact L1 penalty instead of hard coupling rows (DNMPC followers)
+  bool soft_obstacles = false;      ///< exact L1 penalty instead of hard obstacle rows
+  double soft_penalty = 1e3;        ///< cost per unit of soft-constraint violation
+  double time_budget_s = 0.0;       ///< a solve's CPU time budget; 0: the sampling time
+  int max_iterations = 100;
+};
+
 struct SimulationSpec {
   Clock clock = Clock::lockstep;
   double position_noise_std_m = 0.0;
@@ -80,9 +91,13 @@ struct Scenario {
   std::optional<Tolerance> coupling_tolerance;
   std::vector<model::Ellipsoid> obstacles;
   std::optional<CnmpcSpec> cnmpc;
+  ControllerSpec controller;
   SimulationSpec simulation;
 
   int steps() const;  ///< duration / sampling time, rounded
+  /// Every agent's model, with roll and yaw on the branch of agents[0]'s initial object pose, so that the
+  /// agents' unwrapped angles of the one object agree (not only modulo 2 pi).
+  std::vector<model::AgentModel> agent_models() const;
 };
 
 /// One thing wrong with a scenario file.

@@ -1,0 +1,145 @@
+#pragma once
+// The thesis' kinematic OCPs as StageProblems (model.md; thesis 3.1.2 and 3.2.2).
+//
+// AgentProblem (DNMPC, one agent i):  x = q_i, u = qdot_i, x_{k+1} = x_k + h u_k (exact for q' = u),
+//   l_k = |x_k - q_des|^2_Q + |u_k|^2_R,  l_N = |x_N - q_des|^2_P.
+//   Path and terminal constraints (k >= 1; x_0 is the measurement):
+//     obstacles   h_o(k_i(x)) >= 0                  object sphere vs each obstacle (leader and followers)
+//     singularity w(x) >= w_min                      arm manipulability (when w_min > 0; else bounds only)
+//     coupling    |k_i(x_k) - x_o1(k)| <= eps        componentwise, followers only: x_o1 is the leader's plan
+//     agents      h(A_i(x_k), A_j(k)) >= 0           against each higher-ranked agent's predicted base
+//     agent-obst  h(A_i(x_k), O) >= 0                when the agent has a bounding ellipsoid
+// TeamProblem (CNMPC):  x = [x_o, q_1 .. q_N], u = object twist,
+//   x_o' = u (exact), q_i' = J_i^+(q_i) u (RK4 or Euler over one step, selectable),
+//   l_k = |x_k - x_des|^2_Q + |u_k|^2_R,  l_N = |x_N - x_des|^2_P.
+//   Constraints: joint rates J_i^+(q_i(k)) u_k within agent i's input bounds (k < N); obstacles on x_o and
+//   singularity per agent (k >= 1).
+// Second derivatives are exact: hand-written for the kinematics, forward AD (Dual2T) for the pseudo-inverse
+// flow and the manipulability.
+#include <optional>
+#include <vector>
+
+#include "coop/model/agent.hpp"
+#include "coop/model/geometry.hpp"
+#include "coop/ocp/stage_problem.hpp"
+
+namespace coop::control {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+struct PoseTolerance {
+  double position_m = 0.0;
+  double angle_rad = 0.0;
+};
+
+struct SoftConstraints {
+  bool coupling = false;   ///< relax the followers' coupling rows by the L1 penalty
+  bool obstacles = false;  ///< relax the obstacle rows by the L1 penalty
+  double penalty = 1e3;    ///< cost per unit of violation
+};
+
+struct AgentProblemConfig {
+  explicit AgentProblemConfig(model::AgentModel agent) : model(std::move(agent)) {}
+  model::AgentModel model;
+  int horizon = 3;
+  double sampling_time_s = 0.1;
+  VectorXd goal, Q, P, R;                       ///< n each
+  VectorXd state_min, state_max, input_min, input_max;
+  std::vector<model::Ellipsoid> obstacles;
+  double object_radius_m = 0.0;
+  bool follower = false;                        ///< couples to the leader's object plan
+  PoseTolerance coupling;
+  double min_arm_manipulability = 0.0;          ///< 0: singularity avoided by the state bounds only
+  SoftConstraints soft;
+  std::optional<model::AgentBound> bound;       ///< this agent's bounding ellipsoid
+  std::vector<model::AgentBound> higher_ranked_bounds;  ///< one per higher-ranked agent to avoid
+};
+
+class AgentProblem : public ocp::StageProblem {
+ public:
+  explicit AgentProblem(AgentProblemConfig config);
+  const AgentProblemConfig& config() const { return config_; }
+
+  /// The leader's predicted object poses k = 0 .. N for this cycle (followers).
+  void set_leader_plan(const std::vector<model::Pose5>& object_poses);
+  /// Each higher-ranked agent's predicted base [xB, yB, psiB], k = 0 .. N.
+  void set_higher_ranked_bases(const std::vector<std::vector<Eigen::Vector3d>>& bases);
+
+  int state_dim() const override { return n_; }
+  int input_dim() const override { return n_; }
+  int horizon() const override { return config_.horizon; }
+  int constraint_dim(int stage) const override;
+  ocp::ConstraintBounds constraint_bounds(int stage) const override;
+  void state_bounds(int stage, VectorXd& lo, VectorXd& hi) const override;
+  void input_bounds(int stage, VectorXd& lo, VectorXd& hi) const override;
+  double soft_penalty() const override { return config_.soft.penalty; }
+  void evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageValues& out) const override;
+  void lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, double cost_weight,
+                          const ocp::ConstVec& dyn_mult, const ocp::ConstVec& con_mult, MatrixXd& hessian) const override;
+
+ private:
+  int rows_per_stage() const;
+  AgentProblemConfig config_;
+  int n_;
+  std::vector<model::Pose5> leader_plan_;
+  std::vector<std::vector<Eigen::Vector3d>> higher_bases_;
+};
+
+enum class Integrator { rk4, euler };
+
+struct TeamProblemConfig {
+  std::vector<model::AgentModel> agents;
+  int horizon = 3;
+  double sampling_time_s = 0.1;
+  model::Pose5 object_goal = model::Pose5::Zero();
+  std::vector<VectorXd> agent_goals;
+  VectorXd Q, P;                 ///< 5 + sum n_i
+  VectorXd R;                    ///< 5
+  VectorXd twist_min, twist_max; ///< 5
+  std::vector<VectorXd> state_min, state_max, rate_min, rate_max;  ///< per agent, n_i each
+  std::vector<model::Ellipsoid> obstacles;
+  double object_radius_m = 0.0;
+  double min_arm_manipulability = 0.0;
+  SoftConstraints soft;
+  Integrator integrator = Integrator::rk4;
+};
+
+class TeamProblem : public ocp::StageProblem {
+ public:
+  explicit TeamProblem(TeamProblemConfig config);
+  const TeamProblemConfig& config() const { return config_; }
+  int agent_offset(int agent) const { return offsets_[agent]; }
+
+  int state_dim() const override { return nx_; }
+  int input_dim() const override { return model::kPoseDim; }
+  int horizon() const override { return config_.horizon; }
+  int constraint_dim(int stage) const override;
+  ocp::ConstraintBounds constraint_bounds(int stage) const override;
+  void state_bounds(int stage, VectorXd& lo, VectorXd& hi) const override;
+  void input_bounds(int stage, VectorXd& lo, VectorXd& hi) const override;
+  double soft_penalty() const override { return config_.soft.penalty; }
+  void evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageValues& out) const override;
+  void lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, double cost_weight,
+                          const ocp::ConstVec& dyn_mult, const ocp::ConstVec& con_mult, MatrixXd& hessian) const override;
+
+  /// Agent i's joint rates for the object twist u at q_i (the pseudo-inverse map).
+  VectorXd joint_rates(int agent, const VectorXd& q, const VectorXd& twist) const;
+
+  /// One agent's flow over a step and its rate map with exact derivatives w.r.t. [q_i; u] (cached per point).
+  struct AgentFlow {
+    VectorXd q, u;                  ///< the point
+    VectorXd next, rate;            ///< Phi(q, u), J^+(q) u
+    MatrixXd next_jac, rate_jac;    ///< n_i x (n_i + 5)
+    std::vector<MatrixXd> next_hess, rate_hess;  ///< per output, (n_i + 5) square
+  };
+  const AgentFlow& flow(int stage, int agent, const Eigen::VectorXd& q, const Eigen::VectorXd& u) const;
+
+ private:
+  TeamProblemConfig config_;
+  int nx_;
+  std::vector<int> offsets_;
+  mutable std::vector<std::vector<AgentFlow>> cache_;  // [stage][agent]
+};
+
+}  // namespace coop::control

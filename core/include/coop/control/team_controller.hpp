@@ -1,0 +1,96 @@
+#pragma once
+// The kinematic controllers of a scenario, as the participants use them:
+//  - DnmpcAgent: one robot's DNMPC (leader or follower by its rank); the DDS agent node wraps one.
+//  - CnmpcTeam: the centralized controller for the team; the DDS cnmpc node wraps one.
+//  - TeamController: the in-process team (all DnmpcAgents in priority order with the handoff, or one
+//    CnmpcTeam), used by `coop run --transport inproc`.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "coop/control/kinematic_problems.hpp"
+#include "coop/control/mpc.hpp"
+#include "coop/scenario/scenario.hpp"
+
+namespace coop::control {
+
+/// What one controller did in one sampling period.
+struct SolveReport {
+  std::string name;  ///< "agent-<id>" or "cnmpc"
+  ocp::SolveResult result;
+  PlanSource source = PlanSource::stopped;
+};
+
+/// A DNMPC agent's plan as the next rank needs it (the ObjectPlan topic's content).
+struct ObjectPlan {
+  int agent_id = 0;
+  int priority_rank = 0;
+  std::vector<model::Pose5> object_poses;      ///< k = 0 .. N, from the agent's predicted states
+  std::vector<Eigen::Vector3d> base_poses;     ///< k = 0 .. N, [xB, yB, psiB]
+};
+
+class DnmpcAgent {
+ public:
+  /// Agent `index` of the scenario (its rank is its priority).
+  DnmpcAgent(const scenario::Scenario& scenario, int index);
+  int id() const { return id_; }
+  int rank() const { return rank_; }
+  bool is_leader() const { return rank_ == 1; }
+  /// Higher-ranked agents whose bases this one avoids (their indices in the scenario), in rank order.
+  const std::vector<int>& avoided_agents() const { return avoided_; }
+
+  /// One period: q is this agent's measured state; `leader` the leader's plan of this period (followers);
+  /// `higher` the plans of avoided_agents() (same order). Returns this agent's plan.
+  const Plan& step(const VectorXd& q, const ObjectPlan* leader, const std::vector<const ObjectPlan*>& higher);
+  ObjectPlan object_plan() const;
+  const AgentProblem& problem() const;
+
+ private:
+  int id_, rank_;
+  std::vector<int> avoided_;
+  model::AgentModel model_;
+  std::unique_ptr<MpcController> mpc_;
+  AgentProblem* problem_;  // owned by mpc_
+};
+
+class CnmpcTeam {
+ public:
+  explicit CnmpcTeam(const scenario::Scenario& scenario);
+  /// One period from the agents' measured states; returns the joint rates for every agent.
+  std::vector<VectorXd> step(const std::vector<VectorXd>& q);
+  const Plan& plan() const { return mpc_->plan(); }
+  const TeamProblem& problem() const { return *problem_; }
+  /// The object pose the team's states imply: the mean of the agents' (the kinematic plant's convention).
+  static model::Pose5 mean_object_pose(const std::vector<model::AgentModel>& models, const std::vector<VectorXd>& q);
+
+ private:
+  std::vector<model::AgentModel> models_;
+  std::vector<VectorXd> rate_min_, rate_max_;
+  std::unique_ptr<MpcController> mpc_;
+  TeamProblem* problem_;  // owned by mpc_
+};
+
+/// Commands of one period for the whole team, with what each controller did.
+struct TeamCommand {
+  std::vector<VectorXd> joint_rates;          ///< per agent (scenario order)
+  std::vector<SolveReport> reports;           ///< per controller
+  std::vector<std::vector<model::Pose5>> predicted_object_poses;  ///< per agent (DNMPC) or one (CNMPC)
+};
+
+class TeamController {
+ public:
+  explicit TeamController(const scenario::Scenario& scenario);
+  TeamCommand step(const std::vector<VectorXd>& q);
+
+ private:
+  scenario::Scheme scheme_;
+  std::vector<std::unique_ptr<DnmpcAgent>> agents_;  // in rank order
+  std::vector<int> order_;                           // scenario index of rank r
+  std::unique_ptr<CnmpcTeam> cnmpc_;
+  std::vector<int> ids_;
+};
+
+/// Ipopt settings from a scenario's controller options.
+ocp::IpoptSettings ipopt_settings(const scenario::Scenario& scenario);
+
+}  // namespace coop::control

@@ -1,0 +1,62 @@
+#pragma once
+// A finite-horizon optimal control problem described stage by stage, with no solver in it.
+//
+//   minimize    sum_{k=0}^{N-1} l_k(x_k, u_k) + l_N(x_N)
+//   subject to  x_{k+1} = F_k(x_k, u_k)                       k = 0 .. N-1   (discrete dynamics)
+//               g_lo_k <= g_k(x_k, u_k) <= g_hi_k              k = 0 .. N-1   (path constraints)
+//               g_lo_N <= g_N(x_N) <= g_hi_N                                  (terminal constraints)
+//               x_lo_k <= x_k <= x_hi_k,  u_lo_k <= u_k <= u_hi_k             (bounds; x_0 fixed to the measured state)
+//
+// A constraint row may be soft: it is then relaxed by an exact L1 penalty (transcription.hpp).
+// Each stage knows only (x_k, u_k); the transcription places its local blocks in the global NLP.
+#include <Eigen/Core>
+#include <vector>
+
+namespace coop::ocp {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using ConstVec = Eigen::Ref<const Eigen::VectorXd>;
+
+/// Values and first derivatives of one stage at one point. Sizes are fixed by the problem's dimensions;
+/// the transcription preallocates one per stage.
+struct StageValues {
+  VectorXd next;       ///< F_k(x, u), nx (unused at the terminal stage)
+  MatrixXd next_x;     ///< dF/dx, nx x nx
+  MatrixXd next_u;     ///< dF/du, nx x nu
+  double cost = 0.0;   ///< l_k
+  VectorXd cost_grad;  ///< d l_k / d[x; u], nx + nu (terminal: nx)
+  VectorXd g;          ///< g_k, ng_k
+  MatrixXd g_jac;      ///< d g_k / d[x; u], ng_k x (nx + nu) (terminal: ng_N x nx)
+};
+
+struct ConstraintBounds {
+  VectorXd lo, hi;         ///< ng entries each; -inf / +inf for one-sided rows
+  std::vector<bool> soft;  ///< ng entries; true: relaxed by the L1 penalty
+};
+
+class StageProblem {
+ public:
+  virtual ~StageProblem() = default;
+
+  virtual int state_dim() const = 0;
+  virtual int input_dim() const = 0;
+  virtual int horizon() const = 0;
+  /// Rows of g_k, k = 0 .. N (k = N: terminal). Fixed for the problem's life (the sparsity is frozen).
+  virtual int constraint_dim(int stage) const = 0;
+  virtual ConstraintBounds constraint_bounds(int stage) const = 0;
+  /// Bounds on x_k (k = 1 .. N) and u_k (k = 0 .. N-1); -inf / +inf where there is none.
+  virtual void state_bounds(int stage, VectorXd& lo, VectorXd& hi) const = 0;
+  virtual void input_bounds(int stage, VectorXd& lo, VectorXd& hi) const = 0;
+  /// Weight of the L1 penalty on soft rows (cost per unit of violation).
+  virtual double soft_penalty() const { return 1e3; }
+
+  /// Values and first derivatives at stage k; at k = N, u is empty and `next`/`next_*` are untouched.
+  virtual void evaluate(int stage, const ConstVec& x, const ConstVec& u, StageValues& out) const = 0;
+  /// H (overwritten) = cost_weight * d2 l_k + sum_i dyn_mult_i d2 F_k,i + sum_j con_mult_j d2 g_k,j,
+  /// with respect to [x; u] ((nx + nu) square; terminal: nx square). Both triangles are written.
+  virtual void lagrangian_hessian(int stage, const ConstVec& x, const ConstVec& u, double cost_weight,
+                                  const ConstVec& dyn_mult, const ConstVec& con_mult, MatrixXd& hessian) const = 0;
+};
+
+}  // namespace coop::ocp

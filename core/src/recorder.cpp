@@ -1,0 +1,237 @@
+#include "coop/run/recorder.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "coop/core/error.hpp"
+#include "coop/model/rotation.hpp"
+
+namespace coop::run {
+namespace {
+
+constexpr double kBoundViolationTolerance = 1e-9;
+
+double excess(const VectorXd& v, const VectorXd& lo, const VectorXd& hi) {
+  double worst = 0.0;
+  for (int i = 0; i < v.size(); ++i) worst = std::max({worst, lo(i) - v(i), v(i) - hi(i)});
+  return worst;
+}
+
+double angle_error(const model::Pose5& a, const model::Pose5& b) {
+  return std::max(std::abs(model::wrap_angle(a(3) - b(3))), std::abs(model::wrap_angle(a(4) - b(4))));
+}
+
+nlohmann::json stats_json(const Stats& s) { return {{"median", s.median}, {"p90", s.p90}, {"max", s.max}}; }
+
+double finite_or(double v, double fallback) { return std::isfinite(v) ? v : fallback; }
+
+}  // namespace
+
+Stats stats_of(std::vector<double> v) {
+  Stats s;
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  auto at = [&](double q) { return v[static_cast<std::size_t>(std::min<double>(v.size() - 1, std::floor(q * (v.size() - 1) + 0.5)))]; };
+  s.median = at(0.5);
+  s.p90 = at(0.9);
+  s.max = v.back();
+  return s;
+}
+
+Recorder::Recorder(const scenario::Scenario& sc) : scenario_(sc) {
+  models_ = sc.agent_models();
+  if (sc.cnmpc) {
+    object_goal_ = sc.cnmpc->object_goal;
+  } else {
+    const auto leader = std::find_if(sc.agents.begin(), sc.agents.end(), [](const auto& a) { return a.priority == 1; });
+    const std::size_t i = static_cast<std::size_t>(leader - sc.agents.begin());
+    object_goal_ = models_.at(i).object_pose(sc.agents.at(i).goal);
+  }
+}
+
+void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates,
+                      const std::vector<control::SolveReport>& reports, double cycle_time_ms) {
+  if (q.size() != models_.size()) throw Error("Recorder: expected " + std::to_string(models_.size()) + " agent states");
+  StepRecord r;
+  r.t_s = t_s;
+  r.q = q;
+  r.rates = rates;
+  r.cycle_time_ms = cycle_time_ms;
+  model::Pose5 sum = model::Pose5::Zero();
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    r.object_poses.push_back(models_[i].object_pose(q[i]));
+    sum += r.object_poses.back();
+    r.singularity_margin.push_back(models_[i].singularity_margin(q[i]));
+    const auto& spec = scenario_.agents[i];
+    r.bound_violation = std::max(r.bound_violation, excess(q[i], spec.state_min, spec.state_max));
+    if (!rates.empty()) r.bound_violation = std::max(r.bound_violation, excess(rates[i], spec.input_min, spec.input_max));
+  }
+  r.object_pose = sum / static_cast<double>(q.size());
+  r.object_error_position_m = (r.object_pose.head<3>() - object_goal_.head<3>()).norm();
+  r.object_error_angle_rad = angle_error(r.object_pose, object_goal_);
+  for (const auto& obstacle : scenario_.obstacles) {
+    double worst = std::numeric_limits<double>::infinity();
+    for (const auto& pose : r.object_poses)
+      worst = std::min(worst, model::object_obstacle_clearance_m(pose.head<3>(), scenario_.object.bounding_radius_m, obstacle));
+    r.obstacle_clearance_m.push_back(worst);
+  }
+  for (std::size_t i = 0; i < r.object_poses.size(); ++i)
+    for (std::size_t j = i + 1; j < r.object_poses.size(); ++j) {
+      r.grasp_error_position_m =
+          std::max(r.grasp_error_position_m, (r.object_poses[i].head<3>() - r.object_poses[j].head<3>()).cwiseAbs().maxCoeff());
+      r.grasp_error_angle_rad = std::max(r.grasp_error_angle_rad, angle_error(r.object_poses[i], r.object_poses[j]));
+    }
+  for (const auto& rep : reports)
+    r.solves.push_back({rep.name, ocp::to_string(rep.result.status), control::to_string(rep.source), rep.result.iterations,
+                        rep.result.solve_time_s * 1e3});
+  steps_.push_back(std::move(r));
+}
+
+Summary Recorder::summary(const std::string& transport, double wall_time_s) const {
+  Summary s;
+  s.scenario = scenario_.name;
+  s.model = scenario::to_string(scenario_.model);
+  s.scheme = scenario::to_string(scenario_.scheme);
+  s.transport = transport;
+  s.agents = static_cast<int>(models_.size());
+  s.wall_time_s = wall_time_s;
+  if (steps_.empty()) return s;
+  s.steps = static_cast<int>(steps_.size()) - 1;
+  s.sim_time_s = steps_.back().t_s;
+  const auto& tol = scenario_.goal_tolerance;
+  s.min_obstacle_clearance_m = std::numeric_limits<double>::infinity();
+  s.min_singularity_margin = std::numeric_limits<double>::infinity();
+  std::vector<double> cycle;
+  std::vector<std::pair<std::string, std::vector<double>>> times, iters;
+  for (const StepRecord& r : steps_) {
+    const bool within = r.object_error_position_m <= tol.position_m && r.object_error_angle_rad <= tol.angle_rad;
+    if (!within) {
+      s.converged_at_s = -1.0;
+    } else if (s.converged_at_s < 0) {
+      s.converged_at_s = r.t_s;
+    }
+    for (double c : r.obstacle_clearance_m) s.min_obstacle_clearance_m = std::min(s.min_obstacle_clearance_m, c);
+    for (double m : r.singularity_margin) s.min_singularity_margin = std::min(s.min_singularity_margin, m);
+    s.max_grasp_error_position_m = std::max(s.max_grasp_error_position_m, r.grasp_error_position_m);
+    s.max_grasp_error_angle_rad = std::max(s.max_grasp_error_angle_rad, r.grasp_error_angle_rad);
+    s.max_bound_violation = std::max(s.max_bound_violation, r.bound_violation);
+    if (!r.solves.empty()) cycle.push_back(r.cycle_time_ms);
+    for (const SolveSample& solve : r.solves) {
+      auto find = [&](auto& list) -> std::vector<double>& {
+        for (auto& [name, values] : list)
+          if (name == solve.name) return values;
+        list.emplace_back(solve.name, std::vector<double>{});
+        return list.back().second;
+      };
+      find(times).push_back(solve.solve_time_ms);
+      find(iters).push_back(solve.iterations);
+      if (solve.status != "solved" && solve.status != "acceptable") ++s.solver_failures;
+      if (solve.source == "fallback") ++s.fallbacks;
+      if (solve.source == "stopped") ++s.stops;
+    }
+  }
+  s.converged = s.converged_at_s >= 0;
+  const StepRecord& last = steps_.back();
+  s.final_error_position_m = last.object_error_position_m;
+  s.final_error_angle_rad = last.object_error_angle_rad;
+  for (std::size_t i = 0; i < models_.size(); ++i) s.final_agent_errors.push_back((last.q[i] - scenario_.agents[i].goal).norm());
+  for (auto& [name, values] : times) s.solve_time_ms.emplace_back(name, stats_of(values));
+  for (auto& [name, values] : iters) s.iterations.emplace_back(name, stats_of(values));
+  s.cycle_time_ms = stats_of(cycle);
+  return s;
+}
+
+std::vector<std::string> Summary::failures() const {
+  std::vector<std::string> out;
+  if (!converged) out.push_back("not converged");
+  if (min_obstacle_clearance_m < 0) out.push_back("collision");
+  if (max_bound_violation > kBoundViolationTolerance) out.push_back("bound violation");
+  if (stops > 0) out.push_back("solver failure");
+  return out;
+}
+
+std::string Summary::to_json() const {
+  nlohmann::ordered_json j;
+  j["scenario"] = scenario;
+  j["model"] = model;
+  j["scheme"] = scheme;
+  j["transport"] = transport;
+  j["agents"] = agents;
+  j["steps"] = steps;
+  j["sim_time_s"] = sim_time_s;
+  j["wall_time_s"] = wall_time_s;
+  j["converged"] = converged;
+  j["converged_at_s"] = converged ? nlohmann::ordered_json(converged_at_s) : nlohmann::ordered_json(nullptr);
+  j["final_object_error"] = {{"position", final_error_position_m}, {"angle", final_error_angle_rad}};
+  j["final_agent_errors"] = final_agent_errors;
+  j["min_obstacle_clearance"] = std::isfinite(min_obstacle_clearance_m) ? nlohmann::ordered_json(min_obstacle_clearance_m)
+                                                                        : nlohmann::ordered_json(nullptr);
+  j["max_grasp_error"] = {{"position", max_grasp_error_position_m}, {"angle", max_grasp_error_angle_rad}};
+  j["max_bound_violation"] = max_bound_violation;
+  j["min_singularity_margin"] = finite_or(min_singularity_margin, 0.0);
+  nlohmann::ordered_json times = nlohmann::ordered_json::object(), its = nlohmann::ordered_json::object();
+  for (const auto& [name, st] : solve_time_ms) times[name] = stats_json(st);
+  for (const auto& [name, st] : iterations) its[name] = stats_json(st);
+  j["solve_time_ms"] = times;
+  j["iterations"] = its;
+  j["cycle_time_ms"] = stats_json(cycle_time_ms);
+  j["solver_failures"] = solver_failures;
+  j["deadline_misses"] = deadline_misses;
+  j["fallbacks"] = fallbacks;
+  j["stops"] = stops;
+  j["failures"] = failures();
+  return j.dump(2) + "\n";
+}
+
+void Recorder::write_csv(const std::string& path) const {
+  std::ofstream out(path);
+  if (!out) throw Error("Recorder: cannot write " + path);
+  out.precision(12);
+  // header
+  out << "t_s";
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    const std::string a = "agent" + std::to_string(scenario_.agents[i].id);
+    out << "," << a << "_xB_m," << a << "_yB_m," << a << "_psiB_rad";
+    for (int j = 0; j < models_[i].links(); ++j) out << "," << a << "_a" << j + 1 << "_rad";
+    for (int j = 0; j < models_[i].dof(); ++j) out << "," << a << "_u" << j << "";
+    for (const char* c : {"_obj_x_m", "_obj_y_m", "_obj_z_m", "_obj_roll_rad", "_obj_yaw_rad"}) out << "," << a << c;
+    out << "," << a << "_singularity_margin";
+  }
+  for (const char* c : {"obj_x_m", "obj_y_m", "obj_z_m", "obj_roll_rad", "obj_yaw_rad", "obj_error_position_m",
+                        "obj_error_angle_rad", "grasp_error_position_m", "grasp_error_angle_rad", "bound_violation"})
+    out << "," << c;
+  for (std::size_t o = 0; o < scenario_.obstacles.size(); ++o) out << ",obstacle" << o << "_clearance_m";
+  std::vector<std::string> solvers;
+  for (const auto& r : steps_)
+    for (const auto& s : r.solves)
+      if (std::find(solvers.begin(), solvers.end(), s.name) == solvers.end()) solvers.push_back(s.name);
+  for (const auto& s : solvers) out << "," << s << "_status," << s << "_source," << s << "_iterations," << s << "_solve_ms";
+  out << ",cycle_ms\n";
+  for (const StepRecord& r : steps_) {
+    out << r.t_s;
+    for (std::size_t i = 0; i < models_.size(); ++i) {
+      for (int j = 0; j < r.q[i].size(); ++j) out << "," << r.q[i](j);
+      for (int j = 0; j < r.q[i].size(); ++j) out << "," << (r.rates.empty() ? 0.0 : r.rates[i](j));
+      for (int c = 0; c < model::kPoseDim; ++c) out << "," << r.object_poses[i](c);
+      out << "," << r.singularity_margin[i];
+    }
+    for (int c = 0; c < model::kPoseDim; ++c) out << "," << r.object_pose(c);
+    out << "," << r.object_error_position_m << "," << r.object_error_angle_rad << "," << r.grasp_error_position_m << ","
+        << r.grasp_error_angle_rad << "," << r.bound_violation;
+    for (double c : r.obstacle_clearance_m) out << "," << c;
+    for (const auto& name : solvers) {
+      const auto it = std::find_if(r.solves.begin(), r.solves.end(), [&](const SolveSample& s) { return s.name == name; });
+      if (it == r.solves.end()) {
+        out << ",,,,";
+      } else {
+        out << "," << it->status << "," << it->source << "," << it->iterations << "," << it->solve_time_ms;
+      }
+    }
+    out << "," << r.cycle_time_ms << "\n";
+  }
+}
+
+}  // namespace coop::run

@@ -1,0 +1,201 @@
+#include "coop/control/team_controller.hpp"
+
+#include <algorithm>
+
+#include "coop/core/error.hpp"
+
+namespace coop::control {
+
+ocp::IpoptSettings ipopt_settings(const scenario::Scenario& sc) {
+  ocp::IpoptSettings s;
+  s.max_wall_time_s = sc.controller.time_budget_s > 0 ? sc.controller.time_budget_s : sc.sampling_time_s;
+  s.max_iterations = sc.controller.max_iterations;
+  return s;
+}
+
+namespace {
+
+SoftConstraints soft_of(const scenario::Scenario& sc) {
+  return {sc.controller.soft_coupling, sc.controller.soft_obstacles, sc.controller.soft_penalty};
+}
+
+VectorXd clamp(const VectorXd& v, const VectorXd& lo, const VectorXd& hi) {
+  VectorXd out(v.size());
+  for (int i = 0; i < v.size(); ++i) out(i) = std::isfinite(v(i)) ? std::clamp(v(i), lo(i), hi(i)) : 0.0;
+  return out;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------- DNMPC
+
+DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
+    : id_(sc.agents.at(index).id), rank_(sc.agents.at(index).priority), model_(sc.agent_models().at(index)) {
+  if (sc.model != scenario::Model::kinematic) throw Error("DnmpcAgent: only the kinematic model is implemented");
+  const scenario::AgentSpec& spec = sc.agents[index];
+  AgentProblemConfig c(model_);
+  c.horizon = sc.horizon;
+  c.sampling_time_s = sc.sampling_time_s;
+  c.goal = spec.goal;
+  c.Q = spec.Q;
+  c.P = spec.P;
+  c.R = spec.R;
+  c.state_min = spec.state_min;
+  c.state_max = spec.state_max;
+  c.input_min = spec.input_min;
+  c.input_max = spec.input_max;
+  c.obstacles = sc.obstacles;
+  c.object_radius_m = sc.object.bounding_radius_m;
+  c.follower = rank_ > 1;
+  if (c.follower) {
+    if (!sc.coupling_tolerance) throw Error("DnmpcAgent: a follower needs the coupling tolerance");
+    c.coupling = {sc.coupling_tolerance->position_m, sc.coupling_tolerance->angle_rad};
+  }
+  if (sc.controller.singularity_margin > 0) c.min_arm_manipulability = model_.manipulability_for_margin(sc.controller.singularity_margin);
+  c.soft = soft_of(sc);
+  c.bound = spec.bound;
+  if (spec.bound) {
+    std::vector<std::pair<int, int>> higher;  // (rank, index)
+    for (int j = 0; j < static_cast<int>(sc.agents.size()); ++j)
+      if (sc.agents[j].priority < rank_ && sc.agents[j].bound) higher.emplace_back(sc.agents[j].priority, j);
+    std::sort(higher.begin(), higher.end());
+    for (const auto& [r, j] : higher) {
+      avoided_.push_back(j);
+      c.higher_ranked_bounds.push_back(*sc.agents[j].bound);
+    }
+  }
+  auto problem = std::make_unique<AgentProblem>(std::move(c));
+  problem_ = problem.get();
+  mpc_ = std::make_unique<MpcController>(std::move(problem), ipopt_settings(sc));
+}
+
+const AgentProblem& DnmpcAgent::problem() const { return *problem_; }
+
+const Plan& DnmpcAgent::step(const VectorXd& q, const ObjectPlan* leader, const std::vector<const ObjectPlan*>& higher) {
+  if (!is_leader()) {
+    if (leader == nullptr) throw Error("DnmpcAgent " + std::to_string(id_) + ": a follower needs the leader's plan");
+    problem_->set_leader_plan(leader->object_poses);
+  }
+  if (higher.size() != avoided_.size())
+    throw Error("DnmpcAgent " + std::to_string(id_) + ": expected " + std::to_string(avoided_.size()) +
+                " higher-ranked plans, got " + std::to_string(higher.size()));
+  if (!higher.empty()) {
+    std::vector<std::vector<Eigen::Vector3d>> bases;
+    for (const ObjectPlan* p : higher) bases.push_back(p->base_poses);
+    problem_->set_higher_ranked_bases(bases);
+  }
+  return mpc_->step(q);
+}
+
+ObjectPlan DnmpcAgent::object_plan() const {
+  ObjectPlan p;
+  p.agent_id = id_;
+  p.priority_rank = rank_;
+  for (const VectorXd& x : mpc_->plan().states) {
+    p.object_poses.push_back(model_.object_pose(x));
+    p.base_poses.push_back(x.head<3>());
+  }
+  return p;
+}
+
+// ---------------------------------------------------------------------------------------------- CNMPC
+
+model::Pose5 CnmpcTeam::mean_object_pose(const std::vector<model::AgentModel>& models, const std::vector<VectorXd>& q) {
+  model::Pose5 sum = model::Pose5::Zero();
+  for (std::size_t i = 0; i < models.size(); ++i) sum += models[i].object_pose(q[i]);
+  return sum / static_cast<double>(models.size());
+}
+
+CnmpcTeam::CnmpcTeam(const scenario::Scenario& sc) {
+  if (sc.model != scenario::Model::kinematic) throw Error("CnmpcTeam: only the kinematic model is implemented");
+  if (!sc.cnmpc) throw Error("CnmpcTeam: the scenario has no cnmpc section");
+  TeamProblemConfig c;
+  models_ = sc.agent_models();
+  for (const auto& a : sc.agents) {
+    c.agent_goals.push_back(a.goal);
+    c.state_min.push_back(a.state_min);
+    c.state_max.push_back(a.state_max);
+    c.rate_min.push_back(a.input_min);
+    c.rate_max.push_back(a.input_max);
+  }
+  rate_min_ = c.rate_min;
+  rate_max_ = c.rate_max;
+  c.agents = models_;
+  c.horizon = sc.horizon;
+  c.sampling_time_s = sc.sampling_time_s;
+  c.object_goal = sc.cnmpc->object_goal;
+  c.Q = sc.cnmpc->Q;
+  c.P = sc.cnmpc->P;
+  c.R = sc.cnmpc->R;
+  c.twist_min = sc.cnmpc->input_min;
+  c.twist_max = sc.cnmpc->input_max;
+  c.obstacles = sc.obstacles;
+  c.object_radius_m = sc.object.bounding_radius_m;
+  if (sc.controller.singularity_margin > 0)  // the agents share one arm design in the thesis; take the first's scale
+    c.min_arm_manipulability = models_[0].manipulability_for_margin(sc.controller.singularity_margin);
+  c.soft = soft_of(sc);
+  c.integrator = sc.controller.rk4 ? Integrator::rk4 : Integrator::euler;
+  auto problem = std::make_unique<TeamProblem>(std::move(c));
+  problem_ = problem.get();
+  mpc_ = std::make_unique<MpcController>(std::move(problem), ipopt_settings(sc));
+}
+
+std::vector<VectorXd> CnmpcTeam::step(const std::vector<VectorXd>& q) {
+  if (q.size() != models_.size()) throw Error("CnmpcTeam: expected " + std::to_string(models_.size()) + " agent states");
+  VectorXd x(problem_->state_dim());
+  x.head<model::kPoseDim>() = mean_object_pose(models_, q);
+  for (std::size_t i = 0; i < q.size(); ++i) x.segment(problem_->agent_offset(static_cast<int>(i)), q[i].size()) = q[i];
+  const Plan& plan = mpc_->step(x);
+  std::vector<VectorXd> rates;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const VectorXd w = plan.source == PlanSource::stopped ? VectorXd::Zero(q[i].size())
+                                                           : problem_->joint_rates(static_cast<int>(i), q[i], plan.inputs[0]);
+    rates.push_back(clamp(w, rate_min_[i], rate_max_[i]));
+  }
+  return rates;
+}
+
+// ------------------------------------------------------------------------------------------ the team
+
+TeamController::TeamController(const scenario::Scenario& sc) : scheme_(sc.scheme) {
+  for (const auto& a : sc.agents) ids_.push_back(a.id);
+  if (scheme_ == scenario::Scheme::cnmpc) {
+    cnmpc_ = std::make_unique<CnmpcTeam>(sc);
+    return;
+  }
+  order_.resize(sc.agents.size());
+  for (std::size_t i = 0; i < sc.agents.size(); ++i) order_[sc.agents[i].priority - 1] = static_cast<int>(i);
+  for (int index : order_) agents_.push_back(std::make_unique<DnmpcAgent>(sc, index));
+}
+
+TeamCommand TeamController::step(const std::vector<VectorXd>& q) {
+  TeamCommand cmd;
+  cmd.joint_rates.resize(q.size());
+  if (cnmpc_) {
+    cmd.joint_rates = cnmpc_->step(q);
+    const Plan& plan = cnmpc_->plan();
+    cmd.reports.push_back({"cnmpc", plan.result, plan.source});
+    std::vector<model::Pose5> poses;
+    for (const VectorXd& x : plan.states) poses.push_back(x.head<model::kPoseDim>());
+    cmd.predicted_object_poses.push_back(poses);
+    return cmd;
+  }
+  std::vector<ObjectPlan> plans(q.size());  // by scenario index, filled in rank order
+  cmd.predicted_object_poses.resize(q.size());
+  const ObjectPlan* leader = nullptr;
+  for (std::size_t r = 0; r < agents_.size(); ++r) {
+    DnmpcAgent& agent = *agents_[r];
+    const int index = order_[r];
+    std::vector<const ObjectPlan*> higher;
+    for (int j : agent.avoided_agents()) higher.push_back(&plans[j]);
+    const Plan& plan = agent.step(q[index], leader, higher);
+    plans[index] = agent.object_plan();
+    if (agent.is_leader()) leader = &plans[index];
+    cmd.joint_rates[index] = plan.inputs[0];
+    cmd.reports.push_back({"agent-" + std::to_string(agent.id()), plan.result, plan.source});
+    cmd.predicted_object_poses[index] = plans[index].object_poses;
+  }
+  return cmd;
+}
+
+}  // namespace coop::control

@@ -1,0 +1,30 @@
+#pragma once
+// The kinematic team plant: every agent integrates its own joint-rate command, q_i' = u_i, held constant over
+// the sampling period (zero-order hold), so the exact step is q_i += h u_i and the agents' implied object
+// poses may drift apart (the grasp error). Measurement noise is added to what is published, never to the
+// true state.
+#include <Eigen/Core>
+#include <random>
+#include <vector>
+
+#include "coop/scenario/scenario.hpp"
+
+namespace coop::sim {
+
+class KinematicPlant {
+ public:
+  explicit KinematicPlant(const scenario::Scenario& scenario);
+  const std::vector<Eigen::VectorXd>& states() const { return q_; }
+  /// Applies `rates` (one per agent, n_i each, finite) over `duration_s`. Throws coop::Error otherwise.
+  void advance(const std::vector<Eigen::VectorXd>& rates, double duration_s);
+  /// The states as a sensor sees them: Gaussian noise of the scenario's position_std on xB, yB and
+  /// angle_std on the angles.
+  std::vector<Eigen::VectorXd> measure();
+
+ private:
+  std::vector<Eigen::VectorXd> q_;
+  double position_std_m_, angle_std_rad_;
+  std::mt19937_64 rng_;
+};
+
+}  // namespace coop::sim

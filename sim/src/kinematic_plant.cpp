@@ -1,0 +1,33 @@
+#include "coop/sim/kinematic_plant.hpp"
+
+#include "coop/core/error.hpp"
+
+namespace coop::sim {
+
+KinematicPlant::KinematicPlant(const scenario::Scenario& sc)
+    : position_std_m_(sc.simulation.position_noise_std_m),
+      angle_std_rad_(sc.simulation.angle_noise_std_rad),
+      rng_(sc.simulation.seed) {
+  if (sc.model != scenario::Model::kinematic) throw Error("KinematicPlant: the scenario's model is not kinematic");
+  for (const auto& a : sc.agents) q_.push_back(a.initial);
+}
+
+void KinematicPlant::advance(const std::vector<Eigen::VectorXd>& rates, double duration_s) {
+  if (rates.size() != q_.size()) throw Error("KinematicPlant: expected " + std::to_string(q_.size()) + " commands");
+  for (std::size_t i = 0; i < q_.size(); ++i)
+    if (rates[i].size() != q_[i].size() || !rates[i].allFinite())
+      throw Error("KinematicPlant: agent " + std::to_string(i) + "'s command must have " + std::to_string(q_[i].size()) +
+                  " finite entries");
+  for (std::size_t i = 0; i < q_.size(); ++i) q_[i] += duration_s * rates[i];
+}
+
+std::vector<Eigen::VectorXd> KinematicPlant::measure() {
+  std::vector<Eigen::VectorXd> out = q_;
+  if (position_std_m_ == 0.0 && angle_std_rad_ == 0.0) return out;
+  std::normal_distribution<double> position(0.0, position_std_m_), angle(0.0, angle_std_rad_);
+  for (auto& q : out)
+    for (int j = 0; j < q.size(); ++j) q(j) += j < 2 ? (position_std_m_ > 0 ? position(rng_) : 0.0) : (angle_std_rad_ > 0 ? angle(rng_) : 0.0);
+  return out;
+}
+
+}  // namespace coop::sim
