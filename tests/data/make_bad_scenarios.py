@@ -56,7 +56,7 @@ case("pitched-grasp.yaml", edit(base, "grasp_rotation: [0, 0, 0]", "grasp_rotati
 case("obstacle-radius-and-axes.yaml", edit(base, "radius: 0.07071}", "radius: 0.07071, semi_axes: [0.1, 0.1, 0.1]}"),
      "obstacles[0]: give exactly one of")
 case("obstacle-negative-radius.yaml", edit(base, "radius: 0.07071}", "radius: -0.07071}"), "obstacles[0].radius")
-case("missing-coupling-tolerance.yaml", edit(base, "coupling_tolerance: {position: 0.005, angle: 0.01}\n", ""),
+case("missing-coupling-tolerance.yaml", "".join(l for l in base.splitlines(True) if not l.startswith("coupling_tolerance:")),
      "coupling_tolerance: missing")
 case("cnmpc-section-with-dnmpc.yaml", base + "cnmpc: {}\n", "cnmpc: only allowed with scheme: cnmpc")
 case("tolerance-missing-angle.yaml", edit(base, "goal_tolerance: {position: 0.01, angle: 0.03}", "goal_tolerance: {position: 0.01}"),

@@ -53,7 +53,7 @@ TEST(Scenario, Thesis522InSiUnits) {
   EXPECT_EQ(sc.horizon, 3);
   EXPECT_EQ(sc.steps(), 200);
   ASSERT_TRUE(sc.coupling_tolerance.has_value());
-  EXPECT_DOUBLE_EQ(sc.coupling_tolerance->position_m, 0.005);
+  EXPECT_DOUBLE_EQ(sc.coupling_tolerance->position_m, 0.015);
   EXPECT_DOUBLE_EQ(sc.object.bounding_radius_m, 0.04);
   const auto pose1 = sc.agents[0].model().object_pose(sc.agents[0].initial);
   const auto pose2 = sc.agents[1].model().object_pose(sc.agents[1].initial);
