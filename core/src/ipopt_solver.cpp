@@ -6,7 +6,39 @@
 #include <cmath>
 #include <limits>
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cstring>
+
 #include "coop/core/error.hpp"
+
+namespace coop::ocp {
+namespace {
+// Set while Ipopt runs in this thread (see getrusage below).
+thread_local bool inside_ipopt = false;
+}  // namespace
+}  // namespace coop::ocp
+
+// Ipopt 3.11 times every phase of every iteration with getrusage(RUSAGE_SELF), for statistics we never read
+// (our time budget is wall-clock, see Tnlp::intermediate_callback). On these VMs the system call is slow:
+// measured, it was a third of a DNMPC solve (perf, docs/ocp.md). While Ipopt runs in this thread, the
+// process's getrusage answers from the monotonic clock (vDSO, no system call); everywhere else it is the
+// real system call. The dynamic linker binds libipopt's getrusage to this definition because the
+// executable that links coop_core exports it.
+extern "C" int getrusage(int who, struct rusage* usage) {
+  if (coop::ocp::inside_ipopt && who == RUSAGE_SELF && usage != nullptr) {
+    timespec now{};
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    std::memset(usage, 0, sizeof *usage);
+    usage->ru_utime.tv_sec = now.tv_sec;
+    usage->ru_utime.tv_usec = now.tv_nsec / 1000;
+    return 0;
+  }
+  return static_cast<int>(syscall(SYS_getrusage, who, usage));
+}
 
 namespace coop::ocp {
 namespace {
@@ -218,6 +250,11 @@ void IpoptSolver::set_guess(const VectorXd& z) {
   impl_->tnlp->has_duals = false;
 }
 
+void IpoptSolver::set_time_budget(double seconds) {
+  if (!(seconds > 0)) throw Error("IpoptSolver: the time budget must be > 0 s");
+  impl_->settings.max_wall_time_s = seconds;
+}
+
 const VectorXd& IpoptSolver::solution() const { return impl_->tnlp->z_; }
 bool IpoptSolver::has_solution() const { return impl_->has_solution; }
 
@@ -242,11 +279,14 @@ SolveResult IpoptSolver::solve(const VectorXd& initial_state) {
   t.deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                            std::chrono::duration<double>(impl_->settings.max_wall_time_s));
   Ipopt::ApplicationReturnStatus status;
+  inside_ipopt = true;
   try {
     status = impl_->structure_known ? impl_->app->ReOptimizeTNLP(impl_->tnlp) : impl_->app->OptimizeTNLP(impl_->tnlp);
   } catch (const std::exception& e) {
+    inside_ipopt = false;
     throw Error(std::string("IpoptSolver: Ipopt threw: ") + e.what());
   }
+  inside_ipopt = false;
   impl_->structure_known = true;
   SolveResult r;
   r.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -350,7 +350,7 @@ int TeamProblem::constraint_dim(int stage) const {
   if (stage < config_.horizon)
     for (const auto& a : config_.agents) rows += a.dof();
   if (stage >= 1) {
-    rows += static_cast<int>(config_.obstacles.size());
+    rows += static_cast<int>(config_.obstacles.size() * config_.agents.size());
     if (config_.min_arm_manipulability > 0) rows += static_cast<int>(config_.agents.size());
   }
   return rows;
@@ -371,7 +371,7 @@ ocp::ConstraintBounds TeamProblem::constraint_bounds(int stage) const {
       r += n;
     }
   if (stage >= 1) {
-    for (std::size_t o = 0; o < config_.obstacles.size(); ++o, ++r) b.soft[r] = config_.soft.obstacles;
+    for (std::size_t o = 0; o < config_.obstacles.size() * config_.agents.size(); ++o, ++r) b.soft[r] = config_.soft.obstacles;
     if (config_.min_arm_manipulability > 0)
       for (std::size_t i = 0; i < config_.agents.size(); ++i) b.lo(r++) = config_.min_arm_manipulability;
   }
@@ -425,11 +425,17 @@ void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVe
     }
   }
   if (stage == 0) return;
-  for (const auto& obstacle : config_.obstacles) {
-    const auto sv = model::object_obstacle_function(x.head<3>(), config_.object_radius_m, obstacle);
-    out.g(r) = sv.value;
-    out.g_jac.row(r).head<3>() = sv.gradient.transpose();
-    ++r;
+  for (std::size_t i = 0; i < config_.agents.size(); ++i) {  // every agent's implied object, as the plant checks
+    const int n = config_.agents[i].dof(), o = offsets_[i];
+    const model::Pose5 pose = config_.agents[i].object_pose(x.segment(o, n));
+    MatrixXd jac(model::kPoseDim, n);
+    config_.agents[i].object_pose_jacobian(x.segment(o, n), jac);
+    for (const auto& obstacle : config_.obstacles) {
+      const auto sv = model::object_obstacle_function(pose.head<3>(), config_.object_radius_m, obstacle);
+      out.g(r) = sv.value;
+      out.g_jac.row(r).segment(o, n) = sv.gradient.transpose() * jac.topRows<3>();
+      ++r;
+    }
   }
   if (config_.min_arm_manipulability > 0)
     for (std::size_t i = 0; i < config_.agents.size(); ++i, ++r) {
@@ -464,10 +470,20 @@ void TeamProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const oc
     }
   }
   if (stage == 0) return;
-  for (const auto& obstacle : config_.obstacles) {
-    const auto sv = model::object_obstacle_function(x.head<3>(), config_.object_radius_m, obstacle);
-    hess.topLeftCorner<3, 3>() += mu(r) * sv.hessian;
-    ++r;
+  for (std::size_t i = 0; i < config_.agents.size(); ++i) {
+    const int n = config_.agents[i].dof(), o = offsets_[i];
+    const model::Pose5 pose = config_.agents[i].object_pose(x.segment(o, n));
+    MatrixXd jac(model::kPoseDim, n), pose_hess(n, n);
+    config_.agents[i].object_pose_jacobian(x.segment(o, n), jac);
+    model::Pose5 weights = model::Pose5::Zero();
+    for (const auto& obstacle : config_.obstacles) {
+      const auto sv = model::object_obstacle_function(pose.head<3>(), config_.object_radius_m, obstacle);
+      hess.block(o, o, n, n) += mu(r) * jac.topRows<3>().transpose() * sv.hessian * jac.topRows<3>();
+      weights.head<3>() += mu(r) * sv.gradient;
+      ++r;
+    }
+    config_.agents[i].object_pose_hessian(x.segment(o, n), weights, pose_hess);
+    hess.block(o, o, n, n) += pose_hess;
   }
   if (config_.min_arm_manipulability > 0)
     for (std::size_t i = 0; i < config_.agents.size(); ++i, ++r) {

@@ -20,6 +20,8 @@ MpcController::MpcController(std::unique_ptr<ocp::StageProblem> problem, ocp::Ip
 
 MpcController::~MpcController() = default;
 
+void MpcController::set_time_budget(double seconds) { solver_.set_time_budget(seconds); }
+
 void MpcController::set_initial_guess(const std::vector<VectorXd>& states, const std::vector<VectorXd>& inputs) {
   const int n = problem_->horizon();
   if (static_cast<int>(states.size()) != n + 1 || static_cast<int>(inputs.size()) != n)

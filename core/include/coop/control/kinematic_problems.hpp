@@ -12,8 +12,9 @@
 // TeamProblem (CNMPC):  x = [x_o, q_1 .. q_N], u = object twist,
 //   x_o' = u (exact), q_i' = J_i^+(q_i) u (RK4 or Euler over one step, selectable),
 //   l_k = |x_k - x_des|^2_Q + |u_k|^2_R,  l_N = |x_N - x_des|^2_P.
-//   Constraints: joint rates J_i^+(q_i(k)) u_k within agent i's input bounds (k < N); obstacles on x_o and
-//   singularity per agent (k >= 1).
+//   Constraints: joint rates J_i^+(q_i(k)) u_k within agent i's input bounds (k < N); obstacles on every
+//   agent's implied object pose k_i(q_i) (as the plant is judged; x_o may drift from them within the
+//   horizon) and singularity per agent (k >= 1).
 // Second derivatives are exact: hand-written for the kinematics, forward AD (Dual2T) for the pseudo-inverse
 // flow and the manipulability.
 #include <optional>

@@ -36,6 +36,8 @@ class MpcController {
   const Plan& plan() const { return plan_; }
   ocp::StageProblem& problem() { return *problem_; }
   const ocp::StageProblem& problem() const { return *problem_; }
+  /// Changes the time budget of the following solves (s).
+  void set_time_budget(double seconds);
   /// Primal guess for the first solve (e.g. the state held still); otherwise the state is repeated.
   void set_initial_guess(const std::vector<VectorXd>& states, const std::vector<VectorXd>& inputs);
 

@@ -40,8 +40,10 @@ class Dual2T {
   friend Dual2 operator-(const Dual2& a, const Dual2& b) { return Dual2(a.v_ - b.v_, a.g_ - b.g_, a.h_ - b.h_); }
   friend Dual2 operator-(const Dual2& a) { return Dual2(-a.v_, -a.g_, -a.h_); }
   friend Dual2 operator*(const Dual2& a, const Dual2& b) {
-    Matrix cross = a.g_ * b.g_.transpose();
-    return Dual2(a.v_ * b.v_, a.g_ * b.v_ + b.g_ * a.v_, a.h_ * b.v_ + b.h_ * a.v_ + cross + cross.transpose());
+    Matrix h = a.h_ * b.v_ + b.h_ * a.v_;
+    h.noalias() += a.g_ * b.g_.transpose();
+    h.noalias() += b.g_ * a.g_.transpose();
+    return Dual2(a.v_ * b.v_, a.g_ * b.v_ + b.g_ * a.v_, std::move(h));
   }
   friend Dual2 operator/(const Dual2& a, const Dual2& b) { return a * reciprocal(b); }
 

@@ -47,6 +47,7 @@ class IpoptSolver {
   /// The last solution (or the last iterate, when the solve failed).
   const VectorXd& solution() const;
   bool has_solution() const;
+  void set_time_budget(double seconds);
   /// Moves the stored primal and dual solution one stage earlier: the next solve's warm start.
   void shift();
 

@@ -1,0 +1,302 @@
+// The transcription and the OCPs: layout, shift, and one derivative check per problem (gradient,
+// sparse Jacobian and sparse Lagrangian Hessian of the NLP against central differences).
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "coop/control/kinematic_problems.hpp"
+#include "coop/core/error.hpp"
+#include "coop/control/mpc.hpp"
+#include "coop/model/rotation.hpp"
+#include "coop/ocp/transcription.hpp"
+
+using namespace coop;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+namespace {
+
+model::AgentModel thesis_agent(bool second) {
+  model::Grasp g;
+  g.translation_m = Eigen::Vector3d(0, 0, 0.065);
+  g.rotation = model::rot_x(second ? M_PI : 0.0);
+  model::AgentModel a({0.1513, 0.1432, 0.115}, g);
+  if (second) {
+    const model::AgentModel first = thesis_agent(false);
+    a.align_angles(first.object_pose(VectorXd((VectorXd(6) << 0, 0, 0, 0, M_PI / 4, M_PI / 4).finished())),
+                   (VectorXd(6) << 0, -0.56252, 0, 0, -M_PI / 4, -M_PI / 4).finished());
+  }
+  return a;
+}
+
+VectorXd start(bool second) {
+  return second ? (VectorXd(6) << 0, -0.56252, 0, 0, -M_PI / 4, -M_PI / 4).finished()
+                : (VectorXd(6) << 0, 0, 0, 0, M_PI / 4, M_PI / 4).finished();
+}
+
+control::AgentProblemConfig agent_config(bool follower) {
+  control::AgentProblemConfig c(thesis_agent(follower));
+  c.horizon = 3;
+  c.goal = start(follower);
+  c.goal(0) = 1.0;
+  c.Q = (VectorXd(6) << 100, 100, 1, 1, 1, 1).finished();
+  c.P = c.Q;
+  c.R = (VectorXd(6) << 100, 100, 1, 10, 10, 10).finished();
+  c.state_min = VectorXd::Constant(6, -10);
+  c.state_max = VectorXd::Constant(6, 10);
+  c.input_min = VectorXd::Constant(6, -0.7);
+  c.input_max = VectorXd::Constant(6, 0.7);
+  c.obstacles = {model::Ellipsoid::sphere({0.3, -0.28126, 0.35}, 0.07071)};
+  model::Ellipsoid e;
+  e.center_m = {0.5, -0.3, 0.3};
+  e.semi_axes_m = {0.1, 0.05, 0.08};
+  c.obstacles.push_back(e);
+  c.object_radius_m = 0.04;
+  c.follower = follower;
+  c.coupling = {0.015, 0.05};
+  return c;
+}
+
+control::TeamProblemConfig team_config(control::Integrator integrator) {
+  control::TeamProblemConfig c;
+  c.agents = {thesis_agent(false), thesis_agent(true)};
+  c.horizon = 3;
+  c.object_goal << 1.0, -0.28126, 0.25256, M_PI / 2, 0.0;
+  for (bool second : {false, true}) {
+    VectorXd g = start(second);
+    g(0) = 1.0;
+    c.agent_goals.push_back(g);
+    c.state_min.push_back(VectorXd::Constant(6, -10));
+    c.state_max.push_back(VectorXd::Constant(6, 10));
+    c.rate_min.push_back(VectorXd::Constant(6, -0.7));
+    c.rate_max.push_back(VectorXd::Constant(6, 0.7));
+  }
+  c.Q = VectorXd::Constant(17, 10.0);
+  c.P = VectorXd::Constant(17, 20.0);
+  c.R = VectorXd::Constant(5, 1.0);
+  c.twist_min = VectorXd::Constant(5, -0.2);
+  c.twist_max = VectorXd::Constant(5, 0.2);
+  c.obstacles = {model::Ellipsoid::sphere({0.3, -0.28126, 0.35}, 0.07071)};
+  c.object_radius_m = 0.04;
+  c.integrator = integrator;
+  return c;
+}
+
+// z near a trajectory that holds `x0`, perturbed; slacks positive.
+VectorXd sample_point(const ocp::MultipleShootingNlp& nlp, const VectorXd& x0, std::mt19937& rng) {
+  std::normal_distribution<double> noise(0.0, 0.05);
+  const auto& p = nlp.problem();
+  VectorXd z(nlp.num_variables());
+  for (int i = 0; i < z.size(); ++i) z(i) = std::abs(noise(rng));
+  for (int k = 0; k <= p.horizon(); ++k) {
+    for (int i = 0; i < p.state_dim(); ++i) z(nlp.state_offset(k) + i) = x0(i) + noise(rng);
+    if (k < p.horizon())
+      for (int i = 0; i < p.input_dim(); ++i) z(nlp.input_offset(k) + i) = noise(rng);
+  }
+  return z;
+}
+
+MatrixXd dense_jacobian(ocp::MultipleShootingNlp& nlp, const VectorXd& z) {
+  std::vector<double> values(nlp.jacobian_nonzeros(), NAN);
+  nlp.jacobian_values(z.data(), values.data());
+  MatrixXd j = MatrixXd::Zero(nlp.num_constraints(), nlp.num_variables());
+  for (int i = 0; i < nlp.jacobian_nonzeros(); ++i) j(nlp.jacobian_rows()[i], nlp.jacobian_cols()[i]) += values[i];
+  return j;
+}
+
+VectorXd lagrangian_gradient(ocp::MultipleShootingNlp& nlp, const VectorXd& z, double sigma, const VectorXd& lambda) {
+  VectorXd g(nlp.num_variables());
+  nlp.objective_gradient(z.data(), g.data());
+  return sigma * g + dense_jacobian(nlp, z).transpose() * lambda;
+}
+
+void check_derivatives(const ocp::StageProblem& problem, const VectorXd& x0, int samples = 20) {
+  ocp::MultipleShootingNlp nlp(problem);
+  std::mt19937 rng(17);
+  std::normal_distribution<double> normal;
+  for (int s = 0; s < samples; ++s) {
+    const VectorXd z = sample_point(nlp, x0, rng);
+    const int n = nlp.num_variables(), m = nlp.num_constraints();
+    VectorXd grad(n), c(m), lambda(m);
+    for (int i = 0; i < m; ++i) lambda(i) = normal(rng);
+    const double sigma = 0.7;
+    nlp.objective_gradient(z.data(), grad.data());
+    const MatrixXd jac = dense_jacobian(nlp, z);
+    std::vector<double> hv(nlp.hessian_nonzeros(), NAN);
+    nlp.hessian_values(z.data(), sigma, lambda.data(), hv.data());
+    MatrixXd hess = MatrixXd::Zero(n, n);
+    for (int i = 0; i < nlp.hessian_nonzeros(); ++i) {
+      const int r = nlp.hessian_rows()[i], col = nlp.hessian_cols()[i];
+      ASSERT_GE(r, col) << "Hessian entries must be in the lower triangle";
+      ASSERT_TRUE(std::isfinite(hv[i]));
+      hess(r, col) += hv[i];
+      if (r != col) hess(col, r) += hv[i];
+    }
+    double worst_grad = 0, worst_jac = 0, worst_hess = 0;
+    for (int i = 0; i < n; ++i) {
+      const double h = 1e-6;
+      VectorXd zp = z, zm = z;
+      zp(i) += h;
+      zm(i) -= h;
+      const double fd = (nlp.objective(zp.data()) - nlp.objective(zm.data())) / (2 * h);
+      worst_grad = std::max(worst_grad, std::abs(fd - grad(i)) / std::max(1.0, std::abs(grad(i))));
+      VectorXd cp(m), cm(m);
+      nlp.constraints(zp.data(), cp.data());
+      nlp.constraints(zm.data(), cm.data());
+      const VectorXd jfd = (cp - cm) / (2 * h);
+      worst_jac = std::max(worst_jac, (jfd - jac.col(i)).cwiseAbs().maxCoeff() / std::max(1.0, jac.col(i).cwiseAbs().maxCoeff()));
+      const VectorXd hfd = (lagrangian_gradient(nlp, zp, sigma, lambda) - lagrangian_gradient(nlp, zm, sigma, lambda)) / (2 * h);
+      worst_hess = std::max(worst_hess, (hfd - hess.col(i)).cwiseAbs().maxCoeff() / std::max(1.0, hess.col(i).cwiseAbs().maxCoeff()));
+    }
+    EXPECT_LT(worst_grad, 1e-6);
+    EXPECT_LT(worst_jac, 1e-6);
+    EXPECT_LT(worst_hess, 1e-5);
+  }
+}
+
+std::vector<model::Pose5> leader_plan(const model::AgentModel& leader) {
+  std::vector<model::Pose5> plan;
+  for (int k = 0; k <= 3; ++k) {
+    VectorXd q = start(false);
+    q(0) += 0.02 * k;
+    plan.push_back(leader.object_pose(q));
+  }
+  return plan;
+}
+
+}  // namespace
+
+TEST(Transcription, LayoutAndSparsityCounts) {
+  control::AgentProblem leader(agent_config(false));
+  ocp::MultipleShootingNlp nlp(leader);
+  // 4 states + 3 inputs of 6, no slacks
+  EXPECT_EQ(nlp.num_variables(), 4 * 6 + 3 * 6);
+  // 3 defects of 6 + 2 obstacle rows on stages 1..3
+  EXPECT_EQ(nlp.num_constraints(), 3 * 6 + 3 * 2);
+  EXPECT_EQ(nlp.jacobian_nonzeros(), 3 * 6 * (12 + 1) + 2 * (12 + 12 + 6));
+  EXPECT_EQ(nlp.hessian_nonzeros(), 3 * 78 + 21);
+  VectorXd lo, hi, clo, chi;
+  const VectorXd x0 = start(false);
+  nlp.bounds(x0, lo, hi, clo, chi);
+  EXPECT_EQ(lo.head(6), x0);
+  EXPECT_EQ(hi.head(6), x0);
+  EXPECT_DOUBLE_EQ(lo(nlp.input_offset(0)), -0.7);
+}
+
+TEST(Transcription, ShiftMovesEveryStageOneStepEarlier) {
+  control::AgentProblem leader(agent_config(false));
+  ocp::MultipleShootingNlp nlp(leader);
+  VectorXd z = VectorXd::LinSpaced(nlp.num_variables(), 0, nlp.num_variables() - 1);
+  const VectorXd s = nlp.shift_primal(z);
+  EXPECT_EQ(s.segment(nlp.state_offset(0), 12), z.segment(nlp.state_offset(1), 12));
+  EXPECT_EQ(s.segment(nlp.state_offset(1), 12), z.segment(nlp.state_offset(2), 12));
+  EXPECT_EQ(s.segment(nlp.state_offset(2), 6), z.segment(nlp.state_offset(3), 6));   // x_{N-1} <- x_N
+  EXPECT_EQ(s.segment(nlp.input_offset(2), 6), z.segment(nlp.input_offset(2), 6));   // last input repeated
+  EXPECT_EQ(s.segment(nlp.state_offset(3), 6), z.segment(nlp.state_offset(3), 6));
+}
+
+TEST(OcpDerivatives, LeaderWithObstaclesAndSingularity) {
+  auto c = agent_config(false);
+  c.min_arm_manipulability = c.model.manipulability_for_margin(0.2);
+  control::AgentProblem p(std::move(c));
+  check_derivatives(p, start(false));
+}
+
+TEST(OcpDerivatives, FollowerWithHardCoupling) {
+  control::AgentProblem p(agent_config(true));
+  p.set_leader_plan(leader_plan(thesis_agent(false)));
+  check_derivatives(p, start(true));
+}
+
+TEST(OcpDerivatives, FollowerWithSoftCouplingObstaclesAndAgentBounds) {
+  auto c = agent_config(true);
+  c.soft = {true, true, 500.0};
+  model::AgentBound b;
+  b.center_offset_m = {0.0, 0.0, 0.1};
+  b.semi_axes_m = {0.2, 0.15, 0.25};
+  c.bound = b;
+  c.higher_ranked_bounds = {b};
+  control::AgentProblem p(std::move(c));
+  p.set_leader_plan(leader_plan(thesis_agent(false)));
+  p.set_higher_ranked_bases({{{0, 0, 0.1}, {0.02, 0, 0.1}, {0.04, 0, 0.12}, {0.06, 0.01, 0.1}}});
+  ocp::MultipleShootingNlp nlp(p);
+  EXPECT_EQ(nlp.num_soft_rows(), 3 * (2 + 5 + 2));
+  check_derivatives(p, start(true));
+}
+
+TEST(OcpDerivatives, TeamWithRk4) {
+  control::TeamProblem p(team_config(control::Integrator::rk4));
+  VectorXd x0(17);
+  x0 << 0, -0.28126, 0.25256, M_PI / 2, 0, start(false), start(true);
+  check_derivatives(p, x0, 8);
+}
+
+TEST(OcpDerivatives, TeamWithEulerAndSingularity) {
+  auto c = team_config(control::Integrator::euler);
+  c.min_arm_manipulability = c.agents[0].manipulability_for_margin(0.2);
+  control::TeamProblem p(std::move(c));
+  VectorXd x0(17);
+  x0 << 0, -0.28126, 0.25256, M_PI / 2, 0, start(false), start(true);
+  check_derivatives(p, x0, 8);
+}
+
+TEST(OcpDerivatives, TeamRatesArePseudoInverseRates) {
+  control::TeamProblem p(team_config(control::Integrator::rk4));
+  const model::AgentModel a = thesis_agent(false);
+  const VectorXd q = (VectorXd(6) << 0.1, -0.05, 0.1, 0.2, 0.7, 0.6).finished();
+  const VectorXd u = (VectorXd(5) << 0.1, 0.02, -0.03, 0.01, 0.0).finished();
+  MatrixXd j(5, 6);
+  a.object_pose_jacobian(q, j);
+  const VectorXd expected = model::weighted_pseudo_inverse(j, MatrixXd::Identity(6, 6)) * u;
+  EXPECT_LT((p.joint_rates(0, q, u) - expected).norm(), 1e-12);
+  EXPECT_LT((j * p.joint_rates(0, q, u) - u).norm(), 1e-12);
+}
+
+TEST(OcpDerivatives, Rk4FlowKeepsTheObjectOnItsTwist) {
+  // x_o' = u and q' = J^+ u describe the same motion: after one RK4 step the arm's object pose is where the
+  // object state went, to RK4 accuracy (model.md: 3.5e-6 m over the horizon; one step is far tighter).
+  control::TeamProblem p(team_config(control::Integrator::rk4));
+  const model::AgentModel a = thesis_agent(false);
+  const VectorXd q = start(false);
+  const VectorXd u = (VectorXd(5) << 0.2, 0.04, -0.04, 0.02, 0.0).finished();
+  const auto& f = p.flow(0, 0, q, u);
+  const model::Pose5 moved = a.object_pose(f.next);
+  const model::Pose5 expected = a.object_pose(q) + 0.1 * u;
+  EXPECT_LT((moved - expected).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+TEST(MpcController, FallsBackToThePreviousPlanShiftedThenStops) {
+  auto controller = std::make_unique<control::MpcController>(std::make_unique<control::AgentProblem>(agent_config(false)),
+                                                             ocp::IpoptSettings{});
+  const VectorXd x0 = start(false);
+  const control::Plan first = controller->step(x0);
+  ASSERT_EQ(first.source, control::PlanSource::solved);
+  controller->set_time_budget(1e-9);  // every solve now runs out of time
+  const control::Plan& second = controller->step(first.states[1]);
+  EXPECT_EQ(second.source, control::PlanSource::fallback);
+  EXPECT_EQ(second.result.status, ocp::SolveStatus::time_limit);
+  EXPECT_LT((second.inputs[0] - first.inputs[1]).norm(), 1e-12);
+  EXPECT_LT((second.inputs[1] - first.inputs[2]).norm(), 1e-12);
+  EXPECT_EQ(second.inputs[2], VectorXd::Zero(6));
+  controller->step(first.states[2]);
+  const control::Plan& stopped = controller->step(first.states[3]);
+  EXPECT_EQ(stopped.source, control::PlanSource::stopped);
+  for (const auto& u : stopped.inputs) EXPECT_EQ(u, VectorXd::Zero(6));
+}
+
+TEST(MpcController, NeverSolvedMeansStoppedWithZeroInput) {
+  ocp::IpoptSettings s;
+  s.max_wall_time_s = 1e-9;
+  control::MpcController controller(std::make_unique<control::AgentProblem>(agent_config(false)), s);
+  const control::Plan& plan = controller.step(start(false));
+  EXPECT_EQ(plan.source, control::PlanSource::stopped);
+  ASSERT_EQ(plan.inputs.size(), 3u);
+  EXPECT_EQ(plan.inputs[0], VectorXd::Zero(6));
+}
+
+TEST(MpcController, RefusesANonFiniteState) {
+  control::MpcController controller(std::make_unique<control::AgentProblem>(agent_config(false)), ocp::IpoptSettings{});
+  VectorXd x = start(false);
+  x(2) = NAN;
+  EXPECT_THROW(controller.step(x), coop::Error);
+}
