@@ -44,6 +44,8 @@ cnmpc:
   Q: [100, 100, 100, 1, 1,  100, 100, 1, 20, 20, 20,  100, 100, 1, 20, 20, 20]
   P: [100, 100, 100, 1, 1,  100, 100, 1, 20, 20, 20,  100, 100, 1, 20, 20, 20]
   R: [100, 100, 200, 2, 1]   # thesis diag{1, 1, 2, 2}, plus the yaw rate
+controller:
+  obstacle_margin: 0.01   # m: the controllers keep 1 cm more clearance than the object needs (mocap noise)
 simulation:
   clock: lockstep
   noise: {position_std: 0.002, angle_std: 0.005}   # m, rad: motion capture

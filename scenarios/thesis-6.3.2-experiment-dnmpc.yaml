@@ -11,7 +11,7 @@ scheme: dnmpc
 sampling_time: 0.1        # s
 horizon: 3
 duration: 30.0            # s
-goal_tolerance: {position: 0.01, angle: 0.03}
+goal_tolerance: {position: 0.015, angle: 0.05}   # the mocap noise (5 mrad per joint) and the thesis' slow weights
 coupling_tolerance: {position: 0.015, angle: 0.05}
 object:
   bounding_radius: 0.04   # m
@@ -46,6 +46,11 @@ agents:
     R: [100, 100, 1, 10, 10, 10]
 obstacles:
   - {center: [0.3, -0.28126, 0.35], radius: 0.07071}   # m
+controller:
+  obstacle_margin: 0.01   # m: the controllers keep 1 cm more clearance than the object needs (mocap noise)
+  # with measurement noise the measured grasp error can leave the coupling bound; soft coupling degrades the
+  # follower's plan instead of stopping the team (hard coupling: the follower's problem turns infeasible)
+  soft_constraints: {coupling: true, penalty: 10000}
 simulation:
   clock: lockstep
   noise: {position_std: 0.002, angle_std: 0.005}   # m, rad: motion capture

@@ -639,9 +639,11 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
   if (root["controller"]) {
     const YAML::Node c = root["controller"];
     ControllerSpec& spec = sc.controller;
-    if (r.check_map(c, "controller", {"integrator", "singularity_margin", "soft_constraints", "time_budget", "max_iterations"}, {})) {
+    if (r.check_map(c, "controller", {"integrator", "obstacle_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations"}, {})) {
       if (c["integrator"])
         if (auto v = r.choice<bool>(c["integrator"], "controller.integrator", {{"rk4", true}, {"euler", false}})) spec.rk4 = *v;
+      if (c["obstacle_margin"])
+        if (auto v = r.non_negative(c["obstacle_margin"], "controller.obstacle_margin")) spec.obstacle_margin_m = *v;
       if (c["singularity_margin"])
         if (auto v = r.non_negative(c["singularity_margin"], "controller.singularity_margin")) {
           if (*v >= 1.0) r.problem("controller.singularity_margin", "must be below 1 (1 is a right-angled elbow)");

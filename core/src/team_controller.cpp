@@ -45,7 +45,7 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
   c.input_min = spec.input_min;
   c.input_max = spec.input_max;
   c.obstacles = sc.obstacles;
-  c.object_radius_m = sc.object.bounding_radius_m;
+  c.object_radius_m = sc.object.bounding_radius_m + sc.controller.obstacle_margin_m;
   c.follower = rank_ > 1;
   if (c.follower) {
     if (!sc.coupling_tolerance) throw Error("DnmpcAgent: a follower needs the coupling tolerance");
@@ -130,7 +130,7 @@ CnmpcTeam::CnmpcTeam(const scenario::Scenario& sc) {
   c.twist_min = sc.cnmpc->input_min;
   c.twist_max = sc.cnmpc->input_max;
   c.obstacles = sc.obstacles;
-  c.object_radius_m = sc.object.bounding_radius_m;
+  c.object_radius_m = sc.object.bounding_radius_m + sc.controller.obstacle_margin_m;
   if (sc.controller.singularity_margin > 0)  // the agents share one arm design in the thesis; take the first's scale
     c.min_arm_manipulability = models_[0].manipulability_for_margin(sc.controller.singularity_margin);
   c.soft = soft_of(sc);
@@ -195,6 +195,12 @@ TeamCommand TeamController::step(const std::vector<VectorXd>& q) {
     cmd.reports.push_back({"agent-" + std::to_string(agent.id()), plan.result, plan.source});
     cmd.predicted_object_poses[index] = plans[index].object_poses;
   }
+  // one robot that stops holds the object still: the others must not drag it (the DDS agents do the same
+  // on a Stop sample)
+  const bool any_stopped = std::any_of(cmd.reports.begin(), cmd.reports.end(),
+                                       [](const SolveReport& r) { return r.source == PlanSource::stopped; });
+  if (any_stopped)
+    for (auto& w : cmd.joint_rates) w.setZero();
   return cmd;
 }
 

@@ -3,7 +3,8 @@
 //  - DnmpcAgent: one robot's DNMPC (leader or follower by its rank); the DDS agent node wraps one.
 //  - CnmpcTeam: the centralized controller for the team; the DDS cnmpc node wraps one.
 //  - TeamController: the in-process team (all DnmpcAgents in priority order with the handoff, or one
-//    CnmpcTeam), used by `coop run --transport inproc`.
+//    CnmpcTeam), used by `coop run --transport inproc`. When one agent has no plan left (stopped), every
+//    agent is commanded zero: the team holds the object still rather than drag a stopped robot.
 #include <memory>
 #include <string>
 #include <vector>

@@ -62,6 +62,7 @@ struct CnmpcSpec {
 /// Controller options (optional key `controller`; docs/scenario.md).
 struct ControllerSpec {
   bool rk4 = true;                  ///< CNMPC discretization of q' = J^+ u: rk4 (default) or euler
+  double obstacle_margin_m = 0.0;   ///< added to the object's radius in the controllers (noise, delay)
   double singularity_margin = 0.0;  ///< > 0: constrain AgentModel::singularity_margin >= this (else bounds only)
   bool soft_coupling = false;       ///< exact L1 penalty instead of hard coupling rows (DNMPC followers)
   bool soft_obstacles = false;      ///< exact L1 penalty instead of hard obstacle rows
