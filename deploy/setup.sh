@@ -13,6 +13,7 @@ packages=(
   libyaml-cpp-dev                          # scenario files
   libcli11-dev                             # command line
   nlohmann-json3-dev                       # summary.json
+  libopenblas0-serial                      # BLAS for MUMPS (reference BLAS: dgemm was a fifth of a long-horizon solve)
   libgtest-dev libgmock-dev libbenchmark-dev   # tests and benchmarks
   iproute2                                 # network namespaces for multi-host tests
 )

@@ -244,17 +244,24 @@ void pseudo_inverse_rate(const model::AgentModel& agent, const S* q, const S* u,
 }
 
 // Phi(q, u) over one step h (RK4 or Euler of q' = J^+(q) u) and the rate J^+(q) u, with exact first and
-// second derivatives with respect to v = [q; u] through Dual2T<N>, N = n + 5.
+// second derivatives with respect to [q; u]. J does not depend on the base position (xB, yB), so the AD runs
+// over v = [psiB, a_1..a_m, u] only, N = m + 6 inputs, and xB, yB enter as constants with an identity
+// derivative of Phi.
 template <int N>
 void agent_flow(const model::AgentModel& agent, double h, Integrator integrator, TeamProblem::AgentFlow& f) {
   using D = model::Dual2T<N>;
-  constexpr int n = N - model::kPoseDim;
-  std::array<D, n> q, k1, k2, k3, k4, tmp;
-  std::array<D, model::kPoseDim> u;
-  for (int i = 0; i < n; ++i) q[i] = D::variable(f.q(i), i, N);
-  for (int i = 0; i < model::kPoseDim; ++i) u[i] = D::variable(f.u(i), n + i, N);
+  constexpr int m = model::kPoseDim;
+  constexpr int n = N - m + 2;  // the agent's dof
+  // local AD index -> index in [q; u]
+  std::array<int, N> global;
+  for (int v = 0; v < N; ++v) global[v] = v < n - 2 ? v + 2 : n + (v - (n - 2));
+  std::array<D, n> q, k1, k2, k3, k4, tmp, next;
+  std::array<D, m> u;
+  q[0] = D(f.q(0), N);
+  q[1] = D(f.q(1), N);
+  for (int i = 2; i < n; ++i) q[i] = D::variable(f.q(i), i - 2, N);
+  for (int i = 0; i < m; ++i) u[i] = D::variable(f.u(i), n - 2 + i, N);
   pseudo_inverse_rate(agent, q.data(), u.data(), k1.data());
-  std::array<D, n> next;
   if (integrator == Integrator::euler) {
     for (int i = 0; i < n; ++i) next[i] = q[i] + h * k1[i];
   } else {
@@ -266,24 +273,34 @@ void agent_flow(const model::AgentModel& agent, double h, Integrator integrator,
     pseudo_inverse_rate(agent, tmp.data(), u.data(), k4.data());
     for (int i = 0; i < n; ++i) next[i] = q[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
   }
+  f.next_jac.setZero();
+  f.rate_jac.setZero();
+  f.next_jac(0, 0) = 1.0;  // d xB+ / d xB, d yB+ / d yB
+  f.next_jac(1, 1) = 1.0;
   for (int i = 0; i < n; ++i) {
     f.next(i) = next[i].value();
-    f.next_jac.row(i) = next[i].gradient().transpose();
-    f.next_hess[i] = next[i].hessian();
     f.rate(i) = k1[i].value();
-    f.rate_jac.row(i) = k1[i].gradient().transpose();
-    f.rate_hess[i] = k1[i].hessian();
+    f.next_hess[i].setZero();
+    f.rate_hess[i].setZero();
+    for (int v = 0; v < N; ++v) {
+      f.next_jac(i, global[v]) += next[i].gradient()(v);
+      f.rate_jac(i, global[v]) = k1[i].gradient()(v);
+      for (int w = 0; w < N; ++w) {
+        f.next_hess[i](global[v], global[w]) = next[i].hessian()(v, w);
+        f.rate_hess[i](global[v], global[w]) = k1[i].hessian()(v, w);
+      }
+    }
   }
 }
 
 void dispatch_flow(const model::AgentModel& agent, double h, Integrator integrator, TeamProblem::AgentFlow& f) {
-  switch (agent.dof() + model::kPoseDim) {
+  switch (agent.links() + 6) {
+    case 7: return agent_flow<7>(agent, h, integrator, f);
+    case 8: return agent_flow<8>(agent, h, integrator, f);
     case 9: return agent_flow<9>(agent, h, integrator, f);
     case 10: return agent_flow<10>(agent, h, integrator, f);
     case 11: return agent_flow<11>(agent, h, integrator, f);
     case 12: return agent_flow<12>(agent, h, integrator, f);
-    case 13: return agent_flow<13>(agent, h, integrator, f);
-    case 14: return agent_flow<14>(agent, h, integrator, f);
     default: throw Error("TeamProblem: CNMPC supports arms of 1 to 6 links, got " + std::to_string(agent.links()));
   }
 }

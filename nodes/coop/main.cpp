@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -33,6 +34,7 @@ struct RunOptions {
   std::string out_dir;
   std::string transport = "inproc";
   bool quiet = false;
+  int horizon = 0;  // 0: the scenario's
 };
 
 std::string default_out_dir(const std::string& name) {
@@ -78,6 +80,7 @@ int run(const RunOptions& options) {
     for (const auto& p : e.problems()) std::cerr << p.to_string() << "\n";
     return kExitBadInput;
   }
+  if (options.horizon > 0) sc.horizon = options.horizon;
   if (options.transport == "dds") {
     std::cerr << "coop run: the DDS transport is not built yet; run with --transport inproc\n";
     return kExitBadInput;
@@ -104,7 +107,9 @@ int run(const RunOptions& options) {
     return kExitParticipantFailed;
   }
   printer.finish();
-  const coop::run::Summary& s = result.summary;
+  coop::run::Summary& s = result.summary;
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) == 0) s.peak_memory_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;
   std::ofstream(out + "/summary.json") << s.to_json();
   recorder.write_csv(out + "/trajectory.csv");
   const auto failures = s.failures();
@@ -162,6 +167,7 @@ int main(int argc, char** argv) {
                       "(not built yet)")
       ->check(CLI::IsMember({"inproc", "dds"}));
   run_cmd->add_flag("-q,--quiet", run_options.quiet, "print nothing while running");
+  run_cmd->add_option("--horizon", run_options.horizon, "override the scenario's horizon (steps)")->check(CLI::Range(1, 1000));
 
   try {
     app.parse(argc, argv);

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -35,9 +36,15 @@ const std::string kSource = COOP_SOURCE_DIR;
 TEST(CoopValidate, ShippedScenariosAreAllOk) {
   const Result r = run("validate " + kSource + "/scenarios/*.yaml");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  size_t oks = 0;
+  size_t oks = 0, files = 0;
   for (size_t pos = r.output.find("OK "); pos != std::string::npos; pos = r.output.find("OK ", pos + 1)) ++oks;
-  EXPECT_EQ(oks, 6u) << r.output;
+  for (const auto& e : std::filesystem::directory_iterator(kSource + "/scenarios"))
+    if (e.path().extension() == ".yaml") ++files;
+  EXPECT_EQ(oks, files) << r.output;
+  EXPECT_GE(files, 6u);
+  for (const char* name : {"thesis-5.1.1-dynamic-cnmpc", "thesis-5.1.2-dynamic-dnmpc", "thesis-5.2.1-kinematic-cnmpc",
+                           "thesis-5.2.2-kinematic-dnmpc", "thesis-6.3.1-experiment-cnmpc", "thesis-6.3.2-experiment-dnmpc"})
+    EXPECT_NE(r.output.find(std::string("OK ") + kSource + "/scenarios/" + name + ".yaml"), std::string::npos) << name;
 }
 
 TEST(CoopValidate, EveryBadFileExitsTwoNamingTheKey) {

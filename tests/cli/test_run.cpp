@@ -1,0 +1,100 @@
+// `coop run` as a user runs it: the files it writes, its exit status, its refusals.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace {
+
+struct Result {
+  int exit_code = -1;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(COOP_BINARY) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return r;
+}
+
+const std::string kSource = COOP_SOURCE_DIR;
+
+std::string temp_dir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("coop-test-" + name + "-" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  return dir.string();
+}
+
+}  // namespace
+
+TEST(CoopRun, ThesisDnmpcWritesTheSummaryAndTheSeries) {
+  const std::string out = temp_dir("run");
+  const Result r = run("run " + kSource + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml --transport inproc --quiet --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(r.output.empty()) << "--quiet prints nothing: " << r.output;
+  std::ifstream in(out + "/summary.json");
+  const nlohmann::json s = nlohmann::json::parse(in);
+  for (const char* key : {"scenario", "model", "scheme", "agents", "steps", "sim_time_s", "wall_time_s", "converged",
+                          "converged_at_s", "final_object_error", "final_agent_errors", "min_obstacle_clearance",
+                          "max_grasp_error", "max_bound_violation", "min_singularity_margin", "solve_time_ms",
+                          "cycle_time_ms", "solver_failures", "deadline_misses", "fallbacks"})
+    EXPECT_TRUE(s.contains(key)) << key;
+  EXPECT_EQ(s["scenario"], "thesis-5.2.2-kinematic-dnmpc");
+  EXPECT_EQ(s["agents"], 2);
+  EXPECT_EQ(s["steps"], 200);
+  EXPECT_TRUE(s["converged"].get<bool>());
+  EXPECT_TRUE(s["solve_time_ms"].contains("agent-1"));
+  EXPECT_TRUE(s["solve_time_ms"]["agent-2"].contains("p90"));
+  // the series: a header and one row per instant (200 steps + the final state), values that match the summary
+  std::ifstream csv(out + "/trajectory.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_NE(header.find("agent1_xB_m"), std::string::npos);
+  EXPECT_NE(header.find("obstacle0_clearance_m"), std::string::npos);
+  int rows = 0;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 201);
+  std::filesystem::remove_all(out);
+}
+
+TEST(CoopRun, BadScenarioExitsTwoAndRunsNothing) {
+  const std::string out = temp_dir("bad");
+  const Result r = run("run " + kSource + "/tests/data/bad/duplicate-id.yaml --transport inproc --out " + out);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("agents[1].id"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(out + "/summary.json"));
+}
+
+TEST(CoopRun, FailedTaskExitsOneAndSaysWhy) {
+  const std::string out = temp_dir("fail");
+  std::ifstream in(kSource + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string s = text.str();
+  s.replace(s.find("duration: 20.0"), 14, "duration: 2.0");  // too short to arrive
+  std::filesystem::create_directories(out);
+  std::ofstream(out + "/short.yaml") << s;
+  const Result r = run("run " + out + "/short.yaml --transport inproc --out " + out + "/run");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("not converged"), std::string::npos) << r.output;
+  std::filesystem::remove_all(out);
+}
+
+TEST(CoopRun, HelpExplainsEveryOption) {
+  const Result r = run("run --help");
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* option : {"--out", "--transport", "--quiet", "--horizon"}) EXPECT_NE(r.output.find(option), std::string::npos) << option;
+}
