@@ -10,6 +10,7 @@ add_library(coop_core STATIC
   src/geometry.cpp
   src/model_terms.cpp
   src/scenario.cpp
+  src/svg.cpp
   src/terms.cpp
 )
 add_library(coop::core ALIAS coop_core)

@@ -8,7 +8,15 @@ namespace coop::control {
 
 ocp::IpoptSettings ipopt_settings(const scenario::Scenario& sc) {
   ocp::IpoptSettings s;
-  s.max_wall_time_s = sc.controller.time_budget_s > 0 ? sc.controller.time_budget_s : sc.sampling_time_s;
+  // Lock-step runs wait for the controllers, so a wall-clock budget would only make their result depend on
+  // the machine's speed: there, unless the scenario sets one, solves are bounded by iterations alone
+  // (deterministic). On the real-time clock the budget is the sampling time.
+  constexpr double kLockstepBudgetS = 3600.0;
+  if (sc.controller.time_budget_s > 0) {
+    s.max_wall_time_s = sc.controller.time_budget_s;
+  } else {
+    s.max_wall_time_s = sc.simulation.clock == scenario::Clock::lockstep ? kLockstepBudgetS : sc.sampling_time_s;
+  }
   s.max_iterations = sc.controller.max_iterations;
   return s;
 }

@@ -91,7 +91,8 @@ class TeamController {
   std::vector<int> ids_;
 };
 
-/// Ipopt settings from a scenario's controller options.
+/// Ipopt settings from a scenario's controller options. The time budget: controller.time_budget if set, else
+/// the sampling time on the real-time clock and none (iterations only, deterministic) in lock-step.
 ocp::IpoptSettings ipopt_settings(const scenario::Scenario& scenario);
 
 }  // namespace coop::control
