@@ -10,6 +10,7 @@ add_library(coop_core STATIC
   src/geometry.cpp
   src/model_terms.cpp
   src/scenario.cpp
+  src/report.cpp
   src/svg.cpp
   src/terms.cpp
 )

@@ -105,6 +105,14 @@ std::string LinePlot::svg(int width, int height) const {
   const double ypad = 0.05 * (yr.hi - yr.lo);
   yr.lo -= ypad;
   yr.hi += ypad;
+  if (equal_aspect_) {  // grow the range that is short for its side
+    const double per_px = std::max((xr.hi - xr.lo) / pw, (yr.hi - yr.lo) / ph);
+    const double xc = 0.5 * (xr.lo + xr.hi), yc = 0.5 * (yr.lo + yr.hi);
+    xr.lo = xc - 0.5 * per_px * pw;
+    xr.hi = xc + 0.5 * per_px * pw;
+    yr.lo = yc - 0.5 * per_px * ph;
+    yr.hi = yc + 0.5 * per_px * ph;
+  }
   auto sx = [&](double v) { return left + (v - xr.lo) / (xr.hi - xr.lo) * pw; };
   auto sy = [&](double v) { return top + (yr.hi - v) / (yr.hi - yr.lo) * ph; };
   std::ostringstream o;
@@ -269,7 +277,7 @@ std::string path3d_svg(const std::string& title, const std::vector<Path3>& paths
       << width - legend_w + 30 << "\" y=\"" << 44 + 16 * legend << "\">" << xml_escape(p.label) << "</text>\n";
     ++legend;
   }
-  o << "<text x=\"" << width - legend_w + 5 << "\" y=\"" << 44 + 16 * legend << "\" fill=\"#555\">grey: obstacle + object bound</text>\n";
+  o << "<text x=\"" << width - legend_w + 5 << "\" y=\"" << 44 + 16 * legend << "\" fill=\"#555\">grey: obstacle + bound</text>\n";
   o << "<text x=\"" << width - legend_w + 5 << "\" y=\"" << 60 + 16 * legend << "\" fill=\"#555\">dot: start, square: end</text>\n";
   o << "</svg>\n";
   return o.str();

@@ -18,6 +18,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "coop/report/report.hpp"
 #include "coop/run/recorder.hpp"
 #include "coop/scenario/scenario.hpp"
 #include "coop/sim/inproc_run.hpp"
@@ -34,6 +35,7 @@ struct RunOptions {
   std::string out_dir;
   std::string transport = "inproc";
   bool quiet = false;
+  bool report = true;
   int horizon = 0;  // 0: the scenario's
 };
 
@@ -112,6 +114,15 @@ int run(const RunOptions& options) {
   if (getrusage(RUSAGE_SELF, &usage) == 0) s.peak_memory_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;
   std::ofstream(out + "/summary.json") << s.to_json();
   recorder.write_csv(out + "/trajectory.csv");
+  std::filesystem::copy_file(options.scenario, out + "/scenario.yaml", std::filesystem::copy_options::overwrite_existing, ec);
+  if (ec) std::cerr << "coop run: cannot copy the scenario into " << out << ": " << ec.message() << "\n";
+  if (options.report && !ec) {
+    try {
+      coop::report::write_report(out);
+    } catch (const std::exception& e) {
+      std::cerr << "coop run: the report failed: " << e.what() << "\n";
+    }
+  }
   const auto failures = s.failures();
   if (!options.quiet) {
     std::printf("%s (%s %s, %d agents, %s): %s\n", s.scenario.c_str(), s.model.c_str(), s.scheme.c_str(), s.agents,
@@ -124,7 +135,7 @@ int run(const RunOptions& options) {
     std::printf("  %d steps in %.2f s of wall time; fallbacks %d, solver failures %d\n", s.steps, s.wall_time_s, s.fallbacks,
                 s.solver_failures);
     for (const auto& f : failures) std::printf("  failed: %s\n", f.c_str());
-    std::printf("  results in %s\n", out.c_str());
+    std::printf("  results in %s%s\n", out.c_str(), options.report ? " (report.html)" : "");
   }
   return failures.empty() ? kExitOk : kExitTaskFailed;
 }
@@ -167,7 +178,18 @@ int main(int argc, char** argv) {
                       "(not built yet)")
       ->check(CLI::IsMember({"inproc", "dds"}));
   run_cmd->add_flag("-q,--quiet", run_options.quiet, "print nothing while running");
+  run_cmd->add_flag("!--no-report", run_options.report, "do not write figures/ and report.html");
   run_cmd->add_option("--horizon", run_options.horizon, "override the scenario's horizon (steps)")->check(CLI::Range(1, 1000));
+
+  std::string report_dir;
+  CLI::App* report_cmd = app.add_subcommand("report", "write RUN_DIR/figures/*.svg and RUN_DIR/report.html for a recorded run");
+  report_cmd->add_option("RUN_DIR", report_dir, "a folder written by coop run")->required()->check(CLI::ExistingDirectory);
+  std::vector<std::string> compare_dirs;
+  std::string compare_out;
+  CLI::App* compare_cmd = app.add_subcommand("compare", "put runs side by side: OUT/compare.html with a table of their "
+                                                        "summaries and overlaid plots");
+  compare_cmd->add_option("RUN_DIR", compare_dirs, "folders written by coop run")->required()->check(CLI::ExistingDirectory);
+  compare_cmd->add_option("--out", compare_out, "output folder (default runs/compare-<timestamp>)");
 
   try {
     app.parse(argc, argv);
@@ -179,6 +201,16 @@ int main(int argc, char** argv) {
   try {
     if (validate_cmd->parsed()) return validate(files);
     if (run_cmd->parsed()) return run(run_options);
+    if (report_cmd->parsed()) {
+      const auto r = coop::report::write_report(report_dir);
+      std::printf("%s (%zu figures)\n", r.html_path.c_str(), r.figure_paths.size());
+      return kExitOk;
+    }
+    if (compare_cmd->parsed()) {
+      const auto r = coop::report::write_comparison(compare_dirs, compare_out.empty() ? default_out_dir("compare") : compare_out);
+      std::printf("%s (%zu figures)\n", r.html_path.c_str(), r.figure_paths.size());
+      return kExitOk;
+    }
   } catch (const std::exception& e) {
     spdlog::error("coop: {}", e.what());
     return kExitBadInput;

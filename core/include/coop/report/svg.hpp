@@ -23,12 +23,15 @@ class LinePlot {
   LinePlot(std::string title, std::string x_label, std::string y_label);
   void add(Series s) { series_.push_back(std::move(s)); }
   void add_reference(ReferenceLine line) { references_.push_back(std::move(line)); }
+  /// One metre is as long on both axes (for paths and shapes).
+  void set_equal_aspect(bool equal) { equal_aspect_ = equal; }
   std::string svg(int width = 640, int height = 320) const;
 
  private:
   std::string title_, x_label_, y_label_;
   std::vector<Series> series_;
   std::vector<ReferenceLine> references_;
+  bool equal_aspect_ = false;
 };
 
 /// A histogram of `values` in `bins` equal bins.

@@ -1,0 +1,146 @@
+// Reports: `coop run` writes figures and a self-contained report.html; every figure it names exists and is a
+// non-empty SVG; the recorded series agrees with summary.json; `coop compare` puts runs side by side.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "coop/report/report.hpp"
+
+namespace {
+
+int run(const std::string& args, std::string* output = nullptr) {
+  const std::string cmd = std::string(COOP_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return -1;
+  std::array<char, 4096> buf{};
+  std::string out;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  if (output) *output = out;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The tags of an HTML document balance (void elements aside) and nothing follows </html>.
+bool well_formed(const std::string& html, std::string& why) {
+  static const std::regex tag("<(/?)([a-zA-Z][a-zA-Z0-9]*)[^>]*?(/?)>");
+  static const std::set<std::string> void_tags = {"meta", "br", "img", "hr", "link", "input"};
+  std::vector<std::string> stack;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), tag); it != std::sregex_iterator(); ++it) {
+    const std::string name = (*it)[2], closing = (*it)[1], self = (*it)[3];
+    if (!self.empty() || void_tags.count(name)) continue;
+    if (closing.empty()) {
+      stack.push_back(name);
+    } else if (stack.empty() || stack.back() != name) {
+      why = "unexpected </" + name + ">" + (stack.empty() ? "" : " inside <" + stack.back() + ">");
+      return false;
+    } else {
+      stack.pop_back();
+    }
+  }
+  if (!stack.empty()) why = "unclosed <" + stack.back() + ">";
+  return stack.empty();
+}
+
+std::string make_run(const std::string& name, const std::string& scenario) {
+  const auto dir = std::filesystem::temp_directory_path() / ("coop-report-" + name + "-" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::string text = read(std::string(COOP_SOURCE_DIR) + "/scenarios/" + scenario);
+  text.replace(text.find("duration: 20.0"), 14, "duration: 3.0");  // short: past the obstacle
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "short.yaml") << text;
+  std::string out;
+  const int code = run("run " + (dir / "short.yaml").string() + " --transport inproc --quiet --out " + (dir / "run").string(), &out);
+  EXPECT_EQ(code, 1) << out;  // 3 s is too short to arrive: exit 1, but the run is recorded
+  return (dir / "run").string();
+}
+
+}  // namespace
+
+TEST(Report, CoopRunWritesAReportWhoseFiguresExist) {
+  const std::string dir = make_run("dnmpc", "thesis-5.2.2-kinematic-dnmpc.yaml");
+  const std::string html = read(dir + "/report.html");
+  ASSERT_FALSE(html.empty());
+  std::string why;
+  EXPECT_TRUE(well_formed(html, why)) << why;
+  std::string without_namespace = std::regex_replace(html, std::regex("http://www\\.w3\\.org/2000/svg"), "");
+  EXPECT_EQ(without_namespace.find("http://"), std::string::npos) << "opens offline: no network references";
+  EXPECT_EQ(without_namespace.find("https://"), std::string::npos);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  // every figure the report names is a file: non-empty SVG, also inline in the page
+  static const std::regex named("\\(figures/([a-z0-9_]+)\\.svg\\)");
+  int figures = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), named); it != std::sregex_iterator(); ++it) {
+    const std::string svg = read(dir + "/figures/" + (*it)[1].str() + ".svg");
+    EXPECT_EQ(svg.rfind("<svg", 0), 0u) << (*it)[1];
+    EXPECT_GT(svg.size(), 500u) << (*it)[1];
+    std::size_t rects = 0;
+    for (auto p = svg.find("<rect"); p != std::string::npos; p = svg.find("<rect", p + 1)) ++rects;
+    EXPECT_TRUE(svg.find("<polyline") != std::string::npos || rects > 2)
+        << (*it)[1] << " draws no data";
+    EXPECT_NE(html.find("<figure id=\"" + (*it)[1].str() + "\""), std::string::npos) << "inline in the page";
+    ++figures;
+  }
+  for (const char* f : {"object_position_error", "object_orientation_error", "agent1_states", "agent2_inputs",
+                        "obstacle_function", "object_path_3d", "object_path_side", "object_pose_by_agent_position",
+                        "solve_time_histogram", "cycle_time_histogram", "grasp_error"})
+    EXPECT_NE(html.find(std::string("(figures/") + f + ".svg)"), std::string::npos) << f;
+  EXPECT_GE(figures, 15);
+  std::filesystem::remove_all(std::filesystem::path(dir).parent_path());
+}
+
+TEST(Report, SeriesAgreesWithTheSummary) {
+  const std::string dir = make_run("cnmpc", "thesis-5.2.1-kinematic-cnmpc.yaml");
+  const auto series = coop::report::Series2D::read_csv(dir + "/trajectory.csv");
+  std::ifstream in(dir + "/summary.json");
+  const auto summary = nlohmann::json::parse(in);
+  double min_clearance = INFINITY, max_grasp = 0, max_violation = 0;
+  for (double v : series.column("obstacle0_clearance_m")) min_clearance = std::min(min_clearance, v);
+  for (double v : series.column("grasp_error_position_m")) max_grasp = std::max(max_grasp, v);
+  for (double v : series.column("bound_violation")) max_violation = std::max(max_violation, v);
+  EXPECT_NEAR(min_clearance, summary["min_obstacle_clearance"].get<double>(), 1e-10);
+  EXPECT_NEAR(max_grasp, summary["max_grasp_error"]["position"].get<double>(), 1e-10);
+  EXPECT_NEAR(max_violation, summary["max_bound_violation"].get<double>(), 1e-10);
+  EXPECT_EQ(series.rows(), summary["steps"].get<std::size_t>() + 1);
+  EXPECT_NEAR(series.column("obj_error_position_m").back(), summary["final_object_error"]["position"].get<double>(), 1e-10);
+  std::filesystem::remove_all(std::filesystem::path(dir).parent_path());
+}
+
+TEST(Report, CompareTablesAndOverlaysTwoRuns) {
+  const std::string a = make_run("a", "thesis-5.2.2-kinematic-dnmpc.yaml");
+  const std::string b = make_run("b", "thesis-5.2.1-kinematic-cnmpc.yaml");
+  const std::string out = std::filesystem::path(a).parent_path().string() + "/compare";
+  std::string text;
+  ASSERT_EQ(run("compare " + a + " " + b + " --out " + out, &text), 0) << text;
+  const std::string html = read(out + "/compare.html");
+  std::string why;
+  EXPECT_TRUE(well_formed(html, why)) << why;
+  EXPECT_NE(html.find("thesis-5.2.2-kinematic-dnmpc"), std::string::npos);
+  EXPECT_NE(html.find("thesis-5.2.1-kinematic-cnmpc"), std::string::npos);
+  EXPECT_GT(read(out + "/figures/compare_object_error.svg").size(), 500u);
+  std::filesystem::remove_all(std::filesystem::path(a).parent_path());
+  std::filesystem::remove_all(std::filesystem::path(b).parent_path());
+}
+
+TEST(Report, MissingRunFolderIsAClearError) {
+  std::string out;
+  EXPECT_NE(run("report /nonexistent/run", &out), 0);
+  EXPECT_NE(out.find("/nonexistent/run"), std::string::npos) << out;
+}
