@@ -27,11 +27,11 @@ std::vector<std::string> split_csv_line(const std::string& line) {
   return out;
 }
 
-nlohmann::json read_json(const std::string& path) {
+nlohmann::ordered_json read_json(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw Error("report: cannot read " + path);
   try {
-    return nlohmann::json::parse(in);
+    return nlohmann::ordered_json::parse(in);
   } catch (const std::exception& e) {
     throw Error("report: " + path + " is not valid JSON: " + e.what());
   }
@@ -39,7 +39,7 @@ nlohmann::json read_json(const std::string& path) {
 
 struct Run {
   std::string dir, label;
-  nlohmann::json summary;
+  nlohmann::ordered_json summary;
   scenario::Scenario scenario;
   Series2D series;
 };
@@ -105,7 +105,7 @@ class FigureWriter {
   std::vector<Figure> figures_;
 };
 
-std::string summary_table(const nlohmann::json& s) {
+std::string summary_table(const nlohmann::ordered_json& s) {
   std::ostringstream o;
   o << "<table>\n";
   for (const auto& [key, value] : s.items()) {

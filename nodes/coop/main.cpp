@@ -128,7 +128,7 @@ int run(const RunOptions& options) {
     std::printf("%s (%s %s, %d agents, %s): %s\n", s.scenario.c_str(), s.model.c_str(), s.scheme.c_str(), s.agents,
                 s.transport.c_str(), failures.empty() ? "converged" : "FAILED");
     if (s.converged) std::printf("  converged at %.1f s", s.converged_at_s);
-    std::printf("  final object error %.2e m / %.2e rad, min clearance %.4f m, max grasp error %.2e m\n",
+    std::printf("  final object error %.2e m / %.2e rad, min clearance %.2e m, max grasp error %.2e m\n",
                 s.final_error_position_m, s.final_error_angle_rad, s.min_obstacle_clearance_m, s.max_grasp_error_position_m);
     for (const auto& [name, st] : s.solve_time_ms)
       std::printf("  %s solve: median %.2f ms, p90 %.2f ms, max %.2f ms\n", name.c_str(), st.median, st.p90, st.max);

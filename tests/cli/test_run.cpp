@@ -98,3 +98,22 @@ TEST(CoopRun, HelpExplainsEveryOption) {
   EXPECT_EQ(r.exit_code, 0);
   for (const char* option : {"--out", "--transport", "--quiet", "--horizon"}) EXPECT_NE(r.output.find(option), std::string::npos) << option;
 }
+
+TEST(CoopRun, ProgressIsOnePlainLinePerSimulatedSecondWhenNotATerminal) {
+  const std::string out = temp_dir("progress");
+  const Result r = run("run " + kSource + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml --transport inproc --no-report --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  int lines = 0;
+  std::istringstream in(r.output);
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("t = ", 0) == 0) {
+      ++lines;
+      EXPECT_NE(line.find("object error"), std::string::npos);
+      EXPECT_NE(line.find("ETA"), std::string::npos);
+    }
+  EXPECT_EQ(lines, 20) << r.output;  // 20 s simulated
+  EXPECT_EQ(r.output.find('\r'), std::string::npos) << "no carriage returns into a pipe";
+  EXPECT_FALSE(std::filesystem::exists(out + "/report.html")) << "--no-report";
+  std::filesystem::remove_all(out);
+}
