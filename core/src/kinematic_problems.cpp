@@ -59,11 +59,8 @@ int AgentProblem::rows_per_stage() const {
 int AgentProblem::constraint_dim(int stage) const { return stage == 0 ? 0 : rows_per_stage(); }
 
 ocp::ConstraintBounds AgentProblem::constraint_bounds(int stage) const {
-  ocp::ConstraintBounds b;
   const int rows = constraint_dim(stage);
-  b.lo.setZero(rows);
-  b.hi.setConstant(rows, kInf);
-  b.soft.assign(rows, false);
+  ocp::ConstraintBounds b = ocp::ConstraintBounds::nonnegative(rows);
   if (rows == 0) return b;
   int r = 0;
   for (std::size_t o = 0; o < config_.obstacles.size(); ++o, ++r) b.soft[r] = config_.soft.obstacles;
@@ -374,11 +371,7 @@ int TeamProblem::constraint_dim(int stage) const {
 }
 
 ocp::ConstraintBounds TeamProblem::constraint_bounds(int stage) const {
-  ocp::ConstraintBounds b;
-  const int rows = constraint_dim(stage);
-  b.lo.setZero(rows);
-  b.hi.setConstant(rows, kInf);
-  b.soft.assign(rows, false);
+  ocp::ConstraintBounds b = ocp::ConstraintBounds::nonnegative(constraint_dim(stage));
   int r = 0;
   if (stage < config_.horizon)
     for (std::size_t i = 0; i < config_.agents.size(); ++i) {

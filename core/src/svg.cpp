@@ -57,6 +57,13 @@ std::string header(int w, int h) {
          "\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
 }
 
+// The <svg> element opened, with a white background and a bold title; and optionally the plot frame.
+std::string open_figure(int w, int h, const std::string& title);
+std::string frame(int left, int top, int pw, int ph) {
+  return "<rect x=\"" + std::to_string(left) + "\" y=\"" + std::to_string(top) + "\" width=\"" + std::to_string(pw) +
+         "\" height=\"" + std::to_string(ph) + "\" fill=\"none\" stroke=\"#444\"/>\n";
+}
+
 }  // namespace
 
 std::string xml_escape(const std::string& text) {
@@ -72,6 +79,13 @@ std::string xml_escape(const std::string& text) {
   }
   return out;
 }
+
+namespace {
+std::string open_figure(int w, int h, const std::string& title) {
+  return header(w, h) + "<text x=\"" + std::to_string(w / 2) +
+         "\" y=\"17\" text-anchor=\"middle\" font-size=\"13\" font-weight=\"bold\">" + xml_escape(title) + "</text>\n";
+}
+}  // namespace
 
 std::vector<double> nice_ticks(double lo, double hi, int target) {
   std::vector<double> ticks;
@@ -116,11 +130,7 @@ std::string LinePlot::svg(int width, int height) const {
   auto sx = [&](double v) { return left + (v - xr.lo) / (xr.hi - xr.lo) * pw; };
   auto sy = [&](double v) { return top + (yr.hi - v) / (yr.hi - yr.lo) * ph; };
   std::ostringstream o;
-  o << header(width, height);
-  o << "<text x=\"" << width / 2 << "\" y=\"17\" text-anchor=\"middle\" font-size=\"13\" font-weight=\"bold\">"
-    << xml_escape(title_) << "</text>\n";
-  o << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << pw << "\" height=\"" << ph
-    << "\" fill=\"none\" stroke=\"#444\"/>\n";
+  o << open_figure(width, height, title_) << frame(left, top, pw, ph);
   const auto xt = nice_ticks(xr.lo, xr.hi), yt = nice_ticks(yr.lo, yr.hi);
   const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 1.0, ystep = yt.size() > 1 ? yt[1] - yt[0] : 1.0;
   for (double t : xt) {
@@ -179,11 +189,7 @@ std::string histogram_svg(const std::string& title, const std::string& x_label, 
   }
   const int top_count = std::max(1, *std::max_element(counts.begin(), counts.end()));
   std::ostringstream o;
-  o << header(width, height);
-  o << "<text x=\"" << width / 2 << "\" y=\"17\" text-anchor=\"middle\" font-size=\"13\" font-weight=\"bold\">"
-    << xml_escape(title) << "</text>\n";
-  o << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << pw << "\" height=\"" << ph
-    << "\" fill=\"none\" stroke=\"#444\"/>\n";
+  o << open_figure(width, height, title) << frame(left, top, pw, ph);
   const double bw = static_cast<double>(pw) / bins;
   for (int b = 0; b < bins; ++b) {
     const double h = static_cast<double>(counts[b]) / top_count * ph;
@@ -232,9 +238,7 @@ std::string path3d_svg(const std::string& title, const std::vector<Path3>& paths
   auto X = [&](double x, double y) { return margin + (pu(x, y) - ur.lo) * scale; };
   auto Y = [&](double x, double y, double z) { return height - margin - (pv(x, y, z) - vr.lo) * scale; };
   std::ostringstream o;
-  o << header(width, height);
-  o << "<text x=\"" << width / 2 << "\" y=\"17\" text-anchor=\"middle\" font-size=\"13\" font-weight=\"bold\">"
-    << xml_escape(title) << "</text>\n";
+  o << open_figure(width, height, title);
   // axes from the lowest corner of the paths' box, 10 cm long
   double x0 = std::numeric_limits<double>::infinity(), y0 = x0, z0 = x0;
   for (const auto& p : paths)

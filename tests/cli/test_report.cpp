@@ -15,20 +15,14 @@
 #include <sstream>
 
 #include "coop/report/report.hpp"
+#include "run_coop.hpp"
 
 namespace {
 
 int run(const std::string& args, std::string* output = nullptr) {
-  const std::string cmd = std::string(COOP_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return -1;
-  std::array<char, 4096> buf{};
-  std::string out;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  if (output) *output = out;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  const auto r = coop_test::run_coop(args);
+  if (output) *output = r.output;
+  return r.exit_code;
 }
 
 std::string read(const std::string& path) {

@@ -1,6 +1,8 @@
 // `coop validate` as a user runs it: OK for the shipped scenarios (exit 0), exit 2 and the key named for
 // every file of the bad-input table.
 #include <gtest/gtest.h>
+
+#include "run_coop.hpp"
 #include <sys/wait.h>
 
 #include <array>
@@ -11,23 +13,8 @@
 
 namespace {
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(COOP_BINARY) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
-}
+using Result = coop_test::CommandResult;
+inline Result run(const std::string& args) { return coop_test::run_coop(args); }
 
 const std::string kSource = COOP_SOURCE_DIR;
 

@@ -10,6 +10,7 @@
 // A constraint row may be soft: it is then relaxed by an exact L1 penalty (transcription.hpp).
 // Each stage knows only (x_k, u_k); the transcription places its local blocks in the global NLP.
 #include <Eigen/Core>
+#include <limits>
 #include <vector>
 
 namespace coop::ocp {
@@ -33,6 +34,14 @@ struct StageValues {
 struct ConstraintBounds {
   VectorXd lo, hi;         ///< ng entries each; -inf / +inf for one-sided rows
   std::vector<bool> soft;  ///< ng entries; true: relaxed by the L1 penalty
+  /// `rows` hard rows g >= 0, the form of every separation function; callers adjust the rest.
+  static ConstraintBounds nonnegative(int rows) {
+    ConstraintBounds b;
+    b.lo.setZero(rows);
+    b.hi.setConstant(rows, std::numeric_limits<double>::infinity());
+    b.soft.assign(rows, false);
+    return b;
+  }
 };
 
 class StageProblem {
