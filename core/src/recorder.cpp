@@ -86,7 +86,7 @@ void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vec
     }
   for (const auto& rep : reports)
     r.solves.push_back({rep.name, ocp::to_string(rep.result.status), control::to_string(rep.source), rep.result.iterations,
-                        rep.result.solve_time_s * 1e3});
+                        rep.result.solve_time_s * 1e3, rep.predicted_object_poses});
   steps_.push_back(std::move(r));
 }
 
@@ -209,7 +209,12 @@ void Recorder::write_csv(const std::string& path) const {
   for (const auto& r : steps_)
     for (const auto& s : r.solves)
       if (std::find(solvers.begin(), solvers.end(), s.name) == solvers.end()) solvers.push_back(s.name);
-  for (const auto& s : solvers) out << "," << s << "_status," << s << "_source," << s << "_iterations," << s << "_solve_ms";
+  const char* pose_suffix[] = {"x_m", "y_m", "z_m", "roll_rad", "yaw_rad"};
+  for (const auto& s : solvers) {
+    out << "," << s << "_status," << s << "_source," << s << "_iterations," << s << "_solve_ms";
+    for (int k = 1; k <= scenario_.horizon; ++k)
+      for (const char* c : pose_suffix) out << "," << s << "_plan_k" << k << "_obj_" << c;
+  }
   out << ",cycle_ms\n";
   for (const StepRecord& r : steps_) {
     out << r.t_s;
@@ -226,9 +231,12 @@ void Recorder::write_csv(const std::string& path) const {
     for (const auto& name : solvers) {
       const auto it = std::find_if(r.solves.begin(), r.solves.end(), [&](const SolveSample& s) { return s.name == name; });
       if (it == r.solves.end()) {
-        out << ",,,,";
+        out << ",,,," << std::string(static_cast<std::size_t>(scenario_.horizon * model::kPoseDim), ',');
       } else {
         out << "," << it->status << "," << it->source << "," << it->iterations << "," << it->solve_time_ms;
+        for (int k = 1; k <= scenario_.horizon; ++k)
+          for (int c = 0; c < model::kPoseDim; ++c)
+            out << "," << (k < static_cast<int>(it->predicted_object_poses.size()) ? it->predicted_object_poses[k](c) : NAN);
       }
     }
     out << "," << r.cycle_time_ms << "\n";

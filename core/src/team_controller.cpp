@@ -182,14 +182,12 @@ TeamCommand TeamController::step(const std::vector<VectorXd>& q) {
   if (cnmpc_) {
     cmd.joint_rates = cnmpc_->step(q);
     const Plan& plan = cnmpc_->plan();
-    cmd.reports.push_back({"cnmpc", plan.result, plan.source});
     std::vector<model::Pose5> poses;
     for (const VectorXd& x : plan.states) poses.push_back(x.head<model::kPoseDim>());
-    cmd.predicted_object_poses.push_back(poses);
+    cmd.reports.push_back({"cnmpc", plan.result, plan.source, poses});
     return cmd;
   }
   std::vector<ObjectPlan> plans(q.size());  // by scenario index, filled in rank order
-  cmd.predicted_object_poses.resize(q.size());
   const ObjectPlan* leader = nullptr;
   for (std::size_t r = 0; r < agents_.size(); ++r) {
     DnmpcAgent& agent = *agents_[r];
@@ -200,8 +198,7 @@ TeamCommand TeamController::step(const std::vector<VectorXd>& q) {
     plans[index] = agent.object_plan();
     if (agent.is_leader()) leader = &plans[index];
     cmd.joint_rates[index] = plan.inputs[0];
-    cmd.reports.push_back({"agent-" + std::to_string(agent.id()), plan.result, plan.source});
-    cmd.predicted_object_poses[index] = plans[index].object_poses;
+    cmd.reports.push_back({"agent-" + std::to_string(agent.id()), plan.result, plan.source, plans[index].object_poses});
   }
   // one robot that stops holds the object still: the others must not drag it (the DDS agents do the same
   // on a Stop sample)

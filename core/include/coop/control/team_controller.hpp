@@ -20,6 +20,7 @@ struct SolveReport {
   std::string name;  ///< "agent-<id>" or "cnmpc"
   ocp::SolveResult result;
   PlanSource source = PlanSource::stopped;
+  std::vector<model::Pose5> predicted_object_poses;  ///< the plan's object poses, k = 0 .. N
 };
 
 /// A DNMPC agent's plan as the next rank needs it (the ObjectPlan topic's content).
@@ -74,8 +75,7 @@ class CnmpcTeam {
 /// Commands of one period for the whole team, with what each controller did.
 struct TeamCommand {
   std::vector<VectorXd> joint_rates;          ///< per agent (scenario order)
-  std::vector<SolveReport> reports;           ///< per controller
-  std::vector<std::vector<model::Pose5>> predicted_object_poses;  ///< per agent (DNMPC) or one (CNMPC)
+  std::vector<SolveReport> reports;           ///< per controller, with its predicted object trajectory
 };
 
 class TeamController {

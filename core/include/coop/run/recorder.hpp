@@ -18,6 +18,7 @@ struct SolveSample {
   std::string source;  ///< control::to_string(PlanSource)
   int iterations = 0;
   double solve_time_ms = 0.0;
+  std::vector<model::Pose5> predicted_object_poses;  ///< k = 0 .. N
 };
 
 /// One sampling instant: the true state at t and what was applied over [t, t + h).
