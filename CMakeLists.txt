@@ -32,9 +32,11 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+find_package(CycloneDDS 0.10 REQUIRED CONFIG)
 
 add_subdirectory(core)
 add_subdirectory(sim)
+add_subdirectory(idl)
 add_subdirectory(nodes)
 
 if(COOP_BUILD_TESTS)

@@ -54,6 +54,15 @@ Recorder::Recorder(const scenario::Scenario& sc) : scenario_(sc) {
 
 void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates,
                       const std::vector<control::SolveReport>& reports, double cycle_time_ms) {
+  std::vector<SolveSample> solves;
+  for (const auto& rep : reports)
+    solves.push_back({rep.name, ocp::to_string(rep.result.status), control::to_string(rep.source), rep.result.iterations,
+                      rep.result.solve_time_s * 1e3, rep.predicted_object_poses});
+  record(t_s, q, rates, std::move(solves), cycle_time_ms);
+}
+
+void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates,
+                      std::vector<SolveSample> solves, double cycle_time_ms) {
   if (q.size() != models_.size()) throw Error("Recorder: expected " + std::to_string(models_.size()) + " agent states");
   StepRecord r;
   r.t_s = t_s;
@@ -84,9 +93,7 @@ void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vec
           std::max(r.grasp_error_position_m, (r.object_poses[i].head<3>() - r.object_poses[j].head<3>()).cwiseAbs().maxCoeff());
       r.grasp_error_angle_rad = std::max(r.grasp_error_angle_rad, angle_error(r.object_poses[i], r.object_poses[j]));
     }
-  for (const auto& rep : reports)
-    r.solves.push_back({rep.name, ocp::to_string(rep.result.status), control::to_string(rep.source), rep.result.iterations,
-                        rep.result.solve_time_s * 1e3, rep.predicted_object_poses});
+  r.solves = std::move(solves);
   steps_.push_back(std::move(r));
 }
 

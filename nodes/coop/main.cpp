@@ -19,6 +19,7 @@
 #include <sstream>
 
 #include "coop/report/report.hpp"
+#include "dds_run.hpp"
 #include "coop/run/recorder.hpp"
 #include "coop/scenario/scenario.hpp"
 #include "coop/sim/inproc_run.hpp"
@@ -33,7 +34,8 @@ constexpr int kExitParticipantFailed = 3;
 struct RunOptions {
   std::string scenario;
   std::string out_dir;
-  std::string transport = "inproc";
+  std::string transport = "dds";
+  int domain = -1;  // -1: chosen from the process id
   bool quiet = false;
   bool report = true;
   int horizon = 0;  // 0: the scenario's
@@ -83,10 +85,6 @@ int run(const RunOptions& options) {
     return kExitBadInput;
   }
   if (options.horizon > 0) sc.horizon = options.horizon;
-  if (options.transport == "dds") {
-    std::cerr << "coop run: the DDS transport is not built yet; run with --transport inproc\n";
-    return kExitBadInput;
-  }
   if (sc.model != coop::scenario::Model::kinematic) {
     std::cerr << "coop run: " << options.scenario << ": the dynamic model is not implemented yet (kinematic only)\n";
     return kExitBadInput;
@@ -101,8 +99,21 @@ int run(const RunOptions& options) {
   coop::run::Recorder recorder(sc);
   ProgressPrinter printer(options.quiet);
   coop::sim::InprocResult result;
+  std::string participant_failure;
   try {
-    result = coop::sim::run_inproc(sc, recorder, [&](const coop::sim::Progress& p) { printer(p); });
+    if (options.transport == "dds") {
+      coop::dds_run::Options o;
+      o.scenario_path = options.scenario;
+      o.out_dir = out;
+      o.bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
+      o.domain = static_cast<std::uint32_t>(options.domain >= 0 ? options.domain : 1 + getpid() % 200);
+      const auto r = coop::dds_run::run(sc, o, recorder, [&](const coop::sim::Progress& p) { printer(p); });
+      result.summary = r.summary;
+      participant_failure = r.failure;
+      if (r.exit_code != 0 && participant_failure.empty()) participant_failure = "a participant failed";
+    } else {
+      result = coop::sim::run_inproc(sc, recorder, [&](const coop::sim::Progress& p) { printer(p); });
+    }
   } catch (const std::exception& e) {
     printer.finish();
     std::cerr << "coop run: " << e.what() << "\n";
@@ -136,6 +147,10 @@ int run(const RunOptions& options) {
                 s.solver_failures);
     for (const auto& f : failures) std::printf("  failed: %s\n", f.c_str());
     std::printf("  results in %s%s\n", out.c_str(), options.report ? " (report.html)" : "");
+  }
+  if (!participant_failure.empty()) {
+    std::cerr << "coop run: " << participant_failure << "\n";
+    return kExitParticipantFailed;
   }
   return failures.empty() ? kExitOk : kExitTaskFailed;
 }
@@ -174,10 +189,12 @@ int main(int argc, char** argv) {
   run_cmd->add_option("SCENARIO", run_options.scenario, "scenario file (YAML)")->required();
   run_cmd->add_option("--out", run_options.out_dir, "output folder (default runs/<name>-<timestamp>)");
   run_cmd->add_option("--transport", run_options.transport,
-                      "inproc: controllers and plant in this process; dds: every participant its own DDS process "
-                      "(not built yet)")
+                      "dds (default): every participant its own DDS process on a private domain, on the loopback "
+                      "interface; inproc: controllers and plant in this process")
       ->check(CLI::IsMember({"inproc", "dds"}));
   run_cmd->add_flag("-q,--quiet", run_options.quiet, "print nothing while running");
+  run_cmd->add_option("--domain", run_options.domain, "DDS domain id (default: chosen from the process id)")
+      ->check(CLI::Range(0, 232));
   run_cmd->add_flag("!--no-report", run_options.report, "do not write figures/ and report.html");
   run_cmd->add_option("--horizon", run_options.horizon, "override the scenario's horizon (steps)")->check(CLI::Range(1, 1000));
 

@@ -37,7 +37,7 @@ InprocResult run_inproc(const scenario::Scenario& sc, run::Recorder& recorder,
       progress(p);
     }
   }
-  recorder.record(steps * sc.sampling_time_s, plant.states(), {}, {}, 0.0);
+  recorder.record(steps * sc.sampling_time_s, plant.states(), {}, std::vector<run::SolveSample>{}, 0.0);
   InprocResult result;
   result.summary = recorder.summary("inproc", std::chrono::duration<double>(clock::now() - start).count());
   return result;

@@ -73,6 +73,9 @@ class Recorder {
   /// The true states at t, the applied rates (empty at the final instant) and what the controllers did.
   void record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates,
               const std::vector<control::SolveReport>& reports, double cycle_time_ms);
+  /// The same with the solves as they arrive from DDS samples.
+  void record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates,
+              std::vector<SolveSample> solves, double cycle_time_ms);
   const std::vector<StepRecord>& steps() const { return steps_; }
   const model::Pose5& object_goal() const { return object_goal_; }
   Summary summary(const std::string& transport, double wall_time_s) const;

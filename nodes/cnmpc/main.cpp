@@ -1,0 +1,75 @@
+// coop-cnmpc: the centralized NMPC as a DDS participant. Each cycle: wait for every agent's state of cycle
+// k (bounded), solve, publish every agent's command and one ObjectPlan (agent_id 4294967295).
+#include <map>
+
+#include "coop/dds/node.hpp"
+
+using namespace coop;
+using namespace coop::dds;
+
+namespace {
+
+int run_cnmpc(NodeContext& ctx) {
+  const auto& sc = ctx.scenario;
+  if (sc.scheme != scenario::Scheme::cnmpc) throw Error("coop-cnmpc: the scenario's scheme is not cnmpc");
+  control::CnmpcTeam team(sc);
+  auto state_reader = make_reader(ctx.participant, ctx.topics.state, qos::state);
+  auto command_writer = make_writer(ctx.participant, ctx.topics.command, qos::command);
+  auto plan_writer = make_writer(ctx.participant, ctx.topics.plan, qos::plan);
+  auto stop_writer = make_writer(ctx.participant, ctx.topics.stop, qos::latched);
+  WaitSet waitset(ctx.participant);
+  waitset.attach(state_reader);
+  waitset.attach(ctx.stop_reader);
+  std::map<std::uint32_t, std::size_t> index;
+  for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
+  std::map<std::uint32_t, std::map<std::uint32_t, Eigen::VectorXd>> by_cycle;  // cycle -> agent -> q
+  long last_done = -1;
+  for (;;) {
+    std::string reason;
+    if (ctx.stop_received(&reason)) {
+      for (const auto& a : sc.agents)
+        write_command(command_writer, static_cast<std::uint32_t>(a.id), 0, Eigen::VectorXd::Zero(a.dof()), "cnmpc", 0.0, true);
+      dds_wait_for_acks(command_writer.handle(), DDS_SECS(1));
+      return reason == "finished" ? kExitOk : kExitFailure;
+    }
+    if (stop_requested()) return kExitFailure;
+    state_reader.take_each([&](const coop_AgentState& raw) {
+      const auto s = ctx.checker.state(raw);
+      if (s && static_cast<long>(s->cycle) > last_done) by_cycle[s->cycle][s->agent_id] = s->q;
+    });
+    bool solved = false;
+    for (auto it = by_cycle.begin(); it != by_cycle.end() && !solved;) {
+      if (it->second.size() < sc.agents.size()) break;
+      const std::uint32_t k = it->first;
+      std::vector<Eigen::VectorXd> q(sc.agents.size());
+      for (const auto& [id, state] : it->second) q[index.at(id)] = state;
+      const auto rates = team.step(q);
+      const control::Plan& plan = team.plan();
+      for (std::size_t i = 0; i < sc.agents.size(); ++i)
+        write_command(command_writer, static_cast<std::uint32_t>(sc.agents[i].id), k, rates[i], "cnmpc",
+                      sc.sampling_time_s * sc.horizon, plan.source == control::PlanSource::stopped);
+      control::ObjectPlan object_plan;
+      for (const auto& x : plan.states) {
+        object_plan.object_poses.push_back(x.head<model::kPoseDim>());
+        object_plan.base_poses.push_back(Eigen::Vector3d::Zero());
+      }
+      write_plan(plan_writer, kCnmpcPlanId, k, 0, sc.sampling_time_s, object_plan,
+                 {"cnmpc", plan.result, plan.source, object_plan.object_poses}, plan.shifts);
+      ctx.report(coop_LIFECYCLE_RUNNING, k, "", plan.result.solve_time_s * 1e3);
+      last_done = k;
+      by_cycle.erase(by_cycle.begin(), std::next(it));
+      solved = true;
+    }
+    if (!solved) waitset.wait(0.05);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"coop-cnmpc: the centralized NMPC of the team as a DDS participant"};
+  NodeOptions options;
+  add_common_options(app, options);
+  if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
+  return run_node("cnmpc", options, run_cnmpc);
+}

@@ -1,0 +1,253 @@
+#include "dds_run.hpp"
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fcntl.h>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include "coop/dds/messages.hpp"
+
+extern char** environ;
+
+namespace coop::dds_run {
+namespace {
+
+struct Child {
+  std::string name;
+  pid_t pid = -1;
+  bool exited = false;
+  int status = 0;
+};
+
+pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const std::string& log_path) {
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(exe.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) throw Error("coop run: cannot start " + exe + ": " + std::strerror(rc));
+  return pid;
+}
+
+std::string describe_exit(int status) {
+  if (WIFSIGNALED(status)) return std::string("killed by signal ") + std::to_string(WTERMSIG(status));
+  return "exited with status " + std::to_string(WEXITSTATUS(status));
+}
+
+// Ends every child still running: SIGTERM, then SIGKILL after `grace_s`.
+void end_children(std::vector<Child>& children, double grace_s) {
+  for (auto& c : children)
+    if (!c.exited) kill(c.pid, SIGTERM);
+  const double deadline = dds::monotonic_s() + grace_s;
+  for (;;) {
+    bool all = true;
+    for (auto& c : children)
+      if (!c.exited) {
+        if (waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
+          c.exited = true;
+        } else {
+          all = false;
+        }
+      }
+    if (all) return;
+    if (dds::monotonic_s() > deadline) break;
+    usleep(20000);
+  }
+  for (auto& c : children)
+    if (!c.exited) {
+      kill(c.pid, SIGKILL);
+      waitpid(c.pid, &c.status, 0);
+      c.exited = true;
+    }
+}
+
+// What has arrived for one cycle.
+struct Cycle {
+  std::map<std::uint32_t, Eigen::VectorXd> q;
+  double states_stamp_s = 0.0;
+  std::map<std::uint32_t, Eigen::VectorXd> rates;
+  double last_command_s = 0.0;
+  std::map<std::string, run::SolveSample> solves;
+};
+
+}  // namespace
+
+std::string loopback_profile() {
+  return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+         "<CycloneDDS xmlns=\"https://cdds.io/config\"><Domain Id=\"any\"><General><Interfaces>"
+         "<NetworkInterface name=\"lo\"/></Interfaces><AllowMulticast>false</AllowMulticast></General>"
+         "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>100</MaxAutoParticipantIndex>"
+         "<Peers><Peer Address=\"localhost\"/></Peers></Discovery></Domain></CycloneDDS>\n";
+}
+
+Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& recorder,
+           const std::function<void(const sim::Progress&)>& progress) {
+  namespace fs = std::filesystem;
+  const double start = dds::monotonic_s();
+  const std::string profile = o.out_dir + "/cyclonedds.xml";
+  std::ofstream(profile) << loopback_profile();
+  setenv("CYCLONEDDS_URI", ("file://" + fs::absolute(profile).string()).c_str(), 1);
+  fs::create_directories(o.out_dir + "/logs");
+
+  dds::Participant participant(o.domain);
+  dds::Topics topics(participant);
+  auto true_reader = dds::make_reader(participant, topics.true_state, dds::qos::state);
+  auto command_reader = dds::make_reader(participant, topics.command, dds::qos::command);
+  auto plan_reader = dds::make_reader(participant, topics.plan, dds::qos::plan);
+  auto stop_reader = dds::make_reader(participant, topics.stop, dds::qos::latched);
+  auto stop_writer = dds::make_writer(participant, topics.stop, dds::qos::latched);
+  dds::WaitSet waitset(participant);
+  waitset.attach(true_reader);
+  waitset.attach(command_reader);
+  waitset.attach(plan_reader);
+  waitset.attach(stop_reader);
+  dds::SampleChecker checker(sc);
+
+  const std::vector<std::string> common = {"--scenario", o.scenario_path, "--domain", std::to_string(o.domain),
+                                           "--lockstep-timeout", std::to_string(o.lockstep_timeout_s)};
+  std::vector<Child> children;
+  auto start_child = [&](const std::string& name, const std::string& exe, std::vector<std::string> extra) {
+    std::vector<std::string> args = common;
+    args.insert(args.end(), extra.begin(), extra.end());
+    children.push_back({name, spawn(o.bin_dir + "/" + exe, args, o.out_dir + "/logs/" + name + ".log")});
+  };
+  if (sc.scheme == scenario::Scheme::dnmpc) {
+    for (const auto& a : sc.agents) start_child("agent-" + std::to_string(a.id), "coop-agent", {"--agent", std::to_string(a.id)});
+  } else {
+    start_child("cnmpc", "coop-cnmpc", {});
+  }
+  start_child("sim", "coop-sim", {});
+
+  std::map<std::uint32_t, std::size_t> index;
+  for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
+  const std::size_t controllers = sc.scheme == scenario::Scheme::dnmpc ? sc.agents.size() : 1;
+  const int steps = sc.steps();
+  std::map<std::uint32_t, Cycle> cycles;
+  int next = 0;  // the next cycle to record
+  bool finished = false;
+  Result result;
+  const double overall_deadline = start + 60.0 + steps * o.lockstep_timeout_s;
+
+  while (next <= steps) {
+    if (dds::stop_requested()) {
+      result.exit_code = 3;
+      result.failure = "interrupted";
+      break;
+    }
+    true_reader.take_each([&](const coop_AgentState& raw) {
+      if (const auto s = checker.state(raw)) {
+        Cycle& c = cycles[s->cycle];
+        c.q[s->agent_id] = s->q;
+        c.states_stamp_s = s->stamp_s;
+      }
+    });
+    command_reader.take_each([&](const coop_AgentCommand& raw) {
+      if (const auto s = checker.command(raw)) {
+        Cycle& c = cycles[s->cycle];
+        c.rates[s->agent_id] = s->values;
+        c.last_command_s = dds::monotonic_s();
+      }
+    });
+    plan_reader.take_each([&](const coop_ObjectPlan& raw) {
+      if (const auto p = checker.plan(raw)) {
+        const std::string name = p->agent_id == dds::kCnmpcPlanId ? "cnmpc" : "agent-" + std::to_string(p->agent_id);
+        cycles[p->cycle].solves[name] = {name, p->status, p->source, static_cast<int>(p->iterations), p->solve_time_ms,
+                                         p->object_poses};
+      }
+    });
+    stop_reader.take_each([&](const coop_Stop& s) {
+      const std::string reason(s.reason, strnlen(s.reason, sizeof s.reason));
+      if (reason == "finished") {
+        finished = true;
+      } else if (result.failure.empty()) {
+        result.failure = std::string(s.source, strnlen(s.source, sizeof s.source)) + " stopped the team: " + reason;
+      }
+    });
+    // record every complete cycle, in order
+    for (auto it = cycles.find(static_cast<std::uint32_t>(next)); it != cycles.end() && next <= steps;
+         it = cycles.find(static_cast<std::uint32_t>(next))) {
+      Cycle& c = it->second;
+      const bool final_cycle = next == steps;
+      if (c.q.size() < sc.agents.size()) break;
+      if (!final_cycle && (c.rates.size() < sc.agents.size() || c.solves.size() < controllers)) break;
+      std::vector<Eigen::VectorXd> q(sc.agents.size()), rates;
+      for (const auto& [id, state] : c.q) q[index.at(id)] = state;
+      std::vector<run::SolveSample> solves;
+      if (!final_cycle) {
+        rates.resize(sc.agents.size());
+        for (const auto& [id, r] : c.rates) rates[index.at(id)] = r;
+        for (auto& [name, s] : c.solves) solves.push_back(s);
+      }
+      const double cycle_ms = final_cycle ? 0.0 : (c.last_command_s - c.states_stamp_s) * 1e3;
+      recorder.record(next * sc.sampling_time_s, q, rates, std::move(solves), cycle_ms);
+      if (progress && !final_cycle) {
+        sim::Progress p;
+        p.sim_time_s = (next + 1) * sc.sampling_time_s;
+        p.duration_s = steps * sc.sampling_time_s;
+        p.object_error_m = recorder.steps().back().object_error_position_m;
+        for (const auto& s : recorder.steps().back().solves) p.last_solve_ms = std::max(p.last_solve_ms, s.solve_time_ms);
+        p.wall_time_s = dds::monotonic_s() - start;
+        progress(p);
+      }
+      cycles.erase(it);
+      ++next;
+    }
+    if (next > steps) break;
+    // a participant that ends before the run has is a failure
+    for (auto& c : children)
+      if (!c.exited && waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
+        c.exited = true;
+        if (!(finished && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0) && result.failure.empty())
+          result.failure = "participant " + c.name + " " + describe_exit(c.status) + " (log: " + o.out_dir + "/logs/" +
+                           c.name + ".log)";
+      }
+    if (!result.failure.empty()) {
+      result.exit_code = 3;
+      dds::write_stop(stop_writer, "coop", static_cast<std::uint32_t>(next), result.failure);
+      break;
+    }
+    if (dds::monotonic_s() > overall_deadline) {
+      result.exit_code = 3;
+      result.failure = "the run did not finish in time (cycle " + std::to_string(next) + " of " + std::to_string(steps) + ")";
+      dds::write_stop(stop_writer, "coop", static_cast<std::uint32_t>(next), result.failure);
+      break;
+    }
+    waitset.wait(0.05);
+  }
+  // let the participants end by themselves (they got Stop), then make sure
+  const double grace_deadline = dds::monotonic_s() + 5.0;
+  while (dds::monotonic_s() < grace_deadline) {
+    bool all = true;
+    for (auto& c : children)
+      if (!c.exited) {
+        if (waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
+          c.exited = true;
+          if (result.exit_code == 0 && !(WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) {
+            result.exit_code = 3;
+            result.failure = "participant " + c.name + " " + describe_exit(c.status);
+          }
+        } else {
+          all = false;
+        }
+      }
+    if (all) break;
+    usleep(20000);
+  }
+  end_children(children, 2.0);
+  result.summary = recorder.summary("dds", dds::monotonic_s() - start);
+  return result;
+}
+
+}  // namespace coop::dds_run

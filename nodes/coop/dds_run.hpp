@@ -1,0 +1,33 @@
+#pragma once
+// `coop run --transport dds`: every participant its own process on a private DDS domain, pinned to the
+// loopback interface; this process records the run from the samples it hears.
+#include <functional>
+#include <string>
+
+#include "coop/run/recorder.hpp"
+#include "coop/scenario/scenario.hpp"
+#include "coop/sim/inproc_run.hpp"
+
+namespace coop::dds_run {
+
+struct Options {
+  std::string scenario_path;
+  std::string out_dir;
+  std::string bin_dir;         ///< where coop-sim, coop-agent, coop-cnmpc are
+  std::uint32_t domain = 0;
+  double lockstep_timeout_s = 10.0;
+};
+
+struct Result {
+  run::Summary summary;
+  int exit_code = 0;            ///< 0 or 3 (a participant or the middleware failed)
+  std::string failure;          ///< which participant, and why
+};
+
+Result run(const scenario::Scenario& scenario, const Options& options, run::Recorder& recorder,
+           const std::function<void(const sim::Progress&)>& progress);
+
+/// The Cyclone DDS profile that keeps a run on the loopback interface (deploy/cyclonedds/loopback.xml).
+std::string loopback_profile();
+
+}  // namespace coop::dds_run

@@ -1,0 +1,149 @@
+#pragma once
+// A small C++ layer over Cyclone DDS' C API: RAII entities, every return code checked and reported with
+// dds_strretcode, QoS built in one place (qos.hpp), typed write and take, and a stop flag that SIGINT and
+// SIGTERM set (waits are bounded, so a node notices within one wait).
+#include <dds/dds.h>
+
+#include <algorithm>
+#include <atomic>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "coop.h"
+#include "coop/core/error.hpp"
+
+namespace coop::dds {
+
+class DdsError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// rc if it is >= 0; otherwise throws DdsError "<what>: <dds_strretcode>".
+dds_entity_t check(dds_entity_t rc, const std::string& what);
+
+/// Owns one DDS entity; deletes it (and its children) on destruction.
+class Entity {
+ public:
+  Entity() = default;
+  explicit Entity(dds_entity_t handle) : handle_(handle) {}
+  ~Entity();
+  Entity(Entity&& other) noexcept : handle_(std::exchange(other.handle_, 0)) {}
+  Entity& operator=(Entity&& other) noexcept;
+  Entity(const Entity&) = delete;
+  Entity& operator=(const Entity&) = delete;
+  dds_entity_t handle() const { return handle_; }
+
+ private:
+  dds_entity_t handle_ = 0;
+};
+
+/// Owns a dds_qos_t.
+class Qos {
+ public:
+  Qos() : qos_(dds_create_qos()) {}
+  ~Qos() {
+    if (qos_) dds_delete_qos(qos_);
+  }
+  Qos(Qos&& other) noexcept : qos_(std::exchange(other.qos_, nullptr)) {}
+  Qos& operator=(Qos&&) = delete;
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+  dds_qos_t* get() const { return qos_; }
+
+ private:
+  dds_qos_t* qos_;
+};
+
+class Participant : public Entity {
+ public:
+  explicit Participant(dds_domainid_t domain);
+};
+
+template <class T>
+const dds_topic_descriptor_t& descriptor();
+template <> inline const dds_topic_descriptor_t& descriptor<coop_AgentState>() { return coop_AgentState_desc; }
+template <> inline const dds_topic_descriptor_t& descriptor<coop_ObjectState>() { return coop_ObjectState_desc; }
+template <> inline const dds_topic_descriptor_t& descriptor<coop_AgentCommand>() { return coop_AgentCommand_desc; }
+template <> inline const dds_topic_descriptor_t& descriptor<coop_ObjectPlan>() { return coop_ObjectPlan_desc; }
+template <> inline const dds_topic_descriptor_t& descriptor<coop_Mission>() { return coop_Mission_desc; }
+template <> inline const dds_topic_descriptor_t& descriptor<coop_ParticipantStatus>() { return coop_ParticipantStatus_desc; }
+template <> inline const dds_topic_descriptor_t& descriptor<coop_Stop>() { return coop_Stop_desc; }
+
+template <class T>
+class Topic : public Entity {
+ public:
+  Topic(const Participant& p, const char* name, const Qos& qos)
+      : Entity(check(dds_create_topic(p.handle(), &descriptor<T>(), name, qos.get(), nullptr),
+                     std::string("create topic ") + name)) {}
+};
+
+template <class T>
+class Writer : public Entity {
+ public:
+  Writer(const Participant& p, const Topic<T>& topic, const Qos& qos)
+      : Entity(check(dds_create_writer(p.handle(), topic.handle(), qos.get(), nullptr), "create writer")) {}
+  void write(const T& sample) const { check(dds_write(handle(), &sample), "write"); }
+};
+
+template <class T>
+class Reader : public Entity {
+ public:
+  Reader(const Participant& p, const Topic<T>& topic, const Qos& qos)
+      : Entity(check(dds_create_reader(p.handle(), topic.handle(), qos.get(), nullptr), "create reader")) {}
+  /// Takes every available sample and calls f(const T&) for each one with valid data. Returns how many.
+  template <class F>
+  int take_each(F&& f) const {
+    int total = 0;
+    for (;;) {
+      void* samples[kBatch] = {};
+      dds_sample_info_t infos[kBatch];
+      const dds_return_t n = dds_take(handle(), samples, infos, kBatch, kBatch);
+      check(n, "take");
+      for (int i = 0; i < n; ++i)
+        if (infos[i].valid_data) {
+          f(*static_cast<const T*>(samples[i]));
+          ++total;
+        }
+      if (n > 0) check(dds_return_loan(handle(), samples, n), "return loan");
+      if (n < kBatch) return total;
+    }
+  }
+
+ private:
+  static constexpr int kBatch = 32;
+};
+
+/// Waits until any attached reader has data, or the timeout passes. Bounded by construction.
+class WaitSet : public Entity {
+ public:
+  explicit WaitSet(const Participant& p);
+  template <class T>
+  void attach(const Reader<T>& reader) {
+    attach_handle(reader.handle());
+  }
+  /// true when something is readable; false on timeout.
+  bool wait(double timeout_s);
+
+ private:
+  void attach_handle(dds_entity_t reader);
+  std::vector<Entity> conditions_;
+};
+
+/// Set by SIGINT / SIGTERM once install_stop_signals() ran.
+bool stop_requested();
+void install_stop_signals();
+
+/// Seconds of CLOCK_MONOTONIC: comparable between the processes of one host.
+double monotonic_s();
+
+/// Copies `text` into a fixed IDL string field (truncating).
+template <std::size_t N>
+void copy_string(char (&field)[N], const std::string& text) {
+  std::size_t n = std::min(text.size(), N - 1);
+  text.copy(field, n);
+  field[n] = 0;
+}
+
+}  // namespace coop::dds

@@ -1,0 +1,111 @@
+#pragma once
+// The topics of one coop domain, their QoS (one place: docs/dds.md has the table), and the C++ views of
+// their samples. Every received sample passes SampleChecker before use: sizes, NaN/inf, agent ids the
+// scenario knows, cycles that go backwards; a bad sample is dropped and counted, never trusted.
+#include <Eigen/Core>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "coop/control/team_controller.hpp"
+#include "coop/dds/dds.hpp"
+#include "coop/model/agent.hpp"
+#include "coop/scenario/scenario.hpp"
+
+namespace coop::dds {
+
+constexpr std::uint32_t kCnmpcPlanId = 0xFFFFFFFFu;  ///< ObjectPlan.agent_id of the centralized controller
+
+/// QoS of each topic (docs/dds.md).
+namespace qos {
+void state(const Qos& q);    ///< reliable, keep-last 32
+void command(const Qos& q);  ///< reliable, keep-last 32
+void plan(const Qos& q);     ///< reliable, keep-last 32
+void latched(const Qos& q);  ///< reliable, transient-local, keep-last 1 (Mission, Stop)
+void status(const Qos& q);   ///< reliable, keep-last 1, automatic liveliness with a 1 s lease
+}  // namespace qos
+
+/// All topics of the domain, created with their QoS.
+struct Topics {
+  explicit Topics(const Participant& p);
+  Topic<coop_AgentState> state;       ///< what the controllers see (with the scenario's measurement noise)
+  Topic<coop_AgentState> true_state;  ///< the plant's true state, for the run's record
+  Topic<coop_AgentCommand> command;
+  Topic<coop_ObjectPlan> plan;
+  Topic<coop_Mission> mission;
+  Topic<coop_ParticipantStatus> status;
+  Topic<coop_Stop> stop;
+};
+
+/// A writer and a reader with the topic's QoS.
+template <class T>
+Writer<T> make_writer(const Participant& p, const Topic<T>& t, void (*set)(const Qos&)) {
+  Qos q;
+  set(q);
+  return Writer<T>(p, t, q);
+}
+template <class T>
+Reader<T> make_reader(const Participant& p, const Topic<T>& t, void (*set)(const Qos&)) {
+  Qos q;
+  set(q);
+  return Reader<T>(p, t, q);
+}
+
+struct StateSample {
+  std::uint32_t agent_id = 0, cycle = 0;
+  double stamp_s = 0.0;
+  Eigen::VectorXd q;
+};
+
+struct CommandSample {
+  std::uint32_t agent_id = 0, cycle = 0;
+  double stamp_s = 0.0;
+  coop_CommandMode mode = coop_COMMAND_STOP;
+  Eigen::VectorXd values;
+  std::string sender;
+};
+
+struct PlanSample {
+  std::uint32_t agent_id = 0, cycle = 0, rank = 0, iterations = 0, shifts = 0;
+  std::vector<model::Pose5> object_poses;  ///< k = 0 .. N
+  std::vector<Eigen::Vector3d> base_poses;
+  std::string status, source;
+  double solve_time_ms = 0.0;
+  /// The plan as the next rank uses it (control::ObjectPlan), moved on by `by` cycles (the fallback of a late plan).
+  control::ObjectPlan shifted(int by) const;
+};
+
+class SampleChecker {
+ public:
+  explicit SampleChecker(const scenario::Scenario& scenario);
+  std::optional<StateSample> state(const coop_AgentState& s);
+  std::optional<CommandSample> command(const coop_AgentCommand& s);
+  std::optional<PlanSample> plan(const coop_ObjectPlan& s);
+  int dropped() const { return dropped_; }
+  const std::string& last_reason() const { return last_reason_; }
+
+ private:
+  bool drop(const std::string& why);
+  bool cycle_ok(const std::string& stream, std::uint32_t cycle);
+  std::map<std::uint32_t, int> dof_;  // agent id -> n
+  int horizon_;
+  std::map<std::string, std::uint32_t> last_cycle_;
+  int dropped_ = 0;
+  std::string last_reason_;
+};
+
+void write_state(const Writer<coop_AgentState>& w, std::uint32_t agent_id, std::uint32_t cycle, const Eigen::VectorXd& q);
+void write_command(const Writer<coop_AgentCommand>& w, std::uint32_t agent_id, std::uint32_t cycle,
+                   const Eigen::VectorXd& rates, const std::string& sender, double expiry_s, bool stop = false);
+void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::uint32_t cycle, std::uint32_t rank,
+                double sampling_time_s, const control::ObjectPlan& plan, const control::SolveReport& report, int shifts);
+void write_stop(const Writer<coop_Stop>& w, const std::string& source, std::uint32_t cycle, const std::string& reason);
+void write_status(const Writer<coop_ParticipantStatus>& w, const std::string& name, coop_Lifecycle state,
+                  std::uint32_t cycle, double last_solve_ms, std::uint32_t fallbacks, std::uint32_t dropped,
+                  const std::string& detail);
+
+/// FNV-1a of the scenario file's bytes: every participant checks it runs the same mission.
+std::uint64_t scenario_hash(const std::string& path);
+
+}  // namespace coop::dds

@@ -1,0 +1,56 @@
+#pragma once
+// What every coop participant shares: its command line, the scenario it loads (bad input: exit 2), its
+// participant and topics on the run's domain, its status, and the exit codes of contracts.md.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <memory>
+#include <cstring>
+#include <functional>
+#include <string>
+
+#include "coop/dds/messages.hpp"
+
+namespace coop::dds {
+
+constexpr int kExitOk = 0;
+constexpr int kExitBadInput = 2;
+constexpr int kExitFailure = 3;
+
+struct NodeOptions {
+  std::string scenario_path;
+  std::uint32_t domain = 0;
+  int agent_id = -1;  ///< agent nodes only
+  double start_timeout_s = 30.0;
+  double lockstep_timeout_s = 10.0;  ///< how long a lock-step participant waits for its inputs of one cycle
+};
+
+/// Adds the options every participant has.
+void add_common_options(CLI::App& app, NodeOptions& options);
+
+/// The participant's DDS side.
+struct NodeContext {
+  NodeContext(const std::string& name, const NodeOptions& options);
+  std::string name;
+  NodeOptions options;
+  scenario::Scenario scenario;
+  std::uint64_t scenario_hash = 0;
+  Participant participant;
+  Topics topics;
+  Writer<coop_ParticipantStatus> status;
+  Reader<coop_Stop> stop_reader;
+  SampleChecker checker;
+  /// Publishes the lifecycle state.
+  void report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail = "", double solve_ms = 0.0,
+              std::uint32_t fallbacks = 0);
+  /// A Stop sample has arrived (its reason in *reason).
+  bool stop_received(std::string* reason = nullptr);
+};
+
+/// Parses the command line: -1 to go on, else the exit code (0 for --help, 2 for a bad option).
+int parse_command_line(CLI::App& app, int argc, char** argv);
+
+/// Runs `body` with the scenario-loading, DDS and signal handling of a participant; returns the exit code.
+int run_node(const std::string& name, const NodeOptions& options, const std::function<int(NodeContext&)>& body);
+
+}  // namespace coop::dds

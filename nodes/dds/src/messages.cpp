@@ -1,0 +1,233 @@
+#include "coop/dds/messages.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+namespace coop::dds {
+
+namespace qos {
+void state(const Qos& q) {
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 32);
+}
+void command(const Qos& q) { state(q); }
+void plan(const Qos& q) { state(q); }
+void latched(const Qos& q) {
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
+}
+void status(const Qos& q) {
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, DDS_SECS(1));
+}
+}  // namespace qos
+
+namespace {
+Qos topic_qos(void (*set)(const Qos&)) {
+  Qos q;
+  set(q);
+  return q;
+}
+}  // namespace
+
+Topics::Topics(const Participant& p)
+    : state(p, "coop_AgentState", topic_qos(qos::state)),
+      true_state(p, "coop_TrueState", topic_qos(qos::state)),
+      command(p, "coop_AgentCommand", topic_qos(qos::command)),
+      plan(p, "coop_ObjectPlan", topic_qos(qos::plan)),
+      mission(p, "coop_Mission", topic_qos(qos::latched)),
+      status(p, "coop_ParticipantStatus", topic_qos(qos::status)),
+      stop(p, "coop_Stop", topic_qos(qos::latched)) {}
+
+control::ObjectPlan PlanSample::shifted(int by) const {
+  control::ObjectPlan p;
+  p.agent_id = static_cast<int>(agent_id);
+  p.priority_rank = static_cast<int>(rank);
+  const int n = static_cast<int>(object_poses.size());
+  for (int k = 0; k < n; ++k) {
+    const int from = std::min(n - 1, k + by);  // the last pose held past the plan's end
+    p.object_poses.push_back(object_poses[from]);
+    p.base_poses.push_back(base_poses[from]);
+  }
+  return p;
+}
+
+SampleChecker::SampleChecker(const scenario::Scenario& sc) : horizon_(sc.horizon) {
+  for (const auto& a : sc.agents) dof_[static_cast<std::uint32_t>(a.id)] = a.dof();
+}
+
+bool SampleChecker::drop(const std::string& why) {
+  ++dropped_;
+  last_reason_ = why;
+  return false;
+}
+
+bool SampleChecker::cycle_ok(const std::string& stream, std::uint32_t cycle) {
+  auto it = last_cycle_.find(stream);
+  if (it != last_cycle_.end() && cycle < it->second)
+    return drop(stream + ": cycle " + std::to_string(cycle) + " after " + std::to_string(it->second));
+  last_cycle_[stream] = cycle;
+  return true;
+}
+
+namespace {
+bool finite(const dds_sequence_double& s) {
+  for (std::uint32_t i = 0; i < s._length; ++i)
+    if (!std::isfinite(s._buffer[i])) return false;
+  return true;
+}
+Eigen::VectorXd to_vector(const dds_sequence_double& s) {
+  return Eigen::Map<const Eigen::VectorXd>(s._buffer, static_cast<Eigen::Index>(s._length));
+}
+std::string text(const char* field, std::size_t max) { return std::string(field, strnlen(field, max)); }
+}  // namespace
+
+std::optional<StateSample> SampleChecker::state(const coop_AgentState& s) {
+  const auto dof = dof_.find(s.agent_id);
+  if (dof == dof_.end()) return drop("AgentState: unknown agent id " + std::to_string(s.agent_id)), std::nullopt;
+  if (s.q._length != static_cast<std::uint32_t>(dof->second) || s.q._buffer == nullptr)
+    return drop("AgentState " + std::to_string(s.agent_id) + ": q has " + std::to_string(s.q._length) + " entries, expected " +
+                std::to_string(dof->second)),
+           std::nullopt;
+  if (!finite(s.q) || !std::isfinite(s.stamp_s)) return drop("AgentState: non-finite values"), std::nullopt;
+  if (!cycle_ok("AgentState " + std::to_string(s.agent_id), s.cycle)) return std::nullopt;
+  return StateSample{s.agent_id, s.cycle, s.stamp_s, to_vector(s.q)};
+}
+
+std::optional<CommandSample> SampleChecker::command(const coop_AgentCommand& s) {
+  const auto dof = dof_.find(s.agent_id);
+  if (dof == dof_.end()) return drop("AgentCommand: unknown agent id " + std::to_string(s.agent_id)), std::nullopt;
+  if (s.mode != coop_COMMAND_VELOCITY && s.mode != coop_COMMAND_STOP)
+    return drop("AgentCommand: mode " + std::to_string(static_cast<int>(s.mode)) + " is not velocity or stop"), std::nullopt;
+  if (s.mode == coop_COMMAND_VELOCITY && (s.values._length != static_cast<std::uint32_t>(dof->second) || s.values._buffer == nullptr))
+    return drop("AgentCommand " + std::to_string(s.agent_id) + ": " + std::to_string(s.values._length) + " values, expected " +
+                std::to_string(dof->second)),
+           std::nullopt;
+  if (!finite(s.values) || !std::isfinite(s.stamp_s) || !std::isfinite(s.expiry_s))
+    return drop("AgentCommand: non-finite values"), std::nullopt;
+  if (!cycle_ok("AgentCommand " + std::to_string(s.agent_id), s.cycle)) return std::nullopt;
+  CommandSample c{s.agent_id, s.cycle, s.stamp_s, s.mode, Eigen::VectorXd::Zero(dof->second), text(s.sender, sizeof s.sender)};
+  if (s.mode == coop_COMMAND_VELOCITY) c.values = to_vector(s.values);
+  return c;
+}
+
+std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
+  if (s.agent_id != kCnmpcPlanId && !dof_.count(s.agent_id))
+    return drop("ObjectPlan: unknown agent id " + std::to_string(s.agent_id)), std::nullopt;
+  if (s.steps != static_cast<std::uint32_t>(horizon_))
+    return drop("ObjectPlan: " + std::to_string(s.steps) + " steps, the horizon is " + std::to_string(horizon_)), std::nullopt;
+  const std::uint32_t points = s.steps + 1;
+  if (s.object_poses._length != points * 5 || s.base_poses._length != points * 3 || !s.object_poses._buffer ||
+      !s.base_poses._buffer)
+    return drop("ObjectPlan: trajectory lengths do not match " + std::to_string(s.steps) + " steps"), std::nullopt;
+  if (!finite(s.object_poses) || !finite(s.base_poses) || !std::isfinite(s.solve_time_ms))
+    return drop("ObjectPlan: non-finite values"), std::nullopt;
+  if (!cycle_ok("ObjectPlan " + std::to_string(s.agent_id), s.cycle)) return std::nullopt;
+  PlanSample p;
+  p.agent_id = s.agent_id;
+  p.cycle = s.cycle;
+  p.rank = s.priority_rank;
+  p.iterations = s.iterations;
+  p.shifts = s.shifts;
+  p.solve_time_ms = s.solve_time_ms;
+  p.status = text(s.status, sizeof s.status);
+  p.source = text(s.source, sizeof s.source);
+  for (std::uint32_t k = 0; k < points; ++k) {
+    p.object_poses.push_back(Eigen::Map<const model::Pose5>(s.object_poses._buffer + 5 * k));
+    p.base_poses.push_back(Eigen::Map<const Eigen::Vector3d>(s.base_poses._buffer + 3 * k));
+  }
+  return p;
+}
+
+namespace {
+dds_sequence_double view(const double* data, std::size_t n) {
+  dds_sequence_double s{};
+  s._maximum = static_cast<std::uint32_t>(n);
+  s._length = static_cast<std::uint32_t>(n);
+  s._buffer = const_cast<double*>(data);
+  s._release = false;
+  return s;
+}
+}  // namespace
+
+void write_state(const Writer<coop_AgentState>& w, std::uint32_t agent_id, std::uint32_t cycle, const Eigen::VectorXd& q) {
+  coop_AgentState s{};
+  s.agent_id = agent_id;
+  s.cycle = cycle;
+  s.stamp_s = monotonic_s();
+  s.q = view(q.data(), static_cast<std::size_t>(q.size()));
+  s.qdot = view(nullptr, 0);
+  w.write(s);
+}
+
+void write_command(const Writer<coop_AgentCommand>& w, std::uint32_t agent_id, std::uint32_t cycle,
+                   const Eigen::VectorXd& rates, const std::string& sender, double expiry_s, bool stop) {
+  coop_AgentCommand c{};
+  c.agent_id = agent_id;
+  c.cycle = cycle;
+  c.stamp_s = monotonic_s();
+  c.mode = stop ? coop_COMMAND_STOP : coop_COMMAND_VELOCITY;
+  c.values = view(rates.data(), static_cast<std::size_t>(rates.size()));
+  c.expiry_s = expiry_s;
+  copy_string(c.sender, sender);
+  w.write(c);
+}
+
+void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::uint32_t cycle, std::uint32_t rank,
+                double sampling_time_s, const control::ObjectPlan& plan, const control::SolveReport& report, int shifts) {
+  std::vector<double> poses, bases;
+  for (const auto& p : plan.object_poses) poses.insert(poses.end(), p.data(), p.data() + 5);
+  for (const auto& b : plan.base_poses) bases.insert(bases.end(), b.data(), b.data() + 3);
+  coop_ObjectPlan s{};
+  s.agent_id = agent_id;
+  s.cycle = cycle;
+  s.priority_rank = rank;
+  s.sampling_time_s = sampling_time_s;
+  s.steps = static_cast<std::uint32_t>(plan.object_poses.size()) - 1;
+  s.object_poses = view(poses.data(), poses.size());
+  s.base_poses = view(bases.data(), bases.size());
+  copy_string(s.status, ocp::to_string(report.result.status));
+  copy_string(s.source, control::to_string(report.source));
+  s.iterations = static_cast<std::uint32_t>(report.result.iterations);
+  s.solve_time_ms = report.result.solve_time_s * 1e3;
+  s.shifts = static_cast<std::uint32_t>(shifts);
+  w.write(s);
+}
+
+void write_stop(const Writer<coop_Stop>& w, const std::string& source, std::uint32_t cycle, const std::string& reason) {
+  coop_Stop s{};
+  copy_string(s.source, source);
+  s.cycle = cycle;
+  copy_string(s.reason, reason);
+  w.write(s);
+}
+
+void write_status(const Writer<coop_ParticipantStatus>& w, const std::string& name, coop_Lifecycle state,
+                  std::uint32_t cycle, double last_solve_ms, std::uint32_t fallbacks, std::uint32_t dropped,
+                  const std::string& detail) {
+  coop_ParticipantStatus s{};
+  copy_string(s.name, name);
+  s.state = state;
+  s.last_cycle = cycle;
+  s.last_solve_ms = last_solve_ms;
+  s.fallbacks = fallbacks;
+  s.dropped_samples = dropped;
+  copy_string(s.detail, detail);
+  w.write(s);
+}
+
+std::uint64_t scenario_hash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::uint64_t h = 1469598103934665603ull;
+  for (auto it = std::istreambuf_iterator<char>(in); it != std::istreambuf_iterator<char>(); ++it) {
+    h ^= static_cast<unsigned char>(*it);
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+}  // namespace coop::dds

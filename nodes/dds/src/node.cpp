@@ -1,0 +1,71 @@
+#include "coop/dds/node.hpp"
+
+namespace coop::dds {
+
+void add_common_options(CLI::App& app, NodeOptions& o) {
+  app.add_option("--scenario", o.scenario_path, "scenario file (YAML)")->required();
+  app.add_option("--domain", o.domain, "DDS domain id of the run")->required()->check(CLI::Range(0, 232));
+  app.add_option("--start-timeout", o.start_timeout_s, "s to wait for the other participants at start");
+  app.add_option("--lockstep-timeout", o.lockstep_timeout_s, "s to wait for one cycle's inputs in lock-step");
+}
+
+NodeContext::NodeContext(const std::string& n, const NodeOptions& o)
+    : name(n),
+      options(o),
+      scenario(scenario::load_scenario(o.scenario_path)),
+      scenario_hash(dds::scenario_hash(o.scenario_path)),
+      participant(o.domain),
+      topics(participant),
+      status(make_writer(participant, topics.status, qos::status)),
+      stop_reader(make_reader(participant, topics.stop, qos::latched)),
+      checker(scenario) {}
+
+void NodeContext::report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail, double solve_ms,
+                         std::uint32_t fallbacks) {
+  write_status(status, name, state, cycle, solve_ms, fallbacks, static_cast<std::uint32_t>(checker.dropped()), detail);
+}
+
+bool NodeContext::stop_received(std::string* reason) {
+  bool got = false;
+  stop_reader.take_each([&](const coop_Stop& s) {
+    got = true;
+    if (reason) *reason = std::string(s.reason, strnlen(s.reason, sizeof s.reason));
+  });
+  return got;
+}
+
+int parse_command_line(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitBadInput;
+  }
+  return -1;
+}
+
+int run_node(const std::string& name, const NodeOptions& options, const std::function<int(NodeContext&)>& body) {
+  install_stop_signals();
+  std::unique_ptr<NodeContext> ctx;
+  try {
+    ctx = std::make_unique<NodeContext>(name, options);
+  } catch (const scenario::ScenarioError& e) {
+    for (const auto& p : e.problems()) spdlog::error("{}: {}", name, p.to_string());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    spdlog::error("{}: {}", name, e.what());
+    return kExitFailure;
+  }
+  try {
+    ctx->report(coop_LIFECYCLE_READY, 0);
+    const int code = body(*ctx);
+    ctx->report(code == kExitOk ? coop_LIFECYCLE_FINISHED : coop_LIFECYCLE_FAILED, 0);
+    if (ctx->checker.dropped() > 0)
+      spdlog::warn("{}: dropped {} invalid samples (last: {})", name, ctx->checker.dropped(), ctx->checker.last_reason());
+    return code;
+  } catch (const std::exception& e) {
+    spdlog::error("{}: {}", name, e.what());
+    return kExitFailure;
+  }
+}
+
+}  // namespace coop::dds

@@ -1,0 +1,107 @@
+// coop-sim: the plant as a DDS participant. Lock-step clock: publishes every agent's state of cycle k,
+// waits until every agent's command of cycle k has arrived (or the lock-step timeout passed: a missing
+// command is zero velocity, counted as a deadline miss), advances the plant one sampling period, repeats;
+// at the end publishes the final states and Stop("finished").
+#include <map>
+
+#include "coop/dds/node.hpp"
+#include "coop/sim/kinematic_plant.hpp"
+
+using namespace coop;
+using namespace coop::dds;
+
+namespace {
+
+int run_sim(NodeContext& ctx) {
+  const auto& sc = ctx.scenario;
+  if (sc.model != scenario::Model::kinematic) throw Error("coop-sim: only the kinematic plant is implemented");
+  sim::KinematicPlant plant(sc);
+  auto state_writer = make_writer(ctx.participant, ctx.topics.state, qos::state);
+  auto true_writer = make_writer(ctx.participant, ctx.topics.true_state, qos::state);
+  auto stop_writer = make_writer(ctx.participant, ctx.topics.stop, qos::latched);
+  auto mission_writer = make_writer(ctx.participant, ctx.topics.mission, qos::latched);
+  auto command_reader = make_reader(ctx.participant, ctx.topics.command, qos::command);
+  WaitSet waitset(ctx.participant);
+  waitset.attach(command_reader);
+  waitset.attach(ctx.stop_reader);
+
+  coop_Mission mission{};
+  copy_string(mission.scenario_name, sc.name);
+  mission.scenario_hash = ctx.scenario_hash;
+  mission.agents = static_cast<std::uint32_t>(sc.agents.size());
+  mission.steps = static_cast<std::uint32_t>(sc.steps());
+  mission_writer.write(mission);
+
+  // start: every controller's command writer and every state reader (controllers + the recorder) matched
+  const int controllers = sc.scheme == scenario::Scheme::dnmpc ? static_cast<int>(sc.agents.size()) : 1;
+  const double start_deadline = monotonic_s() + ctx.options.start_timeout_s;
+  for (;;) {
+    dds_publication_matched_status_t pub{};
+    dds_subscription_matched_status_t sub{};
+    check(dds_get_subscription_matched_status(command_reader.handle(), &sub), "matched status");
+    check(dds_get_publication_matched_status(true_writer.handle(), &pub), "matched status");
+    if (static_cast<int>(sub.current_count) >= controllers && pub.current_count >= 1) break;
+    if (monotonic_s() > start_deadline) throw Error("coop-sim: the controllers did not appear within the start timeout");
+    if (stop_requested()) return kExitFailure;
+    waitset.wait(0.05);
+  }
+  ctx.report(coop_LIFECYCLE_RUNNING, 0);
+
+  const int steps = sc.steps();
+  std::map<std::uint32_t, std::size_t> index;
+  for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
+  int deadline_misses = 0;
+  for (int k = 0; k <= steps; ++k) {
+    const auto measured = plant.measure();
+    for (std::size_t i = 0; i < sc.agents.size(); ++i) {
+      write_state(true_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(k), plant.states()[i]);
+      write_state(state_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(k), measured[i]);
+    }
+    if (k == steps) break;
+    std::vector<Eigen::VectorXd> rates(sc.agents.size());
+    std::vector<bool> have(sc.agents.size(), false);
+    std::size_t received = 0;
+    const double deadline = monotonic_s() + ctx.options.lockstep_timeout_s;
+    while (received < sc.agents.size()) {
+      std::string reason;
+      if (ctx.stop_received(&reason)) {
+        spdlog::warn("coop-sim: stop at cycle {}: {}", k, reason);
+        return kExitFailure;
+      }
+      if (stop_requested()) return kExitFailure;
+      command_reader.take_each([&](const coop_AgentCommand& raw) {
+        const auto c = ctx.checker.command(raw);
+        if (!c || c->cycle != static_cast<std::uint32_t>(k)) return;
+        const std::size_t i = index.at(c->agent_id);
+        if (!have[i]) ++received;
+        have[i] = true;
+        rates[i] = c->mode == coop_COMMAND_STOP ? Eigen::VectorXd::Zero(sc.agents[i].dof()) : c->values;
+      });
+      if (received == sc.agents.size()) break;
+      if (monotonic_s() > deadline) {
+        ++deadline_misses;
+        spdlog::warn("coop-sim: cycle {}: {} of {} commands within {} s; the rest hold still", k, received,
+                     sc.agents.size(), ctx.options.lockstep_timeout_s);
+        break;
+      }
+      waitset.wait(0.05);
+    }
+    for (std::size_t i = 0; i < rates.size(); ++i)
+      if (!have[i]) rates[i] = Eigen::VectorXd::Zero(sc.agents[i].dof());
+    plant.advance(rates, sc.sampling_time_s);
+  }
+  write_stop(stop_writer, "sim", static_cast<std::uint32_t>(steps), "finished");
+  dds_wait_for_acks(stop_writer.handle(), DDS_SECS(2));
+  dds_wait_for_acks(true_writer.handle(), DDS_SECS(2));
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"coop-sim: the simulated team plant as a DDS participant (lock-step clock)"};
+  NodeOptions options;
+  add_common_options(app, options);
+  if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
+  return run_node("sim", options, run_sim);
+}
