@@ -13,8 +13,9 @@ struct CommandResult {
   std::string output;  ///< stdout and stderr
 };
 
-inline CommandResult run_coop(const std::string& args) {
-  const std::string cmd = std::string(COOP_BINARY) + " " + args + " 2>&1";
+/// Runs a shell command line as it is.
+inline CommandResult run_coop_raw(const std::string& command_line) {
+  const std::string cmd = command_line + " 2>&1";
   CommandResult r;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return r;
@@ -25,5 +26,7 @@ inline CommandResult run_coop(const std::string& args) {
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return r;
 }
+
+inline CommandResult run_coop(const std::string& args) { return run_coop_raw(std::string(COOP_BINARY) + " " + args); }
 
 }  // namespace coop_test
