@@ -31,3 +31,7 @@ target_link_libraries(coop_dds_tests PRIVATE coop::core GTest::gtest_main nlohma
 target_compile_definitions(coop_dds_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COOP_BINARY="$<TARGET_FILE:coop>")
 add_dependencies(coop_dds_tests coop)
 gtest_discover_tests(coop_dds_tests PROPERTIES LABELS dds TIMEOUT 300)
+add_executable(coop_garbage_publisher dds/garbage_publisher.cpp)
+target_link_libraries(coop_garbage_publisher PRIVATE coop_dds coop_warnings)
+target_compile_definitions(coop_dds_tests PRIVATE COOP_GARBAGE="$<TARGET_FILE:coop_garbage_publisher>")
+add_dependencies(coop_dds_tests coop_garbage_publisher)

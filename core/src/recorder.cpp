@@ -189,6 +189,7 @@ std::string Summary::to_json() const {
   j["deadline_misses"] = deadline_misses;
   j["fallbacks"] = fallbacks;
   j["stops"] = stops;
+  j["dropped_samples"] = dropped_samples;
   j["peak_memory_mb"] = peak_memory_mb;
   j["failures"] = failures();
   return j.dump(2) + "\n";

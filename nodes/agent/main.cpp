@@ -3,7 +3,9 @@
 // and of the higher-ranked agents it avoids; solves; publishes its command and its ObjectPlan of cycle k.
 // A plan that is late past the wait bound is replaced by the newest one, shifted to cycle k, and flagged;
 // one older than the horizon stops the robot (zero command, Stop with the reason). Never waits unboundedly.
+#include <chrono>
 #include <map>
+#include <thread>
 
 #include "coop/dds/node.hpp"
 
@@ -73,7 +75,8 @@ int run_agent(NodeContext& ctx, int agent_id) {
       bool all_current = true;
       for (std::uint32_t id : awaited)
         if (!newest.count(id) || newest[id].cycle != k) all_current = false;
-      const bool late = monotonic_s() - waiting_since > ctx.options.lockstep_timeout_s;
+      const double wait_s = ctx.options.plan_wait_s >= 0 ? ctx.options.plan_wait_s : ctx.options.lockstep_timeout_s;
+      const bool late = monotonic_s() - waiting_since > wait_s;
       if (all_current || late) {
         std::map<std::uint32_t, control::ObjectPlan> used;
         bool too_old = false;
@@ -102,6 +105,8 @@ int run_agent(NodeContext& ctx, int agent_id) {
         if (!all_current) report.source = control::PlanSource::fallback;  // the handoff was late: flagged
         write_command(command_writer, my_id, k, plan.inputs[0], name, sc.sampling_time_s * sc.horizon,
                       plan.source == control::PlanSource::stopped);
+        if (ctx.options.inject_plan_delay_s > 0 && k % 10 == 5)
+          std::this_thread::sleep_for(std::chrono::duration<double>(ctx.options.inject_plan_delay_s));
         write_plan(plan_writer, my_id, k, static_cast<std::uint32_t>(agent.rank()), sc.sampling_time_s, object_plan, report,
                    plan.shifts);
         ctx.report(coop_LIFECYCLE_RUNNING, k, "", plan.result.solve_time_s * 1e3, fallbacks);

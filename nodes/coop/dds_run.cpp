@@ -108,6 +108,8 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   auto plan_reader = dds::make_reader(participant, topics.plan, dds::qos::plan);
   auto stop_reader = dds::make_reader(participant, topics.stop, dds::qos::latched);
   auto stop_writer = dds::make_writer(participant, topics.stop, dds::qos::latched);
+  auto status_reader = dds::make_reader(participant, topics.status, dds::qos::status);
+  std::map<std::string, std::uint32_t> dropped_by;  // participant -> invalid samples it dropped
   dds::WaitSet waitset(participant);
   waitset.attach(true_reader);
   waitset.attach(command_reader);
@@ -124,7 +126,13 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     children.push_back({name, spawn(o.bin_dir + "/" + exe, args, o.out_dir + "/logs/" + name + ".log")});
   };
   if (sc.scheme == scenario::Scheme::dnmpc) {
-    for (const auto& a : sc.agents) start_child("agent-" + std::to_string(a.id), "coop-agent", {"--agent", std::to_string(a.id)});
+    for (const auto& a : sc.agents) {
+      std::vector<std::string> extra = {"--agent", std::to_string(a.id)};
+      if (o.plan_wait_s >= 0) extra.insert(extra.end(), {"--plan-wait", std::to_string(o.plan_wait_s)});
+      if (a.priority == 1 && o.inject_leader_plan_delay_s > 0)
+        extra.insert(extra.end(), {"--inject-plan-delay", std::to_string(o.inject_leader_plan_delay_s)});
+      start_child("agent-" + std::to_string(a.id), "coop-agent", extra);
+    }
   } else {
     start_child("cnmpc", "coop-cnmpc", {});
   }
@@ -167,8 +175,13 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
                                          p->object_poses};
       }
     });
+    status_reader.take_each([&](const coop_ParticipantStatus& s) {
+      if (checker.status(s)) dropped_by[std::string(s.name, strnlen(s.name, sizeof s.name))] = s.dropped_samples;
+    });
     stop_reader.take_each([&](const coop_Stop& s) {
-      const std::string reason(s.reason, strnlen(s.reason, sizeof s.reason));
+      const auto valid = checker.stop(s);
+      if (!valid) return;
+      const std::string& reason = *valid;
       if (reason == "finished") {
         finished = true;
       } else if (result.failure.empty()) {
@@ -246,7 +259,12 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     usleep(20000);
   }
   end_children(children, 2.0);
+  status_reader.take_each([&](const coop_ParticipantStatus& s) {  // the final counts
+    if (checker.status(s)) dropped_by[std::string(s.name, strnlen(s.name, sizeof s.name))] = s.dropped_samples;
+  });
   result.summary = recorder.summary("dds", dds::monotonic_s() - start);
+  result.summary.dropped_samples = checker.dropped();
+  for (const auto& [name, n] : dropped_by) result.summary.dropped_samples += static_cast<int>(n);
   return result;
 }
 

@@ -16,6 +16,8 @@ struct Options {
   std::string bin_dir;         ///< where coop-sim, coop-agent, coop-cnmpc are
   std::uint32_t domain = 0;
   double lockstep_timeout_s = 10.0;
+  double plan_wait_s = -1.0;           ///< < 0: the agents' default (the lock-step timeout)
+  double inject_leader_plan_delay_s = 0.0;  ///< fault injection: the leader's plan late every 10th cycle
 };
 
 struct Result {

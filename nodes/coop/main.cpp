@@ -36,6 +36,8 @@ struct RunOptions {
   std::string out_dir;
   std::string transport = "dds";
   int domain = -1;  // -1: chosen from the process id
+  double plan_wait_s = -1.0;
+  double inject_leader_plan_delay_s = 0.0;
   bool quiet = false;
   bool report = true;
   int horizon = 0;  // 0: the scenario's
@@ -107,6 +109,8 @@ int run(const RunOptions& options) {
       o.out_dir = out;
       o.bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
       o.domain = static_cast<std::uint32_t>(options.domain >= 0 ? options.domain : 1 + getpid() % 200);
+      o.plan_wait_s = options.plan_wait_s;
+      o.inject_leader_plan_delay_s = options.inject_leader_plan_delay_s;
       const auto r = coop::dds_run::run(sc, o, recorder, [&](const coop::sim::Progress& p) { printer(p); });
       result.summary = r.summary;
       participant_failure = r.failure;
@@ -195,6 +199,10 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("-q,--quiet", run_options.quiet, "print nothing while running");
   run_cmd->add_option("--domain", run_options.domain, "DDS domain id (default: chosen from the process id)")
       ->check(CLI::Range(0, 232));
+  run_cmd->add_option("--plan-wait", run_options.plan_wait_s,
+                      "dds: s a follower waits for the plans of a cycle before it falls back to the newest one shifted");
+  run_cmd->add_option("--inject-leader-plan-delay", run_options.inject_leader_plan_delay_s,
+                      "dds, fault injection: the leader publishes its plan this many s late every 10th cycle");
   run_cmd->add_flag("!--no-report", run_options.report, "do not write figures/ and report.html");
   run_cmd->add_option("--horizon", run_options.horizon, "override the scenario's horizon (steps)")->check(CLI::Range(1, 1000));
 

@@ -132,3 +132,33 @@ TEST(DdsRun, KilledAgentStopsTheRunWithExitThreeNamingIt) {
   EXPECT_TRUE(processes("", {{"--domain", "104"}}).empty()) << "a participant was left running";
   std::filesystem::remove_all(out);
 }
+
+TEST(DdsRun, LateLeaderPlansAreReplacedByTheNewestShiftedAndCounted) {
+  const std::string out = temp_dir("delay");
+  const auto r = coop_test::run_coop("run " + kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml --quiet --no-report --domain 105 "
+                                     "--plan-wait 0.05 --inject-leader-plan-delay 0.2 --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = summary_of(out);
+  EXPECT_GE(s["fallbacks"].get<int>(), 20) << "one late plan every 10th of 200 cycles";
+  EXPECT_TRUE(s["converged"].get<bool>());
+  EXPECT_GE(s["min_obstacle_clearance"].get<double>(), 0.0);
+  std::filesystem::remove_all(out);
+}
+
+TEST(DdsRun, GarbageOnEveryTopicIsDroppedAndCountedAndTheRunConverges) {
+  const std::string out = temp_dir("garbage");
+  std::thread runner([&] {
+    const auto r = coop_test::run_coop("run " + kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml --quiet --no-report --domain 106 --out " + out);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+  });
+  // the hostile participant, on the same domain and the same loopback profile
+  const std::string profile = std::string(COOP_SOURCE_DIR) + "/deploy/cyclonedds/loopback.xml";
+  const auto g = coop_test::run_coop_raw("CYCLONEDDS_URI=file://" + profile + " " + COOP_GARBAGE + " 106 4 2 6");
+  runner.join();
+  EXPECT_EQ(g.exit_code, 0) << g.output;
+  const auto s = summary_of(out);
+  EXPECT_TRUE(s["converged"].get<bool>());
+  EXPECT_GT(s["dropped_samples"].get<int>(), 100) << "dropped and counted";
+  EXPECT_LE(s["max_bound_violation"].get<double>(), 1e-9);
+  std::filesystem::remove_all(out);
+}

@@ -143,6 +143,28 @@ std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
   return p;
 }
 
+bool SampleChecker::known_participant(const std::string& name) const {
+  if (name == "sim" || name == "coop" || name == "cnmpc") return true;
+  for (const auto& [id, n] : dof_)
+    if (name == "agent-" + std::to_string(id)) return true;
+  return false;
+}
+
+std::optional<std::string> SampleChecker::stop(const coop_Stop& s) {
+  const std::string source = text(s.source, sizeof s.source), reason = text(s.reason, sizeof s.reason);
+  if (!known_participant(source)) return drop("Stop: from unknown participant '" + source + "'"), std::nullopt;
+  if (reason.empty()) return drop("Stop from " + source + ": no reason"), std::nullopt;
+  return reason;
+}
+
+bool SampleChecker::status(const coop_ParticipantStatus& s) {
+  const std::string name = text(s.name, sizeof s.name);
+  if (!known_participant(name)) return drop("ParticipantStatus: unknown participant '" + name + "'");
+  if (static_cast<int>(s.state) < 0 || s.state > coop_LIFECYCLE_FAILED || !std::isfinite(s.last_solve_ms))
+    return drop("ParticipantStatus from " + name + ": invalid values");
+  return true;
+}
+
 namespace {
 dds_sequence_double view(const double* data, std::size_t n) {
   dds_sequence_double s{};

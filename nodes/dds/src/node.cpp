@@ -7,6 +7,8 @@ void add_common_options(CLI::App& app, NodeOptions& o) {
   app.add_option("--domain", o.domain, "DDS domain id of the run")->required()->check(CLI::Range(0, 232));
   app.add_option("--start-timeout", o.start_timeout_s, "s to wait for the other participants at start");
   app.add_option("--lockstep-timeout", o.lockstep_timeout_s, "s to wait for one cycle's inputs in lock-step");
+  app.add_option("--plan-wait", o.plan_wait_s, "agents: s to wait for the higher ranks' plans of a cycle (default: the lock-step timeout)");
+  app.add_option("--inject-plan-delay", o.inject_plan_delay_s, "fault injection: delay this agent's plan by this many s every 10th cycle");
 }
 
 NodeContext::NodeContext(const std::string& n, const NodeOptions& o)
@@ -28,8 +30,10 @@ void NodeContext::report(coop_Lifecycle state, std::uint32_t cycle, const std::s
 bool NodeContext::stop_received(std::string* reason) {
   bool got = false;
   stop_reader.take_each([&](const coop_Stop& s) {
+    const auto valid = checker.stop(s);
+    if (!valid) return;
     got = true;
-    if (reason) *reason = std::string(s.reason, strnlen(s.reason, sizeof s.reason));
+    if (reason) *reason = *valid;
   });
   return got;
 }
@@ -59,6 +63,7 @@ int run_node(const std::string& name, const NodeOptions& options, const std::fun
     ctx->report(coop_LIFECYCLE_READY, 0);
     const int code = body(*ctx);
     ctx->report(code == kExitOk ? coop_LIFECYCLE_FINISHED : coop_LIFECYCLE_FAILED, 0);
+    dds_wait_for_acks(ctx->status.handle(), DDS_SECS(1));  // the final counts reach the recorder
     if (ctx->checker.dropped() > 0)
       spdlog::warn("{}: dropped {} invalid samples (last: {})", name, ctx->checker.dropped(), ctx->checker.last_reason());
     return code;

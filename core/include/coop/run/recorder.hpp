@@ -59,6 +59,7 @@ struct Summary {
   std::vector<std::pair<std::string, Stats>> iterations;
   Stats cycle_time_ms;
   int solver_failures = 0, deadline_misses = 0, fallbacks = 0, stops = 0;
+  int dropped_samples = 0;      ///< invalid DDS samples the participants dropped (dds transport)
   double peak_memory_mb = 0.0;  ///< the running process's peak resident set (0: not measured)
 
   /// Why the task failed (empty when it did not): "not converged", "collision", "bound violation",

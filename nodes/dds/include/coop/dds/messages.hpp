@@ -82,12 +82,17 @@ class SampleChecker {
   std::optional<StateSample> state(const coop_AgentState& s);
   std::optional<CommandSample> command(const coop_AgentCommand& s);
   std::optional<PlanSample> plan(const coop_ObjectPlan& s);
+  /// A Stop from a participant of this run (sim, coop, cnmpc, agent-<id>) with a reason; its reason.
+  std::optional<std::string> stop(const coop_Stop& s);
+  /// A status from a participant of this run.
+  bool status(const coop_ParticipantStatus& s);
   int dropped() const { return dropped_; }
   const std::string& last_reason() const { return last_reason_; }
 
  private:
   bool drop(const std::string& why);
   bool cycle_ok(const std::string& stream, std::uint32_t cycle);
+  bool known_participant(const std::string& name) const;
   std::map<std::uint32_t, int> dof_;  // agent id -> n
   int horizon_;
   std::map<std::string, std::uint32_t> last_cycle_;

@@ -23,6 +23,8 @@ struct NodeOptions {
   int agent_id = -1;  ///< agent nodes only
   double start_timeout_s = 30.0;
   double lockstep_timeout_s = 10.0;  ///< how long a lock-step participant waits for its inputs of one cycle
+  double plan_wait_s = -1.0;         ///< agents: how long to wait for the plans of a cycle (< 0: lockstep_timeout)
+  double inject_plan_delay_s = 0.0;  ///< fault injection (tests): delay this agent's plan every 10th cycle
 };
 
 /// Adds the options every participant has.
