@@ -41,6 +41,12 @@ int run_agent(NodeContext& ctx, int agent_id) {
   waitset.attach(plan_reader);
   waitset.attach(ctx.stop_reader);
 
+  ctx.wait_until_matched(
+      [&] {
+        return matched_publications(plan_reader.handle()) >= static_cast<int>(awaited.size()) &&
+               matched_publications(state_reader.handle()) >= 1 && matched_subscriptions(command_writer.handle()) >= 1;
+      },
+      "the sim and the higher-ranked agents");
   const std::string name = "agent-" + std::to_string(agent_id);
   const auto my_id = static_cast<std::uint32_t>(agent_id);
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(sc.agents[index].dof());

@@ -20,6 +20,9 @@ int run_cnmpc(NodeContext& ctx) {
   WaitSet waitset(ctx.participant);
   waitset.attach(state_reader);
   waitset.attach(ctx.stop_reader);
+  ctx.wait_until_matched(
+      [&] { return matched_publications(state_reader.handle()) >= 1 && matched_subscriptions(command_writer.handle()) >= 1; },
+      "the sim");
   std::map<std::uint32_t, std::size_t> index;
   for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
   std::map<std::uint32_t, std::map<std::uint32_t, Eigen::VectorXd>> by_cycle;  // cycle -> agent -> q

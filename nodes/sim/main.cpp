@@ -32,19 +32,27 @@ int run_sim(NodeContext& ctx) {
   mission.steps = static_cast<std::uint32_t>(sc.steps());
   mission_writer.write(mission);
 
-  // start: every controller's command writer and every state reader (controllers + the recorder) matched
-  const int controllers = sc.scheme == scenario::Scheme::dnmpc ? static_cast<int>(sc.agents.size()) : 1;
-  const double start_deadline = monotonic_s() + ctx.options.start_timeout_s;
-  for (;;) {
-    dds_publication_matched_status_t pub{};
-    dds_subscription_matched_status_t sub{};
-    check(dds_get_subscription_matched_status(command_reader.handle(), &sub), "matched status");
-    check(dds_get_publication_matched_status(true_writer.handle(), &pub), "matched status");
-    if (static_cast<int>(sub.current_count) >= controllers && pub.current_count >= 1) break;
-    if (monotonic_s() > start_deadline) throw Error("coop-sim: the controllers did not appear within the start timeout");
-    if (stop_requested()) return kExitFailure;
-    waitset.wait(0.05);
+  // start: every controller reports READY (it sees everything it needs), and the sim sees them and the recorder
+  std::vector<std::string> controllers;
+  if (sc.scheme == scenario::Scheme::dnmpc) {
+    for (const auto& a : sc.agents) controllers.push_back("agent-" + std::to_string(a.id));
+  } else {
+    controllers.push_back("cnmpc");
   }
+  auto status_reader = make_reader(ctx.participant, ctx.topics.status, qos::status);
+  std::map<std::string, coop_Lifecycle> lifecycle;
+  ctx.wait_until_matched(
+      [&] {
+        status_reader.take_each([&](const coop_ParticipantStatus& s) {
+          if (ctx.checker.status(s)) lifecycle[std::string(s.name, strnlen(s.name, sizeof s.name))] = s.state;
+        });
+        for (const auto& c : controllers)
+          if (!lifecycle.count(c) || lifecycle[c] != coop_LIFECYCLE_READY) return false;
+        return matched_publications(command_reader.handle()) >= static_cast<int>(controllers.size()) &&
+               matched_subscriptions(state_writer.handle()) >= static_cast<int>(controllers.size()) &&
+               matched_subscriptions(true_writer.handle()) >= 1;
+      },
+      "every controller and the recorder");
   ctx.report(coop_LIFECYCLE_RUNNING, 0);
 
   const int steps = sc.steps();

@@ -1,5 +1,8 @@
 #include "coop/dds/node.hpp"
 
+#include <chrono>
+#include <thread>
+
 namespace coop::dds {
 
 void add_common_options(CLI::App& app, NodeOptions& o) {
@@ -25,6 +28,29 @@ NodeContext::NodeContext(const std::string& n, const NodeOptions& o)
 void NodeContext::report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail, double solve_ms,
                          std::uint32_t fallbacks) {
   write_status(status, name, state, cycle, solve_ms, fallbacks, static_cast<std::uint32_t>(checker.dropped()), detail);
+}
+
+int matched_subscriptions(dds_entity_t writer) {
+  dds_publication_matched_status_t st{};
+  check(dds_get_publication_matched_status(writer, &st), "publication matched status");
+  return static_cast<int>(st.current_count);
+}
+
+int matched_publications(dds_entity_t reader) {
+  dds_subscription_matched_status_t st{};
+  check(dds_get_subscription_matched_status(reader, &st), "subscription matched status");
+  return static_cast<int>(st.current_count);
+}
+
+void NodeContext::wait_until_matched(const std::function<bool()>& ready, const std::string& what) {
+  const double deadline = monotonic_s() + options.start_timeout_s;
+  while (!ready()) {
+    if (stop_requested()) throw Error(name + ": interrupted while waiting for " + what);
+    if (monotonic_s() > deadline)
+      throw Error(name + ": " + what + " did not appear within " + std::to_string(options.start_timeout_s) + " s");
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  report(coop_LIFECYCLE_READY, 0);
 }
 
 bool NodeContext::stop_received(std::string* reason) {
@@ -60,7 +86,7 @@ int run_node(const std::string& name, const NodeOptions& options, const std::fun
     return kExitFailure;
   }
   try {
-    ctx->report(coop_LIFECYCLE_READY, 0);
+    ctx->report(coop_LIFECYCLE_STARTING, 0);
     const int code = body(*ctx);
     ctx->report(code == kExitOk ? coop_LIFECYCLE_FINISHED : coop_LIFECYCLE_FAILED, 0);
     dds_wait_for_acks(ctx->status.handle(), DDS_SECS(1));  // the final counts reach the recorder

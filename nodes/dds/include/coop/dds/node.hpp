@@ -45,9 +45,14 @@ struct NodeContext {
   /// Publishes the lifecycle state.
   void report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail = "", double solve_ms = 0.0,
               std::uint32_t fallbacks = 0);
+  /// Waits (bounded by the start timeout) until `ready()` holds, then reports READY. Throws on timeout.
+  void wait_until_matched(const std::function<bool()>& ready, const std::string& what);
   /// A Stop sample has arrived (its reason in *reason).
   bool stop_received(std::string* reason = nullptr);
 };
+
+int matched_subscriptions(dds_entity_t writer);
+int matched_publications(dds_entity_t reader);
 
 /// Parses the command line: -1 to go on, else the exit code (0 for --help, 2 for a bad option).
 int parse_command_line(CLI::App& app, int argc, char** argv);
