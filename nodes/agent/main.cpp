@@ -31,15 +31,10 @@ int run_agent(NodeContext& ctx, int agent_id) {
   for (int j : agent.avoided_agents())
     if (static_cast<std::uint32_t>(sc.agents[j].id) != leader_id) awaited.push_back(static_cast<std::uint32_t>(sc.agents[j].id));
 
-  auto state_reader = make_reader(ctx.participant, ctx.topics.state, qos::state);
+  ControllerEndpoints io(ctx);
+  auto& [state_reader, command_writer, plan_writer, stop_writer, waitset] = io;
   auto plan_reader = make_reader(ctx.participant, ctx.topics.plan, qos::plan);
-  auto command_writer = make_writer(ctx.participant, ctx.topics.command, qos::command);
-  auto plan_writer = make_writer(ctx.participant, ctx.topics.plan, qos::plan);
-  auto stop_writer = make_writer(ctx.participant, ctx.topics.stop, qos::latched);
-  WaitSet waitset(ctx.participant);
-  waitset.attach(state_reader);
   waitset.attach(plan_reader);
-  waitset.attach(ctx.stop_reader);
 
   ctx.wait_until_matched(
       [&] {

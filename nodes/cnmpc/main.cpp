@@ -13,13 +13,8 @@ int run_cnmpc(NodeContext& ctx) {
   const auto& sc = ctx.scenario;
   if (sc.scheme != scenario::Scheme::cnmpc) throw Error("coop-cnmpc: the scenario's scheme is not cnmpc");
   control::CnmpcTeam team(sc);
-  auto state_reader = make_reader(ctx.participant, ctx.topics.state, qos::state);
-  auto command_writer = make_writer(ctx.participant, ctx.topics.command, qos::command);
-  auto plan_writer = make_writer(ctx.participant, ctx.topics.plan, qos::plan);
-  auto stop_writer = make_writer(ctx.participant, ctx.topics.stop, qos::latched);
-  WaitSet waitset(ctx.participant);
-  waitset.attach(state_reader);
-  waitset.attach(ctx.stop_reader);
+  ControllerEndpoints io(ctx);
+  auto& [state_reader, command_writer, plan_writer, stop_writer, waitset] = io;
   ctx.wait_until_matched(
       [&] { return matched_publications(state_reader.handle()) >= 1 && matched_subscriptions(command_writer.handle()) >= 1; },
       "the sim");

@@ -30,6 +30,16 @@ void NodeContext::report(coop_Lifecycle state, std::uint32_t cycle, const std::s
   write_status(status, name, state, cycle, solve_ms, fallbacks, static_cast<std::uint32_t>(checker.dropped()), detail);
 }
 
+ControllerEndpoints::ControllerEndpoints(NodeContext& ctx)
+    : state_reader(make_reader(ctx.participant, ctx.topics.state, qos::state)),
+      command_writer(make_writer(ctx.participant, ctx.topics.command, qos::command)),
+      plan_writer(make_writer(ctx.participant, ctx.topics.plan, qos::plan)),
+      stop_writer(make_writer(ctx.participant, ctx.topics.stop, qos::latched)),
+      waitset(ctx.participant) {
+  waitset.attach(state_reader);
+  waitset.attach(ctx.stop_reader);
+}
+
 int matched_subscriptions(dds_entity_t writer) {
   dds_publication_matched_status_t st{};
   check(dds_get_publication_matched_status(writer, &st), "publication matched status");

@@ -51,6 +51,16 @@ struct NodeContext {
   bool stop_received(std::string* reason = nullptr);
 };
 
+/// What every controller (agent or cnmpc) reads and writes, and the waitset that wakes it.
+struct ControllerEndpoints {
+  explicit ControllerEndpoints(NodeContext& ctx);
+  Reader<coop_AgentState> state_reader;
+  Writer<coop_AgentCommand> command_writer;
+  Writer<coop_ObjectPlan> plan_writer;
+  Writer<coop_Stop> stop_writer;
+  WaitSet waitset;  ///< wakes on states and Stops
+};
+
 int matched_subscriptions(dds_entity_t writer);
 int matched_publications(dds_entity_t reader);
 
