@@ -76,7 +76,10 @@ int run_agent(NodeContext& ctx, int agent_id) {
       bool all_current = true;
       for (std::uint32_t id : awaited)
         if (!newest.count(id) || newest[id].cycle != k) all_current = false;
-      const double wait_s = ctx.options.plan_wait_s >= 0 ? ctx.options.plan_wait_s : ctx.options.lockstep_timeout_s;
+      // the plan wait applies once there is a plan to fall back to; the first plans get the lock-step timeout
+      bool have_all = true;
+      for (std::uint32_t id : awaited) have_all = have_all && newest.count(id);
+      const double wait_s = ctx.options.plan_wait_s >= 0 && have_all ? ctx.options.plan_wait_s : ctx.options.lockstep_timeout_s;
       const bool late = monotonic_s() - waiting_since > wait_s;
       if (all_current || late) {
         std::map<std::uint32_t, control::ObjectPlan> used;
