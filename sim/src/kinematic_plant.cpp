@@ -9,7 +9,14 @@ KinematicPlant::KinematicPlant(const scenario::Scenario& sc)
       angle_std_rad_(sc.simulation.angle_noise_std_rad),
       rng_(sc.simulation.seed) {
   if (sc.model != scenario::Model::kinematic) throw Error("KinematicPlant: the scenario's model is not kinematic");
-  for (const auto& a : sc.agents) q_.push_back(a.initial);
+  int size = 0;
+  for (const auto& a : sc.agents) {
+    q_.push_back(a.initial);
+    size += a.dof();
+  }
+  held_rates_.setZero(size);
+  integrator_ = std::make_unique<CvodeIntegrator>(
+      size, [this](double, const Eigen::VectorXd&, Eigen::VectorXd& ydot) { ydot = held_rates_; });
 }
 
 void KinematicPlant::advance(const std::vector<Eigen::VectorXd>& rates, double duration_s) {
@@ -18,7 +25,20 @@ void KinematicPlant::advance(const std::vector<Eigen::VectorXd>& rates, double d
     if (rates[i].size() != q_[i].size() || !rates[i].allFinite())
       throw Error("KinematicPlant: agent " + std::to_string(i) + "'s command must have " + std::to_string(q_[i].size()) +
                   " finite entries");
-  for (std::size_t i = 0; i < q_.size(); ++i) q_[i] += duration_s * rates[i];
+  Eigen::VectorXd y(held_rates_.size());
+  int offset = 0;
+  for (std::size_t i = 0; i < q_.size(); ++i) {
+    y.segment(offset, q_[i].size()) = q_[i];
+    held_rates_.segment(offset, q_[i].size()) = rates[i];
+    offset += static_cast<int>(q_[i].size());
+  }
+  integrator_->integrate(y, t_s_, t_s_ + duration_s);
+  t_s_ += duration_s;
+  offset = 0;
+  for (auto& q : q_) {
+    q = y.segment(offset, q.size());
+    offset += static_cast<int>(q.size());
+  }
 }
 
 std::vector<Eigen::VectorXd> KinematicPlant::measure() {

@@ -1,13 +1,16 @@
 #pragma once
 // The kinematic team plant: every agent integrates its own joint-rate command, q_i' = u_i, held constant over
-// the sampling period (zero-order hold), so the exact step is q_i += h u_i and the agents' implied object
-// poses may drift apart (the grasp error). Measurement noise is added to what is published, never to the
+// the sampling period (zero-order hold), with CVODE between samples (for q' = u its result is h u to
+// round-off, test KinematicPlant.CvodeStepIsTheExactZeroOrderHoldStep), so the agents' implied object poses
+// may drift apart (the grasp error). Measurement noise is added to what is published, never to the
 // true state.
 #include <Eigen/Core>
+#include <memory>
 #include <random>
 #include <vector>
 
 #include "coop/scenario/scenario.hpp"
+#include "coop/sim/cvode.hpp"
 
 namespace coop::sim {
 
@@ -23,6 +26,9 @@ class KinematicPlant {
 
  private:
   std::vector<Eigen::VectorXd> q_;
+  std::unique_ptr<CvodeIntegrator> integrator_;
+  Eigen::VectorXd held_rates_;  // the zero-order-held input of the current period, all agents stacked
+  double t_s_ = 0.0;
   double position_std_m_, angle_std_rad_;
   std::mt19937_64 rng_;
 };
