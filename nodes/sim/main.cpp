@@ -2,6 +2,8 @@
 // waits until every agent's command of cycle k has arrived (or the lock-step timeout passed: a missing
 // command is zero velocity, counted as a deadline miss), advances the plant one sampling period, repeats;
 // at the end publishes the final states and Stop("finished").
+#include <cmath>
+#include <deque>
 #include <map>
 
 #include "coop/dds/node.hpp"
@@ -59,8 +61,14 @@ int run_sim(NodeContext& ctx) {
   std::map<std::uint32_t, std::size_t> index;
   for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
   int deadline_misses = 0;
+  // transport delay in whole sampling periods, as in the in-process loop: the controllers see the
+  // measurement of `delay` periods ago
+  const int delay_steps = static_cast<int>(std::lround(sc.simulation.delay_s / sc.sampling_time_s));
+  std::deque<std::vector<Eigen::VectorXd>> measurements;
   for (int k = 0; k <= steps; ++k) {
-    const auto measured = plant.measure();
+    measurements.push_back(plant.measure());
+    if (static_cast<int>(measurements.size()) > delay_steps + 1) measurements.pop_front();
+    const auto& measured = measurements.front();
     for (std::size_t i = 0; i < sc.agents.size(); ++i) {
       write_state(true_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(k), plant.states()[i]);
       write_state(state_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(k), measured[i]);

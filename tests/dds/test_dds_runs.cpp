@@ -162,3 +162,18 @@ TEST(DdsRun, GarbageOnEveryTopicIsDroppedAndCountedAndTheRunConverges) {
   EXPECT_LE(s["max_bound_violation"].get<double>(), 1e-9);
   std::filesystem::remove_all(out);
 }
+
+TEST(DdsRun, TransportDelayIsTheSameOverDdsAsInProcess) {
+  const std::string out = temp_dir("transport-delay");
+  std::ifstream in(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string s = text.str();
+  s.replace(s.find("  delay: 0.0"), 12, "  delay: 0.1");
+  std::ofstream(out + "/delayed.yaml") << s;
+  const auto dds = coop_test::run_coop("run " + out + "/delayed.yaml --quiet --no-report --domain 107 --out " + out + "/dds");
+  const auto inproc = coop_test::run_coop("run " + out + "/delayed.yaml --quiet --no-report --transport inproc --out " + out + "/inproc");
+  EXPECT_EQ(dds.exit_code, inproc.exit_code) << dds.output << inproc.output;
+  EXPECT_LE(max_series_difference(out + "/dds", out + "/inproc"), 1e-9);
+  std::filesystem::remove_all(out);
+}
