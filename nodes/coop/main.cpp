@@ -87,6 +87,11 @@ int run(const RunOptions& options) {
     return kExitBadInput;
   }
   if (options.horizon > 0) sc.horizon = options.horizon;
+  if (sc.simulation.clock == coop::scenario::Clock::realtime) {
+    std::cerr << "coop run: " << options.scenario << ": simulation.clock: the real-time clock is not implemented yet "
+              << "(lockstep only)\n";
+    return kExitBadInput;
+  }
   if (sc.model != coop::scenario::Model::kinematic) {
     std::cerr << "coop run: " << options.scenario << ": the dynamic model is not implemented yet (kinematic only)\n";
     return kExitBadInput;

@@ -17,6 +17,7 @@ namespace {
 int run_sim(NodeContext& ctx) {
   const auto& sc = ctx.scenario;
   if (sc.model != scenario::Model::kinematic) throw Error("coop-sim: only the kinematic plant is implemented");
+  if (sc.simulation.clock != scenario::Clock::lockstep) throw Error("coop-sim: only the lock-step clock is implemented");
   sim::KinematicPlant plant(sc);
   auto state_writer = make_writer(ctx.participant, ctx.topics.state, qos::state);
   auto true_writer = make_writer(ctx.participant, ctx.topics.true_state, qos::state);
