@@ -1,6 +1,7 @@
 // A hostile participant for the tests: publishes malformed samples on every coop topic of a domain for a
 // while (unknown ids, wrong lengths, NaN and inf, a wrong mode, a wrong horizon, cycles that go backwards,
 // Stops and statuses from strangers). Usage: coop_garbage_publisher DOMAIN SECONDS AGENT_ID DOF
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -32,25 +33,26 @@ int main(int argc, char** argv) {
   with_inf(2) = -inf;
   const Eigen::VectorXd too_short = Eigen::VectorXd::Constant(dof - 1, 0.1);
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  std::uint32_t round = 0;
+  auto true_reader = make_reader(p, t.true_state, qos::state);
+  std::uint32_t round = 0, real_cycle = 0;
   while (std::chrono::steady_clock::now() < end) {
+    true_reader.take_each([&](const coop_AgentState& s) {
+      if (s.agent_id == agent && s.q._length == static_cast<std::uint32_t>(dof) && s.cycle < 100000)
+        real_cycle = std::max(real_cycle, s.cycle);  // the sim's, not our own garbage
+    });
     for (auto* w : {&state, &true_state}) {
       write_state(*w, 999, round, good);          // unknown agent
       write_state(*w, agent, round, too_short);   // wrong length
       write_state(*w, agent, 1000000 + round, with_nan);
       write_state(*w, agent, 1000000 + round, with_inf);
-      if (round > 20) write_state(*w, agent, 0, good);  // cycle going backwards, once the run is under way
+      // a cycle going backwards, once the real stream is under way (earlier it would be a well-formed first
+      // sample, which no content check can tell from the sim's: see docs/dds.md)
+      if (real_cycle > 20) write_state(*w, agent, real_cycle - 10, good);
     }
     write_command(command, 999, round, good, "garbage", 1.0);
     write_command(command, agent, round, too_short, "garbage", 1.0);
     write_command(command, agent, 1000000, with_nan, "garbage", 1.0);
-    coop_AgentCommand bad_mode{};
-    bad_mode.agent_id = agent;
-    bad_mode.mode = static_cast<coop_CommandMode>(7);
-    try {
-      command.write(bad_mode);  // Cyclone refuses an enum out of range at the writer: it cannot reach a reader
-    } catch (const DdsError&) {
-    }
+    // (an out-of-range command mode cannot be sent: Cyclone refuses it at the writer)
     coop::control::ObjectPlan op;
     for (int k = 0; k < 2; ++k) {  // a wrong horizon
       op.object_poses.push_back(coop::model::Pose5::Constant(0.1));
