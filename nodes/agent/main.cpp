@@ -38,7 +38,8 @@ int run_agent(NodeContext& ctx, int agent_id) {
 
   ctx.wait_until_matched(
       [&] {
-        return matched_publications(plan_reader.handle()) >= static_cast<int>(awaited.size()) &&
+        // every other agent writes plans: a count of the awaited ones alone could be met by the wrong writers
+        return matched_publications(plan_reader.handle()) >= static_cast<int>(sc.agents.size()) - 1 &&
                matched_publications(state_reader.handle()) >= 1 && matched_subscriptions(command_writer.handle()) >= 1;
       },
       "the sim and the higher-ranked agents");

@@ -76,6 +76,7 @@ void end_children(std::vector<Child>& children, double grace_s) {
 // What has arrived for one cycle.
 struct Cycle {
   std::map<std::uint32_t, Eigen::VectorXd> q;
+  std::map<std::uint32_t, Eigen::VectorXd> applied_before;  // what the sim applied over the previous cycle
   double states_stamp_s = 0.0;
   std::map<std::uint32_t, Eigen::VectorXd> rates;
   double last_command_s = 0.0;
@@ -110,6 +111,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   auto stop_writer = dds::make_writer(participant, topics.stop, dds::qos::latched);
   auto status_reader = dds::make_reader(participant, topics.status, dds::qos::status);
   std::map<std::string, std::uint32_t> dropped_by;  // participant -> invalid samples it dropped
+  std::uint32_t deadline_misses = 0;                // reported by the sim
   dds::WaitSet waitset(participant);
   waitset.attach(true_reader);
   waitset.attach(command_reader);
@@ -158,6 +160,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
       if (const auto s = checker.state(raw)) {
         Cycle& c = cycles[s->cycle];
         c.q[s->agent_id] = s->q;
+        if (s->qdot.size() == s->q.size()) c.applied_before[s->agent_id] = s->qdot;
         c.states_stamp_s = s->stamp_s;
       }
     });
@@ -176,7 +179,10 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
       }
     });
     status_reader.take_each([&](const coop_ParticipantStatus& s) {
-      if (checker.status(s)) dropped_by[std::string(s.name, strnlen(s.name, sizeof s.name))] = s.dropped_samples;
+      if (checker.status(s)) {
+        dropped_by[std::string(s.name, strnlen(s.name, sizeof s.name))] = s.dropped_samples;
+        deadline_misses = std::max(deadline_misses, s.deadline_misses);
+      }
     });
     stop_reader.take_each([&](const coop_Stop& s) {
       const auto valid = checker.stop(s);
@@ -194,16 +200,25 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
       Cycle& c = it->second;
       const bool final_cycle = next == steps;
       if (c.q.size() < sc.agents.size()) break;
-      if (!final_cycle && (c.rates.size() < sc.agents.size() || c.solves.size() < controllers)) break;
+      // cycle k is recorded once the sim has moved on (the true states of k + 1 carry what it applied over
+      // k, a command that came too late being zero) and the plans of k are in, or the sim is two cycles on
       std::vector<Eigen::VectorXd> q(sc.agents.size()), rates;
       for (const auto& [id, state] : c.q) q[index.at(id)] = state;
       std::vector<run::SolveSample> solves;
+      double cycle_ms = 0.0;
       if (!final_cycle) {
+        const auto later = cycles.find(static_cast<std::uint32_t>(next + 1));
+        if (later == cycles.end() || later->second.applied_before.size() < sc.agents.size()) break;
+        const auto two_on = cycles.find(static_cast<std::uint32_t>(next + 2));
+        const bool plans_in = c.solves.size() >= controllers;
+        if (!plans_in && !finished && (two_on == cycles.end() || two_on->second.q.size() < sc.agents.size())) break;
         rates.resize(sc.agents.size());
-        for (const auto& [id, r] : c.rates) rates[index.at(id)] = r;
+        for (const auto& [id, r] : later->second.applied_before) rates[index.at(id)] = r;
         for (auto& [name, s] : c.solves) solves.push_back(s);
+        // until the last command, or, when one never came, until the sim gave up and moved on
+        cycle_ms = 1e3 * ((c.rates.size() == sc.agents.size() ? c.last_command_s : later->second.states_stamp_s) -
+                          c.states_stamp_s);
       }
-      const double cycle_ms = final_cycle ? 0.0 : (c.last_command_s - c.states_stamp_s) * 1e3;
       recorder.record(next * sc.sampling_time_s, q, rates, std::move(solves), cycle_ms);
       if (progress && !final_cycle) {
         sim::Progress p;
@@ -260,10 +275,14 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   }
   end_children(children, 2.0);
   status_reader.take_each([&](const coop_ParticipantStatus& s) {  // the final counts
-    if (checker.status(s)) dropped_by[std::string(s.name, strnlen(s.name, sizeof s.name))] = s.dropped_samples;
+    if (checker.status(s)) {
+      dropped_by[std::string(s.name, strnlen(s.name, sizeof s.name))] = s.dropped_samples;
+      deadline_misses = std::max(deadline_misses, s.deadline_misses);
+    }
   });
   result.summary = recorder.summary("dds", dds::monotonic_s() - start);
   result.summary.dropped_samples = checker.dropped();
+  result.summary.deadline_misses = static_cast<int>(deadline_misses);
   for (const auto& [name, n] : dropped_by) result.summary.dropped_samples += static_cast<int>(n);
   return result;
 }

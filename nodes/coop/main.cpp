@@ -37,6 +37,7 @@ struct RunOptions {
   std::string transport = "dds";
   int domain = -1;  // -1: chosen from the process id
   double plan_wait_s = -1.0;
+  double lockstep_timeout_s = 10.0;
   double inject_leader_plan_delay_s = 0.0;
   bool quiet = false;
   bool report = true;
@@ -115,6 +116,7 @@ int run(const RunOptions& options) {
       o.bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
       o.domain = static_cast<std::uint32_t>(options.domain >= 0 ? options.domain : 1 + getpid() % 200);
       o.plan_wait_s = options.plan_wait_s;
+      o.lockstep_timeout_s = options.lockstep_timeout_s;
       o.inject_leader_plan_delay_s = options.inject_leader_plan_delay_s;
       const auto r = coop::dds_run::run(sc, o, recorder, [&](const coop::sim::Progress& p) { printer(p); });
       result.summary = r.summary;
@@ -206,6 +208,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   run_cmd->add_option("--plan-wait", run_options.plan_wait_s,
                       "dds: s a follower waits for the plans of a cycle before it falls back to the newest one shifted");
+  run_cmd->add_option("--lockstep-timeout", run_options.lockstep_timeout_s,
+                      "dds: s the sim waits for a cycle's commands (a missing one holds the robot still: a deadline miss)")
+      ->check(CLI::PositiveNumber);
   run_cmd->add_option("--inject-leader-plan-delay", run_options.inject_leader_plan_delay_s,
                       "dds, fault injection: the leader publishes its plan this many s late every 10th cycle");
   run_cmd->add_flag("!--no-report", run_options.report, "do not write figures/ and report.html");

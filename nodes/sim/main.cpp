@@ -66,12 +66,15 @@ int run_sim(NodeContext& ctx) {
   // measurement of `delay` periods ago
   const int delay_steps = static_cast<int>(std::lround(sc.simulation.delay_s / sc.sampling_time_s));
   std::deque<std::vector<Eigen::VectorXd>> measurements;
+  std::vector<Eigen::VectorXd> applied;  // the rates applied over the previous period (on the true state)
+  for (const auto& a : sc.agents) applied.push_back(Eigen::VectorXd::Zero(a.dof()));
   for (int k = 0; k <= steps; ++k) {
     measurements.push_back(plant.measure());
     if (static_cast<int>(measurements.size()) > delay_steps + 1) measurements.pop_front();
     const auto& measured = measurements.front();
     for (std::size_t i = 0; i < sc.agents.size(); ++i) {
-      write_state(true_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(k), plant.states()[i]);
+      write_state(true_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(k), plant.states()[i],
+                  applied[i]);
       write_state(state_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(k), measured[i]);
     }
     if (k == steps) break;
@@ -97,6 +100,7 @@ int run_sim(NodeContext& ctx) {
       if (received == sc.agents.size()) break;
       if (monotonic_s() > deadline) {
         ++deadline_misses;
+        ctx.deadline_misses = static_cast<std::uint32_t>(deadline_misses);
         spdlog::warn("coop-sim: cycle {}: {} of {} commands within {} s; the rest hold still", k, received,
                      sc.agents.size(), ctx.options.lockstep_timeout_s);
         break;
@@ -106,6 +110,7 @@ int run_sim(NodeContext& ctx) {
     for (std::size_t i = 0; i < rates.size(); ++i)
       if (!have[i]) rates[i] = Eigen::VectorXd::Zero(sc.agents[i].dof());
     plant.advance(rates, sc.sampling_time_s);
+    applied = rates;
   }
   write_stop(stop_writer, "sim", static_cast<std::uint32_t>(steps), "finished");
   dds_wait_for_acks(stop_writer.handle(), DDS_SECS(2));

@@ -177,3 +177,16 @@ TEST(DdsRun, TransportDelayIsTheSameOverDdsAsInProcess) {
   EXPECT_LE(max_series_difference(out + "/dds", out + "/inproc"), 1e-9);
   std::filesystem::remove_all(out);
 }
+
+TEST(DdsRun, CommandsLaterThanTheLockstepTimeoutAreDeadlineMissesAndTheRunGoesOn) {
+  const std::string out = temp_dir("deadline");
+  // the follower waits 0.4 s for a plan that is 0.3 s late every 10th cycle; the sim waits only 0.1 s
+  const auto r = coop_test::run_coop("run " + kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml --quiet --no-report --domain 108 "
+                                     "--lockstep-timeout 0.1 --plan-wait 0.4 --inject-leader-plan-delay 0.3 --out " + out);
+  EXPECT_NE(r.exit_code, 3) << r.output;  // the run ends normally, whatever became of the task
+  const auto s = summary_of(out);
+  EXPECT_GE(s["deadline_misses"].get<int>(), 20);
+  EXPECT_EQ(s["steps"].get<int>(), 200) << "every cycle recorded, missed commands as the zero the sim applied";
+  EXPECT_LE(s["max_bound_violation"].get<double>(), 1e-9);
+  std::filesystem::remove_all(out);
+}

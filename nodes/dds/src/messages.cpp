@@ -13,7 +13,10 @@ void state(const Qos& q) {
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 32);
 }
 void command(const Qos& q) { state(q); }
-void plan(const Qos& q) { state(q); }
+void plan(const Qos& q) {
+  state(q);
+  dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);  // a follower that matches late still gets the plan
+}
 void latched(const Qos& q) {
   dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
@@ -94,9 +97,12 @@ std::optional<StateSample> SampleChecker::state(const coop_AgentState& s) {
     return drop("AgentState " + std::to_string(s.agent_id) + ": q has " + std::to_string(s.q._length) + " entries, expected " +
                 std::to_string(dof->second)),
            std::nullopt;
-  if (!finite(s.q) || !std::isfinite(s.stamp_s)) return drop("AgentState: non-finite values"), std::nullopt;
+  if (s.qdot._length != 0 && (s.qdot._length != s.q._length || s.qdot._buffer == nullptr))
+    return drop("AgentState " + std::to_string(s.agent_id) + ": qdot has " + std::to_string(s.qdot._length) + " entries"),
+           std::nullopt;
+  if (!finite(s.q) || !finite(s.qdot) || !std::isfinite(s.stamp_s)) return drop("AgentState: non-finite values"), std::nullopt;
   if (!cycle_ok("AgentState " + std::to_string(s.agent_id), s.cycle)) return std::nullopt;
-  return StateSample{s.agent_id, s.cycle, s.stamp_s, to_vector(s.q)};
+  return StateSample{s.agent_id, s.cycle, s.stamp_s, to_vector(s.q), s.qdot._length ? to_vector(s.qdot) : Eigen::VectorXd()};
 }
 
 std::optional<CommandSample> SampleChecker::command(const coop_AgentCommand& s) {
@@ -177,13 +183,14 @@ dds_sequence_double view(const double* data, std::size_t n) {
 }
 }  // namespace
 
-void write_state(const Writer<coop_AgentState>& w, std::uint32_t agent_id, std::uint32_t cycle, const Eigen::VectorXd& q) {
+void write_state(const Writer<coop_AgentState>& w, std::uint32_t agent_id, std::uint32_t cycle, const Eigen::VectorXd& q,
+                 const Eigen::VectorXd& qdot) {
   coop_AgentState s{};
   s.agent_id = agent_id;
   s.cycle = cycle;
   s.stamp_s = monotonic_s();
   s.q = view(q.data(), static_cast<std::size_t>(q.size()));
-  s.qdot = view(nullptr, 0);
+  s.qdot = view(qdot.data(), static_cast<std::size_t>(qdot.size()));
   w.write(s);
 }
 
@@ -231,7 +238,7 @@ void write_stop(const Writer<coop_Stop>& w, const std::string& source, std::uint
 
 void write_status(const Writer<coop_ParticipantStatus>& w, const std::string& name, coop_Lifecycle state,
                   std::uint32_t cycle, double last_solve_ms, std::uint32_t fallbacks, std::uint32_t dropped,
-                  const std::string& detail) {
+                  const std::string& detail, std::uint32_t deadline_misses) {
   coop_ParticipantStatus s{};
   copy_string(s.name, name);
   s.state = state;
@@ -239,6 +246,7 @@ void write_status(const Writer<coop_ParticipantStatus>& w, const std::string& na
   s.last_solve_ms = last_solve_ms;
   s.fallbacks = fallbacks;
   s.dropped_samples = dropped;
+  s.deadline_misses = deadline_misses;
   copy_string(s.detail, detail);
   w.write(s);
 }

@@ -26,8 +26,10 @@ NodeContext::NodeContext(const std::string& n, const NodeOptions& o)
       checker(scenario) {}
 
 void NodeContext::report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail, double solve_ms,
-                         std::uint32_t fallbacks) {
-  write_status(status, name, state, cycle, solve_ms, fallbacks, static_cast<std::uint32_t>(checker.dropped()), detail);
+                         std::uint32_t fallback_count) {
+  fallbacks = std::max(fallbacks, fallback_count);
+  write_status(status, name, state, cycle, solve_ms, fallbacks, static_cast<std::uint32_t>(checker.dropped()), detail,
+               deadline_misses);
 }
 
 ControllerEndpoints::ControllerEndpoints(NodeContext& ctx)

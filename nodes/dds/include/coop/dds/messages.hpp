@@ -21,7 +21,7 @@ constexpr std::uint32_t kCnmpcPlanId = 0xFFFFFFFFu;  ///< ObjectPlan.agent_id of
 namespace qos {
 void state(const Qos& q);    ///< reliable, keep-last 32
 void command(const Qos& q);  ///< reliable, keep-last 32
-void plan(const Qos& q);     ///< reliable, keep-last 32
+void plan(const Qos& q);     ///< reliable, keep-last 32, transient-local
 void latched(const Qos& q);  ///< reliable, transient-local, keep-last 1 (Mission, Stop)
 void status(const Qos& q);   ///< reliable, transient-local, keep-last 1, automatic liveliness with a 1 s lease
 }  // namespace qos
@@ -56,6 +56,7 @@ struct StateSample {
   std::uint32_t agent_id = 0, cycle = 0;
   double stamp_s = 0.0;
   Eigen::VectorXd q;
+  Eigen::VectorXd qdot;  ///< empty, or n: on coop_TrueState, the rate the plant applied over the previous period
 };
 
 struct CommandSample {
@@ -100,7 +101,8 @@ class SampleChecker {
   std::string last_reason_;
 };
 
-void write_state(const Writer<coop_AgentState>& w, std::uint32_t agent_id, std::uint32_t cycle, const Eigen::VectorXd& q);
+void write_state(const Writer<coop_AgentState>& w, std::uint32_t agent_id, std::uint32_t cycle, const Eigen::VectorXd& q,
+                 const Eigen::VectorXd& qdot = Eigen::VectorXd());
 void write_command(const Writer<coop_AgentCommand>& w, std::uint32_t agent_id, std::uint32_t cycle,
                    const Eigen::VectorXd& rates, const std::string& sender, double expiry_s, bool stop = false);
 void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::uint32_t cycle, std::uint32_t rank,
@@ -108,7 +110,7 @@ void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::u
 void write_stop(const Writer<coop_Stop>& w, const std::string& source, std::uint32_t cycle, const std::string& reason);
 void write_status(const Writer<coop_ParticipantStatus>& w, const std::string& name, coop_Lifecycle state,
                   std::uint32_t cycle, double last_solve_ms, std::uint32_t fallbacks, std::uint32_t dropped,
-                  const std::string& detail);
+                  const std::string& detail, std::uint32_t deadline_misses = 0);
 
 /// FNV-1a of the scenario file's bytes: every participant checks it runs the same mission.
 std::uint64_t scenario_hash(const std::string& path);

@@ -45,6 +45,8 @@ struct NodeContext {
   /// Publishes the lifecycle state.
   void report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail = "", double solve_ms = 0.0,
               std::uint32_t fallbacks = 0);
+  std::uint32_t fallbacks = 0;        ///< kept for the final status
+  std::uint32_t deadline_misses = 0;  ///< kept for the final status (sim)
   /// Waits (bounded by the start timeout) until `ready()` holds, then reports READY. Throws on timeout.
   void wait_until_matched(const std::function<bool()>& ready, const std::string& what);
   /// A Stop sample has arrived (its reason in *reason).
