@@ -4,6 +4,9 @@
 
 #include <array>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 
 namespace coop_test {
@@ -28,5 +31,19 @@ inline CommandResult run_coop_raw(const std::string& command_line) {
 }
 
 inline CommandResult run_coop(const std::string& args) { return run_coop_raw(std::string(COOP_BINARY) + " " + args); }
+
+/// Writes `destination`: the scenario file `source` with its first `from` replaced by `to` (throws when the
+/// file has no `from`, so a test cannot silently run the unedited scenario).
+inline void write_scenario_variant(const std::string& source, const std::string& from, const std::string& to,
+                                   const std::string& destination) {
+  std::ifstream in(source);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string s = text.str();
+  const auto at = s.find(from);
+  if (at == std::string::npos) throw std::runtime_error(source + " has no '" + from + "'");
+  s.replace(at, from.size(), to);
+  std::ofstream(destination) << s;
+}
 
 }  // namespace coop_test

@@ -56,10 +56,9 @@ bool well_formed(const std::string& html, std::string& why) {
 std::string make_run(const std::string& name, const std::string& scenario) {
   const auto dir = std::filesystem::temp_directory_path() / ("coop-report-" + name + "-" + std::to_string(getpid()));
   std::filesystem::remove_all(dir);
-  std::string text = read(std::string(COOP_SOURCE_DIR) + "/scenarios/" + scenario);
-  text.replace(text.find("duration: 20.0"), 14, "duration: 3.0");  // short: past the obstacle
   std::filesystem::create_directories(dir);
-  std::ofstream(dir / "short.yaml") << text;
+  coop_test::write_scenario_variant(std::string(COOP_SOURCE_DIR) + "/scenarios/" + scenario, "duration: 20.0",
+                                    "duration: 3.0", (dir / "short.yaml").string());  // short: past the obstacle
   std::string out;
   const int code = run("run " + (dir / "short.yaml").string() + " --transport inproc --quiet --out " + (dir / "run").string(), &out);
   EXPECT_EQ(code, 1) << out;  // 3 s is too short to arrive: exit 1, but the run is recorded

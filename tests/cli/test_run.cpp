@@ -67,13 +67,9 @@ TEST(CoopRun, BadScenarioExitsTwoAndRunsNothing) {
 
 TEST(CoopRun, FailedTaskExitsOneAndSaysWhy) {
   const std::string out = temp_dir("fail");
-  std::ifstream in(kSource + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml");
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string s = text.str();
-  s.replace(s.find("duration: 20.0"), 14, "duration: 2.0");  // too short to arrive
   std::filesystem::create_directories(out);
-  std::ofstream(out + "/short.yaml") << s;
+  coop_test::write_scenario_variant(kSource + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml", "duration: 20.0",
+                                    "duration: 2.0", out + "/short.yaml");  // too short to arrive
   const Result r = run("run " + out + "/short.yaml --transport inproc --out " + out + "/run");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("not converged"), std::string::npos) << r.output;

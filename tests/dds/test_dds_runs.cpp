@@ -165,12 +165,8 @@ TEST(DdsRun, GarbageOnEveryTopicIsDroppedAndCountedAndTheRunConverges) {
 
 TEST(DdsRun, TransportDelayIsTheSameOverDdsAsInProcess) {
   const std::string out = temp_dir("transport-delay");
-  std::ifstream in(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml");
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string s = text.str();
-  s.replace(s.find("  delay: 0.0"), 12, "  delay: 0.1");
-  std::ofstream(out + "/delayed.yaml") << s;
+  coop_test::write_scenario_variant(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml", "  delay: 0.0", "  delay: 0.1",
+                                    out + "/delayed.yaml");
   const auto dds = coop_test::run_coop("run " + out + "/delayed.yaml --quiet --no-report --domain 107 --out " + out + "/dds");
   const auto inproc = coop_test::run_coop("run " + out + "/delayed.yaml --quiet --no-report --transport inproc --out " + out + "/inproc");
   EXPECT_EQ(dds.exit_code, inproc.exit_code) << dds.output << inproc.output;
