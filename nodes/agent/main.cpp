@@ -2,7 +2,8 @@
 // Each cycle: take this agent's state of cycle k; a follower waits for the plans of cycle k of the leader
 // and of the higher-ranked agents it avoids; solves; publishes its command and its ObjectPlan of cycle k.
 // A plan that is late past the wait bound is replaced by the newest one, shifted to cycle k, and flagged;
-// one older than the horizon stops the robot (zero command, Stop with the reason). Never waits unboundedly.
+// one older than the horizon stops the robot (zero command, Stop with the reason). Before the first plan of the
+// agents it follows has arrived it holds still (zero command), for less than the horizon. Never waits unboundedly.
 #include <chrono>
 #include <map>
 #include <thread>
@@ -77,22 +78,33 @@ int run_agent(NodeContext& ctx, int agent_id) {
       bool all_current = true;
       for (std::uint32_t id : awaited)
         if (!newest.count(id) || newest[id].cycle != k) all_current = false;
-      // the plan wait applies once there is a plan to fall back to; the first plans get the lock-step timeout
+      // the plan wait applies once there is a plan to fall back to; the first plans come from a cold solve and get
+      // the start-up timeout, as the sim's cycle 0 does
       bool have_all = true;
       for (std::uint32_t id : awaited) have_all = have_all && newest.count(id);
-      const double wait_s = ctx.options.plan_wait_s >= 0 && have_all ? ctx.options.plan_wait_s : ctx.options.lockstep_timeout_s;
+      const double wait_s = !have_all ? std::max(ctx.options.start_timeout_s, ctx.options.lockstep_timeout_s)
+                            : ctx.options.plan_wait_s >= 0 ? ctx.options.plan_wait_s
+                                                           : ctx.options.lockstep_timeout_s;
       const bool late = monotonic_s() - waiting_since > wait_s;
       if (all_current || late) {
         std::map<std::uint32_t, control::ObjectPlan> used;
         bool too_old = false;
         for (std::uint32_t id : awaited) {
-          if (!newest.count(id) || static_cast<long>(k) - static_cast<long>(newest[id].cycle) >= sc.horizon) {
-            too_old = true;
-            continue;
-          }
-          used[id] = newest[id].shifted(static_cast<int>(k - newest[id].cycle));
+          // a plan never received counts as one of cycle -1: the first handoff may be late by less than the horizon
+          const long age = static_cast<long>(k) - (newest.count(id) ? static_cast<long>(newest[id].cycle) : -1L);
+          if (age >= sc.horizon) too_old = true;
+          else if (newest.count(id)) used[id] = newest[id].shifted(static_cast<int>(age));
         }
         if (!all_current) ++fallbacks;
+        if (!too_old && used.size() < awaited.size()) {
+          // no plan yet to shift (the first handoff is late, e.g. a cold first solve on a loaded host): hold still
+          spdlog::warn("{}: no plan yet from the agents it follows at cycle {}: holding still", name, k);
+          write_command(command_writer, my_id, k, zero, name, 0.0, false);
+          ctx.report(coop_LIFECYCLE_RUNNING, k, "", 0.0, fallbacks);
+          last_done = k;
+          pending.reset();
+          continue;
+        }
         if (too_old) {
           const std::string why = name + ": the plans it needs are older than the horizon at cycle " + std::to_string(k);
           spdlog::error("{}", why);

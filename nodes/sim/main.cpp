@@ -1,6 +1,6 @@
 // coop-sim: the plant as a DDS participant. Lock-step clock: publishes every agent's state of cycle k,
 // waits until every agent's command of cycle k has arrived (or the lock-step timeout passed: a missing
-// command is zero velocity, counted as a deadline miss), advances the plant one sampling period, repeats;
+// command is zero velocity, counted as a deadline miss; cycle 0 waits the start-up timeout), advances the plant one sampling period, repeats;
 // at the end publishes the final states and Stop("finished").
 #include <cmath>
 #include <deque>
@@ -81,7 +81,11 @@ int run_sim(NodeContext& ctx) {
     std::vector<Eigen::VectorXd> rates(sc.agents.size());
     std::vector<bool> have(sc.agents.size(), false);
     std::size_t received = 0;
-    const double deadline = monotonic_s() + ctx.options.lockstep_timeout_s;
+    // the controllers' first solve is cold (solver set-up, no warm start): the lock-step deadline applies from
+    // their first commands on, and cycle 0 gets the start-up timeout (a robot does not move before then anyway)
+    const double wait_s = k == 0 ? std::max(ctx.options.start_timeout_s, ctx.options.lockstep_timeout_s)
+                                 : ctx.options.lockstep_timeout_s;
+    const double deadline = monotonic_s() + wait_s;
     while (received < sc.agents.size()) {
       std::string reason;
       if (ctx.stop_received(&reason)) {
@@ -102,7 +106,7 @@ int run_sim(NodeContext& ctx) {
         ++deadline_misses;
         ctx.deadline_misses = static_cast<std::uint32_t>(deadline_misses);
         spdlog::warn("coop-sim: cycle {}: {} of {} commands within {} s; the rest hold still", k, received,
-                     sc.agents.size(), ctx.options.lockstep_timeout_s);
+                     sc.agents.size(), wait_s);
         break;
       }
       waitset.wait(0.05);
