@@ -2,6 +2,7 @@
 add_library(coop_core STATIC
   src/agent.cpp
   src/ipopt_solver.cpp
+  src/ocp_qp.cpp
   src/kinematic_problems.cpp
   src/mpc.cpp
   src/recorder.cpp

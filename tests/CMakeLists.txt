@@ -3,6 +3,7 @@ add_executable(coop_unit_tests
   unit/test_agent.cpp
   unit/test_geometry.cpp
   unit/test_ocp.cpp
+  unit/test_qp.cpp
   unit/test_scenario.cpp
   unit/test_terms.cpp
 )

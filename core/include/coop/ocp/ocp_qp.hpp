@@ -1,0 +1,110 @@
+#pragma once
+// A quadratic program with the stage structure of an optimal control problem (HPIPM's "OCP QP"), and a
+// primal-dual interior-point solver for it whose cost grows linearly with the horizon: each Newton step is
+// one Riccati recursion over the stages (docs/ocp.md, "The real-time solver").
+//
+//   minimize    sum_{k=0}^{N} ( 1/2 z_k' H_k z_k + h_k' z_k ) + rho * sum(slacks)   z_k = [x_k; u_k], z_N = x_N
+//   subject to  x_{k+1} = A_k x_k + B_k u_k + b_k          k = 0 .. N-1
+//               x_0 = x_init                                (fixed)
+//               z_lo_k <= z_k <= z_hi_k                     (+-inf: no bound; ignored on x_0)
+//               g_lo_k <= G_k z_k <= g_hi_k                 a soft row: each side relaxed by its own slack >= 0
+//
+// Each one-sided row i is written c_i = sigma_i (a_i' z_k - beta_i) + s_i >= 0 (s_i only on soft rows), with
+// multiplier lambda_i >= 0; the Lagrangian is  f - sum lambda_i c_i + sum pi_{k+1}' (A x + B u + b - x_{k+1}).
+// Mehrotra predictor-corrector; the rows are eliminated per stage (H + sum w_i a_i a_i'), leaving an
+// equality-constrained QP solved by the Riccati recursion. Needs every H_k positive semi-definite and the
+// Riccati blocks R + B' P B positive definite (the SQP regularizes its Hessian blocks so).
+//
+// Memory is allocated once, by the constructor; solve() allocates nothing.
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace coop::ocp {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+struct OcpQpDims {
+  int nx = 0, nu = 0, horizon = 0;
+  std::vector<int> ng;  ///< general rows per stage, k = 0 .. N
+};
+
+/// The QP's data, sized by the dimensions; the caller fills it in place.
+struct OcpQp {
+  explicit OcpQp(const OcpQpDims& dims);
+  OcpQpDims dims;
+  std::vector<MatrixXd> H;      ///< nz_k square (nz_k = nx + nu, terminal nx); both triangles
+  std::vector<VectorXd> h;      ///< nz_k
+  std::vector<MatrixXd> A, B;   ///< k < N: nx x nx, nx x nu
+  std::vector<VectorXd> b;      ///< k < N: nx
+  std::vector<VectorXd> z_lo, z_hi;  ///< nz_k, +-inf where unbounded
+  std::vector<MatrixXd> G;      ///< ng_k x nz_k
+  std::vector<VectorXd> g_lo, g_hi;  ///< ng_k
+  std::vector<std::vector<char>> soft;  ///< ng_k flags
+  double soft_penalty = 1e3;    ///< rho, per unit of slack
+  VectorXd x_init;              ///< nx
+  int nz(int k) const { return k < dims.horizon ? dims.nx + dims.nu : dims.nx; }
+};
+
+struct OcpQpSettings {
+  int max_iterations = 60;
+  double tolerance = 1e-10;  ///< on the primal residuals (inf-norm), the mean complementarity, and on the dual
+                             ///< residuals relative to max(1, |h|_inf, rho)
+  double fraction_to_boundary = 0.995;
+};
+
+enum class QpStatus { solved, iteration_limit, numerical_failure };
+std::string to_string(QpStatus s);
+
+/// The solution: primal z_k, dynamics multipliers pi_k (k = 1 .. N; pi_0 unused), and per stage the
+/// multipliers of the general rows in the NLP's sign (upper side minus lower side: d(f)/d(g_hi)) and the
+/// largest slack.
+struct OcpQpSolution {
+  explicit OcpQpSolution(const OcpQpDims& dims);
+  std::vector<VectorXd> z, pi, g_mult;
+  double max_slack = 0.0;
+  QpStatus status = QpStatus::numerical_failure;
+  int iterations = 0;
+};
+
+class RiccatiIpm {
+ public:
+  explicit RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings = {});
+  /// Solves `qp` from a cold interior point; `sol.z` on entry is the primal start (x_0 is taken from x_init).
+  QpStatus solve(const OcpQp& qp, OcpQpSolution& sol);
+
+ private:
+  struct Row {
+    int idx;        // variable index (bound) or G row (general)
+    bool general;
+    bool soft;
+    double sign;    // +1: lower side, -1: upper side
+    double beta;    // the bound
+  };
+  struct Stage {
+    std::vector<Row> rows;  // capacity reserved: no allocation when rebuilt
+    VectorXd t, lam, s, nu, dt, dlam, ds, dnu, w, rhs, r_t, r_s, r_lt, r_ns, c;
+    VectorXd r_z, q, dz, gz, wg;  // gz: G dz scratch; wg: per G row summed weight
+    VectorXd r_dyn, dpi, p, v, rbar, kff, tmp_x, tmp_u;
+    MatrixXd Ht, WG, P, PA, PB, Rbar, Sbar, K;
+    Eigen::LLT<MatrixXd> llt;
+  };
+  void build_rows(const OcpQp& qp);
+  void residuals(const OcpQp& qp, const OcpQpSolution& sol);
+  bool factorize(const OcpQp& qp);
+  void newton_direction(const OcpQp& qp);  // uses r_lt, r_ns of each stage
+  double max_step() const;
+  double row_value(const OcpQp& qp, int k, const Row& r, const VectorXd& z) const;
+  double row_direction(const OcpQp& qp, int k, const Row& r, const VectorXd& dz) const;
+
+  OcpQpDims dims_;
+  OcpQpSettings settings_;
+  std::vector<Stage> st_;
+  double mu_ = 0.0, residual_ = 0.0, dual_residual_ = 0.0, dual_scale_ = 1.0;  // primal, dual (scaled by
+                                                                              // max(1, |h|, rho)) residuals
+  int num_comp_ = 0;
+};
+
+}  // namespace coop::ocp

@@ -1,0 +1,393 @@
+#include "coop/ocp/ocp_qp.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "coop/core/error.hpp"
+
+namespace coop::ocp {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}
+
+std::string to_string(QpStatus s) {
+  switch (s) {
+    case QpStatus::solved: return "solved";
+    case QpStatus::iteration_limit: return "iteration_limit";
+    case QpStatus::numerical_failure: return "numerical_failure";
+  }
+  return "numerical_failure";
+}
+
+OcpQp::OcpQp(const OcpQpDims& d) : dims(d) {
+  const int n = d.horizon;
+  if (d.nx < 1 || d.nu < 1 || n < 1 || static_cast<int>(d.ng.size()) != n + 1)
+    throw Error("OcpQp: dimensions must be positive and ng must have N + 1 entries");
+  H.resize(n + 1);
+  h.resize(n + 1);
+  A.resize(n);
+  B.resize(n);
+  b.resize(n);
+  z_lo.resize(n + 1);
+  z_hi.resize(n + 1);
+  G.resize(n + 1);
+  g_lo.resize(n + 1);
+  g_hi.resize(n + 1);
+  soft.resize(n + 1);
+  for (int k = 0; k <= n; ++k) {
+    const int m = nz(k);
+    H[k].setZero(m, m);
+    h[k].setZero(m);
+    if (k < n) {
+      A[k].setZero(d.nx, d.nx);
+      B[k].setZero(d.nx, d.nu);
+      b[k].setZero(d.nx);
+    }
+    z_lo[k].setConstant(m, -kInf);
+    z_hi[k].setConstant(m, kInf);
+    G[k].setZero(d.ng[k], m);
+    g_lo[k].setConstant(d.ng[k], -kInf);
+    g_hi[k].setConstant(d.ng[k], kInf);
+    soft[k].assign(d.ng[k], 0);
+  }
+  x_init.setZero(d.nx);
+}
+
+OcpQpSolution::OcpQpSolution(const OcpQpDims& d) {
+  const int n = d.horizon;
+  z.resize(n + 1);
+  pi.resize(n + 1);
+  g_mult.resize(n + 1);
+  for (int k = 0; k <= n; ++k) {
+    z[k].setZero(k < n ? d.nx + d.nu : d.nx);
+    pi[k].setZero(d.nx);
+    g_mult[k].setZero(d.ng[k]);
+  }
+}
+
+RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(dims), settings_(settings) {
+  const int n = dims.horizon, nx = dims.nx, nu = dims.nu;
+  if (nx < 1 || nu < 1 || n < 1 || static_cast<int>(dims.ng.size()) != n + 1)
+    throw Error("RiccatiIpm: dimensions must be positive and ng must have N + 1 entries");
+  st_.resize(n + 1);
+  for (int k = 0; k <= n; ++k) {
+    Stage& s = st_[k];
+    const int nz = k < n ? nx + nu : nx, ng = dims.ng[k];
+    const int cap = 2 * (nz + ng);
+    s.rows.reserve(cap);
+    for (VectorXd* v : {&s.t, &s.lam, &s.s, &s.nu, &s.dt, &s.dlam, &s.ds, &s.dnu, &s.w, &s.rhs, &s.r_t, &s.r_s, &s.r_lt,
+                        &s.r_ns, &s.c})
+      v->setZero(cap);
+    for (VectorXd* v : {&s.r_z, &s.q, &s.dz}) v->setZero(nz);
+    s.gz.setZero(ng);
+    s.wg.setZero(ng);
+    for (VectorXd* v : {&s.r_dyn, &s.dpi, &s.p, &s.v, &s.tmp_x}) v->setZero(nx);
+    s.rbar.setZero(nu);
+    s.kff.setZero(nu);
+    s.tmp_u.setZero(nu);
+    s.Ht.setZero(nz, nz);
+    s.WG.setZero(ng, nz);
+    s.P.setZero(nx, nx);
+    s.PA.setZero(nx, nx);
+    s.PB.setZero(nx, nu);
+    s.Rbar.setZero(nu, nu);
+    s.Sbar.setZero(nu, nx);
+    s.K.setZero(nu, nx);
+    s.llt = Eigen::LLT<MatrixXd>(nu);
+  }
+}
+
+double RiccatiIpm::row_value(const OcpQp& qp, int k, const Row& r, const VectorXd& z) const {
+  const double a_z = r.general ? qp.G[k].row(r.idx).dot(z) : z(r.idx);
+  return r.sign * (a_z - r.beta);
+}
+
+double RiccatiIpm::row_direction(const OcpQp& qp, int k, const Row& r, const VectorXd& dz) const {
+  (void)qp;
+  return r.sign * (r.general ? st_[k].gz(r.idx) : dz(r.idx));
+}
+
+void RiccatiIpm::build_rows(const OcpQp& qp) {
+  num_comp_ = 0;
+  for (int k = 0; k <= dims_.horizon; ++k) {
+    Stage& s = st_[k];
+    s.rows.clear();
+    const int first = k == 0 ? dims_.nx : 0;  // x_0 is fixed: its bounds do not apply
+    for (int j = first; j < qp.nz(k); ++j) {
+      if (std::isfinite(qp.z_lo[k](j))) s.rows.push_back({j, false, false, 1.0, qp.z_lo[k](j)});
+      if (std::isfinite(qp.z_hi[k](j))) s.rows.push_back({j, false, false, -1.0, qp.z_hi[k](j)});
+    }
+    for (int r = 0; r < dims_.ng[k]; ++r) {
+      const bool soft = qp.soft[k][r] != 0;
+      if (std::isfinite(qp.g_lo[k](r))) s.rows.push_back({r, true, soft, 1.0, qp.g_lo[k](r)});
+      if (std::isfinite(qp.g_hi[k](r))) s.rows.push_back({r, true, soft, -1.0, qp.g_hi[k](r)});
+    }
+    for (const Row& r : s.rows) num_comp_ += r.soft ? 2 : 1;
+  }
+}
+
+void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
+  const int n = dims_.horizon, nx = dims_.nx;
+  const double rho = qp.soft_penalty;
+  residual_ = dual_residual_ = 0.0;
+  dual_scale_ = 1.0;
+  double comp = 0.0;
+  for (int k = 0; k <= n; ++k) {
+    Stage& s = st_[k];
+    const VectorXd& z = sol.z[k];
+    s.r_z.noalias() = qp.H[k] * z;
+    s.r_z += qp.h[k];
+    if (k < n) {
+      s.r_z.head(nx).noalias() += qp.A[k].transpose() * sol.pi[k + 1];
+      s.r_z.tail(dims_.nu).noalias() += qp.B[k].transpose() * sol.pi[k + 1];
+      s.r_dyn.noalias() = qp.A[k] * z.head(nx);
+      s.r_dyn.noalias() += qp.B[k] * z.tail(dims_.nu);
+      s.r_dyn += qp.b[k] - sol.z[k + 1].head(nx);
+      residual_ = std::max(residual_, s.r_dyn.lpNorm<Eigen::Infinity>());
+    }
+    if (k > 0) s.r_z.head(nx) -= sol.pi[k];
+    dual_scale_ = std::max(dual_scale_, qp.h[k].lpNorm<Eigen::Infinity>());
+    s.wg.setZero();  // here: sum of sigma * lambda per G row
+    for (std::size_t i = 0; i < s.rows.size(); ++i) {
+      const Row& r = s.rows[i];
+      if (r.general) s.wg(r.idx) += r.sign * s.lam(i);
+      else s.r_z(r.idx) -= r.sign * s.lam(i);
+      s.c(i) = row_value(qp, k, r, z);
+      s.r_t(i) = s.c(i) + (r.soft ? s.s(i) : 0.0) - s.t(i);
+      residual_ = std::max(residual_, std::abs(s.r_t(i)));
+      comp += s.t(i) * s.lam(i);
+      if (r.soft) {
+        s.r_s(i) = rho - s.lam(i) - s.nu(i);
+        dual_residual_ = std::max(dual_residual_, std::abs(s.r_s(i)));
+        dual_scale_ = std::max(dual_scale_, rho);
+        comp += s.s(i) * s.nu(i);
+      }
+    }
+    if (dims_.ng[k] > 0) s.r_z.noalias() -= qp.G[k].transpose() * s.wg;
+    const int first = k == 0 ? nx : 0;  // stationarity in x_0 is not asked for: x_0 is fixed
+    dual_residual_ = std::max(dual_residual_, s.r_z.tail(s.r_z.size() - first).lpNorm<Eigen::Infinity>());
+  }
+  mu_ = num_comp_ > 0 ? comp / num_comp_ : 0.0;
+}
+
+bool RiccatiIpm::factorize(const OcpQp& qp) {
+  const int n = dims_.horizon, nx = dims_.nx, nu = dims_.nu;
+  for (int k = 0; k <= n; ++k) {
+    Stage& s = st_[k];
+    s.Ht = qp.H[k];
+    s.wg.setZero();
+    for (std::size_t i = 0; i < s.rows.size(); ++i) {
+      const Row& r = s.rows[i];
+      const double W = s.t(i) / s.lam(i) + (r.soft ? s.s(i) / s.nu(i) : 0.0);
+      s.w(i) = 1.0 / W;
+      if (r.general) s.wg(r.idx) += s.w(i);
+      else s.Ht(r.idx, r.idx) += s.w(i);
+    }
+    if (dims_.ng[k] > 0) {
+      s.WG.noalias() = s.wg.asDiagonal() * qp.G[k];
+      s.Ht.noalias() += qp.G[k].transpose() * s.WG;
+    }
+  }
+  // backward Riccati recursion on the matrices
+  st_[n].P = st_[n].Ht;
+  for (int k = n - 1; k >= 0; --k) {
+    Stage& s = st_[k];
+    const MatrixXd& P = st_[k + 1].P;
+    s.PA.noalias() = P * qp.A[k];
+    s.PB.noalias() = P * qp.B[k];
+    s.Rbar = s.Ht.bottomRightCorner(nu, nu);
+    s.Rbar.noalias() += qp.B[k].transpose() * s.PB;
+    s.Sbar = s.Ht.bottomLeftCorner(nu, nx);
+    s.Sbar.noalias() += qp.B[k].transpose() * s.PA;
+    s.llt.compute(s.Rbar);
+    if (s.llt.info() != Eigen::Success) {
+      // near convergence the active rows' weights reach 1e12 and rounding can cost R + B'PB its definiteness:
+      // one retry with a relative shift of the diagonal
+      s.Rbar.diagonal().array() += 1e-10 * (1.0 + s.Rbar.diagonal().cwiseAbs().maxCoeff());
+      s.llt.compute(s.Rbar);
+      if (s.llt.info() != Eigen::Success) return false;
+    }
+    s.K = s.Sbar;
+    s.llt.solveInPlace(s.K);
+    s.K = -s.K;
+    if (k > 0) {
+      s.P = s.Ht.topLeftCorner(nx, nx);
+      s.P.noalias() += qp.A[k].transpose() * s.PA;
+      s.P.noalias() += s.Sbar.transpose() * s.K;
+      for (int i = 0; i < nx; ++i)  // symmetric up to rounding: make it exactly so
+        for (int j = 0; j < i; ++j) s.P(i, j) = s.P(j, i) = 0.5 * (s.P(i, j) + s.P(j, i));
+    }
+  }
+  return true;
+}
+
+void RiccatiIpm::newton_direction(const OcpQp& qp) {
+  const int n = dims_.horizon, nx = dims_.nx, nu = dims_.nu;
+  for (int k = 0; k <= n; ++k) {
+    Stage& s = st_[k];
+    s.q = s.r_z;
+    s.wg.setZero();  // here: sum of sigma * w * rhs per G row
+    for (std::size_t i = 0; i < s.rows.size(); ++i) {
+      const Row& r = s.rows[i];
+      s.rhs(i) = -s.r_t(i) - s.r_lt(i) / s.lam(i) + (r.soft ? (s.r_ns(i) + s.s(i) * s.r_s(i)) / s.nu(i) : 0.0);
+      const double y = r.sign * s.w(i) * s.rhs(i);
+      if (r.general) s.wg(r.idx) += y;
+      else s.q(r.idx) -= y;
+    }
+    if (dims_.ng[k] > 0) s.q.noalias() -= qp.G[k].transpose() * s.wg;
+  }
+  // backward pass on the vectors
+  st_[n].p = st_[n].q;
+  for (int k = n - 1; k >= 0; --k) {
+    Stage& s = st_[k];
+    const Stage& next = st_[k + 1];
+    s.v.noalias() = next.P * s.r_dyn;
+    s.v += next.p;
+    s.rbar = s.q.tail(nu);
+    s.rbar.noalias() += qp.B[k].transpose() * s.v;
+    s.kff = s.rbar;
+    s.llt.solveInPlace(s.kff);
+    s.kff = -s.kff;
+    if (k > 0) {
+      s.p = s.q.head(nx);
+      s.p.noalias() += qp.A[k].transpose() * s.v;
+      s.p.noalias() += s.Sbar.transpose() * s.kff;
+    }
+  }
+  // forward pass: dx_0 = 0
+  st_[0].dz.head(nx).setZero();
+  for (int k = 0; k < n; ++k) {
+    Stage& s = st_[k];
+    Stage& next = st_[k + 1];
+    s.dz.tail(nu) = s.kff;
+    s.dz.tail(nu).noalias() += s.K * s.dz.head(nx);
+    next.dz.head(nx) = s.r_dyn;
+    next.dz.head(nx).noalias() += qp.A[k] * s.dz.head(nx);
+    next.dz.head(nx).noalias() += qp.B[k] * s.dz.tail(nu);
+    next.dpi = next.p;
+    next.dpi.noalias() += next.P * next.dz.head(nx);
+  }
+  // the eliminated rows
+  for (int k = 0; k <= n; ++k) {
+    Stage& s = st_[k];
+    if (dims_.ng[k] > 0) s.gz.noalias() = qp.G[k] * s.dz;
+    for (std::size_t i = 0; i < s.rows.size(); ++i) {
+      const Row& r = s.rows[i];
+      s.dlam(i) = s.w(i) * (s.rhs(i) - row_direction(qp, k, r, s.dz));
+      s.dt(i) = (-s.r_lt(i) - s.t(i) * s.dlam(i)) / s.lam(i);
+      if (r.soft) {
+        s.ds(i) = (-s.r_ns(i) - s.s(i) * s.r_s(i) + s.s(i) * s.dlam(i)) / s.nu(i);
+        s.dnu(i) = s.r_s(i) - s.dlam(i);
+      }
+    }
+  }
+}
+
+double RiccatiIpm::max_step() const {
+  double alpha = kInf;  // the largest step that keeps the interior (> 1 allowed: the caller clips)
+  auto limit = [&alpha](double value, double step) {
+    if (step < 0) alpha = std::min(alpha, -value / step);
+  };
+  for (const Stage& s : st_)
+    for (std::size_t i = 0; i < s.rows.size(); ++i) {
+      limit(s.t(i), s.dt(i));
+      limit(s.lam(i), s.dlam(i));
+      if (s.rows[i].soft) {
+        limit(s.s(i), s.ds(i));
+        limit(s.nu(i), s.dnu(i));
+      }
+    }
+  return alpha;
+}
+
+QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
+  const int n = dims_.horizon, nx = dims_.nx;
+  const double rho = qp.soft_penalty;
+  build_rows(qp);
+  sol.z[0].head(nx) = qp.x_init;
+  for (auto& p : sol.pi) p.setZero();
+  // a cold interior start: slacks of the rows at least 0.1 (soft rows take up what the start violates)
+  for (int k = 0; k <= n; ++k) {
+    Stage& s = st_[k];
+    for (std::size_t i = 0; i < s.rows.size(); ++i) {
+      const Row& r = s.rows[i];
+      const double c = row_value(qp, k, r, sol.z[k]);
+      if (r.soft) {
+        s.s(i) = std::max(0.1, 0.1 - c);
+        s.t(i) = c + s.s(i);
+        s.lam(i) = std::min(1.0, 0.5 * rho);
+        s.nu(i) = std::max(rho - s.lam(i), 1e-3);
+      } else {
+        s.t(i) = std::max(c, 0.1);
+        s.lam(i) = 1.0;
+      }
+    }
+  }
+  sol.status = QpStatus::iteration_limit;
+  for (sol.iterations = 0; sol.iterations < settings_.max_iterations; ++sol.iterations) {
+    residuals(qp, sol);
+    if (residual_ <= settings_.tolerance && dual_residual_ <= settings_.tolerance * dual_scale_ &&
+        mu_ <= settings_.tolerance) {
+      sol.status = QpStatus::solved;
+      break;
+    }
+    if (!factorize(qp) || !std::isfinite(residual_ + dual_residual_)) {
+      sol.status = QpStatus::numerical_failure;
+      break;
+    }
+    // predictor (affine scaling)
+    for (auto& s : st_) {
+      const auto m = static_cast<Eigen::Index>(s.rows.size());
+      s.r_lt.head(m) = s.t.head(m).cwiseProduct(s.lam.head(m));
+      s.r_ns.head(m) = s.s.head(m).cwiseProduct(s.nu.head(m));
+    }
+    newton_direction(qp);
+    const double alpha_aff = std::min(1.0, max_step());
+    double comp_aff = 0.0;
+    for (const auto& s : st_)
+      for (std::size_t i = 0; i < s.rows.size(); ++i) {
+        comp_aff += (s.t(i) + alpha_aff * s.dt(i)) * (s.lam(i) + alpha_aff * s.dlam(i));
+        if (s.rows[i].soft) comp_aff += (s.s(i) + alpha_aff * s.ds(i)) * (s.nu(i) + alpha_aff * s.dnu(i));
+      }
+    const double mu_aff = num_comp_ > 0 ? comp_aff / num_comp_ : 0.0;
+    const double sigma = mu_ > 0 ? std::pow(std::clamp(mu_aff / mu_, 0.0, 1.0), 3) : 0.0;
+    // corrector and centring on the same factorization
+    for (auto& s : st_)
+      for (std::size_t i = 0; i < s.rows.size(); ++i) {
+        s.r_lt(i) = s.t(i) * s.lam(i) + s.dt(i) * s.dlam(i) - sigma * mu_;
+        if (s.rows[i].soft) s.r_ns(i) = s.s(i) * s.nu(i) + s.ds(i) * s.dnu(i) - sigma * mu_;
+      }
+    newton_direction(qp);
+    const double alpha = std::min(1.0, settings_.fraction_to_boundary * max_step());
+    for (int k = 0; k <= n; ++k) {
+      Stage& s = st_[k];
+      sol.z[k] += alpha * s.dz;
+      if (k > 0) sol.pi[k] += alpha * s.dpi;
+      for (std::size_t i = 0; i < s.rows.size(); ++i) {
+        s.t(i) += alpha * s.dt(i);
+        s.lam(i) += alpha * s.dlam(i);
+        if (s.rows[i].soft) {
+          s.s(i) += alpha * s.ds(i);
+          s.nu(i) += alpha * s.dnu(i);
+        }
+      }
+    }
+    sol.z[0].head(nx) = qp.x_init;
+  }
+  // multipliers of the general rows in the NLP's sign, and the slacks
+  sol.max_slack = 0.0;
+  for (int k = 0; k <= n; ++k) {
+    const Stage& s = st_[k];
+    sol.g_mult[k].setZero();
+    for (std::size_t i = 0; i < s.rows.size(); ++i) {
+      const Row& r = s.rows[i];
+      if (r.general) sol.g_mult[k](r.idx) -= r.sign * s.lam(i);
+      if (r.soft) sol.max_slack = std::max(sol.max_slack, s.s(i));
+    }
+  }
+  return sol.status;
+}
+
+}  // namespace coop::ocp

@@ -1,0 +1,228 @@
+// The structured QP solver (Riccati interior point) against Ipopt on the same QPs, written as StageProblems:
+// random well-posed OCP QPs with bounds, general rows, soft rows and rows that cannot all hold.
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <random>
+
+#include "coop/ocp/ipopt_solver.hpp"
+#include "coop/ocp/ocp_qp.hpp"
+#include "coop/ocp/transcription.hpp"
+
+using namespace coop;
+using namespace coop::ocp;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// An OcpQp seen as a StageProblem, so that Ipopt can solve it through the same transcription.
+class QpAsStageProblem : public StageProblem {
+ public:
+  explicit QpAsStageProblem(const OcpQp& qp) : qp_(qp) {}
+  int state_dim() const override { return qp_.dims.nx; }
+  int input_dim() const override { return qp_.dims.nu; }
+  int horizon() const override { return qp_.dims.horizon; }
+  int constraint_dim(int k) const override { return qp_.dims.ng[k]; }
+  ConstraintBounds constraint_bounds(int k) const override {
+    ConstraintBounds b;
+    b.lo = qp_.g_lo[k];
+    b.hi = qp_.g_hi[k];
+    for (char c : qp_.soft[k]) b.soft.push_back(c != 0);
+    return b;
+  }
+  void state_bounds(int k, VectorXd& lo, VectorXd& hi) const override {
+    lo = qp_.z_lo[k].head(qp_.dims.nx);
+    hi = qp_.z_hi[k].head(qp_.dims.nx);
+  }
+  void input_bounds(int k, VectorXd& lo, VectorXd& hi) const override {
+    lo = qp_.z_lo[k].tail(qp_.dims.nu);
+    hi = qp_.z_hi[k].tail(qp_.dims.nu);
+  }
+  double soft_penalty() const override { return qp_.soft_penalty; }
+  void evaluate(int k, const ConstVec& x, const ConstVec& u, StageValues& out) const override {
+    VectorXd z(qp_.nz(k));
+    z << x, u;
+    out.cost = 0.5 * z.dot(qp_.H[k] * z) + qp_.h[k].dot(z);
+    out.cost_grad = qp_.H[k] * z + qp_.h[k];
+    if (k < qp_.dims.horizon) {
+      out.next = qp_.A[k] * x + qp_.B[k] * u + qp_.b[k];
+      out.next_x = qp_.A[k];
+      out.next_u = qp_.B[k];
+    }
+    out.g = qp_.G[k] * z;
+    out.g_jac = qp_.G[k];
+  }
+  void lagrangian_hessian(int k, const ConstVec&, const ConstVec&, double w, const ConstVec&, const ConstVec&,
+                          MatrixXd& hessian) const override {
+    hessian = w * qp_.H[k];
+  }
+
+ private:
+  const OcpQp& qp_;
+};
+
+/// A random QP that is feasible by construction: bounds and rows are placed around a trajectory that keeps
+/// the dynamics; the cost pulls away from it, so that some of them are active at the solution.
+OcpQp random_qp(std::mt19937& rng, int nx, int nu, int n, int ng, bool with_soft) {
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  auto rnd = [&](int r, int c) { return MatrixXd(MatrixXd::NullaryExpr(r, c, [&] { return uni(rng); })); };
+  auto margin = [&] { return 0.1 + 0.3 * (1.0 + uni(rng)); };
+  OcpQpDims d{nx, nu, n, std::vector<int>(n + 1, ng)};
+  OcpQp qp(d);
+  qp.x_init = 0.5 * rnd(nx, 1);
+  VectorXd x = qp.x_init;
+  for (int k = 0; k <= n; ++k) {
+    const int m = qp.nz(k);
+    const MatrixXd L = rnd(m, m);
+    qp.H[k] = L * L.transpose() + 0.1 * MatrixXd::Identity(m, m);
+    qp.h[k] = 3.0 * rnd(m, 1);
+    VectorXd z(m);
+    if (k < n) {
+      qp.A[k] = MatrixXd::Identity(nx, nx) + 0.3 * rnd(nx, nx);
+      qp.B[k] = rnd(nx, nu);
+      qp.b[k] = 0.1 * rnd(nx, 1);
+      const VectorXd u = 0.3 * rnd(nu, 1);
+      z << x, u;
+      x = qp.A[k] * x + qp.B[k] * u + qp.b[k];
+    } else {
+      z = x;
+    }
+    for (int j = 0; j < m; ++j) {
+      qp.z_lo[k](j) = z(j) - margin();
+      qp.z_hi[k](j) = z(j) + margin();
+    }
+    qp.z_lo[k](0) = -kInf;  // one-sided and free entries too
+    if (m > 2) qp.z_hi[k](2) = kInf;
+    qp.G[k] = rnd(ng, m);
+    const VectorXd gz = qp.G[k] * z;
+    for (int r = 0; r < ng; ++r) {
+      qp.g_lo[k](r) = gz(r) - margin();
+      qp.g_hi[k](r) = r % 2 ? kInf : gz(r) + margin();
+    }
+    if (with_soft && k > 0 && ng >= 2) {  // two rows that contradict each other by 0.3: only the soft one gives
+      qp.G[k].row(1) = qp.G[k].row(0);
+      qp.g_lo[k](0) = -kInf;
+      qp.g_hi[k](0) = gz(0) - 0.15;
+      qp.g_lo[k](1) = gz(0) + 0.15;
+      qp.g_hi[k](1) = kInf;
+      qp.soft[k][0] = 1;
+    }
+  }
+  qp.soft_penalty = 10.0;
+  return qp;
+}
+
+/// Ipopt's solution of the same QP, stage by stage.
+std::vector<VectorXd> ipopt_solution(const OcpQp& qp) {
+  QpAsStageProblem problem(qp);
+  MultipleShootingNlp nlp(problem);
+  IpoptSettings s;
+  s.tolerance = 1e-12;
+  s.max_wall_time_s = 30;
+  s.max_iterations = 500;
+  s.warm_start = false;
+  IpoptSolver ipopt(nlp, s);
+  const auto r = ipopt.solve(qp.x_init);
+  EXPECT_TRUE(r.usable()) << to_string(r.status);
+  std::vector<VectorXd> z(qp.dims.horizon + 1);
+  for (int k = 0; k <= qp.dims.horizon; ++k) z[k] = ipopt.solution().segment(nlp.state_offset(k), qp.nz(k));
+  return z;
+}
+
+void expect_same_as_ipopt(const OcpQp& qp, double tol) {
+  OcpQpSolution sol(qp.dims);
+  RiccatiIpm ipm(qp.dims);
+  ASSERT_EQ(ipm.solve(qp, sol), QpStatus::solved) << sol.iterations << " iterations";
+  EXPECT_LT(sol.iterations, 40);
+  const auto ref = ipopt_solution(qp);
+  for (int k = 0; k <= qp.dims.horizon; ++k)
+    EXPECT_LE((sol.z[k] - ref[k]).lpNorm<Eigen::Infinity>(), tol) << "stage " << k << "\n" << sol.z[k].transpose()
+                                                                   << "\n" << ref[k].transpose();
+}
+
+}  // namespace
+
+TEST(RiccatiIpm, UnconstrainedQpIsTheLinearQuadraticRegulator) {
+  // without rows the IPM is one Riccati solve: compare with the dense KKT system
+  std::mt19937 rng(3);
+  OcpQp qp = random_qp(rng, 3, 2, 6, 0, false);
+  for (int k = 0; k <= 6; ++k) {
+    qp.z_lo[k].setConstant(-kInf);
+    qp.z_hi[k].setConstant(kInf);
+  }
+  OcpQpSolution sol(qp.dims);
+  RiccatiIpm ipm(qp.dims);
+  ASSERT_EQ(ipm.solve(qp, sol), QpStatus::solved);
+  EXPECT_LE(sol.iterations, 2);
+  // dense: variables [u_0, x_1, u_1, ..., x_N], equality rows x_{k+1} = A x_k + B u_k + b
+  const int nx = 3, nu = 2, n = 6, nv = n * nu + n * nx;
+  MatrixXd kkt = MatrixXd::Zero(nv + n * nx, nv + n * nx);
+  VectorXd rhs = VectorXd::Zero(nv + n * nx);
+  auto u_at = [&](int k) { return k * (nx + nu); };           // u_k
+  auto x_at = [&](int k) { return (k - 1) * (nx + nu) + nu; };  // x_k, k >= 1
+  for (int k = 0; k <= n; ++k) {
+    const MatrixXd& H = qp.H[k];
+    if (k == 0) {
+      kkt.block(u_at(0), u_at(0), nu, nu) = H.bottomRightCorner(nu, nu);
+      rhs.segment(u_at(0), nu) = -(qp.h[0].tail(nu) + H.bottomLeftCorner(nu, nx) * qp.x_init);
+    } else if (k < n) {
+      kkt.block(x_at(k), x_at(k), nx + nu, nx + nu) = H;
+      rhs.segment(x_at(k), nx + nu) = -qp.h[k];
+    } else {
+      kkt.block(x_at(n), x_at(n), nx, nx) = H;
+      rhs.segment(x_at(n), nx) = -qp.h[n];
+    }
+  }
+  for (int k = 0; k < n; ++k) {
+    const int row = nv + k * nx;
+    kkt.block(row, x_at(k + 1), nx, nx) = -MatrixXd::Identity(nx, nx);
+    kkt.block(row, u_at(k), nx, nu) = qp.B[k];
+    rhs.segment(row, nx) = -qp.b[k];
+    if (k == 0) rhs.segment(row, nx) -= qp.A[0] * qp.x_init;
+    else kkt.block(row, x_at(k), nx, nx) = qp.A[k];
+  }
+  for (int k = 0; k < n; ++k) {
+    const int row = nv + k * nx;
+    kkt.block(x_at(k + 1), row, nx, nx) = -MatrixXd::Identity(nx, nx);
+    kkt.block(u_at(k), row, nu, nx) = qp.B[k].transpose();
+    if (k > 0) kkt.block(x_at(k), row, nx, nx) = qp.A[k].transpose();
+  }
+  const VectorXd dense = kkt.fullPivLu().solve(rhs);
+  for (int k = 0; k < n; ++k) {
+    EXPECT_LE((sol.z[k].tail(nu) - dense.segment(u_at(k), nu)).lpNorm<Eigen::Infinity>(), 1e-9);
+    EXPECT_LE((sol.z[k + 1].head(nx) - dense.segment(x_at(k + 1), nx)).lpNorm<Eigen::Infinity>(), 1e-9);
+    // the dynamics multipliers are the dense system's
+    EXPECT_LE((sol.pi[k + 1] - dense.segment(nv + k * nx, nx)).lpNorm<Eigen::Infinity>(), 1e-8);
+  }
+}
+
+TEST(RiccatiIpm, BoundsAndGeneralRowsMatchIpopt) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 10; ++trial) expect_same_as_ipopt(random_qp(rng, 4, 2, 5, 3, false), 1e-6);
+}
+
+TEST(RiccatiIpm, SoftRowsGiveWayByTheirL1PenaltyAsInIpopt) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 10; ++trial) {
+    const OcpQp qp = random_qp(rng, 3, 3, 4, 3, true);
+    expect_same_as_ipopt(qp, 1e-6);
+    OcpQpSolution sol(qp.dims);
+    RiccatiIpm(qp.dims).solve(qp, sol);
+    EXPECT_GE(sol.max_slack, 0.3 - 1e-9) << "the contradicting rows are 0.3 apart";
+  }
+}
+
+TEST(RiccatiIpm, LongHorizonConverges) {
+  std::mt19937 rng(5);
+  const OcpQp qp = random_qp(rng, 6, 3, 40, 2, false);
+  expect_same_as_ipopt(qp, 1e-6);
+}
+
+TEST(RiccatiIpm, ContradictoryHardRowsAreNotReportedSolved) {
+  std::mt19937 rng(13);
+  OcpQp qp = random_qp(rng, 3, 2, 3, 2, true);
+  for (int k = 0; k <= 3; ++k) std::fill(qp.soft[k].begin(), qp.soft[k].end(), 0);
+  OcpQpSolution sol(qp.dims);
+  EXPECT_NE(RiccatiIpm(qp.dims).solve(qp, sol), QpStatus::solved);
+}
