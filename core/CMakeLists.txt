@@ -3,6 +3,8 @@ add_library(coop_core STATIC
   src/agent.cpp
   src/ipopt_solver.cpp
   src/ocp_qp.cpp
+  src/sqp_solver.cpp
+  src/solve_result.cpp
   src/kinematic_problems.cpp
   src/mpc.cpp
   src/recorder.cpp

@@ -190,18 +190,6 @@ SolveStatus map_status(Ipopt::ApplicationReturnStatus s) {
 
 }  // namespace
 
-std::string to_string(SolveStatus s) {
-  switch (s) {
-    case SolveStatus::solved: return "solved";
-    case SolveStatus::acceptable: return "acceptable";
-    case SolveStatus::iteration_limit: return "iteration_limit";
-    case SolveStatus::time_limit: return "time_limit";
-    case SolveStatus::infeasible: return "infeasible";
-    case SolveStatus::failed: return "failed";
-  }
-  return "failed";
-}
-
 struct IpoptSolver::Impl {
   MultipleShootingNlp& nlp;
   IpoptSettings settings;
@@ -256,6 +244,7 @@ void IpoptSolver::set_time_budget(double seconds) {
 }
 
 const VectorXd& IpoptSolver::solution() const { return impl_->tnlp->z_; }
+const VectorXd& IpoptSolver::constraint_multipliers() const { return impl_->tnlp->lambda_; }
 bool IpoptSolver::has_solution() const { return impl_->has_solution; }
 
 void IpoptSolver::shift() {

@@ -639,7 +639,7 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
   if (root["controller"]) {
     const YAML::Node c = root["controller"];
     ControllerSpec& spec = sc.controller;
-    if (r.check_map(c, "controller", {"integrator", "obstacle_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations"}, {})) {
+    if (r.check_map(c, "controller", {"integrator", "obstacle_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver"}, {})) {
       if (c["integrator"])
         if (auto v = r.choice<bool>(c["integrator"], "controller.integrator", {{"rk4", true}, {"euler", false}})) spec.rk4 = *v;
       if (c["obstacle_margin"])
@@ -664,6 +664,11 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
       }
       if (c["time_budget"])
         if (auto v = r.positive(c["time_budget"], "controller.time_budget")) spec.time_budget_s = *v;
+      if (c["solver"])
+        if (auto v = r.choice<ocp::SolverKind>(c["solver"], "controller.solver", {{"ipopt", ocp::SolverKind::ipopt},
+                                                                                   {"sqp", ocp::SolverKind::sqp},
+                                                                                   {"rti", ocp::SolverKind::rti}}))
+          spec.solver = *v;
       if (c["max_iterations"])
         if (auto v = r.integer(c["max_iterations"], "controller.max_iterations", 1, 10000)) spec.max_iterations = static_cast<int>(*v);
     }

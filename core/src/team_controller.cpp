@@ -21,6 +21,15 @@ ocp::IpoptSettings ipopt_settings(const scenario::Scenario& sc) {
   return s;
 }
 
+SolverSettings solver_settings(const scenario::Scenario& sc) {
+  SolverSettings s;
+  s.kind = sc.controller.solver;
+  s.ipopt = ipopt_settings(sc);
+  s.sqp.max_wall_time_s = s.ipopt.max_wall_time_s;
+  s.sqp.max_iterations = sc.controller.max_iterations;
+  return s;
+}
+
 namespace {
 
 SoftConstraints soft_of(const scenario::Scenario& sc) {
@@ -74,7 +83,7 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
   }
   auto problem = std::make_unique<AgentProblem>(std::move(c));
   problem_ = problem.get();
-  mpc_ = std::make_unique<MpcController>(std::move(problem), ipopt_settings(sc));
+  mpc_ = std::make_unique<MpcController>(std::move(problem), solver_settings(sc));
 }
 
 const AgentProblem& DnmpcAgent::problem() const { return *problem_; }
@@ -145,7 +154,7 @@ CnmpcTeam::CnmpcTeam(const scenario::Scenario& sc) {
   c.integrator = sc.controller.rk4 ? Integrator::rk4 : Integrator::euler;
   auto problem = std::make_unique<TeamProblem>(std::move(c));
   problem_ = problem.get();
-  mpc_ = std::make_unique<MpcController>(std::move(problem), ipopt_settings(sc));
+  mpc_ = std::make_unique<MpcController>(std::move(problem), solver_settings(sc));
 }
 
 std::vector<VectorXd> CnmpcTeam::step(const std::vector<VectorXd>& q) {

@@ -1,12 +1,16 @@
 #pragma once
-// The receding-horizon loop around one StageProblem: solve with Ipopt warm-started from the previous
-// solution shifted by one step; when Ipopt fails or runs out of its time budget, return the previous plan
-// shifted by one step (the thesis' feasible candidate, (3.114)) and say so; once no planned input is left,
-// command zero (stop). A returned input is always finite and inside its bounds.
+// The receding-horizon loop around one StageProblem: solve warm-started from the previous solution shifted
+// by one step, with Ipopt or with the structured SQP (converged, or one real-time iteration per sample).
+// The SQP starts from an Ipopt solution: at start-up, and whenever it reports trouble (QP not solved, no
+// descent, a plan that breaks the constraints), that step is solved with Ipopt from the last good plan and
+// the SQP resumes from Ipopt's solution. When Ipopt fails too or runs out of its time budget, the previous
+// plan shifted by one step is returned (the thesis' feasible candidate, (3.114)) and flagged; once no
+// planned input is left, the command is zero (stop). A returned input is always finite and inside its bounds.
 #include <memory>
 #include <vector>
 
 #include "coop/ocp/ipopt_solver.hpp"
+#include "coop/ocp/sqp_solver.hpp"
 #include "coop/ocp/stage_problem.hpp"
 #include "coop/ocp/transcription.hpp"
 
@@ -26,8 +30,15 @@ struct Plan {
   ocp::SolveResult result;       ///< this step's solve, whatever became of it
 };
 
+struct SolverSettings {
+  ocp::SolverKind kind = ocp::SolverKind::ipopt;
+  ocp::IpoptSettings ipopt;  ///< also the start-up and fallback solver of sqp / rti
+  ocp::SqpSettings sqp;
+};
+
 class MpcController {
  public:
+  MpcController(std::unique_ptr<ocp::StageProblem> problem, SolverSettings settings);
   MpcController(std::unique_ptr<ocp::StageProblem> problem, ocp::IpoptSettings settings);
   virtual ~MpcController();
 
@@ -38,20 +49,33 @@ class MpcController {
   const ocp::StageProblem& problem() const { return *problem_; }
   /// Changes the time budget of the following solves (s).
   void set_time_budget(double seconds);
+  ocp::SolverKind solver_kind() const { return kind_; }
+  /// Steps whose SQP / RTI solve was replaced by Ipopt (start-up excluded).
+  int ipopt_fallbacks() const { return ipopt_fallbacks_; }
   /// Primal guess for the first solve (e.g. the state held still); otherwise the state is repeated.
   void set_initial_guess(const std::vector<VectorXd>& states, const std::vector<VectorXd>& inputs);
 
  private:
   void shift_plan();
   VectorXd clamp_input(int stage, const VectorXd& u) const;
+  void clamp_in_place(int stage, VectorXd& u) const;
+  ocp::SolveResult solve_with_ipopt(const VectorXd& state);
+  void take_sqp_plan();
+  void load_sqp_from_ipopt();
 
   std::unique_ptr<ocp::StageProblem> problem_;
   ocp::MultipleShootingNlp nlp_;
   ocp::IpoptSolver solver_;
+  ocp::SolverKind kind_;
+  std::unique_ptr<ocp::SqpSolver> sqp_;
+  bool sqp_ready_ = false;   // the SQP's iterate is a good plan (moved on by one step per sample)
+  int ipopt_fallbacks_ = 0;
+  std::vector<VectorXd> dyn_mult_, row_mult_;  // scratch: Ipopt's multipliers per stage
   Plan plan_;
   bool started_ = false;
   bool guess_ready_ = false;  // the solver's guess is already the one for the next step
-  VectorXd last_good_;        // the last usable solution, moved on by one step per fallback
+  VectorXd last_good_;        // the last usable solution (NLP layout), moved on by one step per fallback
+  std::vector<VectorXd> u_lo_, u_hi_;  // input bounds per stage
 };
 
 }  // namespace coop::control

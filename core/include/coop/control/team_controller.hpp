@@ -94,5 +94,7 @@ class TeamController {
 /// Ipopt settings from a scenario's controller options. The time budget: controller.time_budget if set, else
 /// the sampling time on the real-time clock and none (iterations only, deterministic) in lock-step.
 ocp::IpoptSettings ipopt_settings(const scenario::Scenario& scenario);
+/// The solver the scenario chooses (controller.solver), with Ipopt's settings for its start-up and fallback.
+SolverSettings solver_settings(const scenario::Scenario& scenario);
 
 }  // namespace coop::control

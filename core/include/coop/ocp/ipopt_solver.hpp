@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "coop/ocp/solve_result.hpp"
 #include "coop/ocp/transcription.hpp"
 
 namespace coop::ocp {
@@ -18,18 +19,6 @@ struct IpoptSettings {
   bool derivative_check = false;      ///< Ipopt's own second-order derivative test (slow; for tests)
   int print_level = 0;
   std::string linear_solver = "mumps";
-};
-
-enum class SolveStatus { solved, acceptable, iteration_limit, time_limit, infeasible, failed };
-std::string to_string(SolveStatus s);
-
-struct SolveResult {
-  SolveStatus status = SolveStatus::failed;
-  int iterations = 0;
-  double solve_time_s = 0.0;  ///< wall time of the whole call
-  double objective = 0.0;
-  double max_slack = 0.0;     ///< largest soft-constraint violation
-  bool usable() const { return status == SolveStatus::solved || status == SolveStatus::acceptable; }
 };
 
 class IpoptSolver {
@@ -46,6 +35,8 @@ class IpoptSolver {
   void set_guess(const VectorXd& z);
   /// The last solution (or the last iterate, when the solve failed).
   const VectorXd& solution() const;
+  /// Its constraint multipliers (the NLP's rows, Lagrangian f + lambda' c).
+  const VectorXd& constraint_multipliers() const;
   bool has_solution() const;
   void set_time_budget(double seconds);
   /// Moves the stored primal and dual solution one stage earlier: the next solve's warm start.

@@ -31,6 +31,9 @@ class MultipleShootingNlp {
   int state_offset(int stage) const { return stage * (nx_ + nu_); }
   int input_offset(int stage) const { return stage * (nx_ + nu_) + nx_; }
   int num_soft_rows() const { return static_cast<int>(soft_rows_.size()); }
+  /// First row of d_k = F_k - x_{k+1} (k < N) and of g_k in the constraint vector.
+  int dynamics_row(int stage) const { return con_offset_[stage]; }
+  int path_row(int stage) const { return con_offset_[stage] + (stage < horizon_ ? nx_ : 0); }
 
   /// Bounds of z (x_0 fixed to `initial_state`) and of c.
   void bounds(const VectorXd& initial_state, VectorXd& z_lo, VectorXd& z_hi, VectorXd& c_lo, VectorXd& c_hi) const;

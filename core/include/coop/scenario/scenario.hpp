@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "coop/ocp/solve_result.hpp"
 #include "coop/core/error.hpp"
 #include "coop/model/agent.hpp"
 #include "coop/model/geometry.hpp"
@@ -69,6 +70,7 @@ struct ControllerSpec {
   double soft_penalty = 1e3;        ///< cost per unit of soft-constraint violation
   double time_budget_s = 0.0;       ///< a solve's CPU time budget; 0: the sampling time
   int max_iterations = 100;
+  ocp::SolverKind solver = ocp::SolverKind::ipopt;  ///< ipopt | sqp | rti (docs/ocp.md)
 };
 
 struct SimulationSpec {

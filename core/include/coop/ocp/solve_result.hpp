@@ -1,0 +1,24 @@
+#pragma once
+// What one solve of an OCP did, whichever solver made it.
+#include <string>
+
+namespace coop::ocp {
+
+enum class SolveStatus { solved, acceptable, iteration_limit, time_limit, infeasible, failed };
+std::string to_string(SolveStatus s);
+
+/// The solvers behind MpcController (docs/ocp.md): Ipopt, converged SQP, or the real-time iteration.
+enum class SolverKind { ipopt, sqp, rti };
+std::string to_string(SolverKind s);
+
+struct SolveResult {
+  SolveStatus status = SolveStatus::failed;
+  SolverKind solver = SolverKind::ipopt;  ///< the solver whose plan this is (after a fallback: Ipopt)
+  int iterations = 0;
+  double solve_time_s = 0.0;  ///< wall time of the whole call
+  double objective = 0.0;
+  double max_slack = 0.0;     ///< largest soft-constraint violation
+  bool usable() const { return status == SolveStatus::solved || status == SolveStatus::acceptable; }
+};
+
+}  // namespace coop::ocp

@@ -1,0 +1,314 @@
+#include "coop/ocp/sqp_solver.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "coop/core/error.hpp"
+
+namespace coop::ocp {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+OcpQpDims dims_of(const StageProblem& p) {
+  OcpQpDims d{p.state_dim(), p.input_dim(), p.horizon(), {}};
+  for (int k = 0; k <= p.horizon(); ++k) d.ng.push_back(p.constraint_dim(k));
+  return d;
+}
+
+/// How far g is outside [lo, hi] (0 inside).
+double violation(double g, double lo, double hi) { return std::max(0.0, lo - g) + std::max(0.0, g - hi); }
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+SqpSolver::SqpSolver(const StageProblem& problem, SqpSettings settings)
+    : problem_(problem),
+      settings_(settings),
+      nx_(problem.state_dim()),
+      nu_(problem.input_dim()),
+      horizon_(problem.horizon()),
+      qp_(dims_of(problem)),
+      qp_solution_(dims_of(problem)),
+      ipm_(dims_of(problem), settings.qp) {
+  const int n = horizon_, w = nx_ + nu_;
+  bounds_.resize(n + 1);
+  x_lo_.resize(n + 1);
+  x_hi_.resize(n + 1);
+  u_lo_.resize(n);
+  u_hi_.resize(n);
+  x_.assign(n + 1, VectorXd::Zero(nx_));
+  u_.assign(n, VectorXd::Zero(nu_));
+  x_trial_ = x_;
+  u_trial_ = u_;
+  dyn_mult_.assign(n, VectorXd::Zero(nx_));
+  row_mult_.resize(n + 1);
+  values_.resize(n + 1);
+  hessians_.resize(n + 1);
+  for (int k = 0; k <= n; ++k) {
+    const int ng = problem.constraint_dim(k), cols = k < n ? w : nx_;
+    bounds_[k] = problem.constraint_bounds(k);
+    if (bounds_[k].lo.size() != ng || bounds_[k].hi.size() != ng || static_cast<int>(bounds_[k].soft.size()) != ng)
+      throw Error("SqpSolver: constraint bounds of stage " + std::to_string(k) + " do not have " + std::to_string(ng) +
+                  " rows");
+    if (k == 0) {
+      x_lo_[k].setConstant(nx_, -kInf);
+      x_hi_[k].setConstant(nx_, kInf);
+    } else {
+      problem.state_bounds(k, x_lo_[k], x_hi_[k]);
+    }
+    if (k < n) problem.input_bounds(k, u_lo_[k], u_hi_[k]);
+    row_mult_[k].setZero(ng);
+    StageValues& v = values_[k];
+    v.next.setZero(nx_);
+    v.next_x.setZero(nx_, nx_);
+    v.next_u.setZero(nx_, nu_);
+    v.cost_grad.setZero(cols);
+    v.g.setZero(ng);
+    v.g_jac.setZero(ng, cols);
+    hessians_[k].setZero(cols, cols);
+    for (int r = 0; r < ng; ++r) qp_.soft[k][r] = bounds_[k].soft[r] ? 1 : 0;
+  }
+  trial_values_ = values_;
+  eigen_big_ = Eigen::SelfAdjointEigenSolver<MatrixXd>(w);
+  eigen_terminal_ = Eigen::SelfAdjointEigenSolver<MatrixXd>(nx_);
+  llt_big_ = Eigen::LLT<MatrixXd>(w);
+  llt_terminal_ = Eigen::LLT<MatrixXd>(nx_);
+  shifted_big_.setZero(w, w);
+  shifted_terminal_.setZero(nx_, nx_);
+  clipped_big_.setZero(w);
+  clipped_terminal_.setZero(nx_);
+  qp_.soft_penalty = problem.soft_penalty();
+}
+
+void SqpSolver::set_guess(const std::vector<VectorXd>& states, const std::vector<VectorXd>& inputs,
+                          const std::vector<VectorXd>& dynamics_mult, const std::vector<VectorXd>& row_mult) {
+  const int n = horizon_;
+  if (static_cast<int>(states.size()) != n + 1 || static_cast<int>(inputs.size()) != n)
+    throw Error("SqpSolver::set_guess: expected " + std::to_string(n + 1) + " states and " + std::to_string(n) + " inputs");
+  for (int k = 0; k <= n; ++k) {
+    if (states[k].size() != nx_ || (k < n && inputs[k].size() != nu_))
+      throw Error("SqpSolver::set_guess: stage " + std::to_string(k) + " has the wrong size");
+    x_[k] = states[k].cwiseMax(x_lo_[k]).cwiseMin(x_hi_[k]);
+    if (k < n) u_[k] = inputs[k].cwiseMax(u_lo_[k]).cwiseMin(u_hi_[k]);
+  }
+  for (int k = 0; k < n; ++k)
+    if (dynamics_mult.empty()) dyn_mult_[k].setZero();
+    else if (dynamics_mult.at(k).size() == nx_) dyn_mult_[k] = dynamics_mult[k];
+    else throw Error("SqpSolver::set_guess: dynamics multipliers of stage " + std::to_string(k) + " have the wrong size");
+  for (int k = 0; k <= n; ++k)
+    if (row_mult.empty()) row_mult_[k].setZero();
+    else if (row_mult.at(k).size() == row_mult_[k].size()) row_mult_[k] = row_mult[k];
+    else throw Error("SqpSolver::set_guess: row multipliers of stage " + std::to_string(k) + " have the wrong size");
+}
+
+void SqpSolver::shift() {
+  const int n = horizon_;
+  for (int k = 0; k + 1 < n; ++k) {
+    x_[k] = x_[k + 1];
+    u_[k] = u_[k + 1];
+    dyn_mult_[k] = dyn_mult_[k + 1];
+  }
+  x_[n - 1] = x_[n];  // the last state and input are repeated
+  for (int k = 0; k < n; ++k)
+    if (row_mult_[k].size() == row_mult_[k + 1].size()) row_mult_[k] = row_mult_[k + 1];
+}
+
+void SqpSolver::evaluate_all(const std::vector<VectorXd>& x, const std::vector<VectorXd>& u,
+                             std::vector<StageValues>& v) const {
+  for (int k = 0; k < horizon_; ++k) problem_.evaluate(k, x[k], u[k], v[k]);
+  problem_.evaluate(horizon_, x[horizon_], u[0].head(0), v[horizon_]);
+}
+
+void SqpSolver::regularize(int k) {
+  MatrixXd& H = qp_.H[k];
+  const bool terminal = k == horizon_;
+  MatrixXd& shifted = terminal ? shifted_terminal_ : shifted_big_;
+  auto& llt = terminal ? llt_terminal_ : llt_big_;
+  shifted = H;
+  shifted.diagonal().array() -= settings_.hessian_floor;
+  llt.compute(shifted);
+  if (llt.info() == Eigen::Success) return;  // already above the floor: the exact Hessian
+  auto& eigen = terminal ? eigen_terminal_ : eigen_big_;
+  VectorXd& clipped = terminal ? clipped_terminal_ : clipped_big_;
+  eigen.compute(H);
+  clipped = eigen.eigenvalues().cwiseMax(settings_.hessian_floor);
+  shifted.noalias() = eigen.eigenvectors() * clipped.asDiagonal();
+  H.noalias() = shifted * eigen.eigenvectors().transpose();
+}
+
+void SqpSolver::build_qp(const VectorXd& initial_state) {
+  const int n = horizon_;
+  for (int k = 0; k <= n; ++k) {
+    const StageValues& v = values_[k];
+    const auto u = k < n ? u_[k].head(nu_) : u_[0].head(0);
+    const auto dyn = k < n ? dyn_mult_[k].head(nx_) : dyn_mult_[0].head(0);
+    problem_.lagrangian_hessian(k, x_[k], u, 1.0, dyn, row_mult_[k], hessians_[k]);
+    qp_.H[k] = hessians_[k];
+    regularize(k);
+    qp_.h[k] = v.cost_grad;
+    if (k < n) {
+      qp_.A[k] = v.next_x;
+      qp_.B[k] = v.next_u;
+      qp_.b[k] = v.next - x_[k + 1];
+      qp_.z_lo[k].tail(nu_) = u_lo_[k] - u_[k];
+      qp_.z_hi[k].tail(nu_) = u_hi_[k] - u_[k];
+    }
+    qp_.z_lo[k].head(nx_) = x_lo_[k] - x_[k];
+    qp_.z_hi[k].head(nx_) = x_hi_[k] - x_[k];
+    qp_.G[k] = v.g_jac;
+    qp_.g_lo[k] = bounds_[k].lo - v.g;
+    qp_.g_hi[k] = bounds_[k].hi - v.g;
+  }
+  qp_.x_init = initial_state - x_[0];
+}
+
+double SqpSolver::merit(const std::vector<StageValues>& v, const std::vector<VectorXd>& x, double weight) const {
+  double phi = 0.0;
+  const double rho = problem_.soft_penalty();
+  for (int k = 0; k <= horizon_; ++k) {
+    phi += v[k].cost;
+    if (k < horizon_) phi += weight * (v[k].next - x[k + 1]).lpNorm<1>();
+    for (int r = 0; r < v[k].g.size(); ++r)
+      phi += (bounds_[k].soft[r] ? rho : weight) * violation(v[k].g(r), bounds_[k].lo(r), bounds_[k].hi(r));
+  }
+  return phi;
+}
+
+double SqpSolver::hard_violation(const std::vector<StageValues>& v, const std::vector<VectorXd>& x) const {
+  double worst = 0.0;
+  for (int k = 0; k <= horizon_; ++k) {
+    if (k < horizon_) worst = std::max(worst, (v[k].next - x[k + 1]).lpNorm<Eigen::Infinity>());
+    for (int r = 0; r < v[k].g.size(); ++r)
+      if (!bounds_[k].soft[r]) worst = std::max(worst, violation(v[k].g(r), bounds_[k].lo(r), bounds_[k].hi(r)));
+  }
+  return worst;
+}
+
+SolveResult SqpSolver::solve(const VectorXd& initial_state, SqpMode mode) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SolveResult result;
+  result.status = SolveStatus::failed;
+  if (initial_state.size() != nx_ || !initial_state.allFinite()) {
+    result.solve_time_s = seconds_since(t0);
+    return result;
+  }
+  const int n = horizon_;
+  const double rho = problem_.soft_penalty();
+  x_[0] = initial_state;  // linearize at the measurement: x_0 is fixed
+  qp_iterations_ = 0;
+  const int max_iterations = mode == SqpMode::real_time_iteration ? 1 : settings_.max_iterations;
+  evaluate_all(x_, u_, values_);
+  for (int it = 0; it < max_iterations; ++it) {
+    build_qp(initial_state);
+    for (auto& z : qp_solution_.z) z.setZero();
+    const QpStatus qs = ipm_.solve(qp_, qp_solution_);
+    qp_iterations_ += qp_solution_.iterations;
+    result.iterations = it + 1;
+    if (qs != QpStatus::solved) {
+      result.status = SolveStatus::infeasible;
+      break;
+    }
+    double step = 0.0;
+    for (const auto& z : qp_solution_.z) step = std::max(step, z.lpNorm<Eigen::Infinity>());
+    if (!std::isfinite(step)) break;
+
+    double alpha = 1.0;
+    if (mode == SqpMode::converged) {
+      // the exact L1 merit function with a weight above the multipliers of the hard rows and the dynamics
+      double largest = 0.0;
+      for (int k = 0; k <= n; ++k) {
+        if (k > 0) largest = std::max(largest, qp_solution_.pi[k].lpNorm<Eigen::Infinity>());
+        for (int r = 0; r < qp_solution_.g_mult[k].size(); ++r)
+          if (!bounds_[k].soft[r]) largest = std::max(largest, std::abs(qp_solution_.g_mult[k](r)));
+      }
+      merit_weight_ = std::max(merit_weight_, 1.1 * largest + 1e-3);
+      const double phi0 = merit(values_, x_, merit_weight_);
+      // an upper bound of its directional derivative along the step: the QP's linearized rows hold at the step
+      double slope = 0.0;
+      for (int k = 0; k <= n; ++k) {
+        const StageValues& v = values_[k];
+        slope += v.cost_grad.dot(qp_solution_.z[k]);
+        if (k < n) slope -= merit_weight_ * (v.next - x_[k + 1]).lpNorm<1>();
+        for (int r = 0; r < v.g.size(); ++r) {
+          const double now = violation(v.g(r), bounds_[k].lo(r), bounds_[k].hi(r));
+          if (bounds_[k].soft[r]) {
+            const double linear = violation(v.g(r) + v.g_jac.row(r).dot(qp_solution_.z[k]), bounds_[k].lo(r), bounds_[k].hi(r));
+            slope += rho * (linear - now);
+          } else {
+            slope -= merit_weight_ * now;
+          }
+        }
+      }
+      if (step <= settings_.step_tolerance && hard_violation(values_, x_) <= settings_.feasibility_tolerance) {
+        result.status = SolveStatus::solved;
+        break;
+      }
+      if (slope >= 0.0) {  // the regularized QP should always give descent: say so when it does not
+        result.status = SolveStatus::failed;
+        break;
+      }
+      bool accepted = false;
+      for (int trial = 0; trial < 30 && !accepted; ++trial, alpha *= 0.5) {
+        for (int k = 0; k <= n; ++k) {
+          x_trial_[k] = x_[k] + alpha * qp_solution_.z[k].head(nx_);
+          if (k < n) u_trial_[k] = u_[k] + alpha * qp_solution_.z[k].tail(nu_);
+        }
+        evaluate_all(x_trial_, u_trial_, trial_values_);
+        accepted = merit(trial_values_, x_trial_, merit_weight_) <= phi0 + 1e-4 * alpha * slope;
+        if (accepted) break;
+      }
+      if (!accepted) {
+        result.status = SolveStatus::failed;
+        break;
+      }
+      std::swap(x_, x_trial_);
+      std::swap(u_, u_trial_);
+      std::swap(values_, trial_values_);
+    } else {
+      for (int k = 0; k <= n; ++k) {
+        x_[k] += qp_solution_.z[k].head(nx_);
+        if (k < n) u_[k] += qp_solution_.z[k].tail(nu_);
+      }
+      evaluate_all(x_, u_, values_);
+    }
+    for (int k = 0; k <= n; ++k) {
+      if (k < n) dyn_mult_[k] += alpha * (qp_solution_.pi[k + 1] - dyn_mult_[k]);
+      row_mult_[k] += alpha * (qp_solution_.g_mult[k] - row_mult_[k]);
+    }
+    if (mode == SqpMode::real_time_iteration) {
+      result.status = hard_violation(values_, x_) <= settings_.trouble_violation ? SolveStatus::solved : SolveStatus::failed;
+      break;
+    }
+    if (alpha == 1.0 && step <= settings_.step_tolerance && hard_violation(values_, x_) <= settings_.feasibility_tolerance) {
+      result.status = SolveStatus::solved;
+      break;
+    }
+    if (seconds_since(t0) > settings_.max_wall_time_s) {
+      result.status = SolveStatus::time_limit;
+      break;
+    }
+    result.status = SolveStatus::iteration_limit;
+  }
+  result.objective = 0.0;
+  result.max_slack = 0.0;
+  for (int k = 0; k <= n; ++k) {
+    result.objective += values_[k].cost;
+    for (int r = 0; r < values_[k].g.size(); ++r)
+      if (bounds_[k].soft[r]) {
+        const double v = violation(values_[k].g(r), bounds_[k].lo(r), bounds_[k].hi(r));
+        result.objective += rho * v;
+        result.max_slack = std::max(result.max_slack, v);
+      }
+  }
+  result.solve_time_s = seconds_since(t0);
+  return result;
+}
+
+}  // namespace coop::ocp
