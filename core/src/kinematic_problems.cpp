@@ -1,6 +1,7 @@
 #include "coop/control/kinematic_problems.hpp"
 
 #include <limits>
+#include <type_traits>
 
 #include "coop/core/error.hpp"
 #include "coop/model/dual2.hpp"
@@ -9,6 +10,14 @@ namespace coop::control {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Scratch of one agent's size on the stack (dof <= 12): evaluating a stage allocates nothing.
+constexpr int kMaxDof = 12;
+using DofVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDof, 1>;
+using DofMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDof, kMaxDof>;
+using PoseJacobian = Eigen::Matrix<double, model::kPoseDim, Eigen::Dynamic, 0, model::kPoseDim, kMaxDof>;
+using FlowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDof + model::kPoseDim,
+                                 kMaxDof + model::kPoseDim>;
 
 void check_size(const VectorXd& v, int n, const char* what) {
   if (v.size() != n) throw Error(std::string("kinematic OCP: ") + what + " has " + std::to_string(v.size()) +
@@ -93,32 +102,33 @@ void AgentProblem::input_bounds(int, VectorXd& lo, VectorXd& hi) const {
 void AgentProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageValues& out) const {
   const bool terminal = stage == config_.horizon;
   const double h = config_.sampling_time_s;
-  const VectorXd e = x - config_.goal;
+  const auto e = x - config_.goal;
   const VectorXd& w = terminal ? config_.P : config_.Q;
   out.cost = e.dot(w.cwiseProduct(e));
   out.cost_grad.head(n_) = 2.0 * w.cwiseProduct(e);
   if (!terminal) {
     out.next = x + h * u;
     out.next_x.setIdentity();
-    out.next_u = MatrixXd::Identity(n_, n_) * h;
+    out.next_u.setIdentity();
+    out.next_u *= h;
     out.cost += u.dot(config_.R.cwiseProduct(u));
     out.cost_grad.tail(n_) = 2.0 * config_.R.cwiseProduct(u);
   }
   if (stage == 0) return;
   out.g_jac.setZero();
   const model::Pose5 pose = config_.model.object_pose(x);
-  Eigen::MatrixXd jac(model::kPoseDim, n_);
+  PoseJacobian jac(model::kPoseDim, n_);
   config_.model.object_pose_jacobian(x, jac);
   int r = 0;
   for (const auto& obstacle : config_.obstacles) {
     const auto sv = model::object_obstacle_function(pose.head<3>(), config_.object_radius_m, obstacle);
     out.g(r) = sv.value;
-    out.g_jac.row(r).head(n_) = sv.gradient.transpose() * jac.topRows<3>();
+    out.g_jac.row(r).head(n_).noalias() = sv.gradient.transpose() * jac.topRows<3>();
     ++r;
   }
   if (config_.min_arm_manipulability > 0) {
-    VectorXd grad(n_);
-    MatrixXd hess(n_, n_);
+    DofVector grad(n_);
+    DofMatrix hess(n_, n_);
     config_.model.arm_manipulability_derivatives(x, grad, hess);
     out.g(r) = config_.model.arm_manipulability(x);
     out.g_jac.row(r).head(n_) = grad.transpose();
@@ -154,20 +164,21 @@ void AgentProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const o
   if (!terminal) hess.bottomRightCorner(n_, n_).diagonal() = 2.0 * sigma * config_.R;
   if (stage == 0) return;
   const model::Pose5 pose = config_.model.object_pose(x);
-  Eigen::MatrixXd jac(model::kPoseDim, n_);
+  PoseJacobian jac(model::kPoseDim, n_);
   config_.model.object_pose_jacobian(x, jac);
   auto hxx = hess.topLeftCorner(n_, n_);
   model::Pose5 pose_weights = model::Pose5::Zero();  // multipliers on k(x)'s components, for one Hessian call
   int r = 0;
   for (const auto& obstacle : config_.obstacles) {
     const auto sv = model::object_obstacle_function(pose.head<3>(), config_.object_radius_m, obstacle);
-    hxx += mu(r) * jac.topRows<3>().transpose() * sv.hessian * jac.topRows<3>();
+    const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxDof> hj = sv.hessian * jac.topRows<3>();
+    hxx.noalias() += mu(r) * jac.topRows<3>().transpose() * hj;
     pose_weights.head<3>() += mu(r) * sv.gradient;
     ++r;
   }
   if (config_.min_arm_manipulability > 0) {
-    VectorXd grad(n_);
-    MatrixXd h(n_, n_);
+    DofVector grad(n_);
+    DofMatrix h(n_, n_);
     config_.model.arm_manipulability_derivatives(x, grad, h);
     hxx += mu(r) * h;
     ++r;
@@ -176,7 +187,7 @@ void AgentProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const o
     pose_weights += mu.segment<model::kPoseDim>(r);
     r += model::kPoseDim;
   }
-  MatrixXd pose_hess(n_, n_);
+  DofMatrix pose_hess(n_, n_);
   config_.model.object_pose_hessian(x, pose_weights, pose_hess);
   hxx += pose_hess;
   if (config_.bound) {
@@ -240,13 +251,14 @@ void pseudo_inverse_rate(const model::AgentModel& agent, const S* q, const S* u,
   }
 }
 
-// Phi(q, u) over one step h (RK4 or Euler of q' = J^+(q) u) and the rate J^+(q) u, with exact first and
-// second derivatives with respect to [q; u]. J does not depend on the base position (xB, yB), so the AD runs
-// over v = [psiB, a_1..a_m, u] only, N = m + 6 inputs, and xB, yB enter as constants with an identity
-// derivative of Phi.
-template <int N>
+// Phi(q, u) over one step h (RK4 or Euler of q' = J^+(q) u) and the rate J^+(q) u, with exact first (and,
+// kHessian, second) derivatives with respect to [q; u]. J does not depend on the base position (xB, yB), so
+// the AD runs over v = [psiB, a_1..a_m, u] only, N = m + 6 inputs, and xB, yB enter as constants with an
+// identity derivative of Phi. Without the Hessians (evaluate(), Gauss-Newton) first-order duals do it at a
+// fraction of the cost.
+template <int N, bool kHessian>
 void agent_flow(const model::AgentModel& agent, double h, Integrator integrator, TeamProblem::AgentFlow& f) {
-  using D = model::Dual2T<N>;
+  using D = std::conditional_t<kHessian, model::Dual2T<N>, model::Dual1T<N>>;
   constexpr int m = model::kPoseDim;
   constexpr int n = N - m + 2;  // the agent's dof
   // local AD index -> index in [q; u]
@@ -277,27 +289,31 @@ void agent_flow(const model::AgentModel& agent, double h, Integrator integrator,
   for (int i = 0; i < n; ++i) {
     f.next(i) = next[i].value();
     f.rate(i) = k1[i].value();
-    f.next_hess[i].setZero();
-    f.rate_hess[i].setZero();
     for (int v = 0; v < N; ++v) {
       f.next_jac(i, global[v]) += next[i].gradient()(v);
       f.rate_jac(i, global[v]) = k1[i].gradient()(v);
-      for (int w = 0; w < N; ++w) {
-        f.next_hess[i](global[v], global[w]) = next[i].hessian()(v, w);
-        f.rate_hess[i](global[v], global[w]) = k1[i].hessian()(v, w);
-      }
+    }
+    if constexpr (kHessian) {
+      f.next_hess[i].setZero();
+      f.rate_hess[i].setZero();
+      for (int v = 0; v < N; ++v)
+        for (int w = 0; w < N; ++w) {
+          f.next_hess[i](global[v], global[w]) = next[i].hessian()(v, w);
+          f.rate_hess[i](global[v], global[w]) = k1[i].hessian()(v, w);
+        }
     }
   }
 }
 
+template <bool kHessian>
 void dispatch_flow(const model::AgentModel& agent, double h, Integrator integrator, TeamProblem::AgentFlow& f) {
   switch (agent.links() + 6) {
-    case 7: return agent_flow<7>(agent, h, integrator, f);
-    case 8: return agent_flow<8>(agent, h, integrator, f);
-    case 9: return agent_flow<9>(agent, h, integrator, f);
-    case 10: return agent_flow<10>(agent, h, integrator, f);
-    case 11: return agent_flow<11>(agent, h, integrator, f);
-    case 12: return agent_flow<12>(agent, h, integrator, f);
+    case 7: return agent_flow<7, kHessian>(agent, h, integrator, f);
+    case 8: return agent_flow<8, kHessian>(agent, h, integrator, f);
+    case 9: return agent_flow<9, kHessian>(agent, h, integrator, f);
+    case 10: return agent_flow<10, kHessian>(agent, h, integrator, f);
+    case 11: return agent_flow<11, kHessian>(agent, h, integrator, f);
+    case 12: return agent_flow<12, kHessian>(agent, h, integrator, f);
     default: throw Error("TeamProblem: CNMPC supports arms of 1 to 6 links, got " + std::to_string(agent.links()));
   }
 }
@@ -344,12 +360,15 @@ TeamProblem::TeamProblem(TeamProblemConfig config) : config_(std::move(config)) 
   }
 }
 
-const TeamProblem::AgentFlow& TeamProblem::flow(int stage, int agent, const VectorXd& q, const VectorXd& u) const {
+const TeamProblem::AgentFlow& TeamProblem::flow(int stage, int agent, const ocp::ConstVec& q, const ocp::ConstVec& u,
+                                                bool hessians) const {
   AgentFlow& f = cache_[stage][agent];
-  if (f.q == q && f.u == u) return f;
+  if (f.q == q && f.u == u && (f.has_hessians || !hessians)) return f;
   f.q = q;
   f.u = u;
-  dispatch_flow(config_.agents[agent], config_.sampling_time_s, config_.integrator, f);
+  if (hessians) dispatch_flow<true>(config_.agents[agent], config_.sampling_time_s, config_.integrator, f);
+  else dispatch_flow<false>(config_.agents[agent], config_.sampling_time_s, config_.integrator, f);
+  f.has_hessians = hessians;
   return f;
 }
 
@@ -405,13 +424,15 @@ void TeamProblem::input_bounds(int, VectorXd& lo, VectorXd& hi) const {
 void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageValues& out) const {
   const bool terminal = stage == config_.horizon;
   constexpr int m = model::kPoseDim;
-  VectorXd e(nx_);
-  e.head(m) = x.head(m) - config_.object_goal;
-  for (std::size_t i = 0; i < config_.agents.size(); ++i)
-    e.segment(offsets_[i], config_.agents[i].dof()) = x.segment(offsets_[i], config_.agents[i].dof()) - config_.agent_goals[i];
   const VectorXd& w = terminal ? config_.P : config_.Q;
-  out.cost = e.dot(w.cwiseProduct(e));
-  out.cost_grad.head(nx_) = 2.0 * w.cwiseProduct(e);
+  out.cost = 0.0;
+  auto add_cost = [&](int o, int n, const auto& goal) {  // |x_seg - goal|^2_w over one segment of the state
+    const auto e = x.segment(o, n) - goal;
+    out.cost += e.dot(w.segment(o, n).cwiseProduct(e));
+    out.cost_grad.segment(o, n) = 2.0 * w.segment(o, n).cwiseProduct(e);
+  };
+  add_cost(0, m, config_.object_goal);
+  for (std::size_t i = 0; i < config_.agents.size(); ++i) add_cost(offsets_[i], config_.agents[i].dof(), config_.agent_goals[i]);
   out.g_jac.setZero();
   int r = 0;
   if (!terminal) {
@@ -421,10 +442,10 @@ void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVe
     out.next_x.setZero();
     out.next_u.setZero();
     out.next_x.topLeftCorner(m, m).setIdentity();
-    out.next_u.topRows(m) = MatrixXd::Identity(m, m) * config_.sampling_time_s;
+    out.next_u.topRows(m).diagonal().setConstant(config_.sampling_time_s);
     for (std::size_t i = 0; i < config_.agents.size(); ++i) {
       const int n = config_.agents[i].dof(), o = offsets_[i];
-      const AgentFlow& f = flow(stage, static_cast<int>(i), x.segment(o, n), u);
+      const AgentFlow& f = flow(stage, static_cast<int>(i), x.segment(o, n), u, false);
       out.next.segment(o, n) = f.next;
       out.next_x.block(o, o, n, n) = f.next_jac.leftCols(n);
       out.next_u.middleRows(o, n) = f.next_jac.rightCols(m);
@@ -438,20 +459,20 @@ void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVe
   for (std::size_t i = 0; i < config_.agents.size(); ++i) {  // every agent's implied object, as the plant checks
     const int n = config_.agents[i].dof(), o = offsets_[i];
     const model::Pose5 pose = config_.agents[i].object_pose(x.segment(o, n));
-    MatrixXd jac(model::kPoseDim, n);
+    PoseJacobian jac(model::kPoseDim, n);
     config_.agents[i].object_pose_jacobian(x.segment(o, n), jac);
     for (const auto& obstacle : config_.obstacles) {
       const auto sv = model::object_obstacle_function(pose.head<3>(), config_.object_radius_m, obstacle);
       out.g(r) = sv.value;
-      out.g_jac.row(r).segment(o, n) = sv.gradient.transpose() * jac.topRows<3>();
+      out.g_jac.row(r).segment(o, n).noalias() = sv.gradient.transpose() * jac.topRows<3>();
       ++r;
     }
   }
   if (config_.min_arm_manipulability > 0)
     for (std::size_t i = 0; i < config_.agents.size(); ++i, ++r) {
       const int n = config_.agents[i].dof(), o = offsets_[i];
-      VectorXd grad(n);
-      MatrixXd hess(n, n);
+      DofVector grad(n);
+      DofMatrix hess(n, n);
       config_.agents[i].arm_manipulability_derivatives(x.segment(o, n), grad, hess);
       out.g(r) = config_.agents[i].arm_manipulability(x.segment(o, n));
       out.g_jac.row(r).segment(o, n) = grad.transpose();
@@ -469,26 +490,37 @@ void TeamProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const oc
     hess.bottomRightCorner(m, m).diagonal() = 2.0 * sigma * config_.R;
     for (std::size_t i = 0; i < config_.agents.size(); ++i) {
       const int n = config_.agents[i].dof(), o = offsets_[i];
-      const AgentFlow& f = flow(stage, static_cast<int>(i), x.segment(o, n), u);
-      MatrixXd local = MatrixXd::Zero(n + m, n + m);  // over [q_i; u]
-      for (int c = 0; c < n; ++c) local += lambda(o + c) * f.next_hess[c] + mu(r + c) * f.rate_hess[c];
+      // the flow's second derivatives only where a multiplier weighs them (a Gauss-Newton call passes none)
+      const bool weighted = !lambda.segment(o, n).isZero(0.0) || !mu.segment(r, n).isZero(0.0);
+      if (weighted) {
+        const AgentFlow& f = flow(stage, static_cast<int>(i), x.segment(o, n), u, true);
+        FlowMatrix local = FlowMatrix::Zero(n + m, n + m);  // over [q_i; u]
+        for (int c = 0; c < n; ++c) local += lambda(o + c) * f.next_hess[c] + mu(r + c) * f.rate_hess[c];
+        hess.block(o, o, n, n) += local.topLeftCorner(n, n);
+        hess.block(o, nx_, n, m) += local.topRightCorner(n, m);
+        hess.block(nx_, o, m, n) += local.bottomLeftCorner(m, n);
+        hess.bottomRightCorner(m, m) += local.bottomRightCorner(m, m);
+      }
       r += n;
-      hess.block(o, o, n, n) += local.topLeftCorner(n, n);
-      hess.block(o, nx_, n, m) += local.topRightCorner(n, m);
-      hess.block(nx_, o, m, n) += local.bottomLeftCorner(m, n);
-      hess.bottomRightCorner(m, m) += local.bottomRightCorner(m, m);
     }
   }
   if (stage == 0) return;
   for (std::size_t i = 0; i < config_.agents.size(); ++i) {
     const int n = config_.agents[i].dof(), o = offsets_[i];
+    const int rows = static_cast<int>(config_.obstacles.size());
+    if (rows == 0 || mu.segment(r, rows).isZero(0.0)) {
+      r += rows;
+      continue;
+    }
     const model::Pose5 pose = config_.agents[i].object_pose(x.segment(o, n));
-    MatrixXd jac(model::kPoseDim, n), pose_hess(n, n);
+    PoseJacobian jac(model::kPoseDim, n);
+    DofMatrix pose_hess(n, n);
     config_.agents[i].object_pose_jacobian(x.segment(o, n), jac);
     model::Pose5 weights = model::Pose5::Zero();
     for (const auto& obstacle : config_.obstacles) {
       const auto sv = model::object_obstacle_function(pose.head<3>(), config_.object_radius_m, obstacle);
-      hess.block(o, o, n, n) += mu(r) * jac.topRows<3>().transpose() * sv.hessian * jac.topRows<3>();
+      const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxDof> hj = sv.hessian * jac.topRows<3>();
+      hess.block(o, o, n, n).noalias() += mu(r) * jac.topRows<3>().transpose() * hj;
       weights.head<3>() += mu(r) * sv.gradient;
       ++r;
     }
@@ -497,9 +529,10 @@ void TeamProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const oc
   }
   if (config_.min_arm_manipulability > 0)
     for (std::size_t i = 0; i < config_.agents.size(); ++i, ++r) {
+      if (mu(r) == 0.0) continue;
       const int n = config_.agents[i].dof(), o = offsets_[i];
-      VectorXd grad(n);
-      MatrixXd h(n, n);
+      DofVector grad(n);
+      DofMatrix h(n, n);
       config_.agents[i].arm_manipulability_derivatives(x.segment(o, n), grad, h);
       hess.block(o, o, n, n) += mu(r) * h;
     }

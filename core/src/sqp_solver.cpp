@@ -65,6 +65,7 @@ SqpSolver::SqpSolver(const StageProblem& problem, SqpSettings settings)
     }
     if (k < n) problem.input_bounds(k, u_lo_[k], u_hi_[k]);
     row_mult_[k].setZero(ng);
+    zero_rows_.push_back(VectorXd::Zero(ng));
     StageValues& v = values_[k];
     v.next.setZero(nx_);
     v.next_x.setZero(nx_, nx_);
@@ -76,6 +77,7 @@ SqpSolver::SqpSolver(const StageProblem& problem, SqpSettings settings)
     for (int r = 0; r < ng; ++r) qp_.soft[k][r] = bounds_[k].soft[r] ? 1 : 0;
   }
   trial_values_ = values_;
+  zero_dyn_.setZero(nx_);
   eigen_big_ = Eigen::SelfAdjointEigenSolver<MatrixXd>(w);
   eigen_terminal_ = Eigen::SelfAdjointEigenSolver<MatrixXd>(nx_);
   llt_big_ = Eigen::LLT<MatrixXd>(w);
@@ -148,8 +150,10 @@ void SqpSolver::build_qp(const VectorXd& initial_state) {
   for (int k = 0; k <= n; ++k) {
     const StageValues& v = values_[k];
     const auto u = k < n ? u_[k].head(nu_) : u_[0].head(0);
-    const auto dyn = k < n ? dyn_mult_[k].head(nx_) : dyn_mult_[0].head(0);
-    problem_.lagrangian_hessian(k, x_[k], u, 1.0, dyn, row_mult_[k], hessians_[k]);
+    const bool exact = settings_.hessian == SqpHessian::exact;
+    const VectorXd& dyn_mult = exact ? dyn_mult_[std::min(k, n - 1)] : zero_dyn_;
+    const auto dyn = k < n ? dyn_mult.head(nx_) : dyn_mult.head(0);
+    problem_.lagrangian_hessian(k, x_[k], u, 1.0, dyn, exact ? row_mult_[k] : zero_rows_[k], hessians_[k]);
     qp_.H[k] = hessians_[k];
     regularize(k);
     qp_.h[k] = v.cost_grad;

@@ -27,6 +27,9 @@ SolverSettings solver_settings(const scenario::Scenario& sc) {
   s.ipopt = ipopt_settings(sc);
   s.sqp.max_wall_time_s = s.ipopt.max_wall_time_s;
   s.sqp.max_iterations = sc.controller.max_iterations;
+  // the real-time iteration takes one Gauss-Newton step per sample (as acados' RTI); converged SQP the exact
+  // Hessian (quadratic convergence)
+  s.sqp.hessian = s.kind == ocp::SolverKind::rti ? ocp::SqpHessian::gauss_newton : ocp::SqpHessian::exact;
   return s;
 }
 

@@ -132,9 +132,10 @@ class TeamProblem : public ocp::StageProblem {
     VectorXd q, u;                  ///< the point
     VectorXd next, rate;            ///< Phi(q, u), J^+(q) u
     MatrixXd next_jac, rate_jac;    ///< n_i x (n_i + 5)
-    std::vector<MatrixXd> next_hess, rate_hess;  ///< per output, (n_i + 5) square
+    std::vector<MatrixXd> next_hess, rate_hess;  ///< per output, (n_i + 5) square (when has_hessians)
+    bool has_hessians = false;
   };
-  const AgentFlow& flow(int stage, int agent, const Eigen::VectorXd& q, const Eigen::VectorXd& u) const;
+  const AgentFlow& flow(int stage, int agent, const ocp::ConstVec& q, const ocp::ConstVec& u, bool hessians = true) const;
 
  private:
   TeamProblemConfig config_;

@@ -1,5 +1,7 @@
 #pragma once
-// Dual2: a second-order forward-mode automatic-differentiation scalar (value, gradient, Hessian).
+// Dual2: a second-order forward-mode automatic-differentiation scalar (value, gradient, Hessian), and
+// Dual1, its first-order sibling (value, gradient) for code paths that need no Hessian (an order of
+// magnitude cheaper per operation).
 //
 // Used for the small geometric terms (manipulability, ellipsoid separation) whose hand-written second
 // derivatives would be long and fragile. Storage is on the stack (at most kMaxInputs inputs), so evaluating
@@ -83,11 +85,69 @@ class Dual2T {
 
 using Dual2 = Dual2T<Eigen::Dynamic>;
 
+/// First-order forward AD with N inputs (compile-time), the same interface as Dual2T without the Hessian.
+template <int N>
+class Dual1T {
+ public:
+  static constexpr int kMaxInputs = N;
+  using Vector = Eigen::Matrix<double, N, 1>;
+  using Dual1 = Dual1T<N>;
+
+  Dual1T() : v_(0.0), g_(Vector::Zero()) {}
+  Dual1T(double value, int) : v_(value), g_(Vector::Zero()) {}
+  static Dual1 variable(double value, int index, int inputs) {
+    Dual1 d(value, inputs);
+    d.g_(index) = 1.0;
+    return d;
+  }
+  double value() const { return v_; }
+  const Vector& gradient() const { return g_; }
+  int inputs() const { return N; }
+  Dual1 constant(double c) const { return Dual1(c, N); }
+
+  friend Dual1 operator+(const Dual1& a, const Dual1& b) { return Dual1(a.v_ + b.v_, a.g_ + b.g_); }
+  friend Dual1 operator-(const Dual1& a, const Dual1& b) { return Dual1(a.v_ - b.v_, a.g_ - b.g_); }
+  friend Dual1 operator-(const Dual1& a) { return Dual1(-a.v_, -a.g_); }
+  friend Dual1 operator*(const Dual1& a, const Dual1& b) { return Dual1(a.v_ * b.v_, a.g_ * b.v_ + b.g_ * a.v_); }
+  friend Dual1 operator/(const Dual1& a, const Dual1& b) { return a * reciprocal(b); }
+  friend Dual1 operator+(const Dual1& a, double c) { return Dual1(a.v_ + c, a.g_); }
+  friend Dual1 operator+(double c, const Dual1& a) { return a + c; }
+  friend Dual1 operator-(const Dual1& a, double c) { return Dual1(a.v_ - c, a.g_); }
+  friend Dual1 operator-(double c, const Dual1& a) { return Dual1(c - a.v_, -a.g_); }
+  friend Dual1 operator*(const Dual1& a, double c) { return Dual1(a.v_ * c, a.g_ * c); }
+  friend Dual1 operator*(double c, const Dual1& a) { return a * c; }
+  friend Dual1 operator/(const Dual1& a, double c) { return a * (1.0 / c); }
+  Dual1& operator+=(const Dual1& b) { return *this = *this + b; }
+  Dual1& operator-=(const Dual1& b) { return *this = *this - b; }
+  Dual1& operator*=(const Dual1& b) { return *this = *this * b; }
+
+  static Dual1 chain(const Dual1& a, double f, double df) { return Dual1(f, a.g_ * df); }
+  friend Dual1 sin(const Dual1& a) { return chain(a, std::sin(a.v_), std::cos(a.v_)); }
+  friend Dual1 cos(const Dual1& a) { return chain(a, std::cos(a.v_), -std::sin(a.v_)); }
+  friend Dual1 sqrt(const Dual1& a) {
+    const double r = std::sqrt(a.v_);
+    return chain(a, r, 0.5 / r);
+  }
+  friend Dual1 reciprocal(const Dual1& a) {
+    const double r = 1.0 / a.v_;
+    return chain(a, r, -r * r);
+  }
+
+ private:
+  Dual1T(double v, const Vector& g) : v_(v), g_(g) {}
+  double v_;
+  Vector g_;
+};
+
 // Plain doubles take the same templated code paths.
 inline double reciprocal(double a) { return 1.0 / a; }
 inline double zero_like(double) { return 0.0; }
 template <int N>
 Dual2T<N> zero_like(const Dual2T<N>& like) {
+  return like.constant(0.0);
+}
+template <int N>
+Dual1T<N> zero_like(const Dual1T<N>& like) {
   return like.constant(0.0);
 }
 

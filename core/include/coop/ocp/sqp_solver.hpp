@@ -21,6 +21,10 @@ namespace coop::ocp {
 
 enum class SqpMode { real_time_iteration, converged };
 
+/// The QP's Hessian: the exact Hessian of the Lagrangian, or Gauss-Newton (the cost's alone: the problem is
+/// asked with zero multipliers, which lets it skip the second derivatives of dynamics and rows).
+enum class SqpHessian { exact, gauss_newton };
+
 struct SqpSettings {
   int max_iterations = 50;            ///< converged mode
   double step_tolerance = 1e-9;       ///< converged: inf-norm of the last full step
@@ -28,6 +32,7 @@ struct SqpSettings {
   double trouble_violation = 1e-4;    ///< a plan breaking hard rows / dynamics by more is trouble (units of the rows)
   double hessian_floor = 1e-6;        ///< smallest eigenvalue of a stage's Hessian block in the QP
   double max_wall_time_s = 1.0;       ///< converged mode: budget of one solve
+  SqpHessian hessian = SqpHessian::exact;
   OcpQpSettings qp;
 };
 
@@ -67,6 +72,8 @@ class SqpSolver {
   std::vector<VectorXd> x_lo_, x_hi_, u_lo_, u_hi_;
   std::vector<VectorXd> x_, u_, dyn_mult_, row_mult_;  // iterate
   std::vector<VectorXd> x_trial_, u_trial_;
+  std::vector<VectorXd> zero_rows_;  // zero multipliers, for Gauss-Newton
+  VectorXd zero_dyn_;
   std::vector<StageValues> values_, trial_values_;
   std::vector<MatrixXd> hessians_;
   Eigen::SelfAdjointEigenSolver<MatrixXd> eigen_big_, eigen_terminal_;
