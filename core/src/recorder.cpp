@@ -56,7 +56,8 @@ void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vec
                       const std::vector<control::SolveReport>& reports, double cycle_time_ms) {
   std::vector<SolveSample> solves;
   for (const auto& rep : reports)
-    solves.push_back({rep.name, ocp::to_string(rep.result.status), control::to_string(rep.source), rep.result.iterations,
+    solves.push_back({rep.name, ocp::to_string(rep.result.status), control::to_string(rep.source),
+                      ocp::to_string(rep.result.solver), rep.result.iterations,
                       rep.result.solve_time_s * 1e3, rep.predicted_object_poses});
   record(t_s, q, rates, std::move(solves), cycle_time_ms);
 }
@@ -137,6 +138,9 @@ Summary Recorder::summary(const std::string& transport, double wall_time_s) cons
       find(iters).push_back(solve.iterations);
       if (solve.status != "solved" && solve.status != "acceptable") ++s.solver_failures;
       if (solve.source == "fallback") ++s.fallbacks;
+      auto per = std::find_if(s.solver_steps.begin(), s.solver_steps.end(), [&](const auto& e) { return e.first == solve.name; });
+      if (per == s.solver_steps.end()) per = s.solver_steps.insert(s.solver_steps.end(), {solve.name, {}});
+      ++per->second[solve.solver];
       if (solve.source == "stopped") ++s.stops;
     }
   }
@@ -188,6 +192,9 @@ std::string Summary::to_json() const {
   j["solver_failures"] = solver_failures;
   j["deadline_misses"] = deadline_misses;
   j["fallbacks"] = fallbacks;
+  nlohmann::json per_solver = nlohmann::json::object();
+  for (const auto& [name, counts] : solver_steps) per_solver[name] = counts;
+  j["solver_steps"] = per_solver;
   j["stops"] = stops;
   j["dropped_samples"] = dropped_samples;
   j["peak_memory_mb"] = peak_memory_mb;
@@ -219,7 +226,7 @@ void Recorder::write_csv(const std::string& path) const {
       if (std::find(solvers.begin(), solvers.end(), s.name) == solvers.end()) solvers.push_back(s.name);
   const char* pose_suffix[] = {"x_m", "y_m", "z_m", "roll_rad", "yaw_rad"};
   for (const auto& s : solvers) {
-    out << "," << s << "_status," << s << "_source," << s << "_iterations," << s << "_solve_ms";
+    out << "," << s << "_status," << s << "_source," << s << "_solver," << s << "_iterations," << s << "_solve_ms";
     for (int k = 1; k <= scenario_.horizon; ++k)
       for (const char* c : pose_suffix) out << "," << s << "_plan_k" << k << "_obj_" << c;
   }
@@ -241,7 +248,7 @@ void Recorder::write_csv(const std::string& path) const {
       if (it == r.solves.end()) {
         out << ",,,," << std::string(static_cast<std::size_t>(scenario_.horizon * model::kPoseDim), ',');
       } else {
-        out << "," << it->status << "," << it->source << "," << it->iterations << "," << it->solve_time_ms;
+        out << "," << it->status << "," << it->source << "," << it->solver << "," << it->iterations << "," << it->solve_time_ms;
         for (int k = 1; k <= scenario_.horizon; ++k)
           for (int c = 0; c < model::kPoseDim; ++c)
             out << "," << (k < static_cast<int>(it->predicted_object_poses.size()) ? it->predicted_object_poses[k](c) : NAN);

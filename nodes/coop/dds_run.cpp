@@ -174,7 +174,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     plan_reader.take_each([&](const coop_ObjectPlan& raw) {
       if (const auto p = checker.plan(raw)) {
         const std::string name = p->agent_id == dds::kCnmpcPlanId ? "cnmpc" : "agent-" + std::to_string(p->agent_id);
-        cycles[p->cycle].solves[name] = {name, p->status, p->source, static_cast<int>(p->iterations), p->solve_time_ms,
+        cycles[p->cycle].solves[name] = {name, p->status, p->source, p->solver, static_cast<int>(p->iterations), p->solve_time_ms,
                                          p->object_poses};
       }
     });

@@ -143,6 +143,9 @@ std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
   p.solve_time_ms = s.solve_time_ms;
   p.status = text(s.status, sizeof s.status);
   p.source = text(s.source, sizeof s.source);
+  p.solver = text(s.solver, sizeof s.solver);
+  if (p.solver != "ipopt" && p.solver != "sqp" && p.solver != "rti")
+    return drop("ObjectPlan " + std::to_string(s.agent_id) + ": unknown solver '" + p.solver + "'"), std::nullopt;
   for (std::uint32_t k = 0; k < points; ++k) {
     p.object_poses.push_back(Eigen::Map<const model::Pose5>(s.object_poses._buffer + 5 * k));
     p.base_poses.push_back(Eigen::Map<const Eigen::Vector3d>(s.base_poses._buffer + 3 * k));
@@ -222,6 +225,7 @@ void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::u
   s.base_poses = view(bases.data(), bases.size());
   copy_string(s.status, ocp::to_string(report.result.status));
   copy_string(s.source, control::to_string(report.source));
+  copy_string(s.solver, ocp::to_string(report.result.solver));
   s.iterations = static_cast<std::uint32_t>(report.result.iterations);
   s.solve_time_ms = report.result.solve_time_s * 1e3;
   s.shifts = static_cast<std::uint32_t>(shifts);

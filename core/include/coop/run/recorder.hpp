@@ -1,6 +1,7 @@
 #pragma once
 // The time series of a run and its summary (contracts.md: summary.json), computed from the plant's true
 // states. Knows nothing of transports: `coop run` feeds it from the in-process loop or from DDS samples.
+#include <map>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@ struct SolveSample {
   std::string name;
   std::string status;  ///< ocp::to_string(SolveStatus)
   std::string source;  ///< control::to_string(PlanSource)
+  std::string solver;  ///< ocp::to_string(SolverKind): whose plan this is
   int iterations = 0;
   double solve_time_ms = 0.0;
   std::vector<model::Pose5> predicted_object_poses;  ///< k = 0 .. N
@@ -59,6 +61,7 @@ struct Summary {
   std::vector<std::pair<std::string, Stats>> iterations;
   Stats cycle_time_ms;
   int solver_failures = 0, deadline_misses = 0, fallbacks = 0, stops = 0;
+  std::vector<std::pair<std::string, std::map<std::string, int>>> solver_steps;  ///< per controller: steps per solver
   int dropped_samples = 0;      ///< invalid DDS samples the participants dropped (dds transport)
   double peak_memory_mb = 0.0;  ///< the running process's peak resident set (0: not measured)
 

@@ -71,7 +71,7 @@ struct PlanSample {
   std::uint32_t agent_id = 0, cycle = 0, rank = 0, iterations = 0, shifts = 0;
   std::vector<model::Pose5> object_poses;  ///< k = 0 .. N
   std::vector<Eigen::Vector3d> base_poses;
-  std::string status, source;
+  std::string status, source, solver;
   double solve_time_ms = 0.0;
   /// The plan as the next rank uses it (control::ObjectPlan), moved on by `by` cycles (the fallback of a late plan).
   control::ObjectPlan shifted(int by) const;
