@@ -4,6 +4,7 @@ add_executable(coop_unit_tests
   unit/test_geometry.cpp
   unit/test_ocp.cpp
   unit/test_qp.cpp
+  unit/test_sqp.cpp
   unit/test_scenario.cpp
   unit/test_terms.cpp
 )

@@ -78,7 +78,7 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     const int cap = 2 * (nz + ng);
     s.rows.reserve(cap);
     for (VectorXd* v : {&s.t, &s.lam, &s.s, &s.nu, &s.dt, &s.dlam, &s.ds, &s.dnu, &s.w, &s.rhs, &s.r_t, &s.r_s, &s.r_lt,
-                        &s.r_ns, &s.c})
+                        &s.r_ns, &s.c, &s.best_t, &s.best_lam, &s.best_s, &s.best_nu})
       v->setZero(cap);
     for (VectorXd* v : {&s.r_z, &s.q, &s.dz}) v->setZero(nz);
     s.gz.setZero(ng);
@@ -96,6 +96,32 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     s.Sbar.setZero(nu, nx);
     s.K.setZero(nu, nx);
     s.llt = Eigen::LLT<MatrixXd>(nu);
+    best_z_.push_back(VectorXd::Zero(nz));
+    best_pi_.push_back(VectorXd::Zero(nx));
+  }
+}
+
+void RiccatiIpm::save_best(const OcpQpSolution& sol) {
+  for (int k = 0; k <= dims_.horizon; ++k) {
+    Stage& s = st_[k];
+    best_z_[k] = sol.z[k];
+    best_pi_[k] = sol.pi[k];
+    s.best_t = s.t;
+    s.best_lam = s.lam;
+    s.best_s = s.s;
+    s.best_nu = s.nu;
+  }
+}
+
+void RiccatiIpm::restore_best(OcpQpSolution& sol) {
+  for (int k = 0; k <= dims_.horizon; ++k) {
+    Stage& s = st_[k];
+    sol.z[k] = best_z_[k];
+    sol.pi[k] = best_pi_[k];
+    s.t = s.best_t;
+    s.lam = s.best_lam;
+    s.s = s.best_s;
+    s.nu = s.best_nu;
   }
 }
 
@@ -173,7 +199,8 @@ void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
 }
 
 bool RiccatiIpm::factorize(const OcpQp& qp) {
-  const int n = dims_.horizon, nx = dims_.nx, nu = dims_.nu;
+  const int n = dims_.horizon;
+  double scale = 1.0;
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
     s.Ht = qp.H[k];
@@ -189,15 +216,31 @@ bool RiccatiIpm::factorize(const OcpQp& qp) {
       s.WG.noalias() = s.wg.asDiagonal() * qp.G[k];
       s.Ht.noalias() += qp.G[k].transpose() * s.WG;
     }
+    scale = std::max(scale, qp.H[k].diagonal().cwiseAbs().maxCoeff());
   }
-  // backward Riccati recursion on the matrices
+  // An indefinite Hessian (the SQP's exact one) can leave R + B'PB indefinite: then the Newton system is
+  // solved with H + delta I, delta grown tenfold until the recursion succeeds (Ipopt's inertia correction).
+  // The residuals keep the true H, so the iterates still go to the true QP's solution where it is convex
+  // on its free directions; where it is not, the iterations fail to converge and the caller convexifies.
+  double delta = 0.0;
+  for (int attempt = 0; attempt < 12; ++attempt) {
+    if (riccati(qp, delta)) return true;
+    delta = delta == 0.0 ? 1e-8 * scale : 10.0 * delta;
+  }
+  return false;
+}
+
+bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
+  const int n = dims_.horizon, nx = dims_.nx, nu = dims_.nu;
   st_[n].P = st_[n].Ht;
+  st_[n].P.diagonal().array() += delta;
   for (int k = n - 1; k >= 0; --k) {
     Stage& s = st_[k];
     const MatrixXd& P = st_[k + 1].P;
     s.PA.noalias() = P * qp.A[k];
     s.PB.noalias() = P * qp.B[k];
     s.Rbar = s.Ht.bottomRightCorner(nu, nu);
+    s.Rbar.diagonal().array() += delta;
     s.Rbar.noalias() += qp.B[k].transpose() * s.PB;
     s.Sbar = s.Ht.bottomLeftCorner(nu, nx);
     s.Sbar.noalias() += qp.B[k].transpose() * s.PA;
@@ -214,6 +257,7 @@ bool RiccatiIpm::factorize(const OcpQp& qp) {
     s.K = -s.K;
     if (k > 0) {
       s.P = s.Ht.topLeftCorner(nx, nx);
+      s.P.diagonal().array() += delta;
       s.P.noalias() += qp.A[k].transpose() * s.PA;
       s.P.noalias() += s.Sbar.transpose() * s.K;
       for (int i = 0; i < nx; ++i)  // symmetric up to rounding: make it exactly so
@@ -326,12 +370,21 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
     }
   }
   sol.status = QpStatus::iteration_limit;
+  double best_error = kInf;
+  int since_best = 0;
   for (sol.iterations = 0; sol.iterations < settings_.max_iterations; ++sol.iterations) {
     residuals(qp, sol);
-    if (residual_ <= settings_.tolerance && dual_residual_ <= settings_.tolerance * dual_scale_ &&
-        mu_ <= settings_.tolerance) {
+    const double error = kkt_error();
+    if (error <= settings_.tolerance) {
       sol.status = QpStatus::solved;
       break;
+    }
+    if (error < best_error) {
+      best_error = error;
+      since_best = 0;
+      save_best(sol);
+    } else if (++since_best >= settings_.stall_iterations) {
+      break;  // rounding has the upper hand: take the best below
     }
     if (!factorize(qp) || !std::isfinite(residual_ + dual_residual_)) {
       sol.status = QpStatus::numerical_failure;
@@ -375,6 +428,10 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
       }
     }
     sol.z[0].head(nx) = qp.x_init;
+  }
+  if (sol.status != QpStatus::solved && best_error <= settings_.acceptable_tolerance) {
+    restore_best(sol);
+    sol.status = QpStatus::solved;
   }
   // multipliers of the general rows in the NLP's sign, and the slacks
   sol.max_slack = 0.0;

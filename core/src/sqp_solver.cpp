@@ -128,6 +128,13 @@ void SqpSolver::evaluate_all(const std::vector<VectorXd>& x, const std::vector<V
   problem_.evaluate(horizon_, x[horizon_], u[0].head(0), v[horizon_]);
 }
 
+void SqpSolver::set_qp_hessians(bool convexify) {
+  for (int k = 0; k <= horizon_; ++k) {
+    qp_.H[k] = hessians_[k];
+    if (convexify) regularize(k);
+  }
+}
+
 void SqpSolver::regularize(int k) {
   MatrixXd& H = qp_.H[k];
   const bool terminal = k == horizon_;
@@ -154,8 +161,6 @@ void SqpSolver::build_qp(const VectorXd& initial_state) {
     const VectorXd& dyn_mult = exact ? dyn_mult_[std::min(k, n - 1)] : zero_dyn_;
     const auto dyn = k < n ? dyn_mult.head(nx_) : dyn_mult.head(0);
     problem_.lagrangian_hessian(k, x_[k], u, 1.0, dyn, exact ? row_mult_[k] : zero_rows_[k], hessians_[k]);
-    qp_.H[k] = hessians_[k];
-    regularize(k);
     qp_.h[k] = v.cost_grad;
     if (k < n) {
       qp_.A[k] = v.next_x;
@@ -185,6 +190,28 @@ double SqpSolver::merit(const std::vector<StageValues>& v, const std::vector<Vec
   return phi;
 }
 
+double SqpSolver::merit_slope() const {
+  // an upper bound of the merit function's directional derivative along the QP's step: the step satisfies the
+  // linearized dynamics and hard rows, so their violation falls at the rate it has; soft rows by their linearization
+  const double rho = problem_.soft_penalty();
+  double slope = 0.0;
+  for (int k = 0; k <= horizon_; ++k) {
+    const StageValues& v = values_[k];
+    slope += v.cost_grad.dot(qp_solution_.z[k]);
+    if (k < horizon_) slope -= merit_weight_ * (v.next - x_[k + 1]).lpNorm<1>();
+    for (int r = 0; r < v.g.size(); ++r) {
+      const double now = violation(v.g(r), bounds_[k].lo(r), bounds_[k].hi(r));
+      if (bounds_[k].soft[r]) {
+        const double linear = violation(v.g(r) + v.g_jac.row(r).dot(qp_solution_.z[k]), bounds_[k].lo(r), bounds_[k].hi(r));
+        slope += rho * (linear - now);
+      } else {
+        slope -= merit_weight_ * now;
+      }
+    }
+  }
+  return slope;
+}
+
 double SqpSolver::hard_violation(const std::vector<StageValues>& v, const std::vector<VectorXd>& x) const {
   double worst = 0.0;
   for (int k = 0; k <= horizon_; ++k) {
@@ -211,51 +238,52 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state, SqpMode mode) {
   evaluate_all(x_, u_, values_);
   for (int it = 0; it < max_iterations; ++it) {
     build_qp(initial_state);
-    for (auto& z : qp_solution_.z) z.setZero();
-    const QpStatus qs = ipm_.solve(qp_, qp_solution_);
-    qp_iterations_ += qp_solution_.iterations;
     result.iterations = it + 1;
+    // the exact Hessian first (Newton's quadratic convergence; the Riccati factorization fails where it is not
+    // positive definite on the QP's free directions); blocks convexified when it fails or gives no descent
+    bool convexified = settings_.hessian == SqpHessian::gauss_newton;
+    double step = 0.0, slope = 0.0, phi0 = 0.0;
+    QpStatus qs = QpStatus::numerical_failure;
+    for (;;) {
+      set_qp_hessians(convexified);
+      for (auto& z : qp_solution_.z) z.setZero();
+      qs = ipm_.solve(qp_, qp_solution_);
+      qp_iterations_ += qp_solution_.iterations;
+      if (qs == QpStatus::solved) {
+        step = 0.0;
+        for (const auto& z : qp_solution_.z) step = std::max(step, z.lpNorm<Eigen::Infinity>());
+        if (mode == SqpMode::real_time_iteration || !std::isfinite(step)) break;
+        // the exact L1 merit function with a weight above the multipliers of the hard rows and the dynamics
+        double largest = 0.0;
+        for (int k = 0; k <= n; ++k) {
+          if (k > 0) largest = std::max(largest, qp_solution_.pi[k].lpNorm<Eigen::Infinity>());
+          for (int r = 0; r < qp_solution_.g_mult[k].size(); ++r)
+            if (!bounds_[k].soft[r]) largest = std::max(largest, std::abs(qp_solution_.g_mult[k](r)));
+        }
+        merit_weight_ = std::max(merit_weight_, 1.1 * largest + 1e-3);
+        phi0 = merit(values_, x_, merit_weight_);
+        slope = merit_slope();
+        if (slope < 0.0 || step <= settings_.step_tolerance) break;
+      }
+      if (convexified) break;
+      convexified = true;  // no solution or no descent with the exact Hessian: once more, convexified
+    }
     if (qs != QpStatus::solved) {
       result.status = SolveStatus::infeasible;
       break;
     }
-    double step = 0.0;
-    for (const auto& z : qp_solution_.z) step = std::max(step, z.lpNorm<Eigen::Infinity>());
     if (!std::isfinite(step)) break;
 
     double alpha = 1.0;
     if (mode == SqpMode::converged) {
-      // the exact L1 merit function with a weight above the multipliers of the hard rows and the dynamics
-      double largest = 0.0;
-      for (int k = 0; k <= n; ++k) {
-        if (k > 0) largest = std::max(largest, qp_solution_.pi[k].lpNorm<Eigen::Infinity>());
-        for (int r = 0; r < qp_solution_.g_mult[k].size(); ++r)
-          if (!bounds_[k].soft[r]) largest = std::max(largest, std::abs(qp_solution_.g_mult[k](r)));
-      }
-      merit_weight_ = std::max(merit_weight_, 1.1 * largest + 1e-3);
-      const double phi0 = merit(values_, x_, merit_weight_);
-      // an upper bound of its directional derivative along the step: the QP's linearized rows hold at the step
-      double slope = 0.0;
-      for (int k = 0; k <= n; ++k) {
-        const StageValues& v = values_[k];
-        slope += v.cost_grad.dot(qp_solution_.z[k]);
-        if (k < n) slope -= merit_weight_ * (v.next - x_[k + 1]).lpNorm<1>();
-        for (int r = 0; r < v.g.size(); ++r) {
-          const double now = violation(v.g(r), bounds_[k].lo(r), bounds_[k].hi(r));
-          if (bounds_[k].soft[r]) {
-            const double linear = violation(v.g(r) + v.g_jac.row(r).dot(qp_solution_.z[k]), bounds_[k].lo(r), bounds_[k].hi(r));
-            slope += rho * (linear - now);
-          } else {
-            slope -= merit_weight_ * now;
-          }
-        }
-      }
       if (step <= settings_.step_tolerance && hard_violation(values_, x_) <= settings_.feasibility_tolerance) {
         result.status = SolveStatus::solved;
         break;
       }
-      if (slope >= 0.0) {  // the regularized QP should always give descent: say so when it does not
-        result.status = SolveStatus::failed;
+      if (slope >= 0.0) {  // the convexified QP always gives descent, but for rounding at a tiny step
+        result.status = step <= 1e3 * settings_.step_tolerance && hard_violation(values_, x_) <= settings_.feasibility_tolerance
+                            ? SolveStatus::acceptable
+                            : SolveStatus::failed;
         break;
       }
       bool accepted = false;
@@ -269,7 +297,9 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state, SqpMode mode) {
         if (accepted) break;
       }
       if (!accepted) {
-        result.status = SolveStatus::failed;
+        // a step this small that the merit function cannot tell from rounding: as close as double gets
+        const bool rounding = step <= 1e3 * settings_.step_tolerance && hard_violation(values_, x_) <= settings_.feasibility_tolerance;
+        result.status = rounding ? SolveStatus::acceptable : SolveStatus::failed;
         break;
       }
       std::swap(x_, x_trial_);

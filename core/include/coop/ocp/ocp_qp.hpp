@@ -18,6 +18,7 @@
 // Memory is allocated once, by the constructor; solve() allocates nothing.
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,10 @@ struct OcpQpSettings {
   int max_iterations = 60;
   double tolerance = 1e-10;  ///< on the primal residuals (inf-norm), the mean complementarity, and on the dual
                              ///< residuals relative to max(1, |h|_inf, rho)
+  /// When rounding stalls the iterations short of `tolerance` (degenerate active rows: the eliminated weights
+  /// reach 1e16), the best iterate is returned as solved if its error is below this.
+  double acceptable_tolerance = 1e-8;
+  int stall_iterations = 5;  ///< iterations without a better error that count as a stall
   double fraction_to_boundary = 0.995;
 };
 
@@ -90,12 +95,17 @@ class RiccatiIpm {
     VectorXd r_dyn, dpi, p, v, rbar, kff, tmp_x, tmp_u;
     MatrixXd Ht, WG, P, PA, PB, Rbar, Sbar, K;
     Eigen::LLT<MatrixXd> llt;
+    VectorXd best_t, best_lam, best_s, best_nu;
   };
   void build_rows(const OcpQp& qp);
   void residuals(const OcpQp& qp, const OcpQpSolution& sol);
   bool factorize(const OcpQp& qp);
+  bool riccati(const OcpQp& qp, double delta);  // the recursion on Ht + delta I
   void newton_direction(const OcpQp& qp);  // uses r_lt, r_ns of each stage
   double max_step() const;
+  double kkt_error() const { return std::max({residual_, dual_residual_ / dual_scale_, mu_}); }
+  void save_best(const OcpQpSolution& sol);
+  void restore_best(OcpQpSolution& sol);
   double row_value(const OcpQp& qp, int k, const Row& r, const VectorXd& z) const;
   double row_direction(const OcpQp& qp, int k, const Row& r, const VectorXd& dz) const;
 
@@ -105,6 +115,7 @@ class RiccatiIpm {
   double mu_ = 0.0, residual_ = 0.0, dual_residual_ = 0.0, dual_scale_ = 1.0;  // primal, dual (scaled by
                                                                               // max(1, |h|, rho)) residuals
   int num_comp_ = 0;
+  std::vector<VectorXd> best_z_, best_pi_;
 };
 
 }  // namespace coop::ocp

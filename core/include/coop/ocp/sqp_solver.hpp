@@ -62,7 +62,9 @@ class SqpSolver {
   void evaluate_all(const std::vector<VectorXd>& x, const std::vector<VectorXd>& u, std::vector<StageValues>& v) const;
   void build_qp(const VectorXd& initial_state);
   void regularize(int stage);
+  void set_qp_hessians(bool convexify);  // qp_.H from hessians_, each block's eigenvalues raised to the floor
   double merit(const std::vector<StageValues>& v, const std::vector<VectorXd>& x, double weight) const;
+  double merit_slope() const;
   double hard_violation(const std::vector<StageValues>& v, const std::vector<VectorXd>& x) const;
 
   const StageProblem& problem_;

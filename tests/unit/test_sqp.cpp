@@ -1,0 +1,214 @@
+// The structured SQP against Ipopt on the thesis' kinematic OCPs (same problem, plans within 1e-6), at the
+// start and mid-run beside the obstacle, from a cold start (the line search's work); and the controller's
+// fallback from the real-time iteration to Ipopt.
+#include <gtest/gtest.h>
+
+#include "coop/control/team_controller.hpp"
+#include "coop/ocp/ipopt_solver.hpp"
+#include "coop/ocp/sqp_solver.hpp"
+#include "coop/ocp/transcription.hpp"
+
+using namespace coop;
+using Eigen::VectorXd;
+
+namespace {
+
+const std::string kScenarios = std::string(COOP_SOURCE_DIR) + "/scenarios/";
+
+struct Plans {
+  std::vector<VectorXd> states, inputs;
+  double objective = 0.0;  ///< with the soft rows' penalty
+};
+
+/// The state held still over the horizon: the cold start.
+Plans held_still(const ocp::StageProblem& problem, const VectorXd& x0) {
+  return {std::vector<VectorXd>(problem.horizon() + 1, x0),
+          std::vector<VectorXd>(problem.horizon(), VectorXd::Zero(problem.input_dim()))};
+}
+
+Plans ipopt_plan(const ocp::StageProblem& problem, const VectorXd& x0, const Plans& guess) {
+  ocp::MultipleShootingNlp nlp(problem);
+  ocp::IpoptSettings s;
+  s.tolerance = 1e-11;
+  s.max_iterations = 500;
+  s.max_wall_time_s = 60;
+  ocp::IpoptSolver ipopt(nlp, s);
+  VectorXd z = VectorXd::Zero(nlp.num_variables());
+  for (int k = 0; k <= problem.horizon(); ++k) {
+    z.segment(nlp.state_offset(k), x0.size()) = guess.states[k];
+    if (k < problem.horizon()) z.segment(nlp.input_offset(k), problem.input_dim()) = guess.inputs[k];
+  }
+  ipopt.set_guess(z);
+  const auto r = ipopt.solve(x0);
+  EXPECT_EQ(r.status, ocp::SolveStatus::solved);
+  Plans p;
+  nlp.split(ipopt.solution(), p.states, p.inputs);
+  p.objective = r.objective;
+  return p;
+}
+
+/// Converged SQP from the same guess (no Ipopt help).
+Plans sqp_plan(const ocp::StageProblem& problem, const VectorXd& x0, const Plans& guess, ocp::SolveResult* result) {
+  ocp::SqpSettings s;
+  s.step_tolerance = 1e-10;
+  s.max_wall_time_s = 60;
+  ocp::SqpSolver sqp(problem, s);
+  sqp.set_guess(guess.states, guess.inputs);
+  const auto r = sqp.solve(x0, ocp::SqpMode::converged);
+  EXPECT_TRUE(r.usable()) << to_string(r.status) << " after " << r.iterations << " iterations";
+  *result = r;
+  return {sqp.states(), sqp.inputs(), r.objective};
+}
+
+double plan_difference(const Plans& a, const Plans& b) {
+  double d = 0.0;
+  for (std::size_t k = 0; k < a.states.size(); ++k) d = std::max(d, (a.states[k] - b.states[k]).lpNorm<Eigen::Infinity>());
+  for (std::size_t k = 0; k < a.inputs.size(); ++k) d = std::max(d, (a.inputs[k] - b.inputs[k]).lpNorm<Eigen::Infinity>());
+  return d;
+}
+
+/// Both solvers from the same guess (cold: the state held still; mid-run: the previous plan shifted, as the
+/// controller does: a nonconvex OCP may have other local minima further away).
+Plans expect_same_plans(const ocp::StageProblem& problem, const VectorXd& x0, const Plans& guess,
+                        double tolerance = 1e-6) {
+  const Plans ref = ipopt_plan(problem, x0, guess);
+  ocp::SolveResult r;
+  const Plans sqp = sqp_plan(problem, x0, guess, &r);
+  EXPECT_LE(plan_difference(ref, sqp), tolerance);
+  EXPECT_LE(sqp.objective, ref.objective + 1e-9) << "the SQP's optimum is at least as good";
+  EXPECT_LT(r.iterations, 30);
+  return ref;
+}
+
+/// The smallest obstacle function over the plan's predicted states (k >= 1): ~0 where the constraint is active.
+double min_obstacle_function(const control::AgentProblem& p, const Plans& plan) {
+  double least = 1e9;
+  for (std::size_t k = 1; k < plan.states.size(); ++k) {
+    const model::Pose5 pose = p.config().model.object_pose(plan.states[k]);
+    for (const auto& o : p.config().obstacles)
+      least = std::min(least, model::object_obstacle_function(pose.head<3>(), p.config().object_radius_m, o).value);
+  }
+  return least;
+}
+
+Plans shifted(const control::Plan& p) {
+  Plans s{p.states, p.inputs};
+  s.states.erase(s.states.begin());
+  s.states.push_back(s.states.back());
+  s.inputs.erase(s.inputs.begin());
+  s.inputs.push_back(s.inputs.back());
+  return s;
+}
+
+/// The DNMPC team of a scenario in closed loop (exact kinematic plant) for `steps` periods with Ipopt: the
+/// agents' states then, their OCPs of that period (the follower's with the leader's plan) and their plans of
+/// the period before, shifted (the warm start).
+struct DnmpcMidRun {
+  std::vector<VectorXd> q;
+  std::vector<control::AgentProblem> problems;
+  std::vector<Plans> guesses;
+};
+
+DnmpcMidRun run_dnmpc(const scenario::Scenario& sc, int steps) {
+  control::DnmpcAgent leader(sc, 0), follower(sc, 1);
+  DnmpcMidRun r;
+  r.q = {sc.agents[0].initial, sc.agents[1].initial};
+  r.guesses = {Plans{}, Plans{}};
+  for (int k = 0;; ++k) {
+    if (k == steps) {  // the problems of this period, before the agents solve them
+      r.problems = {leader.problem(), follower.problem()};
+      if (k == 0) r.guesses = {held_still(leader.problem(), r.q[0]), held_still(follower.problem(), r.q[1])};
+    }
+    const auto& lp = leader.step(r.q[0], nullptr, {});
+    const control::ObjectPlan plan = leader.object_plan();
+    if (k == steps) r.problems[1].set_leader_plan(plan.object_poses);
+    const auto& fp = follower.step(r.q[1], &plan, {});
+    if (k == steps) break;
+    if (k == steps - 1) r.guesses = {shifted(lp), shifted(fp)};
+    r.q[0] += sc.sampling_time_s * lp.inputs[0];
+    r.q[1] += sc.sampling_time_s * fp.inputs[0];
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST(Sqp, MatchesIpoptOnTheThesisDnmpcProblemsAtTheStartAndBesideTheObstacle) {
+  const auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml");
+  ASSERT_EQ(sc.agents[0].priority, 1);
+  for (int steps : {0, 14}) {  // at 1.4 s the object passes the obstacle (clearance ~0 from 1.4 to 1.6 s)
+    SCOPED_TRACE(steps);
+    const DnmpcMidRun r = run_dnmpc(sc, steps);
+    const Plans lp = expect_same_plans(r.problems[0], r.q[0], r.guesses[0]);
+    expect_same_plans(r.problems[1], r.q[1], r.guesses[1]);
+    const control::AgentProblem& leader = r.problems[0];
+    if (steps > 0) {
+      EXPECT_LT(min_obstacle_function(leader, lp), 1e-6) << "the obstacle row is active";
+    }
+  }
+}
+
+TEST(Sqp, MatchesIpoptWithSoftCouplingAndSoftObstacles) {
+  auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml");
+  sc.controller.soft_coupling = true;
+  sc.controller.soft_obstacles = true;
+  const DnmpcMidRun r = run_dnmpc(sc, 14);
+  // Ipopt's plan is only good to ~1e-6 here (its slacks of the L1 rows; it fails at tol 1e-14, moving its
+  // answer by 1e-8 while the SQP's is the same from every start): within 2e-6, and no better an objective
+  expect_same_plans(r.problems[0], r.q[0], r.guesses[0], 2e-6);
+  expect_same_plans(r.problems[1], r.q[1], r.guesses[1], 2e-6);
+}
+
+TEST(Sqp, MatchesIpoptOnTheThesisCnmpcProblems) {
+  for (const char* name : {"thesis-5.2.1-kinematic-cnmpc.yaml", "team-4-kinematic-cnmpc.yaml"}) {
+    const auto sc = scenario::load_scenario(kScenarios + name);
+    for (int steps : {0, 14}) {  // 5.2.1: at 1.4 s the object passes the obstacle (clearance ~1e-5 m)
+      SCOPED_TRACE(std::string(name) + " at step " + std::to_string(steps));
+      control::CnmpcTeam team(sc);
+      std::vector<VectorXd> q;
+      for (const auto& a : sc.agents) q.push_back(a.initial);
+      Plans guess;
+      for (int k = 0; k < steps; ++k) {
+        const auto rates = team.step(q);
+        for (std::size_t i = 0; i < q.size(); ++i) q[i] += sc.sampling_time_s * rates[i];
+        guess = shifted(team.plan());
+      }
+      VectorXd x(team.problem().state_dim());
+      x.head<model::kPoseDim>() = control::CnmpcTeam::mean_object_pose(sc.agent_models(), q);
+      for (std::size_t i = 0; i < q.size(); ++i) x.segment(team.problem().agent_offset(static_cast<int>(i)), q[i].size()) = q[i];
+      if (steps == 0) guess = held_still(team.problem(), x);
+      expect_same_plans(team.problem(), x, guess);
+    }
+  }
+}
+
+TEST(Sqp, RealTimeIterationInTroubleIsReplacedByIpoptFromTheLastGoodPlan) {
+  const auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml");
+  const control::AgentProblem problem = control::DnmpcAgent(sc, 0).problem();
+  control::SolverSettings rti = control::solver_settings(sc);
+  rti.kind = ocp::SolverKind::rti;
+  rti.sqp.hessian = ocp::SqpHessian::gauss_newton;
+  rti.sqp.trouble_violation = -1.0;  // every plan is "trouble"
+  control::MpcController troubled(std::make_unique<control::AgentProblem>(problem), rti);
+  control::MpcController reference(std::make_unique<control::AgentProblem>(problem), control::ipopt_settings(sc));
+  VectorXd q = sc.agents[0].initial;
+  for (int k = 0; k < 10; ++k) {
+    const control::Plan& a = troubled.step(q);
+    const control::Plan& b = reference.step(q);
+    EXPECT_EQ(a.result.solver, ocp::SolverKind::ipopt);
+    EXPECT_EQ(a.source, control::PlanSource::solved);
+    EXPECT_LE(plan_difference({a.states, a.inputs}, {b.states, b.inputs}), 1e-6) << "step " << k;
+    q += sc.sampling_time_s * a.inputs[0];
+  }
+  EXPECT_EQ(troubled.ipopt_fallbacks(), 9) << "every step after the start-up";
+
+  rti.sqp.trouble_violation = 1e-4;
+  control::MpcController healthy(std::make_unique<control::AgentProblem>(problem), rti);
+  q = sc.agents[0].initial;
+  EXPECT_EQ(healthy.step(q).result.solver, ocp::SolverKind::ipopt) << "the start-up is Ipopt's";
+  for (int k = 1; k < 10; ++k) {
+    q += sc.sampling_time_s * healthy.plan().inputs[0];
+    EXPECT_EQ(healthy.step(q).result.solver, ocp::SolverKind::rti);
+  }
+  EXPECT_EQ(healthy.ipopt_fallbacks(), 0);
+}
