@@ -37,3 +37,9 @@ add_executable(coop_garbage_publisher dds/garbage_publisher.cpp)
 target_link_libraries(coop_garbage_publisher PRIVATE coop_dds coop_warnings)
 target_compile_definitions(coop_dds_tests PRIVATE COOP_GARBAGE="$<TARGET_FILE:coop_garbage_publisher>")
 add_dependencies(coop_dds_tests coop_garbage_publisher)
+
+# The real-time solvers' steps allocate nothing: a binary of its own, as it replaces operator new to count.
+add_executable(coop_alloc_tests alloc/test_no_allocation.cpp)
+target_link_libraries(coop_alloc_tests PRIVATE coop::core GTest::gtest_main coop_warnings)
+target_compile_definitions(coop_alloc_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(coop_alloc_tests PROPERTIES LABELS unit)
