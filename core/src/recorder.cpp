@@ -246,7 +246,7 @@ void Recorder::write_csv(const std::string& path) const {
     for (const auto& name : solvers) {
       const auto it = std::find_if(r.solves.begin(), r.solves.end(), [&](const SolveSample& s) { return s.name == name; });
       if (it == r.solves.end()) {
-        out << ",,,," << std::string(static_cast<std::size_t>(scenario_.horizon * model::kPoseDim), ',');
+        out << ",,,,," << std::string(static_cast<std::size_t>(scenario_.horizon * model::kPoseDim), ',');
       } else {
         out << "," << it->status << "," << it->source << "," << it->solver << "," << it->iterations << "," << it->solve_time_ms;
         for (int k = 1; k <= scenario_.horizon; ++k)

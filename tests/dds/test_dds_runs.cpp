@@ -111,9 +111,12 @@ TEST(DdsRun, FourAgentDnmpcConverges) {
 
 TEST(DdsRun, KilledAgentStopsTheRunWithExitThreeNamingIt) {
   const std::string out = temp_dir("kill");
+  // a long run (a 20 s one takes 0.4 s of wall time), killed mid-run
+  coop_test::write_scenario_variant(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml", "duration: 20.0", "duration: 600.0",
+                                    out + "/long.yaml");
   // start the run in the background, kill agent 2 once it is running
   std::thread runner([&] {
-    const auto r = coop_test::run_coop("run " + kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml --quiet --no-report --domain 104 --out " + out);
+    const auto r = coop_test::run_coop("run " + out + "/long.yaml --quiet --no-report --domain 104 --out " + out + "/run");
     EXPECT_EQ(r.exit_code, 3) << r.output;
     EXPECT_NE(r.output.find("agent-2"), std::string::npos) << r.output;
   });

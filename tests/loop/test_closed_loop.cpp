@@ -138,3 +138,33 @@ TEST(ClosedLoop, AStoppedAgentStopsTheWholeTeam) {
   EXPECT_EQ(cmd.reports[1].source, control::PlanSource::stopped);
   for (const auto& w : cmd.joint_rates) EXPECT_EQ(w, Eigen::VectorXd::Zero(6));
 }
+
+TEST(ClosedLoop, EverySolverDoesTheThesisTasks) {
+  // rti is the default; Ipopt and converged SQP do the same tasks, each planning (nearly) every step itself
+  for (const char* name : {"thesis-5.2.1-kinematic-cnmpc.yaml", "thesis-5.2.2-kinematic-dnmpc.yaml"})
+    for (auto kind : {ocp::SolverKind::ipopt, ocp::SolverKind::sqp, ocp::SolverKind::rti}) {
+      SCOPED_TRACE(std::string(name) + " with " + ocp::to_string(kind));
+      auto sc = scenario::load_scenario(kScenarios + name);
+      sc.controller.solver = kind;
+      const LoopRun r = run_scenario(sc);
+      expect_task_done(r);
+      ASSERT_FALSE(r.summary.solver_steps.empty());
+      for (const auto& [controller, counts] : r.summary.solver_steps) {
+        const int own = counts.count(ocp::to_string(kind)) ? counts.at(ocp::to_string(kind)) : 0;
+        EXPECT_GE(own, 190) << controller << ": of 200 steps (the first is Ipopt's, and any the real-time solver handed over)";
+      }
+    }
+}
+
+TEST(ClosedLoop, RealTimeIterationTeamsOfTwoThreeAndFourConverge) {
+  for (const char* name : {"thesis-5.2.1-kinematic-cnmpc.yaml", "thesis-5.2.2-kinematic-dnmpc.yaml", "team-3-kinematic-dnmpc.yaml",
+                           "team-4-kinematic-dnmpc.yaml", "team-3-kinematic-cnmpc.yaml", "team-4-kinematic-cnmpc.yaml"}) {
+    SCOPED_TRACE(name);
+    auto sc = scenario::load_scenario(kScenarios + name);
+    sc.controller.solver = ocp::SolverKind::rti;
+    const LoopRun r = run_scenario(sc);
+    expect_task_done(r);
+    for (const auto& [controller, counts] : r.summary.solver_steps)
+      EXPECT_GE(counts.count("rti") ? counts.at("rti") : 0, 180) << controller;
+  }
+}

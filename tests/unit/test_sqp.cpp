@@ -109,7 +109,8 @@ struct DnmpcMidRun {
   std::vector<Plans> guesses;
 };
 
-DnmpcMidRun run_dnmpc(const scenario::Scenario& sc, int steps) {
+DnmpcMidRun run_dnmpc(scenario::Scenario sc, int steps) {
+  sc.controller.solver = ocp::SolverKind::ipopt;
   control::DnmpcAgent leader(sc, 0), follower(sc, 1);
   DnmpcMidRun r;
   r.q = {sc.agents[0].initial, sc.agents[1].initial};
@@ -161,7 +162,8 @@ TEST(Sqp, MatchesIpoptWithSoftCouplingAndSoftObstacles) {
 
 TEST(Sqp, MatchesIpoptOnTheThesisCnmpcProblems) {
   for (const char* name : {"thesis-5.2.1-kinematic-cnmpc.yaml", "team-4-kinematic-cnmpc.yaml"}) {
-    const auto sc = scenario::load_scenario(kScenarios + name);
+    auto sc = scenario::load_scenario(kScenarios + name);
+    sc.controller.solver = ocp::SolverKind::ipopt;  // the closed loop that leads there
     for (int steps : {0, 14}) {  // 5.2.1: at 1.4 s the object passes the obstacle (clearance ~1e-5 m)
       SCOPED_TRACE(std::string(name) + " at step " + std::to_string(steps));
       control::CnmpcTeam team(sc);

@@ -70,7 +70,7 @@ struct ControllerSpec {
   double soft_penalty = 1e3;        ///< cost per unit of soft-constraint violation
   double time_budget_s = 0.0;       ///< a solve's CPU time budget; 0: the sampling time
   int max_iterations = 100;
-  ocp::SolverKind solver = ocp::SolverKind::ipopt;  ///< ipopt | sqp | rti (docs/ocp.md)
+  ocp::SolverKind solver = ocp::SolverKind::rti;  ///< ipopt | sqp | rti (docs/ocp.md); rti: the fastest that passes every test
 };
 
 struct SimulationSpec {
