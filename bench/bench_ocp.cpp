@@ -1,6 +1,8 @@
-// Closed-loop cost of the Ipopt-based kinematic controllers: a full run of a thesis scenario per benchmark
-// iteration, reporting per-step solve time (median, p90, max) and Ipopt iterations per step as counters.
-// Run: build/bench/bench_ocp --benchmark_counters_tabular=true
+// Closed-loop cost of the kinematic controllers per solver: a full in-process run of a scenario per benchmark
+// iteration (200 steps), reporting the per-step solve time as counters: step_ms_* (a DNMPC step is the chain
+// of every agent's solve, a CNMPC step its one solve), agent_ms_median (one DNMPC agent's solve), and the
+// iterations per solve. Arguments: solver (0 ipopt, 1 sqp, 2 rti), horizon. One thread.
+// Run: build/bench/bench_ocp --benchmark_counters_tabular=true   (docs/ocp.md has the table)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -10,21 +12,35 @@
 
 namespace {
 
+constexpr coop::ocp::SolverKind kSolvers[] = {coop::ocp::SolverKind::ipopt, coop::ocp::SolverKind::sqp,
+                                              coop::ocp::SolverKind::rti};
+
 void closed_loop(benchmark::State& state, const char* file) {
   auto sc = coop::scenario::load_scenario(std::string(COOP_SOURCE_DIR) + "/scenarios/" + file);
-  sc.horizon = static_cast<int>(state.range(0));
-  std::vector<double> step_ms, iterations;
+  sc.controller.solver = kSolvers[state.range(0)];
+  sc.horizon = static_cast<int>(state.range(1));
+  state.SetLabel(coop::ocp::to_string(sc.controller.solver) + " N=" + std::to_string(sc.agents.size()));
+  std::vector<double> step_ms, agent_ms, iterations;
   bool converged = true;
+  double real_time_share = 0.0;
   for (auto _ : state) {
     coop::run::Recorder recorder(sc);
     const auto result = coop::sim::run_inproc(sc, recorder);
     converged = converged && result.summary.converged;
+    int own = 0, all = 0;
+    for (const auto& [name, counts] : result.summary.solver_steps)
+      for (const auto& [solver, n] : counts) {
+        all += n;
+        if (solver == coop::ocp::to_string(sc.controller.solver)) own += n;
+      }
+    real_time_share = all > 0 ? static_cast<double>(own) / all : 0.0;
     for (const auto& step : recorder.steps()) {
       if (step.solves.empty()) continue;
-      double ms = 0.0;  // a DNMPC step is the chain of every agent's solve; a CNMPC step is one solve
+      double ms = 0.0;
       int its = 0;
       for (const auto& s : step.solves) {
         ms += s.solve_time_ms;
+        agent_ms.push_back(s.solve_time_ms);
         its = std::max(its, s.iterations);
       }
       step_ms.push_back(ms);
@@ -32,19 +48,37 @@ void closed_loop(benchmark::State& state, const char* file) {
     }
   }
   const auto t = coop::run::stats_of(step_ms);
+  const auto a = coop::run::stats_of(agent_ms);
   const auto it = coop::run::stats_of(iterations);
   state.counters["step_ms_median"] = t.median;
   state.counters["step_ms_p90"] = t.p90;
   state.counters["step_ms_max"] = t.max;
+  state.counters["agent_ms_median"] = a.median;
   state.counters["iterations_median"] = it.median;
-  state.counters["iterations_max"] = it.max;
+  state.counters["own_share"] = real_time_share;  // steps planned by the chosen solver (the rest: Ipopt's)
   state.counters["converged"] = converged ? 1 : 0;
+}
+
+void horizons(benchmark::internal::Benchmark* b) {
+  for (int solver = 0; solver < 3; ++solver)
+    for (int horizon : {3, 10, 20}) b->Args({solver, horizon});
+}
+void short_horizon(benchmark::internal::Benchmark* b) {
+  for (int solver = 0; solver < 3; ++solver) b->Args({solver, 3});
 }
 
 void BM_Cnmpc521(benchmark::State& state) { closed_loop(state, "thesis-5.2.1-kinematic-cnmpc.yaml"); }
 void BM_Dnmpc522(benchmark::State& state) { closed_loop(state, "thesis-5.2.2-kinematic-dnmpc.yaml"); }
-BENCHMARK(BM_Cnmpc521)->Arg(3)->Arg(10)->Arg(20)->Iterations(1)->Unit(benchmark::kSecond);
-BENCHMARK(BM_Dnmpc522)->Arg(3)->Arg(10)->Arg(20)->Iterations(1)->Unit(benchmark::kSecond);
+void BM_CnmpcTeam4(benchmark::State& state) { closed_loop(state, "team-4-kinematic-cnmpc.yaml"); }
+void BM_DnmpcTeam4(benchmark::State& state) { closed_loop(state, "team-4-kinematic-dnmpc.yaml"); }
+void BM_CnmpcTeam8(benchmark::State& state) { closed_loop(state, "team-8-kinematic-cnmpc.yaml"); }
+void BM_DnmpcTeam8(benchmark::State& state) { closed_loop(state, "team-8-kinematic-dnmpc.yaml"); }
+BENCHMARK(BM_Cnmpc521)->Apply(horizons)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_Dnmpc522)->Apply(horizons)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_CnmpcTeam4)->Apply(short_horizon)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_DnmpcTeam4)->Apply(short_horizon)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_CnmpcTeam8)->Apply(short_horizon)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_DnmpcTeam8)->Apply(short_horizon)->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace
 
