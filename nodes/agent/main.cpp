@@ -56,7 +56,7 @@ int run_agent(NodeContext& ctx, int agent_id) {
     std::string reason;
     if (ctx.stop_received(&reason)) {
       write_command(command_writer, my_id, pending ? pending->cycle : 0, zero, name, 0.0, true);
-      dds_wait_for_acks(command_writer.handle(), DDS_SECS(1));
+      dds_wait_for_acks(command_writer.handle(), ctx.ack_timeout());
       return reason == "finished" ? kExitOk : kExitFailure;
     }
     if (stop_requested()) return kExitFailure;

@@ -27,7 +27,7 @@ int run_cnmpc(NodeContext& ctx) {
     if (ctx.stop_received(&reason)) {
       for (const auto& a : sc.agents)
         write_command(command_writer, static_cast<std::uint32_t>(a.id), 0, Eigen::VectorXd::Zero(a.dof()), "cnmpc", 0.0, true);
-      dds_wait_for_acks(command_writer.handle(), DDS_SECS(1));
+      dds_wait_for_acks(command_writer.handle(), ctx.ack_timeout());
       return reason == "finished" ? kExitOk : kExitFailure;
     }
     if (stop_requested()) return kExitFailure;

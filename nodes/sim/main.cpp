@@ -14,14 +14,14 @@ using namespace coop::dds;
 
 namespace {
 
-int run_sim(NodeContext& ctx) {
+int run_sim(NodeContext& ctx, bool without_recorder) {
   const auto& sc = ctx.scenario;
   if (sc.model != scenario::Model::kinematic) throw Error("coop-sim: only the kinematic plant is implemented");
   if (sc.simulation.clock != scenario::Clock::lockstep) throw Error("coop-sim: only the lock-step clock is implemented");
   sim::KinematicPlant plant(sc);
   auto state_writer = make_writer(ctx.participant, ctx.topics.state, qos::state);
   auto true_writer = make_writer(ctx.participant, ctx.topics.true_state, qos::state);
-  auto stop_writer = make_writer(ctx.participant, ctx.topics.stop, qos::latched);
+  auto& stop_writer = ctx.stop_writer;
   auto mission_writer = make_writer(ctx.participant, ctx.topics.mission, qos::latched);
   auto command_reader = make_reader(ctx.participant, ctx.topics.command, qos::command);
   WaitSet waitset(ctx.participant);
@@ -53,9 +53,9 @@ int run_sim(NodeContext& ctx) {
           if (!lifecycle.count(c) || lifecycle[c] != coop_LIFECYCLE_READY) return false;
         return matched_publications(command_reader.handle()) >= static_cast<int>(controllers.size()) &&
                matched_subscriptions(state_writer.handle()) >= static_cast<int>(controllers.size()) &&
-               matched_subscriptions(true_writer.handle()) >= 1;
+               (without_recorder || matched_subscriptions(true_writer.handle()) >= 1);
       },
-      "every controller and the recorder");
+      without_recorder ? "every controller" : "every controller and the recorder");
   ctx.report(coop_LIFECYCLE_RUNNING, 0);
 
   const int steps = sc.steps();
@@ -128,6 +128,9 @@ int main(int argc, char** argv) {
   CLI::App app{"coop-sim: the simulated team plant as a DDS participant (lock-step clock)"};
   NodeOptions options;
   add_common_options(app, options);
+  bool without_recorder = false;
+  app.add_flag("--without-recorder", without_recorder,
+               "start without waiting for a reader of the true states (a deployment without `coop run`)");
   if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
-  return run_node("sim", options, run_sim);
+  return run_node("sim", options, [&](NodeContext& ctx) { return run_sim(ctx, without_recorder); });
 }

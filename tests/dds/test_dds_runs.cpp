@@ -2,9 +2,17 @@
 // domain (each test its own domain id), pinned to loopback; bounded in time; no process left behind.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <fcntl.h>
+
 #include <cmath>
+#include <ctime>
+#include <iomanip>
+#include <iostream>
+#include <map>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -66,6 +74,50 @@ std::vector<pid_t> processes(const std::string& program, const std::vector<std::
     if (all) out.push_back(static_cast<pid_t>(std::stoi(pid)));
   }
   return out;
+}
+
+/// Starts a participant directly (no `coop` parent), its output to `log`, pinned to loopback.
+pid_t spawn_participant(const std::string& program, const std::vector<std::string>& args, const std::string& log) {
+  const std::string exe = (std::filesystem::path(COOP_BINARY).parent_path() / program).string();
+  std::vector<std::string> argv_s{exe};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::string uri = "CYCLONEDDS_URI=file://" + std::string(COOP_SOURCE_DIR) + "/deploy/cyclonedds/loopback.xml";
+  std::vector<char*> envp{uri.data(), nullptr};
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  pid_t pid = -1;
+  EXPECT_EQ(posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), envp.data()), 0) << exe;
+  posix_spawn_file_actions_destroy(&actions);
+  return pid;
+}
+
+/// Seconds from `t` to the spdlog time stamp ("[YYYY-MM-DD HH:MM:SS.mmm]", local time) of the first line of
+/// `log` that contains `text` (a large number when there is none).
+double seconds_from_to_log_line(std::chrono::system_clock::time_point t, const std::string& log, const std::string& text) {
+  std::istringstream lines(log);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find(text) == std::string::npos || line.size() < 25 || line[0] != '[') continue;
+    std::tm tm{};
+    std::istringstream stamp(line.substr(1, 19));
+    stamp >> std::get_time(&tm, "%Y-%m-%d %H:%M:%S");
+    if (stamp.fail()) continue;
+    tm.tm_isdst = -1;
+    const auto at = std::chrono::system_clock::from_time_t(std::mktime(&tm)) + std::chrono::milliseconds(std::stoi(line.substr(21, 3)));
+    return std::chrono::duration<double>(at - t).count();
+  }
+  return 1e9;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 }  // namespace
@@ -188,4 +240,56 @@ TEST(DdsRun, CommandsLaterThanTheLockstepTimeoutAreDeadlineMissesAndTheRunGoesOn
   EXPECT_EQ(s["steps"].get<int>(), 200) << "every cycle recorded, missed commands as the zero the sim applied";
   EXPECT_LE(s["max_bound_violation"].get<double>(), 1e-9);
   std::filesystem::remove_all(out);
+}
+
+TEST(DdsRun, WithoutCoopThePeersStopTheTeamWhenAnAgentIsLost) {
+  // a deployment without `coop` as the parent: the participants notice the lost agent by its liveliness
+  // (0.2 s lease), long before the sim's 10 s lock-step timeout would
+  const std::string out = temp_dir("peers");
+  coop_test::write_scenario_variant(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml", "duration: 20.0", "duration: 600.0",
+                                    out + "/long.yaml");
+  const std::vector<std::string> common{"--scenario", out + "/long.yaml", "--domain", "109"};
+  auto with = [&](std::vector<std::string> extra) {
+    extra.insert(extra.begin(), common.begin(), common.end());
+    return extra;
+  };
+  const pid_t sim = spawn_participant("coop-sim", with({"--without-recorder"}), out + "/sim.log");
+  const pid_t leader = spawn_participant("coop-agent", with({"--agent", "1"}), out + "/agent-1.log");
+  const pid_t follower = spawn_participant("coop-agent", with({"--agent", "2"}), out + "/agent-2.log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // discovery, start barrier, mid-run
+  int status = 0;
+  ASSERT_EQ(waitpid(sim, &status, WNOHANG), 0) << "the sim is running: " << read_file(out + "/sim.log");
+  const auto killed_wall = std::chrono::system_clock::now();
+  ASSERT_EQ(kill(follower, SIGKILL), 0);
+  waitpid(follower, &status, 0);
+  const auto killed_at = std::chrono::steady_clock::now();
+  std::map<pid_t, int> exit_codes;
+  std::map<pid_t, double> exit_after_s;
+  while (exit_codes.size() < 2 && std::chrono::steady_clock::now() - killed_at < std::chrono::seconds(8)) {
+    for (pid_t p : {sim, leader})
+      if (!exit_codes.count(p) && waitpid(p, &status, WNOHANG) == p) {
+        exit_codes[p] = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+        exit_after_s[p] = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed_at).count();
+      }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  for (pid_t p : {sim, leader})
+    if (!exit_codes.count(p)) {
+      kill(p, SIGKILL);
+      waitpid(p, &status, 0);
+    }
+  ASSERT_EQ(exit_codes.size(), 2u) << "both ended within 8 s (the lock-step timeout is 10 s)";
+  EXPECT_EQ(exit_codes[sim], 3);
+  EXPECT_EQ(exit_codes[leader], 3);
+  const std::string sim_log = read_file(out + "/sim.log"), leader_log = read_file(out + "/agent-1.log");
+  EXPECT_NE(sim_log.find("lost participant agent-2"), std::string::npos) << sim_log;
+  EXPECT_NE(leader_log.find("agent-2"), std::string::npos) << leader_log;
+  // when the sim stopped the plant: its log line's time (spdlog: local time, ms) after the kill; the exit
+  // itself comes later (Cyclone lingers on the writers whose data the dead reader never acknowledges)
+  const double noticed_s = seconds_from_to_log_line(killed_wall, sim_log, "lost participant agent-2");
+  EXPECT_LE(noticed_s, 1.0) << "the 0.2 s lease, and the sim's 50 ms wake-ups";
+  std::cout << "the sim stopped the plant " << noticed_s << " s after the kill; processes ended after " << exit_after_s[sim]
+            << " s (sim), " << exit_after_s[leader] << " s (leader)\n";
+  EXPECT_TRUE(processes("", {{"--domain", "109"}}).empty()) << "a participant was left running";
+  if (!HasFailure()) std::filesystem::remove_all(out);
 }

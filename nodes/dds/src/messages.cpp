@@ -26,7 +26,8 @@ void status(const Qos& q) {
   dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);  // a late joiner learns who is ready
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
-  dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, DDS_SECS(1));
+  // a lost participant is noticed within the lease: 0.2 s, two sampling periods of the thesis' 0.1 s
+  dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(200));
 }
 }  // namespace qos
 

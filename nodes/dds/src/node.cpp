@@ -23,6 +23,8 @@ NodeContext::NodeContext(const std::string& n, const NodeOptions& o)
       topics(participant),
       status(make_writer(participant, topics.status, qos::status)),
       stop_reader(make_reader(participant, topics.stop, qos::latched)),
+      stop_writer(make_writer(participant, topics.stop, qos::latched)),
+      peer_status(make_reader(participant, topics.status, qos::status)),
       checker(scenario) {}
 
 void NodeContext::report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail, double solve_ms,
@@ -36,7 +38,7 @@ ControllerEndpoints::ControllerEndpoints(NodeContext& ctx)
     : state_reader(make_reader(ctx.participant, ctx.topics.state, qos::state)),
       command_writer(make_writer(ctx.participant, ctx.topics.command, qos::command)),
       plan_writer(make_writer(ctx.participant, ctx.topics.plan, qos::plan)),
-      stop_writer(make_writer(ctx.participant, ctx.topics.stop, qos::latched)),
+      stop_writer(ctx.stop_writer),
       waitset(ctx.participant) {
   waitset.attach(state_reader);
   waitset.attach(ctx.stop_reader);
@@ -71,9 +73,36 @@ bool NodeContext::stop_received(std::string* reason) {
     const auto valid = checker.stop(s);
     if (!valid) return;
     got = true;
+    if (*valid == "finished") finished_ = true;
     if (reason) *reason = *valid;
   });
-  return got;
+  if (got || finished_) return got;
+  if (const auto lost = lost_peer()) {
+    const std::string why = "lost participant " + *lost + " (its liveliness lapsed)";
+    spdlog::error("{}: {}: stopping the team", name, why);
+    peer_lost_ = true;
+    write_stop(stop_writer, name, 0, why);
+    dds_wait_for_acks(stop_writer.handle(), ack_timeout());
+    if (reason) *reason = why;
+    return true;
+  }
+  return false;
+}
+
+std::optional<std::string> NodeContext::lost_peer() {
+  // which writer is whose: the publication handle of each participant's status samples
+  peer_status.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
+    if (!checker.status(s)) return;
+    const std::string peer(s.name, strnlen(s.name, sizeof s.name));
+    if (peer != name) peer_writers_[info.publication_handle] = peer;
+  });
+  // a writer whose liveliness lapsed (0.2 s lease, qos::status): the last one is named by the status
+  dds_liveliness_changed_status_t st{};
+  check(dds_get_liveliness_changed_status(peer_status.handle(), &st), "liveliness changed status");
+  if (st.not_alive_count_change <= 0 && st.alive_count_change >= 0) return std::nullopt;
+  const auto it = peer_writers_.find(st.last_publication_handle);
+  if (it != peer_writers_.end() && st.alive_count_change <= 0) return it->second;
+  return std::nullopt;
 }
 
 int parse_command_line(CLI::App& app, int argc, char** argv) {
@@ -101,7 +130,7 @@ int run_node(const std::string& name, const NodeOptions& options, const std::fun
     ctx->report(coop_LIFECYCLE_STARTING, 0);
     const int code = body(*ctx);
     ctx->report(code == kExitOk ? coop_LIFECYCLE_FINISHED : coop_LIFECYCLE_FAILED, 0);
-    dds_wait_for_acks(ctx->status.handle(), DDS_SECS(1));  // the final counts reach the recorder
+    dds_wait_for_acks(ctx->status.handle(), ctx->ack_timeout());  // the final counts reach the recorder
     if (ctx->checker.dropped() > 0)
       spdlog::warn("{}: dropped {} invalid samples (last: {})", name, ctx->checker.dropped(), ctx->checker.last_reason());
     return code;

@@ -111,6 +111,25 @@ class Reader : public Entity {
     }
   }
 
+  /// As take_each, with the sample's info: f(const T&, const dds_sample_info_t&).
+  template <class F>
+  int take_each_with_info(F&& f) const {
+    int total = 0;
+    for (;;) {
+      void* samples[kBatch] = {};
+      dds_sample_info_t infos[kBatch];
+      const dds_return_t n = dds_take(handle(), samples, infos, kBatch, kBatch);
+      check(n, "take");
+      for (int i = 0; i < n; ++i)
+        if (infos[i].valid_data) {
+          f(*static_cast<const T*>(samples[i]), infos[i]);
+          ++total;
+        }
+      if (n > 0) check(dds_return_loan(handle(), samples, n), "return loan");
+      if (n < kBatch) return total;
+    }
+  }
+
  private:
   static constexpr int kBatch = 32;
 };

@@ -23,7 +23,7 @@ void state(const Qos& q);    ///< reliable, keep-last 32
 void command(const Qos& q);  ///< reliable, keep-last 32
 void plan(const Qos& q);     ///< reliable, keep-last 32, transient-local
 void latched(const Qos& q);  ///< reliable, transient-local, keep-last 1 (Mission, Stop)
-void status(const Qos& q);   ///< reliable, transient-local, keep-last 1, automatic liveliness with a 1 s lease
+void status(const Qos& q);   ///< reliable, transient-local, keep-last 1, automatic liveliness with a 0.2 s lease
 }  // namespace qos
 
 /// All topics of the domain, created with their QoS.

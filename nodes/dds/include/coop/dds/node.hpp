@@ -4,9 +4,11 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
-#include <memory>
 #include <cstring>
 #include <functional>
+#include <memory>
+#include <map>
+#include <optional>
 #include <string>
 
 #include "coop/dds/messages.hpp"
@@ -41,6 +43,8 @@ struct NodeContext {
   Topics topics;
   Writer<coop_ParticipantStatus> status;
   Reader<coop_Stop> stop_reader;
+  Writer<coop_Stop> stop_writer;
+  Reader<coop_ParticipantStatus> peer_status;  ///< the other participants' statuses: their liveliness
   SampleChecker checker;
   /// Publishes the lifecycle state.
   void report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail = "", double solve_ms = 0.0,
@@ -49,8 +53,19 @@ struct NodeContext {
   std::uint32_t deadline_misses = 0;  ///< kept for the final status (sim)
   /// Waits (bounded by the start timeout) until `ready()` holds, then reports READY. Throws on timeout.
   void wait_until_matched(const std::function<bool()>& ready, const std::string& what);
-  /// A Stop sample has arrived (its reason in *reason).
+  /// A Stop sample has arrived (its reason in *reason), or a participant of the run that was seen alive lost
+  /// its liveliness (killed, hung, cut off) before the run finished: then this participant broadcasts a Stop
+  /// naming it, and *reason says so. Either way the caller stops its robot.
   bool stop_received(std::string* reason = nullptr);
+  /// How long to wait for the acknowledgement of a last sample: short once a peer is lost (a dead reader
+  /// never acknowledges, and the robots must stop now), else 1 s.
+  dds_duration_t ack_timeout() const { return peer_lost_ ? DDS_MSECS(100) : DDS_SECS(1); }
+
+ private:
+  std::optional<std::string> lost_peer();
+  std::map<dds_instance_handle_t, std::string> peer_writers_;  // publication handle -> participant
+  bool finished_ = false;
+  bool peer_lost_ = false;
 };
 
 /// What every controller (agent or cnmpc) reads and writes, and the waitset that wakes it.
@@ -59,7 +74,7 @@ struct ControllerEndpoints {
   Reader<coop_AgentState> state_reader;
   Writer<coop_AgentCommand> command_writer;
   Writer<coop_ObjectPlan> plan_writer;
-  Writer<coop_Stop> stop_writer;
+  Writer<coop_Stop>& stop_writer;  ///< the NodeContext's
   WaitSet waitset;  ///< wakes on states and Stops
 };
 
