@@ -45,6 +45,7 @@ int run_agent(NodeContext& ctx, int agent_id) {
       },
       "the sim and the higher-ranked agents");
   const std::string name = "agent-" + std::to_string(agent_id);
+  const bool realtime = sc.simulation.clock == scenario::Clock::realtime;
   const auto my_id = static_cast<std::uint32_t>(agent_id);
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(sc.agents[index].dof());
   std::optional<StateSample> pending;      // this agent's newest state not yet answered
@@ -84,6 +85,7 @@ int run_agent(NodeContext& ctx, int agent_id) {
       for (std::uint32_t id : awaited) have_all = have_all && newest.count(id);
       const double wait_s = !have_all ? std::max(ctx.options.start_timeout_s, ctx.options.lockstep_timeout_s)
                             : ctx.options.plan_wait_s >= 0 ? ctx.options.plan_wait_s
+                            : realtime                     ? 0.5 * sc.sampling_time_s  // the period's first half
                                                            : ctx.options.lockstep_timeout_s;
       const bool late = monotonic_s() - waiting_since > wait_s;
       if (all_current || late) {

@@ -88,9 +88,9 @@ int run(const RunOptions& options) {
     return kExitBadInput;
   }
   if (options.horizon > 0) sc.horizon = options.horizon;
-  if (sc.simulation.clock == coop::scenario::Clock::realtime) {
-    std::cerr << "coop run: " << options.scenario << ": simulation.clock: the real-time clock is not implemented yet "
-              << "(lockstep only)\n";
+  if (sc.simulation.clock == coop::scenario::Clock::realtime && options.transport == "inproc") {
+    std::cerr << "coop run: " << options.scenario << ": simulation.clock: realtime runs over DDS only "
+              << "(--transport dds); the in-process loop is lock-step\n";
     return kExitBadInput;
   }
   if (sc.model != coop::scenario::Model::kinematic) {

@@ -1,9 +1,13 @@
 // coop-sim: the plant as a DDS participant. Lock-step clock: publishes every agent's state of cycle k,
 // waits until every agent's command of cycle k has arrived (or the lock-step timeout passed: a missing
-// command is zero velocity, counted as a deadline miss; cycle 0 waits the start-up timeout), advances the plant one sampling period, repeats;
-// at the end publishes the final states and Stop("finished").
+// command is zero velocity, counted as a deadline miss; cycle 0 waits the start-up timeout), advances
+// the plant one sampling period, repeats. Real-time clock: cycle 0 as in lock-step, then one period per
+// sampling time of wall clock, each command applied from its arrival (zero-order hold on the latest), a
+// cycle whose commands do not all arrive within its period a deadline miss, a robot without a command for
+// 3 periods stopped. At the end it publishes the final states and Stop("finished").
 #include <cmath>
 #include <deque>
+#include <functional>
 #include <map>
 
 #include "coop/dds/node.hpp"
@@ -14,10 +18,12 @@ using namespace coop::dds;
 
 namespace {
 
+constexpr int kStalePeriods = 3;  ///< real time: a robot whose latest command is this many periods old stops
+
 int run_sim(NodeContext& ctx, bool without_recorder) {
   const auto& sc = ctx.scenario;
   if (sc.model != scenario::Model::kinematic) throw Error("coop-sim: only the kinematic plant is implemented");
-  if (sc.simulation.clock != scenario::Clock::lockstep) throw Error("coop-sim: only the lock-step clock is implemented");
+  const bool realtime = sc.simulation.clock == scenario::Clock::realtime;
   sim::KinematicPlant plant(sc);
   auto state_writer = make_writer(ctx.participant, ctx.topics.state, qos::state);
   auto true_writer = make_writer(ctx.participant, ctx.topics.true_state, qos::state);
@@ -66,8 +72,12 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
   // measurement of `delay` periods ago
   const int delay_steps = static_cast<int>(std::lround(sc.simulation.delay_s / sc.sampling_time_s));
   std::deque<std::vector<Eigen::VectorXd>> measurements;
-  std::vector<Eigen::VectorXd> applied;  // the rates applied over the previous period (on the true state)
+  std::vector<Eigen::VectorXd> applied;  // the rates applied over the previous period (on the true state;
+                                         // real time: those in effect at its end)
   for (const auto& a : sc.agents) applied.push_back(Eigen::VectorXd::Zero(a.dof()));
+  std::vector<Eigen::VectorXd> held = applied;  // real time: the latest command per agent
+  std::vector<int> last_command_cycle(sc.agents.size(), 0);
+  double period_start = 0.0;
   for (int k = 0; k <= steps; ++k) {
     measurements.push_back(plant.measure());
     if (static_cast<int>(measurements.size()) > delay_steps + 1) measurements.pop_front();
@@ -78,43 +88,94 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
       write_state(state_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(k), measured[i]);
     }
     if (k == steps) break;
-    std::vector<Eigen::VectorXd> rates(sc.agents.size());
     std::vector<bool> have(sc.agents.size(), false);
     std::size_t received = 0;
-    // the controllers' first solve is cold (solver set-up, no warm start): the lock-step deadline applies from
-    // their first commands on, and cycle 0 gets the start-up timeout (a robot does not move before then anyway)
-    const double wait_s = k == 0 ? std::max(ctx.options.start_timeout_s, ctx.options.lockstep_timeout_s)
-                                 : ctx.options.lockstep_timeout_s;
-    const double deadline = monotonic_s() + wait_s;
-    while (received < sc.agents.size()) {
-      std::string reason;
+    // takes the commands of cycle k; on_command(i, rates) for each agent's first
+    auto take_commands = [&](const std::function<void(std::size_t, const Eigen::VectorXd&)>& on_command) {
+      command_reader.take_each([&](const coop_AgentCommand& raw) {
+        const auto c = ctx.checker.command(raw);
+        if (!c || c->cycle != static_cast<std::uint32_t>(k)) return;  // stale (an older cycle's): ignored
+        const std::size_t i = index.at(c->agent_id);
+        if (have[i]) return;
+        have[i] = true;
+        ++received;
+        last_command_cycle[i] = k;
+        on_command(i, c->mode == coop_COMMAND_STOP ? Eigen::VectorXd::Zero(sc.agents[i].dof()) : c->values);
+      });
+    };
+    std::string reason;
+    if (!realtime || k == 0) {
+      // lock-step (and the real-time clock's cycle 0): wait for every command of cycle k, bounded. The
+      // controllers' first solve is cold (solver set-up, no warm start): the deadline applies from their
+      // first commands on, and cycle 0 gets the start-up timeout (a robot does not move before then anyway)
+      std::vector<Eigen::VectorXd> rates(sc.agents.size());
+      const double wait_s = k == 0 ? std::max(ctx.options.start_timeout_s, ctx.options.lockstep_timeout_s)
+                                   : ctx.options.lockstep_timeout_s;
+      const double deadline = monotonic_s() + wait_s;
+      while (received < sc.agents.size()) {
+        if (ctx.stop_received(&reason)) {
+          spdlog::warn("coop-sim: stop at cycle {}: {}", k, reason);
+          return kExitFailure;
+        }
+        if (stop_requested()) return kExitFailure;
+        take_commands([&](std::size_t i, const Eigen::VectorXd& r) { rates[i] = r; });
+        if (received == sc.agents.size()) break;
+        if (monotonic_s() > deadline) {
+          ++deadline_misses;
+          ctx.deadline_misses = static_cast<std::uint32_t>(deadline_misses);
+          spdlog::warn("coop-sim: cycle {}: {} of {} commands within {} s; the rest hold still", k, received,
+                       sc.agents.size(), wait_s);
+          break;
+        }
+        waitset.wait(0.05);
+      }
+      for (std::size_t i = 0; i < rates.size(); ++i)
+        if (!have[i]) rates[i] = Eigen::VectorXd::Zero(sc.agents[i].dof());
+      if (!realtime) {
+        plant.advance(rates, sc.sampling_time_s);
+        applied = rates;
+        continue;
+      }
+      held = rates;  // the real-time clock starts now, with every first command in
+      period_start = monotonic_s();
+    }
+    // real time: the period runs over [period_start, period_start + h) on the wall clock; each command of
+    // cycle k takes effect when it arrives (zero-order hold on the latest command), the plant integrated
+    // piecewise between arrivals
+    const double period_end = period_start + sc.sampling_time_s;
+    double integrated_to = period_start;
+    auto advance_to = [&](double t) {
+      if (t > integrated_to + 1e-9) plant.advance(held, t - integrated_to);
+      integrated_to = std::max(integrated_to, t);
+    };
+    for (;;) {
       if (ctx.stop_received(&reason)) {
         spdlog::warn("coop-sim: stop at cycle {}: {}", k, reason);
         return kExitFailure;
       }
       if (stop_requested()) return kExitFailure;
-      command_reader.take_each([&](const coop_AgentCommand& raw) {
-        const auto c = ctx.checker.command(raw);
-        if (!c || c->cycle != static_cast<std::uint32_t>(k)) return;
-        const std::size_t i = index.at(c->agent_id);
-        if (!have[i]) ++received;
-        have[i] = true;
-        rates[i] = c->mode == coop_COMMAND_STOP ? Eigen::VectorXd::Zero(sc.agents[i].dof()) : c->values;
+      take_commands([&](std::size_t i, const Eigen::VectorXd& r) {
+        advance_to(std::min(monotonic_s(), period_end));
+        held[i] = r;
       });
-      if (received == sc.agents.size()) break;
-      if (monotonic_s() > deadline) {
-        ++deadline_misses;
-        ctx.deadline_misses = static_cast<std::uint32_t>(deadline_misses);
-        spdlog::warn("coop-sim: cycle {}: {} of {} commands within {} s; the rest hold still", k, received,
-                     sc.agents.size(), wait_s);
-        break;
-      }
-      waitset.wait(0.05);
+      const double now = monotonic_s();
+      if (now >= period_end) break;
+      waitset.wait(std::min(0.05, period_end - now));
     }
-    for (std::size_t i = 0; i < rates.size(); ++i)
-      if (!have[i]) rates[i] = Eigen::VectorXd::Zero(sc.agents[i].dof());
-    plant.advance(rates, sc.sampling_time_s);
-    applied = rates;
+    advance_to(period_end);
+    if (received < sc.agents.size() && k > 0) {
+      ++deadline_misses;
+      ctx.deadline_misses = static_cast<std::uint32_t>(deadline_misses);
+    }
+    // watchdog: a robot whose commands are stale by 3 periods stops
+    for (std::size_t i = 0; i < held.size(); ++i)
+      if (k - last_command_cycle[i] >= kStalePeriods && held[i].squaredNorm() > 0) {
+        spdlog::warn("coop-sim: agent {}: no command for {} periods: stopped", sc.agents[i].id, kStalePeriods);
+        held[i].setZero();
+      }
+    applied = held;
+    // the next period starts on the grid, or now if this one overran by a whole period
+    period_start = monotonic_s() > period_end + sc.sampling_time_s ? monotonic_s() : period_end;
   }
   write_stop(stop_writer, "sim", static_cast<std::uint32_t>(steps), "finished");
   dds_wait_for_acks(stop_writer.handle(), DDS_SECS(2));
@@ -125,7 +186,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"coop-sim: the simulated team plant as a DDS participant (lock-step clock)"};
+  CLI::App app{"coop-sim: the simulated team plant as a DDS participant (lock-step or real-time clock)"};
   NodeOptions options;
   add_common_options(app, options);
   bool without_recorder = false;

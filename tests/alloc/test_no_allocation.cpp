@@ -16,7 +16,9 @@ std::atomic<long> g_allocations{0};
 }  // namespace
 
 #if defined(__SANITIZE_ADDRESS__)
-#include <sanitizer/allocator_interface.h>
+// the sanitizer runtime's hook (GCC ships no header for it; declared as in compiler-rt's allocator_interface.h)
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
+                                                         void (*free_hook)(const volatile void*));
 namespace {
 void on_malloc(const volatile void*, std::size_t) { ++g_allocations; }
 void on_free(const volatile void*) {}

@@ -76,6 +76,18 @@ TEST(CoopRun, FailedTaskExitsOneAndSaysWhy) {
   std::filesystem::remove_all(out);
 }
 
+TEST(CoopRun, RealTimeClockInProcessIsRefusedNamingTheKey) {
+  const std::string out = temp_dir("rt-inproc");
+  std::filesystem::create_directories(out);
+  coop_test::write_scenario_variant(kSource + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml", "  clock: lockstep",
+                                    "  clock: realtime", out + "/rt.yaml");
+  const Result r = run("run " + out + "/rt.yaml --transport inproc --out " + out + "/run");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("simulation.clock"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(out + "/run/summary.json"));
+  std::filesystem::remove_all(out);
+}
+
 TEST(CoopRun, HelpExplainsEveryOption) {
   const Result r = run("run --help");
   EXPECT_EQ(r.exit_code, 0);

@@ -293,3 +293,29 @@ TEST(DdsRun, WithoutCoopThePeersStopTheTeamWhenAnAgentIsLost) {
   EXPECT_TRUE(processes("", {{"--domain", "109"}}).empty()) << "a participant was left running";
   if (!HasFailure()) std::filesystem::remove_all(out);
 }
+
+TEST(DdsRun, RealTimeClockRunsOnTheWallClockAndTracksTheLockstepRun) {
+  // 5 s of the thesis' DNMPC on the wall clock (past the obstacle at 1.4 s), against the same in lock-step;
+  // the controllers keep a 5 mm obstacle margin: on the real-time clock a command acts ~1-2 ms after the
+  // state it answers, and nothing compensates that (docs/dds.md)
+  const std::string out = temp_dir("realtime");
+  coop_test::write_scenario_variant(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml", "duration: 20.0", "duration: 5.0",
+                                    out + "/short.yaml");
+  std::ofstream(out + "/short.yaml", std::ios::app) << "controller:\n  obstacle_margin: 0.005\n";
+  coop_test::write_scenario_variant(out + "/short.yaml", "  clock: lockstep", "  clock: realtime", out + "/realtime.yaml");
+  const auto rt = coop_test::run_coop("run " + out + "/realtime.yaml --quiet --no-report --domain 110 --out " + out + "/rt");
+  const auto ls = coop_test::run_coop("run " + out + "/short.yaml --quiet --no-report --domain 110 --out " + out + "/ls");
+  EXPECT_NE(rt.exit_code, 3) << rt.output;  // 5 s is too short to converge: exit 1 ("not converged") is expected
+  const auto s = summary_of(out + "/rt");
+  EXPECT_EQ(s["steps"].get<int>(), 50);
+  EXPECT_GE(s["wall_time_s"].get<double>(), 5.0) << "one period per 0.1 s of wall clock";
+  EXPECT_LE(s["wall_time_s"].get<double>(), 15.0);
+  EXPECT_GE(s["min_obstacle_clearance"].get<double>(), 0.0);
+  EXPECT_LE(s["max_bound_violation"].get<double>(), 1e-9);
+  // states (m, rad) and applied rates (m/s, rad/s): latency moves them by ~1e-2 at most (measured 0.010)
+  EXPECT_LE(max_series_difference(out + "/rt", out + "/ls"), 3e-2) << "the real-time run follows the lock-step one";
+  std::cout << "real time: wall " << s["wall_time_s"] << " s, cycle median " << s["cycle_time_ms"]["median"]
+            << " ms, deadline misses " << s["deadline_misses"] << ", largest difference to lock-step "
+            << max_series_difference(out + "/rt", out + "/ls") << "\n";
+  if (!HasFailure()) std::filesystem::remove_all(out);
+}
