@@ -66,13 +66,7 @@ SqpSolver::SqpSolver(const StageProblem& problem, SqpSettings settings)
     if (k < n) problem.input_bounds(k, u_lo_[k], u_hi_[k]);
     row_mult_[k].setZero(ng);
     zero_rows_.push_back(VectorXd::Zero(ng));
-    StageValues& v = values_[k];
-    v.next.setZero(nx_);
-    v.next_x.setZero(nx_, nx_);
-    v.next_u.setZero(nx_, nu_);
-    v.cost_grad.setZero(cols);
-    v.g.setZero(ng);
-    v.g_jac.setZero(ng, cols);
+    values_[k] = StageValues::sized(nx_, nu_, ng, k == n);
     hessians_[k].setZero(cols, cols);
     for (int r = 0; r < ng; ++r) qp_.soft[k][r] = bounds_[k].soft[r] ? 1 : 0;
   }

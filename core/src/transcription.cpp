@@ -77,13 +77,7 @@ MultipleShootingNlp::MultipleShootingNlp(const StageProblem& problem)
   for (int k = 0; k <= horizon_; ++k) {
     const int ng = problem.constraint_dim(k);
     const int cols = k < horizon_ ? w : nx_;
-    StageValues& v = values_[k];
-    v.next.setZero(nx_);
-    v.next_x.setZero(nx_, nx_);
-    v.next_u.setZero(nx_, nu_);
-    v.cost_grad.setZero(cols);
-    v.g.setZero(ng);
-    v.g_jac.setZero(ng, cols);
+    values_[k] = StageValues::sized(nx_, nu_, ng, k == horizon_);
     hess_blocks_[k].setZero(cols, cols);
   }
   cached_z_.resize(num_variables_);

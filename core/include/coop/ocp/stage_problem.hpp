@@ -29,6 +29,19 @@ struct StageValues {
   VectorXd cost_grad;  ///< d l_k / d[x; u], nx + nu (terminal: nx)
   VectorXd g;          ///< g_k, ng_k
   MatrixXd g_jac;      ///< d g_k / d[x; u], ng_k x (nx + nu) (terminal: ng_N x nx)
+
+  /// Zeros of stage k's sizes (`terminal`: no input columns): what a solver preallocates per stage.
+  static StageValues sized(int nx, int nu, int ng, bool terminal) {
+    const int cols = terminal ? nx : nx + nu;
+    StageValues v;
+    v.next.setZero(nx);
+    v.next_x.setZero(nx, nx);
+    v.next_u.setZero(nx, nu);
+    v.cost_grad.setZero(cols);
+    v.g.setZero(ng);
+    v.g_jac.setZero(ng, cols);
+    return v;
+  }
 };
 
 struct ConstraintBounds {

@@ -95,23 +95,11 @@ class Reader : public Entity {
   /// Takes every available sample and calls f(const T&) for each one with valid data. Returns how many.
   template <class F>
   int take_each(F&& f) const {
-    int total = 0;
-    for (;;) {
-      void* samples[kBatch] = {};
-      dds_sample_info_t infos[kBatch];
-      const dds_return_t n = dds_take(handle(), samples, infos, kBatch, kBatch);
-      check(n, "take");
-      for (int i = 0; i < n; ++i)
-        if (infos[i].valid_data) {
-          f(*static_cast<const T*>(samples[i]));
-          ++total;
-        }
-      if (n > 0) check(dds_return_loan(handle(), samples, n), "return loan");
-      if (n < kBatch) return total;
-    }
+    return take_each_with_info([&f](const T& sample, const dds_sample_info_t&) { f(sample); });
   }
 
-  /// As take_each, with the sample's info: f(const T&, const dds_sample_info_t&).
+  /// Takes every available sample and calls f(const T&, const dds_sample_info_t&) for each one with valid
+  /// data (the info names the writer: publication_handle). Returns how many.
   template <class F>
   int take_each_with_info(F&& f) const {
     int total = 0;
