@@ -95,7 +95,7 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     s.Rbar.setZero(nu, nu);
     s.Sbar.setZero(nu, nx);
     s.K.setZero(nu, nx);
-    s.llt = Eigen::LLT<MatrixXd>(nu);
+    s.llt.compute(MatrixXd::Identity(nu, nu));  // its storage, once (a copy of LLT(nu) reads an unset status)
     best_z_.push_back(VectorXd::Zero(nz));
     best_pi_.push_back(VectorXd::Zero(nx));
   }

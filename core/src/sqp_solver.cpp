@@ -72,10 +72,12 @@ SqpSolver::SqpSolver(const StageProblem& problem, SqpSettings settings)
   }
   trial_values_ = values_;
   zero_dyn_.setZero(nx_);
-  eigen_big_ = Eigen::SelfAdjointEigenSolver<MatrixXd>(w);
-  eigen_terminal_ = Eigen::SelfAdjointEigenSolver<MatrixXd>(nx_);
-  llt_big_ = Eigen::LLT<MatrixXd>(w);
-  llt_terminal_ = Eigen::LLT<MatrixXd>(nx_);
+  // the decompositions' storage, once (computed on identities: a copy of a size-only constructed one reads
+  // an unset status)
+  eigen_big_.compute(MatrixXd::Identity(w, w));
+  eigen_terminal_.compute(MatrixXd::Identity(nx_, nx_));
+  llt_big_.compute(MatrixXd::Identity(w, w));
+  llt_terminal_.compute(MatrixXd::Identity(nx_, nx_));
   shifted_big_.setZero(w, w);
   shifted_terminal_.setZero(nx_, nx_);
   clipped_big_.setZero(w);
