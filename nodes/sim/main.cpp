@@ -3,8 +3,8 @@
 // command is zero velocity, counted as a deadline miss; cycle 0 waits the start-up timeout), advances
 // the plant one sampling period, repeats. Real-time clock: cycle 0 as in lock-step, then one period per
 // sampling time of wall clock, each command applied from its arrival (zero-order hold on the latest), a
-// cycle whose commands do not all arrive within its period a deadline miss, a robot without a command for
-// 3 periods stopped. At the end it publishes the final states and Stop("finished").
+// cycle whose commands do not all arrive within its period a deadline miss, a robot whose command stream
+// misses the DDS deadline (3 periods) stopped. At the end it publishes the final states and Stop("finished").
 #include <cmath>
 #include <deque>
 #include <functional>
@@ -18,8 +18,6 @@ using namespace coop::dds;
 
 namespace {
 
-constexpr int kStalePeriods = 3;  ///< real time: a robot whose latest command is this many periods old stops
-
 int run_sim(NodeContext& ctx, bool without_recorder) {
   const auto& sc = ctx.scenario;
   if (sc.model != scenario::Model::kinematic) throw Error("coop-sim: only the kinematic plant is implemented");
@@ -29,7 +27,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
   auto true_writer = make_writer(ctx.participant, ctx.topics.true_state, qos::state);
   auto& stop_writer = ctx.stop_writer;
   auto mission_writer = make_writer(ctx.participant, ctx.topics.mission, qos::latched);
-  auto command_reader = make_reader(ctx.participant, ctx.topics.command, qos::command);
+  const Reader<coop_AgentCommand> command_reader(ctx.participant, ctx.topics.command, qos::command_for(sc));
   WaitSet waitset(ctx.participant);
   waitset.attach(command_reader);
   waitset.attach(ctx.stop_reader);
@@ -76,7 +74,6 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
                                          // real time: those in effect at its end)
   for (const auto& a : sc.agents) applied.push_back(Eigen::VectorXd::Zero(a.dof()));
   std::vector<Eigen::VectorXd> held = applied;  // real time: the latest command per agent
-  std::vector<int> last_command_cycle(sc.agents.size(), 0);
   double period_start = 0.0;
   for (int k = 0; k <= steps; ++k) {
     measurements.push_back(plant.measure());
@@ -99,7 +96,6 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
         if (have[i]) return;
         have[i] = true;
         ++received;
-        last_command_cycle[i] = k;
         on_command(i, c->mode == coop_COMMAND_STOP ? Eigen::VectorXd::Zero(sc.agents[i].dof()) : c->values);
       });
     };
@@ -167,12 +163,19 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
       ++deadline_misses;
       ctx.deadline_misses = static_cast<std::uint32_t>(deadline_misses);
     }
-    // watchdog: a robot whose commands are stale by 3 periods stops
-    for (std::size_t i = 0; i < held.size(); ++i)
-      if (k - last_command_cycle[i] >= kStalePeriods && held[i].squaredNorm() > 0) {
-        spdlog::warn("coop-sim: agent {}: no command for {} periods: stopped", sc.agents[i].id, kStalePeriods);
-        held[i].setZero();
+    // watchdog: a robot whose command stream missed its deadline (3 periods without a command: DDS deadline
+    // QoS) stops
+    dds_requested_deadline_missed_status_t missed{};
+    check(dds_get_requested_deadline_missed_status(command_reader.handle(), &missed), "deadline missed status");
+    if (missed.total_count_change > 0) {
+      coop_AgentCommand key{};
+      if (dds_instance_get_key(command_reader.handle(), missed.last_instance_handle, &key) == DDS_RETCODE_OK &&
+          index.count(key.agent_id)) {
+        spdlog::warn("coop-sim: agent {}: no command for {} periods: stopped", key.agent_id, qos::kCommandDeadlinePeriods);
+        held[index.at(key.agent_id)].setZero();
       }
+      coop_AgentCommand_free(&key, DDS_FREE_CONTENTS);
+    }
     applied = held;
     // the next period starts on the grid, or now if this one overran by a whole period
     period_start = monotonic_s() > period_end + sc.sampling_time_s ? monotonic_s() : period_end;

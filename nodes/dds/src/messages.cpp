@@ -29,6 +29,13 @@ void status(const Qos& q) {
   // a lost participant is noticed within the lease: 0.2 s, two sampling periods of the thesis' 0.1 s
   dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(200));
 }
+Qos command_for(const scenario::Scenario& sc) {
+  Qos q;
+  command(q);
+  if (sc.simulation.clock == scenario::Clock::realtime)
+    dds_qset_deadline(q.get(), static_cast<dds_duration_t>(kCommandDeadlinePeriods * sc.sampling_time_s * 1e9));
+  return q;
+}
 }  // namespace qos
 
 namespace {

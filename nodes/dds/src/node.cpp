@@ -36,7 +36,7 @@ void NodeContext::report(coop_Lifecycle state, std::uint32_t cycle, const std::s
 
 ControllerEndpoints::ControllerEndpoints(NodeContext& ctx)
     : state_reader(make_reader(ctx.participant, ctx.topics.state, qos::state)),
-      command_writer(make_writer(ctx.participant, ctx.topics.command, qos::command)),
+      command_writer(ctx.participant, ctx.topics.command, qos::command_for(ctx.scenario)),
       plan_writer(make_writer(ctx.participant, ctx.topics.plan, qos::plan)),
       stop_writer(ctx.stop_writer),
       waitset(ctx.participant) {

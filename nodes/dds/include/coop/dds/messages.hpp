@@ -24,6 +24,10 @@ void command(const Qos& q);  ///< reliable, keep-last 32
 void plan(const Qos& q);     ///< reliable, keep-last 32, transient-local
 void latched(const Qos& q);  ///< reliable, transient-local, keep-last 1 (Mission, Stop)
 void status(const Qos& q);   ///< reliable, transient-local, keep-last 1, automatic liveliness with a 0.2 s lease
+/// Commands on the real-time clock: `command` with a deadline of 3 sampling periods (writers offer it, the
+/// sim requests it; a robot's stream that goes quiet that long is stopped). Lock-step: plain `command`.
+Qos command_for(const scenario::Scenario& scenario);
+constexpr int kCommandDeadlinePeriods = 3;
 }  // namespace qos
 
 /// All topics of the domain, created with their QoS.
