@@ -61,6 +61,8 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
       },
       without_recorder ? "every controller" : "every controller and the recorder");
   ctx.report(coop_LIFECYCLE_RUNNING, 0);
+  spdlog::info("coop-sim: running {} ({} agents, {} steps, {} clock)", sc.name, sc.agents.size(), sc.steps(),
+               realtime ? "real-time" : "lock-step");
 
   const int steps = sc.steps();
   std::map<std::uint32_t, std::size_t> index;

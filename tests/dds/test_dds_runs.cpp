@@ -256,7 +256,10 @@ TEST(DdsRun, WithoutCoopThePeersStopTheTeamWhenAnAgentIsLost) {
   const pid_t sim = spawn_participant("coop-sim", with({"--without-recorder"}), out + "/sim.log");
   const pid_t leader = spawn_participant("coop-agent", with({"--agent", "1"}), out + "/agent-1.log");
   const pid_t follower = spawn_participant("coop-agent", with({"--agent", "2"}), out + "/agent-2.log");
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // discovery, start barrier, mid-run
+  // until the sim runs (discovery and the start barrier can take long on a loaded machine), then mid-run
+  for (int i = 0; i < 600 && read_file(out + "/sim.log").find("coop-sim: running") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   int status = 0;
   ASSERT_EQ(waitpid(sim, &status, WNOHANG), 0) << "the sim is running: " << read_file(out + "/sim.log");
   const auto killed_wall = std::chrono::system_clock::now();
