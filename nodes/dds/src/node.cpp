@@ -74,6 +74,7 @@ bool NodeContext::stop_received(std::string* reason) {
     if (!valid) return;
     got = true;
     if (*valid == "finished") finished_ = true;
+    else spdlog::warn("{}: Stop from {}: {}: stopping", name, std::string(s.source, strnlen(s.source, sizeof s.source)), *valid);
     if (reason) *reason = *valid;
   });
   if (got || finished_) return got;
