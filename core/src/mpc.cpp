@@ -16,7 +16,12 @@ std::string to_string(PlanSource s) {
 }
 
 MpcController::MpcController(std::unique_ptr<ocp::StageProblem> problem, SolverSettings settings)
-    : problem_(std::move(problem)), nlp_(*problem_), solver_(nlp_, settings.ipopt), kind_(settings.kind) {
+    : problem_(std::move(problem)),
+      nlp_(*problem_),
+      solver_(nlp_, settings.ipopt),
+      kind_(settings.kind),
+      time_budget_s_(settings.ipopt.max_wall_time_s),
+      startup_time_budget_s_(settings.startup_time_budget_s) {
   const int n = problem_->horizon();
   if (kind_ != ocp::SolverKind::ipopt) {
     sqp_ = std::make_unique<ocp::SqpSolver>(*problem_, settings.sqp);
@@ -34,6 +39,7 @@ MpcController::MpcController(std::unique_ptr<ocp::StageProblem> problem, ocp::Ip
 MpcController::~MpcController() = default;
 
 void MpcController::set_time_budget(double seconds) {
+  time_budget_s_ = seconds;
   solver_.set_time_budget(seconds);
   if (sqp_) sqp_->set_time_budget(seconds);
 }
@@ -132,12 +138,16 @@ ocp::SolveResult MpcController::solve_with_ipopt(const VectorXd& state) {
     solver_.shift();
   }
   guess_ready_ = false;
+  // until Ipopt has solved once, the start-up budget (the cold start comes before the robots move)
+  const bool longer_start = !solver_.has_solution() && startup_time_budget_s_ > time_budget_s_;
+  if (longer_start) solver_.set_time_budget(startup_time_budget_s_);
   ocp::SolveResult result;
   try {
     result = solver_.solve(state);
   } catch (const Error&) {
     result.status = ocp::SolveStatus::failed;
   }
+  if (longer_start) solver_.set_time_budget(time_budget_s_);
   result.solver = ocp::SolverKind::ipopt;
   const VectorXd& z = solver_.solution();
   if (result.usable() && z.allFinite()) {

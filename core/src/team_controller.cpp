@@ -26,6 +26,9 @@ SolverSettings solver_settings(const scenario::Scenario& sc) {
   s.kind = sc.controller.solver;
   s.ipopt = ipopt_settings(sc);
   s.sqp.max_wall_time_s = s.ipopt.max_wall_time_s;
+  // the cold first solve, on the real-time clock's default budget: as long as the participants' start-up
+  // timeout (the sim's cycle 0 waits that long); a budget the scenario sets applies to every solve
+  if (sc.controller.time_budget_s <= 0) s.startup_time_budget_s = 30.0;
   s.sqp.max_iterations = sc.controller.max_iterations;
   // the real-time iteration takes one Gauss-Newton step per sample (as acados' RTI); converged SQP the exact
   // Hessian (quadratic convergence)

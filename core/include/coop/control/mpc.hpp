@@ -34,6 +34,9 @@ struct SolverSettings {
   ocp::SolverKind kind = ocp::SolverKind::ipopt;
   ocp::IpoptSettings ipopt;  ///< also the start-up and fallback solver of sqp / rti
   ocp::SqpSettings sqp;
+  /// Budget of the very first (cold) solve, when longer than the Ipopt budget: it happens before the robots
+  /// move (the sim's cycle 0 waits for it), so on the real-time clock it need not fit a period. 0: none.
+  double startup_time_budget_s = 0.0;
 };
 
 class MpcController {
@@ -70,6 +73,7 @@ class MpcController {
   std::unique_ptr<ocp::SqpSolver> sqp_;
   bool sqp_ready_ = false;   // the SQP's iterate is a good plan (moved on by one step per sample)
   int ipopt_fallbacks_ = 0;
+  double time_budget_s_, startup_time_budget_s_;
   std::vector<VectorXd> dyn_mult_, row_mult_;  // scratch: Ipopt's multipliers per stage
   Plan plan_;
   bool started_ = false;
