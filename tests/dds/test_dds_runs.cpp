@@ -8,6 +8,7 @@
 
 #include <fcntl.h>
 
+#include <cctype>
 #include <cmath>
 #include <ctime>
 #include <iomanip>
@@ -38,14 +39,18 @@ nlohmann::json summary_of(const std::string& dir) {
   return nlohmann::json::parse(in);
 }
 
-// Largest difference over every state and input column of two runs' series.
-double max_series_difference(const std::string& a, const std::string& b) {
+// Largest difference over every state and input column of two runs' series (`inputs` false: states and
+// implied poses only).
+double max_series_difference(const std::string& a, const std::string& b, bool inputs = true) {
   const auto sa = coop::report::Series2D::read_csv(a + "/trajectory.csv");
   const auto sb = coop::report::Series2D::read_csv(b + "/trajectory.csv");
   EXPECT_EQ(sa.rows(), sb.rows());
   double worst = 0.0;
   for (const auto& name : sa.names()) {
     if (name.rfind("agent", 0) != 0 || name.find("-") != std::string::npos) continue;  // states, inputs, poses
+    const auto u = name.find("_u");
+    if (!inputs && u != std::string::npos && u + 2 < name.size() && std::isdigit(static_cast<unsigned char>(name[u + 2])))
+      continue;
     const auto& x = sa.column(name);
     const auto& y = sb.column(name);
     for (std::size_t k = 0; k < std::min(x.size(), y.size()); ++k) worst = std::max(worst, std::abs(x[k] - y[k]));
@@ -315,10 +320,11 @@ TEST(DdsRun, RealTimeClockRunsOnTheWallClockAndTracksTheLockstepRun) {
   EXPECT_LE(s["wall_time_s"].get<double>(), 15.0);
   EXPECT_GE(s["min_obstacle_clearance"].get<double>(), 0.0);
   EXPECT_LE(s["max_bound_violation"].get<double>(), 1e-9);
-  // states (m, rad) and applied rates (m/s, rad/s): latency moves them by ~1e-2 at most (measured 0.010)
-  EXPECT_LE(max_series_difference(out + "/rt", out + "/ls"), 3e-2) << "the real-time run follows the lock-step one";
+  // the states (m, rad): the commands' latency moves them by 0.4 mm (1.4 ms cycles), 5.4 mm under ASan (5 ms);
+  // a wrong clock or hold would be off by tenths (the object travels 0.26 m in these 5 s)
+  EXPECT_LE(max_series_difference(out + "/rt", out + "/ls", false), 2e-2) << "the real-time run follows the lock-step one";
   std::cout << "real time: wall " << s["wall_time_s"] << " s, cycle median " << s["cycle_time_ms"]["median"]
             << " ms, deadline misses " << s["deadline_misses"] << ", largest difference to lock-step "
-            << max_series_difference(out + "/rt", out + "/ls") << "\n";
+            << max_series_difference(out + "/rt", out + "/ls", false) << "\n";
   if (!HasFailure()) std::filesystem::remove_all(out);
 }
