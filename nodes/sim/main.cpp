@@ -76,6 +76,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
                                          // real time: those in effect at its end)
   for (const auto& a : sc.agents) applied.push_back(Eigen::VectorXd::Zero(a.dof()));
   std::vector<Eigen::VectorXd> held = applied;  // real time: the latest command per agent
+  std::vector<int> last_command_cycle(sc.agents.size(), 0);
   double period_start = 0.0;
   for (int k = 0; k <= steps; ++k) {
     measurements.push_back(plant.measure());
@@ -98,6 +99,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
         if (have[i]) return;
         have[i] = true;
         ++received;
+        last_command_cycle[i] = k;
         on_command(i, c->mode == coop_COMMAND_STOP ? Eigen::VectorXd::Zero(sc.agents[i].dof()) : c->values);
       });
     };
@@ -165,16 +167,20 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
       ++deadline_misses;
       ctx.deadline_misses = static_cast<std::uint32_t>(deadline_misses);
     }
-    // watchdog: a robot whose command stream missed its deadline (3 periods without a command: DDS deadline
-    // QoS) stops
+    // watchdog: a robot whose command stream missed its deadline (DDS deadline QoS: 3 periods without a
+    // command) stops, when the sim confirms it has not answered this cycle either (the wall-clock deadline
+    // also runs through cycle 0, whose cold solves may take longer than 3 periods)
     dds_requested_deadline_missed_status_t missed{};
     check(dds_get_requested_deadline_missed_status(command_reader.handle(), &missed), "deadline missed status");
     if (missed.total_count_change > 0) {
       coop_AgentCommand key{};
       if (dds_instance_get_key(command_reader.handle(), missed.last_instance_handle, &key) == DDS_RETCODE_OK &&
           index.count(key.agent_id)) {
-        spdlog::warn("coop-sim: agent {}: no command for {} periods: stopped", key.agent_id, qos::kCommandDeadlinePeriods);
-        held[index.at(key.agent_id)].setZero();
+        const std::size_t i = index.at(key.agent_id);
+        if (last_command_cycle[i] < k && held[i].squaredNorm() > 0) {
+          spdlog::warn("coop-sim: agent {}: no command for {} periods: stopped", key.agent_id, qos::kCommandDeadlinePeriods);
+          held[i].setZero();
+        }
       }
       coop_AgentCommand_free(&key, DDS_FREE_CONTENTS);
     }
