@@ -32,7 +32,10 @@ add_executable(coop_dds_tests dds/test_dds_runs.cpp)
 target_link_libraries(coop_dds_tests PRIVATE coop::core GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
 target_compile_definitions(coop_dds_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COOP_BINARY="$<TARGET_FILE:coop>")
 add_dependencies(coop_dds_tests coop)
-gtest_discover_tests(coop_dds_tests PROPERTIES LABELS dds TIMEOUT 300)
+gtest_discover_tests(coop_dds_tests TEST_FILTER "-*RealTime*:*WithoutCoop*" PROPERTIES LABELS dds TIMEOUT 300)
+# the wall-clock tests run alone: they measure timing (the real-time clock, a lost peer noticed within its lease),
+# and a test beside them on 2 cores would be what they measure
+gtest_discover_tests(coop_dds_tests TEST_FILTER "*RealTime*:*WithoutCoop*" PROPERTIES LABELS dds TIMEOUT 300 RUN_SERIAL TRUE)
 add_executable(coop_garbage_publisher dds/garbage_publisher.cpp)
 target_link_libraries(coop_garbage_publisher PRIVATE coop_dds coop_warnings)
 target_compile_definitions(coop_dds_tests PRIVATE COOP_GARBAGE="$<TARGET_FILE:coop_garbage_publisher>")
