@@ -130,8 +130,7 @@ double RiccatiIpm::row_value(const OcpQp& qp, int k, const Row& r, const VectorX
   return r.sign * (a_z - r.beta);
 }
 
-double RiccatiIpm::row_direction(const OcpQp& qp, int k, const Row& r, const VectorXd& dz) const {
-  (void)qp;
+double RiccatiIpm::row_direction(int k, const Row& r, const VectorXd& dz) const {
   return r.sign * (r.general ? st_[k].gz(r.idx) : dz(r.idx));
 }
 
@@ -319,7 +318,7 @@ void RiccatiIpm::newton_direction(const OcpQp& qp) {
     if (dims_.ng[k] > 0) s.gz.noalias() = qp.G[k] * s.dz;
     for (std::size_t i = 0; i < s.rows.size(); ++i) {
       const Row& r = s.rows[i];
-      s.dlam(i) = s.w(i) * (s.rhs(i) - row_direction(qp, k, r, s.dz));
+      s.dlam(i) = s.w(i) * (s.rhs(i) - row_direction(k, r, s.dz));
       s.dt(i) = (-s.r_lt(i) - s.t(i) * s.dlam(i)) / s.lam(i);
       if (r.soft) {
         s.ds(i) = (-s.r_ns(i) - s.s(i) * s.r_s(i) + s.s(i) * s.dlam(i)) / s.nu(i);

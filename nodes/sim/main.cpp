@@ -7,7 +7,6 @@
 // misses the DDS deadline (3 periods) stopped. At the end it publishes the final states and Stop("finished").
 #include <cmath>
 #include <deque>
-#include <functional>
 #include <map>
 
 #include "coop/dds/node.hpp"
@@ -91,7 +90,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
     std::vector<bool> have(sc.agents.size(), false);
     std::size_t received = 0;
     // takes the commands of cycle k; on_command(i, rates) for each agent's first
-    auto take_commands = [&](const std::function<void(std::size_t, const Eigen::VectorXd&)>& on_command) {
+    auto take_commands = [&](auto&& on_command) {
       command_reader.take_each([&](const coop_AgentCommand& raw) {
         const auto c = ctx.checker.command(raw);
         if (!c || c->cycle != static_cast<std::uint32_t>(k)) return;  // stale (an older cycle's): ignored

@@ -1,5 +1,6 @@
 #include "coop/dds/messages.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -152,7 +153,8 @@ std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
   p.status = text(s.status, sizeof s.status);
   p.source = text(s.source, sizeof s.source);
   p.solver = text(s.solver, sizeof s.solver);
-  if (p.solver != "ipopt" && p.solver != "sqp" && p.solver != "rti")
+  const auto kinds = {ocp::SolverKind::ipopt, ocp::SolverKind::sqp, ocp::SolverKind::rti};
+  if (std::none_of(kinds.begin(), kinds.end(), [&](ocp::SolverKind k) { return ocp::to_string(k) == p.solver; }))
     return drop("ObjectPlan " + std::to_string(s.agent_id) + ": unknown solver '" + p.solver + "'"), std::nullopt;
   for (std::uint32_t k = 0; k < points; ++k) {
     p.object_poses.push_back(Eigen::Map<const model::Pose5>(s.object_poses._buffer + 5 * k));

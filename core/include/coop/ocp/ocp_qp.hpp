@@ -107,7 +107,7 @@ class RiccatiIpm {
   void save_best(const OcpQpSolution& sol);
   void restore_best(OcpQpSolution& sol);
   double row_value(const OcpQp& qp, int k, const Row& r, const VectorXd& z) const;
-  double row_direction(const OcpQp& qp, int k, const Row& r, const VectorXd& dz) const;
+  double row_direction(int k, const Row& r, const VectorXd& dz) const;  // a' dz (general rows: from gz)
 
   OcpQpDims dims_;
   OcpQpSettings settings_;
