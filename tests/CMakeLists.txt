@@ -36,6 +36,10 @@ gtest_discover_tests(coop_dds_tests TEST_FILTER "-*RealTime*:*WithoutCoop*" PROP
 # the wall-clock tests run alone: they measure timing (the real-time clock, a lost peer noticed within its lease),
 # and a test beside them on 2 cores would be what they measure
 gtest_discover_tests(coop_dds_tests TEST_FILTER "*RealTime*:*WithoutCoop*" PROPERTIES LABELS dds TIMEOUT 300 RUN_SERIAL TRUE)
+add_executable(coop_dds_layer_tests dds/test_dds_layer.cpp)
+target_link_libraries(coop_dds_layer_tests PRIVATE coop_dds GTest::gtest_main coop_warnings)
+target_compile_definitions(coop_dds_layer_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(coop_dds_layer_tests PROPERTIES LABELS dds TIMEOUT 60)
 add_executable(coop_garbage_publisher dds/garbage_publisher.cpp)
 target_link_libraries(coop_garbage_publisher PRIVATE coop_dds coop_warnings)
 target_compile_definitions(coop_dds_tests PRIVATE COOP_GARBAGE="$<TARGET_FILE:coop_garbage_publisher>")

@@ -7,6 +7,7 @@
 
 #include <fcntl.h>
 #include <cstring>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -41,9 +42,31 @@ pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const 
   return pid;
 }
 
+/// The last `lines` lines of a participant's log, each indented: what a user (or a CI log) needs to see why
+/// it failed without opening the run directory.
+std::string log_tail(const std::string& path, std::size_t lines = 12) {
+  std::ifstream in(path);
+  std::deque<std::string> last;
+  for (std::string line; std::getline(in, line);) {
+    last.push_back(line);
+    if (last.size() > lines) last.pop_front();
+  }
+  std::string out;
+  for (const auto& l : last) out += "    " + l + "\n";
+  return out;
+}
+
 std::string describe_exit(int status) {
   if (WIFSIGNALED(status)) return std::string("killed by signal ") + std::to_string(WTERMSIG(status));
   return "exited with status " + std::to_string(WEXITSTATUS(status));
+}
+
+/// Names the failed participant ("participant agent-1 exited with status 3 (log: DIR/logs/agent-1.log)") and
+/// keeps the end of its log.
+void note_failure(Result& result, const Child& c, const std::string& out_dir) {
+  const std::string log = out_dir + "/logs/" + c.name + ".log";
+  result.failure = "participant " + c.name + " " + describe_exit(c.status) + " (log: " + log + ")";
+  result.failure_log_tail = log_tail(log);
 }
 
 // Ends every child still running: SIGTERM, then SIGKILL after `grace_s`.
@@ -107,8 +130,8 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   auto true_reader = dds::make_reader(participant, topics.true_state, dds::qos::state);
   auto command_reader = dds::make_reader(participant, topics.command, dds::qos::command);
   auto plan_reader = dds::make_reader(participant, topics.plan, dds::qos::plan);
-  auto stop_reader = dds::make_reader(participant, topics.stop, dds::qos::latched);
-  auto stop_writer = dds::make_writer(participant, topics.stop, dds::qos::latched);
+  auto stop_reader = dds::make_reader(participant, topics.stop, dds::qos::stop);
+  auto stop_writer = dds::make_writer(participant, topics.stop, dds::qos::stop);
   auto status_reader = dds::make_reader(participant, topics.status, dds::qos::status);
   std::map<std::string, std::uint32_t> dropped_by;  // participant -> invalid samples it dropped
   std::uint32_t deadline_misses = 0;                // reported by the sim
@@ -238,8 +261,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
       if (!c.exited && waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
         c.exited = true;
         if (!(finished && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0) && result.failure.empty())
-          result.failure = "participant " + c.name + " " + describe_exit(c.status) + " (log: " + o.out_dir + "/logs/" +
-                           c.name + ".log)";
+          note_failure(result, c, o.out_dir);
       }
     if (!result.failure.empty()) {
       result.exit_code = 3;
@@ -264,7 +286,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
           c.exited = true;
           if (result.exit_code == 0 && !(WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) {
             result.exit_code = 3;
-            result.failure = "participant " + c.name + " " + describe_exit(c.status);
+            note_failure(result, c, o.out_dir);
           }
         } else {
           all = false;

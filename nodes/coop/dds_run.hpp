@@ -24,6 +24,7 @@ struct Result {
   run::Summary summary;
   int exit_code = 0;            ///< 0 or 3 (a participant or the middleware failed)
   std::string failure;          ///< which participant, and why
+  std::string failure_log_tail; ///< the last lines of the failed participant's log, indented (or empty)
 };
 
 Result run(const scenario::Scenario& scenario, const Options& options, run::Recorder& recorder,

@@ -107,7 +107,7 @@ int run(const RunOptions& options) {
   coop::run::Recorder recorder(sc);
   ProgressPrinter printer(options.quiet);
   coop::sim::InprocResult result;
-  std::string participant_failure;
+  std::string participant_failure, failure_log_tail;
   try {
     if (options.transport == "dds") {
       coop::dds_run::Options o;
@@ -121,6 +121,7 @@ int run(const RunOptions& options) {
       const auto r = coop::dds_run::run(sc, o, recorder, [&](const coop::sim::Progress& p) { printer(p); });
       result.summary = r.summary;
       participant_failure = r.failure;
+      failure_log_tail = r.failure_log_tail;
       if (r.exit_code != 0 && participant_failure.empty()) participant_failure = "a participant failed";
     } else {
       result = coop::sim::run_inproc(sc, recorder, [&](const coop::sim::Progress& p) { printer(p); });
@@ -161,6 +162,7 @@ int run(const RunOptions& options) {
   }
   if (!participant_failure.empty()) {
     std::cerr << "coop run: " << participant_failure << "\n";
+    if (!failure_log_tail.empty()) std::cerr << "  the end of its log:\n" << failure_log_tail;
     return kExitParticipantFailed;
   }
   return failures.empty() ? kExitOk : kExitTaskFailed;

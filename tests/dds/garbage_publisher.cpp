@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
   auto true_state = make_writer(p, t.true_state, qos::state);
   auto command = make_writer(p, t.command, qos::command);
   auto plan = make_writer(p, t.plan, qos::plan);
-  auto stop = make_writer(p, t.stop, qos::latched);
+  auto stop = make_writer(p, t.stop, qos::stop);
   auto status = make_writer(p, t.status, qos::status);
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   const Eigen::VectorXd good = Eigen::VectorXd::Constant(dof, 0.1);

@@ -23,6 +23,12 @@ void latched(const Qos& q) {
   dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
 }
+void stop(const Qos& q) {
+  latched(q);
+  // Stop has no key: with depth 1 each Stop would replace the last one not yet taken, and a burst (forged
+  // ones, or two real ones at once) could push "finished" out before a participant read it (seen in CI)
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kStopDepth);
+}
 void status(const Qos& q) {
   dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);  // a late joiner learns who is ready
@@ -54,7 +60,7 @@ Topics::Topics(const Participant& p)
       plan(p, "coop_ObjectPlan", topic_qos(qos::plan)),
       mission(p, "coop_Mission", topic_qos(qos::latched)),
       status(p, "coop_ParticipantStatus", topic_qos(qos::status)),
-      stop(p, "coop_Stop", topic_qos(qos::latched)) {}
+      stop(p, "coop_Stop", topic_qos(qos::stop)) {}
 
 control::ObjectPlan PlanSample::shifted(int by) const {
   control::ObjectPlan p;

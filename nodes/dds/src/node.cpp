@@ -22,8 +22,8 @@ NodeContext::NodeContext(const std::string& n, const NodeOptions& o)
       participant(o.domain),
       topics(participant),
       status(make_writer(participant, topics.status, qos::status)),
-      stop_reader(make_reader(participant, topics.stop, qos::latched)),
-      stop_writer(make_writer(participant, topics.stop, qos::latched)),
+      stop_reader(make_reader(participant, topics.stop, qos::stop)),
+      stop_writer(make_writer(participant, topics.stop, qos::stop)),
       peer_status(make_reader(participant, topics.status, qos::status)),
       checker(scenario) {}
 
@@ -79,7 +79,7 @@ bool NodeContext::stop_received(std::string* reason) {
   });
   if (got || finished_) return got;
   if (const auto lost = lost_peer()) {
-    const std::string why = "lost participant " + *lost + " (its liveliness lapsed)";
+    const std::string why = "lost participant " + *lost;
     spdlog::error("{}: {}: stopping the team", name, why);
     peer_lost_ = true;
     write_stop(stop_writer, name, 0, why);
@@ -91,18 +91,23 @@ bool NodeContext::stop_received(std::string* reason) {
 }
 
 std::optional<std::string> NodeContext::lost_peer() {
+  // the liveliness first, then the samples: a peer's last status reaches this reader before its writer's end
+  // (same writer, in order), so a peer that ended after reporting FINISHED is seen as finished, not lost
+  dds_liveliness_changed_status_t st{};
+  check(dds_get_liveliness_changed_status(peer_status.handle(), &st), "liveliness changed status");
   // which writer is whose: the publication handle of each participant's status samples
   peer_status.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
     if (!checker.status(s)) return;
     const std::string peer(s.name, strnlen(s.name, sizeof s.name));
-    if (peer != name) peer_writers_[info.publication_handle] = peer;
+    if (peer != name) peer_writers_[info.publication_handle] = {peer, s.state};
   });
-  // a writer whose liveliness lapsed (0.2 s lease, qos::status): the last one is named by the status
-  dds_liveliness_changed_status_t st{};
-  check(dds_get_liveliness_changed_status(peer_status.handle(), &st), "liveliness changed status");
   if (st.not_alive_count_change <= 0 && st.alive_count_change >= 0) return std::nullopt;
   const auto it = peer_writers_.find(st.last_publication_handle);
-  if (it != peer_writers_.end() && st.alive_count_change <= 0) return it->second;
+  if (it == peer_writers_.end()) return std::nullopt;  // not a participant of this run (or not yet seen)
+  const auto& [peer, last_state] = it->second;
+  // a lapsed lease (killed, hung, cut off), or a writer that went away before its participant finished
+  if (st.not_alive_count_change > 0) return peer + " (its liveliness lapsed)";
+  if (st.alive_count_change < 0 && last_state != coop_LIFECYCLE_FINISHED) return peer + " (it ended before the run finished)";
   return std::nullopt;
 }
 

@@ -22,7 +22,9 @@ namespace qos {
 void state(const Qos& q);    ///< reliable, keep-last 32
 void command(const Qos& q);  ///< reliable, keep-last 32
 void plan(const Qos& q);     ///< reliable, keep-last 32, transient-local
-void latched(const Qos& q);  ///< reliable, transient-local, keep-last 1 (Mission, Stop)
+void latched(const Qos& q);  ///< reliable, transient-local, keep-last 1 (Mission)
+void stop(const Qos& q);     ///< `latched` with keep-last kStopDepth: a burst of Stops loses none that matters
+constexpr int kStopDepth = 64;
 void status(const Qos& q);   ///< reliable, transient-local, keep-last 1, automatic liveliness with a 0.2 s lease
 /// Commands on the real-time clock: `command` with a deadline of 3 sampling periods (writers offer it, the
 /// sim requests it; a robot's stream that goes quiet that long is stopped). Lock-step: plain `command`.

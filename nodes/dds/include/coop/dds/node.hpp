@@ -63,7 +63,11 @@ struct NodeContext {
 
  private:
   std::optional<std::string> lost_peer();
-  std::map<dds_instance_handle_t, std::string> peer_writers_;  // publication handle -> participant
+  struct Peer {
+    std::string name;
+    coop_Lifecycle last_state;  ///< its newest status
+  };
+  std::map<dds_instance_handle_t, Peer> peer_writers_;  // status writer's publication handle -> participant
   bool finished_ = false;
   bool peer_lost_ = false;
 };
