@@ -29,7 +29,7 @@ gtest_discover_tests(coop_loop_tests PROPERTIES LABELS loop DISCOVERY_TIMEOUT 30
 
 # The DDS system end to end: participants as processes, each test on its own domain id.
 add_executable(coop_dds_tests dds/test_dds_runs.cpp)
-target_link_libraries(coop_dds_tests PRIVATE coop::core GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
+target_link_libraries(coop_dds_tests PRIVATE coop::core coop_dds GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
 target_compile_definitions(coop_dds_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COOP_BINARY="$<TARGET_FILE:coop>")
 add_dependencies(coop_dds_tests coop)
 gtest_discover_tests(coop_dds_tests TEST_FILTER "-*RealTime*:*WithoutCoop*" PROPERTIES LABELS dds TIMEOUT 300)

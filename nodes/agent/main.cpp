@@ -122,7 +122,7 @@ int run_agent(NodeContext& ctx, int agent_id) {
         const control::ObjectPlan object_plan = agent.object_plan();
         control::SolveReport report{name, plan.result, plan.source, object_plan.object_poses};
         if (!all_current) report.source = control::PlanSource::fallback;  // the handoff was late: flagged
-        write_command(command_writer, my_id, k, plan.inputs[0], name, sc.sampling_time_s * sc.horizon,
+        write_command(command_writer, my_id, k, plan.inputs[0], name, kCommandHoldPeriods * sc.sampling_time_s,
                       plan.source == control::PlanSource::stopped);
         if (ctx.options.inject_plan_delay_s > 0 && k % 10 == 5)
           std::this_thread::sleep_for(std::chrono::duration<double>(ctx.options.inject_plan_delay_s));

@@ -45,7 +45,7 @@ int run_cnmpc(NodeContext& ctx) {
       const control::Plan& plan = team.plan();
       for (std::size_t i = 0; i < sc.agents.size(); ++i)
         write_command(command_writer, static_cast<std::uint32_t>(sc.agents[i].id), k, rates[i], "cnmpc",
-                      sc.sampling_time_s * sc.horizon, plan.source == control::PlanSource::stopped);
+                      kCommandHoldPeriods * sc.sampling_time_s, plan.source == control::PlanSource::stopped);
       control::ObjectPlan object_plan;
       for (const auto& x : plan.states) {
         object_plan.object_poses.push_back(x.head<model::kPoseDim>());

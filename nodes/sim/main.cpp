@@ -75,6 +75,8 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
                                          // real time: those in effect at its end)
   for (const auto& a : sc.agents) applied.push_back(Eigen::VectorXd::Zero(a.dof()));
   std::vector<Eigen::VectorXd> held = applied;  // real time: the latest command per agent
+  std::vector<double> held_until(sc.agents.size(), 0.0);  // real time: when it expires (monotonic s)
+  int expired_commands = 0;
   std::vector<int> last_command_cycle(sc.agents.size(), 0);
   double period_start = 0.0;
   for (int k = 0; k <= steps; ++k) {
@@ -89,7 +91,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
     if (k == steps) break;
     std::vector<bool> have(sc.agents.size(), false);
     std::size_t received = 0;
-    // takes the commands of cycle k; on_command(i, rates) for each agent's first
+    // takes the commands of cycle k; on_command(i, rates, expiry_s) for each agent's first
     auto take_commands = [&](auto&& on_command) {
       command_reader.take_each([&](const coop_AgentCommand& raw) {
         const auto c = ctx.checker.command(raw);
@@ -99,7 +101,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
         have[i] = true;
         ++received;
         last_command_cycle[i] = k;
-        on_command(i, c->mode == coop_COMMAND_STOP ? Eigen::VectorXd::Zero(sc.agents[i].dof()) : c->values);
+        on_command(i, c->mode == coop_COMMAND_STOP ? Eigen::VectorXd::Zero(sc.agents[i].dof()) : c->values, c->expiry_s);
       });
     };
     std::string reason;
@@ -108,6 +110,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
       // controllers' first solve is cold (solver set-up, no warm start): the deadline applies from their
       // first commands on, and cycle 0 gets the start-up timeout (a robot does not move before then anyway)
       std::vector<Eigen::VectorXd> rates(sc.agents.size());
+      std::vector<double> expiry_s(sc.agents.size(), 0.0);
       const double wait_s = k == 0 ? std::max(ctx.options.start_timeout_s, ctx.options.lockstep_timeout_s)
                                    : ctx.options.lockstep_timeout_s;
       const double deadline = monotonic_s() + wait_s;
@@ -117,7 +120,10 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
           return kExitFailure;
         }
         if (stop_requested()) return kExitFailure;
-        take_commands([&](std::size_t i, const Eigen::VectorXd& r) { rates[i] = r; });
+        take_commands([&](std::size_t i, const Eigen::VectorXd& r, double e) {
+          rates[i] = r;
+          expiry_s[i] = e;
+        });
         if (received == sc.agents.size()) break;
         if (monotonic_s() > deadline) {
           ++deadline_misses;
@@ -137,6 +143,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
       }
       held = rates;  // the real-time clock starts now, with every first command in
       period_start = monotonic_s();
+      for (std::size_t i = 0; i < held.size(); ++i) held_until[i] = period_start + expiry_s[i];
     }
     // real time: the period runs over [period_start, period_start + h) on the wall clock; each command of
     // cycle k takes effect when it arrives (zero-order hold on the latest command), the plant integrated
@@ -147,46 +154,58 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
       if (t > integrated_to + 1e-9) plant.advance(held, t - integrated_to);
       integrated_to = std::max(integrated_to, t);
     };
+    // a command held past its expiry becomes zero at that instant (in time order, before what comes later)
+    auto expire_until = [&](double t) {
+      for (;;) {
+        std::size_t first = held.size();
+        for (std::size_t i = 0; i < held.size(); ++i)
+          if (held[i].squaredNorm() > 0 && held_until[i] <= t && (first == held.size() || held_until[i] < held_until[first]))
+            first = i;
+        if (first == held.size()) return;
+        advance_to(held_until[first]);
+        held[first].setZero();
+        if (expired_commands++ == 0 || expired_commands % 100 == 0)
+          spdlog::warn("coop-sim: agent {}: its command expired before the next one came ({} so far): stopped",
+                       sc.agents[first].id, expired_commands);
+      }
+    };
     for (;;) {
       if (ctx.stop_received(&reason)) {
         spdlog::warn("coop-sim: stop at cycle {}: {}", k, reason);
         return kExitFailure;
       }
       if (stop_requested()) return kExitFailure;
-      take_commands([&](std::size_t i, const Eigen::VectorXd& r) {
-        advance_to(std::min(monotonic_s(), period_end));
+      take_commands([&](std::size_t i, const Eigen::VectorXd& r, double e) {
+        const double arrival = std::min(monotonic_s(), period_end);
+        expire_until(arrival);
+        advance_to(arrival);
         held[i] = r;
+        held_until[i] = arrival + e;
       });
       const double now = monotonic_s();
       if (now >= period_end) break;
       waitset.wait(std::min(0.05, period_end - now));
     }
+    expire_until(period_end);
     advance_to(period_end);
     if (received < sc.agents.size() && k > 0) {
       ++deadline_misses;
       ctx.deadline_misses = static_cast<std::uint32_t>(deadline_misses);
     }
-    // watchdog: a robot whose command stream missed its deadline (DDS deadline QoS: 3 periods without a
-    // command) stops, when the sim confirms it has not answered this cycle either (the wall-clock deadline
-    // also runs through cycle 0, whose cold solves may take longer than 3 periods)
-    dds_requested_deadline_missed_status_t missed{};
-    check(dds_get_requested_deadline_missed_status(command_reader.handle(), &missed), "deadline missed status");
-    if (missed.total_count_change > 0) {
-      coop_AgentCommand key{};
-      if (dds_instance_get_key(command_reader.handle(), missed.last_instance_handle, &key) == DDS_RETCODE_OK &&
-          index.count(key.agent_id)) {
-        const std::size_t i = index.at(key.agent_id);
-        if (last_command_cycle[i] < k && held[i].squaredNorm() > 0) {
-          spdlog::warn("coop-sim: agent {}: no command for {} periods: stopped", key.agent_id, qos::kCommandDeadlinePeriods);
-          held[i].setZero();
-        }
+    // watchdog, behind the commands' expiry (a controller may send long ones): a robot that has held one
+    // command for 3 periods (no answer to the 2 cycles since) stops. Counted in cycles by the sim, not by the DDS deadline notification the commands'
+    // QoS also gives: that one names only the last instance that missed (robots miss together when a host
+    // stalls: the others ran on), and its wall clock also runs through the lock-step cycle 0
+    for (std::size_t i = 0; i < held.size(); ++i)
+      if (k - last_command_cycle[i] >= qos::kCommandDeadlinePeriods - 1 && held[i].squaredNorm() > 0) {
+        spdlog::warn("coop-sim: agent {}: the same command for {} periods: stopped", sc.agents[i].id, qos::kCommandDeadlinePeriods);
+        held[i].setZero();
       }
-      coop_AgentCommand_free(&key, DDS_FREE_CONTENTS);
-    }
     applied = held;
     // the next period starts on the grid, or now if this one overran by a whole period
     period_start = monotonic_s() > period_end + sc.sampling_time_s ? monotonic_s() : period_end;
   }
+  if (expired_commands > 0) spdlog::warn("coop-sim: {} commands expired before their successors came", expired_commands);
   write_stop(stop_writer, "sim", static_cast<std::uint32_t>(steps), "finished");
   dds_wait_for_acks(stop_writer.handle(), DDS_SECS(2));
   dds_wait_for_acks(true_writer.handle(), DDS_SECS(2));

@@ -21,7 +21,9 @@
 #include <thread>
 
 #include "../cli/run_coop.hpp"
+#include "coop/dds/messages.hpp"
 #include "coop/report/report.hpp"
+#include "coop/scenario/scenario.hpp"
 
 namespace {
 
@@ -328,3 +330,91 @@ TEST(DdsRun, RealTimeClockRunsOnTheWallClockAndTracksTheLockstepRun) {
             << max_series_difference(out + "/rt", out + "/ls", false) << "\n";
   if (!HasFailure()) std::filesystem::remove_all(out);
 }
+
+namespace {
+
+// The sim on the real-time clock (1 s), and this process as both robots' controllers: agent 1 gets one
+// velocity command at cycle 0, valid for `expiry_s`, and never another. Returns how far agent 1's true
+// state moved by the end (q' = u: the rates times how long the command was held), and the sim's log.
+std::pair<Eigen::VectorXd, std::string> hold_one_command(const Eigen::VectorXd& rates, double expiry_s, std::uint32_t domain) {
+  const std::string out = temp_dir("hold-" + std::to_string(domain));
+  coop_test::write_scenario_variant(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml", "duration: 20.0", "duration: 1.0",
+                                    out + "/short.yaml");
+  coop_test::write_scenario_variant(out + "/short.yaml", "  clock: lockstep", "  clock: realtime", out + "/realtime.yaml");
+  const auto sc = coop::scenario::load_scenario(out + "/realtime.yaml");
+  const std::string uri = "file://" + std::string(COOP_SOURCE_DIR) + "/deploy/cyclonedds/loopback.xml";
+  setenv("CYCLONEDDS_URI", uri.c_str(), 1);
+  using namespace coop::dds;
+  Participant p(domain);
+  Topics t(p);
+  auto status = make_writer(p, t.status, qos::status);
+  std::vector<Writer<coop_AgentCommand>> commands;
+  std::vector<Reader<coop_AgentState>> states;
+  for (int i = 0; i < 2; ++i) {  // one writer and reader per robot, as two controllers would have
+    commands.emplace_back(p, t.command, qos::command_for(sc));
+    states.push_back(make_reader(p, t.state, qos::state));
+  }
+  auto true_states = make_reader(p, t.true_state, qos::state);
+  for (const char* name : {"agent-1", "agent-2"}) write_status(status, name, coop_LIFECYCLE_READY, 0, 0.0, 0, 0, "");
+  const pid_t sim = spawn_participant("coop-sim", {"--scenario", out + "/realtime.yaml", "--domain", std::to_string(domain)},
+                                      out + "/sim.log");
+  std::map<std::uint32_t, std::map<std::uint32_t, Eigen::VectorXd>> q;  // cycle -> agent -> true state
+  auto take_true_states = [&] {
+    true_states.take_each([&](const coop_AgentState& s) {
+      q[s.cycle][s.agent_id] = Eigen::Map<const Eigen::VectorXd>(s.q._buffer, s.q._length);
+    });
+  };
+  bool commanded = false, ended = false;
+  int status_code = 0;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!ended && std::chrono::steady_clock::now() < give_up) {
+    take_true_states();
+    if (!commanded && q.count(0) && q[0].size() == 2) {
+      write_command(commands[0], 1, 0, rates, "agent-1", expiry_s);
+      write_command(commands[1], 2, 0, Eigen::VectorXd::Zero(6), "agent-2", expiry_s);
+      for (const char* name : {"agent-1", "agent-2"}) write_status(status, name, coop_LIFECYCLE_RUNNING, 0, 0.0, 0, 0, "");
+      commanded = true;
+    }
+    ended = waitpid(sim, &status_code, WNOHANG) == sim;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  if (!ended) {
+    kill(sim, SIGKILL);
+    waitpid(sim, &status_code, 0);
+  }
+  take_true_states();
+  const std::string log = read_file(out + "/sim.log");
+  EXPECT_TRUE(ended && WIFEXITED(status_code) && WEXITSTATUS(status_code) == 0) << log;
+  if (!(q.count(0) && q.count(10) && q[10].size() == 2 && q[0].size() == 2)) {
+    ADD_FAILURE() << "no true states of cycles 0 and 10: " << log;
+    return {Eigen::VectorXd::Constant(6, std::nan("")), log};
+  }
+  EXPECT_LE((q[10][2] - q[0][2]).cwiseAbs().maxCoeff(), 1e-12) << "agent 2 was commanded zero";
+  std::filesystem::remove_all(out);
+  return {q[10][1] - q[0][1], log};
+}
+
+Eigen::VectorXd some_rates() {
+  Eigen::VectorXd rates(6);
+  rates << 0.1, 0.0, 0.0, 0.2, 0.0, 0.0;  // m/s, m/s, rad/s x 4: inside the bounds
+  return rates;
+}
+
+TEST(DdsRun, OnTheRealTimeClockACommandIsHeldNoLongerThanItsExpiry) {
+  // the controllers' expiry, 1.5 periods: the robot moves for exactly 0.15 s (held to the 3-period
+  // watchdog it would be 0.3 s, and before the watchdog looked at every robot, the whole second)
+  const Eigen::VectorXd rates = some_rates();
+  const auto [moved, log] = hold_one_command(rates, coop::dds::kCommandHoldPeriods * 0.1, 113);
+  EXPECT_LE((moved - 0.15 * rates).cwiseAbs().maxCoeff(), 1e-6) << "moved " << moved.transpose() << "\n" << log;
+  EXPECT_NE(log.find("agent 1: its command expired"), std::string::npos) << log;
+}
+
+TEST(DdsRun, OnTheRealTimeClockTheWatchdogStopsARobotThatHeldOneCommandForThreePeriods) {
+  // a command valid for 10 s, never followed: the watchdog stops the robot after 3 periods, 0.3 s
+  const Eigen::VectorXd rates = some_rates();
+  const auto [moved, log] = hold_one_command(rates, 10.0, 114);
+  EXPECT_LE((moved - 0.3 * rates).cwiseAbs().maxCoeff(), 1e-6) << "moved " << moved.transpose() << "\n" << log;
+  EXPECT_NE(log.find("agent 1: the same command for 3 periods: stopped"), std::string::npos) << log;
+}
+
+}  // namespace

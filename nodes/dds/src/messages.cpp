@@ -131,8 +131,10 @@ std::optional<CommandSample> SampleChecker::command(const coop_AgentCommand& s) 
            std::nullopt;
   if (!finite(s.values) || !std::isfinite(s.stamp_s) || !std::isfinite(s.expiry_s))
     return drop("AgentCommand: non-finite values"), std::nullopt;
+  if (s.expiry_s < 0.0) return drop("AgentCommand " + std::to_string(s.agent_id) + ": negative expiry"), std::nullopt;
   if (!cycle_ok("AgentCommand " + std::to_string(s.agent_id), s.cycle)) return std::nullopt;
-  CommandSample c{s.agent_id, s.cycle, s.stamp_s, s.mode, Eigen::VectorXd::Zero(dof->second), text(s.sender, sizeof s.sender)};
+  CommandSample c{s.agent_id, s.cycle, s.stamp_s, s.mode, Eigen::VectorXd::Zero(dof->second), s.expiry_s,
+                  text(s.sender, sizeof s.sender)};
   if (s.mode == coop_COMMAND_VELOCITY) c.values = to_vector(s.values);
   return c;
 }

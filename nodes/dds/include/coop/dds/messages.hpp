@@ -32,6 +32,12 @@ Qos command_for(const scenario::Scenario& scenario);
 constexpr int kCommandDeadlinePeriods = 3;
 }  // namespace qos
 
+/// A velocity command is held at most this many sampling periods after it arrives (AgentCommand.expiry_s,
+/// which the controllers set to this times the sampling period): the NMPC planned its first input for one
+/// period, and a late successor must not let the robot run on it (on an overloaded host a command held for
+/// the 3-period watchdog drove a joint 0.29 rad past its bound). Half a period of slack for the jitter.
+constexpr double kCommandHoldPeriods = 1.5;
+
 /// All topics of the domain, created with their QoS.
 struct Topics {
   explicit Topics(const Participant& p);
@@ -70,6 +76,7 @@ struct CommandSample {
   double stamp_s = 0.0;
   coop_CommandMode mode = coop_COMMAND_STOP;
   Eigen::VectorXd values;
+  double expiry_s = 0.0;  ///< held at most this long after its arrival (s; 0: not to be held)
   std::string sender;
 };
 
