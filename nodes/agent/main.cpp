@@ -56,7 +56,9 @@ int run_agent(NodeContext& ctx, int agent_id) {
   for (;;) {
     std::string reason;
     if (ctx.stop_received(&reason)) {
-      write_command(command_writer, my_id, pending ? pending->cycle : 0, zero, name, 0.0, true);
+      // the stop belongs to the newest cycle (an older one would read as a stream going backwards)
+      const auto cycle = pending ? pending->cycle : static_cast<std::uint32_t>(std::max(last_done, 0L));
+      write_command(command_writer, my_id, cycle, zero, name, 0.0, true);
       dds_wait_for_acks(command_writer.handle(), ctx.ack_timeout());
       return reason == "finished" ? kExitOk : kExitFailure;
     }

@@ -26,7 +26,8 @@ int run_cnmpc(NodeContext& ctx) {
     std::string reason;
     if (ctx.stop_received(&reason)) {
       for (const auto& a : sc.agents)
-        write_command(command_writer, static_cast<std::uint32_t>(a.id), 0, Eigen::VectorXd::Zero(a.dof()), "cnmpc", 0.0, true);
+        write_command(command_writer, static_cast<std::uint32_t>(a.id), static_cast<std::uint32_t>(std::max(last_done, 0L)),
+                      Eigen::VectorXd::Zero(a.dof()), "cnmpc", 0.0, true);  // the newest cycle's: not a stream going back
       dds_wait_for_acks(command_writer.handle(), ctx.ack_timeout());
       return reason == "finished" ? kExitOk : kExitFailure;
     }

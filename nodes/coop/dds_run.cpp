@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <fcntl.h>
+#include <cstdio>
 #include <cstring>
 #include <deque>
 #include <filesystem>
@@ -304,6 +305,8 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   });
   result.summary = recorder.summary("dds", dds::monotonic_s() - start);
   result.summary.dropped_samples = checker.dropped();
+  if (checker.dropped() > 0)
+    std::fprintf(stderr, "coop run: dropped %d invalid samples (last: %s)\n", checker.dropped(), checker.last_reason().c_str());
   result.summary.deadline_misses = static_cast<int>(deadline_misses);
   for (const auto& [name, n] : dropped_by) result.summary.dropped_samples += static_cast<int>(n);
   return result;

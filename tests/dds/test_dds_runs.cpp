@@ -141,6 +141,7 @@ TEST(DdsRun, Thesis522DnmpcConvergesAndEqualsTheInprocRun) {
   EXPECT_GE(s["min_obstacle_clearance"].get<double>(), 0.0);
   EXPECT_LE(s["max_bound_violation"].get<double>(), 1e-9);
   EXPECT_LE(max_series_difference(out + "/dds", out + "/inproc"), 1e-9) << "lock-step over DDS = in process";
+  EXPECT_EQ(s["dropped_samples"].get<int>(), 0) << "a run of our own participants drops nothing";
   EXPECT_TRUE(std::filesystem::exists(out + "/dds/cyclonedds.xml"));
   std::filesystem::remove_all(out);
 }
@@ -322,6 +323,7 @@ TEST(DdsRun, RealTimeClockRunsOnTheWallClockAndTracksTheLockstepRun) {
   EXPECT_LE(s["wall_time_s"].get<double>(), 15.0);
   EXPECT_GE(s["min_obstacle_clearance"].get<double>(), 0.0);
   EXPECT_LE(s["max_bound_violation"].get<double>(), 1e-9);
+  EXPECT_EQ(s["dropped_samples"].get<int>(), 0) << rt.output;  // (the stop commands once went back to cycle 0)
   // the states (m, rad): the commands' latency moves them by 0.4 mm (1.4 ms cycles), 5.4 mm under ASan (5 ms);
   // a wrong clock or hold would be off by tenths (the object travels 0.26 m in these 5 s)
   EXPECT_LE(max_series_difference(out + "/rt", out + "/ls", false), 2e-2) << "the real-time run follows the lock-step one";
