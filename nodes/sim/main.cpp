@@ -8,6 +8,7 @@
 #include <cmath>
 #include <deque>
 #include <map>
+#include <optional>
 
 #include "coop/dds/node.hpp"
 #include "coop/sim/kinematic_plant.hpp"
@@ -193,14 +194,28 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
       ctx.deadline_misses = static_cast<std::uint32_t>(deadline_misses);
     }
     // watchdog, behind the commands' expiry (a controller may send long ones): a robot that has held one
-    // command for 3 periods (no answer to the 2 cycles since) stops. Counted in cycles by the sim, not by the DDS deadline notification the commands'
-    // QoS also gives: that one names only the last instance that missed (robots miss together when a host
-    // stalls: the others ran on), and its wall clock also runs through the lock-step cycle 0
-    for (std::size_t i = 0; i < held.size(); ++i)
-      if (k - last_command_cycle[i] >= qos::kCommandDeadlinePeriods - 1 && held[i].squaredNorm() > 0) {
-        spdlog::warn("coop-sim: agent {}: the same command for {} periods: stopped", sc.agents[i].id, qos::kCommandDeadlinePeriods);
+    // command for 3 periods (no answer to the 2 cycles since) stops. Its trigger is the commands' DDS
+    // deadline QoS (3 periods, offered by the controllers, requested here), confirmed by the robot's last
+    // answered cycle (the deadline's wall clock also runs through the lock-step cycle 0); the notification
+    // names only the last instance that missed, and robots miss together when a host stalls, so every robot
+    // is checked by its cycles too: otherwise the others ran on
+    dds_requested_deadline_missed_status_t missed{};
+    check(dds_get_requested_deadline_missed_status(command_reader.handle(), &missed), "deadline missed status");
+    std::optional<std::uint32_t> named;  // the agent id the notification names
+    if (missed.total_count_change > 0) {
+      coop_AgentCommand key{};
+      if (dds_instance_get_key(command_reader.handle(), missed.last_instance_handle, &key) == DDS_RETCODE_OK) named = key.agent_id;
+      coop_AgentCommand_free(&key, DDS_FREE_CONTENTS);
+    }
+    for (std::size_t i = 0; i < held.size(); ++i) {
+      const int unanswered = k - last_command_cycle[i];
+      const bool deadline = named && *named == static_cast<std::uint32_t>(sc.agents[i].id) && unanswered > 0;
+      if ((deadline || unanswered >= qos::kCommandDeadlinePeriods - 1) && held[i].squaredNorm() > 0) {
+        spdlog::warn("coop-sim: agent {}: the same command for {} periods{}: stopped", sc.agents[i].id, unanswered + 1,
+                     deadline ? " (its DDS deadline missed)" : "");
         held[i].setZero();
       }
+    }
     applied = held;
     // the next period starts on the grid, or now if this one overran by a whole period
     period_start = monotonic_s() > period_end + sc.sampling_time_s ? monotonic_s() : period_end;

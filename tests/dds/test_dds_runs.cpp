@@ -416,7 +416,7 @@ TEST(DdsRun, OnTheRealTimeClockTheWatchdogStopsARobotThatHeldOneCommandForThreeP
   const Eigen::VectorXd rates = some_rates();
   const auto [moved, log] = hold_one_command(rates, 10.0, 114);
   EXPECT_LE((moved - 0.3 * rates).cwiseAbs().maxCoeff(), 1e-6) << "moved " << moved.transpose() << "\n" << log;
-  EXPECT_NE(log.find("agent 1: the same command for 3 periods: stopped"), std::string::npos) << log;
+  EXPECT_NE(log.find("agent 1: the same command for 3 periods"), std::string::npos) << log;
 }
 
 }  // namespace
