@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <chrono>
+#include <thread>
 
 #include "coop/dds/messages.hpp"
 
@@ -128,9 +130,11 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
 
   dds::Participant participant(o.domain);
   dds::Topics topics(participant);
-  auto true_reader = dds::make_reader(participant, topics.true_state, dds::qos::state);
-  auto command_reader = dds::make_reader(participant, topics.command, dds::qos::command);
-  auto plan_reader = dds::make_reader(participant, topics.plan, dds::qos::plan);
+  // the record's readers keep every sample until taken (qos::record): `coop` is not in the lock-step loop,
+  // and a keep-last 32 reader lost true states when coop was descheduled for 32 cycles on a loaded host
+  const dds::Reader<coop_AgentState> true_reader(participant, topics.true_state, dds::qos::record(dds::qos::state));
+  const dds::Reader<coop_AgentCommand> command_reader(participant, topics.command, dds::qos::record(dds::qos::command));
+  const dds::Reader<coop_ObjectPlan> plan_reader(participant, topics.plan, dds::qos::record(dds::qos::plan));
   auto stop_reader = dds::make_reader(participant, topics.stop, dds::qos::stop);
   auto stop_writer = dds::make_writer(participant, topics.stop, dds::qos::stop);
   auto status_reader = dds::make_reader(participant, topics.status, dds::qos::status);
@@ -173,7 +177,21 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   bool finished = false;
   Result result;
   const double overall_deadline = start + 60.0 + steps * o.lockstep_timeout_s;
+  bool drained_after_exit = false;
+  bool stalled = false;  // the readers were taken once more after every participant ended
 
+  auto take_stops = [&] {
+    stop_reader.take_each([&](const coop_Stop& s) {
+      const auto valid = checker.stop(s);
+      if (!valid) return;
+      const std::string& reason = *valid;
+      if (reason == "finished") {
+        finished = true;
+      } else if (result.failure.empty()) {
+        result.failure = std::string(s.source, strnlen(s.source, sizeof s.source)) + " stopped the team: " + reason;
+      }
+    });
+  };
   while (next <= steps) {
     if (dds::stop_requested()) {
       result.exit_code = 3;
@@ -208,16 +226,11 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
         deadline_misses = std::max(deadline_misses, s.deadline_misses);
       }
     });
-    stop_reader.take_each([&](const coop_Stop& s) {
-      const auto valid = checker.stop(s);
-      if (!valid) return;
-      const std::string& reason = *valid;
-      if (reason == "finished") {
-        finished = true;
-      } else if (result.failure.empty()) {
-        result.failure = std::string(s.source, strnlen(s.source, sizeof s.source)) + " stopped the team: " + reason;
-      }
-    });
+    take_stops();
+    if (o.inject_recorder_stall_s > 0 && next == 10 && !stalled) {  // fault injection: a starved recorder
+      stalled = true;
+      std::this_thread::sleep_for(std::chrono::duration<double>(o.inject_recorder_stall_s));
+    }
     // record every complete cycle, in order
     for (auto it = cycles.find(static_cast<std::uint32_t>(next)); it != cycles.end() && next <= steps;
          it = cycles.find(static_cast<std::uint32_t>(next))) {
@@ -258,12 +271,25 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     }
     if (next > steps) break;
     // a participant that ends before the run has is a failure
-    for (auto& c : children)
+    bool all_exited = true;
+    for (auto& c : children) {
       if (!c.exited && waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
         c.exited = true;
-        if (!(finished && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0) && result.failure.empty())
+        const bool ok = WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0;
+        if (ok && !finished) take_stops();  // it may have ended on a "finished" this loop has not taken yet
+        if (!(finished && ok) && result.failure.empty())
           note_failure(result, c, o.out_dir);
       }
+      all_exited = all_exited && c.exited;
+    }
+    // every participant has finished and ended: what they sent is in (they wait for its acknowledgement), so
+    // after one more pass over the readers a cycle still missing will never come
+    if (finished && all_exited && result.failure.empty()) {
+      if (drained_after_exit)
+        result.failure = "the record is missing cycle " + std::to_string(next) + " of " + std::to_string(steps) +
+                         ": its samples never reached coop";
+      drained_after_exit = true;
+    }
     if (!result.failure.empty()) {
       result.exit_code = 3;
       dds::write_stop(stop_writer, "coop", static_cast<std::uint32_t>(next), result.failure);

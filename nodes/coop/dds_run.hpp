@@ -18,6 +18,7 @@ struct Options {
   double lockstep_timeout_s = 10.0;
   double plan_wait_s = -1.0;           ///< < 0: the agents' default (the lock-step timeout)
   double inject_leader_plan_delay_s = 0.0;  ///< fault injection: the leader's plan late every 10th cycle
+  double inject_recorder_stall_s = 0.0;     ///< fault injection: the recorder stops taking samples this long at cycle 10
 };
 
 struct Result {

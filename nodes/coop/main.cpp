@@ -39,6 +39,7 @@ struct RunOptions {
   double plan_wait_s = -1.0;
   double lockstep_timeout_s = 10.0;
   double inject_leader_plan_delay_s = 0.0;
+  double inject_recorder_stall_s = 0.0;
   bool quiet = false;
   bool report = true;
   int horizon = 0;  // 0: the scenario's
@@ -118,6 +119,7 @@ int run(const RunOptions& options) {
       o.plan_wait_s = options.plan_wait_s;
       o.lockstep_timeout_s = options.lockstep_timeout_s;
       o.inject_leader_plan_delay_s = options.inject_leader_plan_delay_s;
+      o.inject_recorder_stall_s = options.inject_recorder_stall_s;
       const auto r = coop::dds_run::run(sc, o, recorder, [&](const coop::sim::Progress& p) { printer(p); });
       result.summary = r.summary;
       participant_failure = r.failure;
@@ -215,6 +217,9 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   run_cmd->add_option("--inject-leader-plan-delay", run_options.inject_leader_plan_delay_s,
                       "dds, fault injection: the leader publishes its plan this many s late every 10th cycle");
+  run_cmd->add_option("--inject-recorder-stall", run_options.inject_recorder_stall_s,
+                      "dds, fault injection: coop stops taking samples for this many s at cycle 10 (a starved recorder)")
+      ->check(CLI::Range(0.0, 60.0));
   run_cmd->add_flag("!--no-report", run_options.report, "do not write figures/ and report.html");
   run_cmd->add_option("--horizon", run_options.horizon, "override the scenario's horizon (steps)")->check(CLI::Range(1, 1000));
 

@@ -226,6 +226,21 @@ TEST(DdsRun, GarbageOnEveryTopicIsDroppedAndCountedAndTheRunConverges) {
   std::filesystem::remove_all(out);
 }
 
+TEST(DdsRun, ARecorderThatStallsLosesNoCycle) {
+  // coop takes no sample for 1 s at cycle 10 (as when it is starved on a loaded host) while the team runs on
+  // and finishes: a keep-last 32 record lost cycles 10-168 and coop then waited ~35 min for them (once in
+  // a full-suite run here, as a ctest timeout); now nothing is lost, and a cycle that never came would be
+  // named at once
+  const std::string out = temp_dir("stall");
+  const auto r = coop_test::run_coop("run " + kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml --quiet --no-report --domain 115 "
+                                     "--inject-recorder-stall 1.0 --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = summary_of(out);
+  EXPECT_EQ(s["steps"].get<int>(), 200);
+  EXPECT_TRUE(s["converged"].get<bool>());
+  std::filesystem::remove_all(out);
+}
+
 TEST(DdsRun, TransportDelayIsTheSameOverDdsAsInProcess) {
   const std::string out = temp_dir("transport-delay");
   coop_test::write_scenario_variant(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml", "  delay: 0.0", "  delay: 0.1",

@@ -36,6 +36,12 @@ void status(const Qos& q) {
   // a lost participant is noticed within the lease: 0.2 s, two sampling periods of the thesis' 0.1 s
   dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(200));
 }
+Qos record(void (*base)(const Qos&)) {
+  Qos q;
+  base(q);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, 0);
+  return q;
+}
 Qos command_for(const scenario::Scenario& sc) {
   Qos q;
   command(q);

@@ -26,6 +26,9 @@ void latched(const Qos& q);  ///< reliable, transient-local, keep-last 1 (Missio
 void stop(const Qos& q);     ///< `latched` with keep-last kStopDepth: a burst of Stops loses none that matters
 constexpr int kStopDepth = 64;
 void status(const Qos& q);   ///< reliable, transient-local, keep-last 1, automatic liveliness with a 0.2 s lease
+/// A recorder's reader of a topic with QoS `base`: keep-all (it is not in the lock-step loop, and a reader that
+/// falls behind must not lose samples; memory grows only while it is behind).
+Qos record(void (*base)(const Qos&));
 /// Commands on the real-time clock: `command` with a deadline of 3 sampling periods (writers offer it, the
 /// sim requests it; a robot's stream that goes quiet that long is stopped). Lock-step: plain `command`.
 Qos command_for(const scenario::Scenario& scenario);
