@@ -41,6 +41,11 @@ nlohmann::json summary_of(const std::string& dir) {
   return nlohmann::json::parse(in);
 }
 
+/// `coop run` of the thesis' 5.2.2 DNMPC, quiet, without a report, with `options`, into `out`.
+coop_test::CommandResult run_thesis_522(const std::string& options, const std::string& out) {
+  return coop_test::run_coop("run " + kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml --quiet --no-report " + options + " --out " + out);
+}
+
 // Largest difference over every state and input column of two runs' series (`inputs` false: states and
 // implied poses only).
 double max_series_difference(const std::string& a, const std::string& b, bool inputs = true) {
@@ -131,9 +136,9 @@ std::string read_file(const std::string& path) {
 
 TEST(DdsRun, Thesis522DnmpcConvergesAndEqualsTheInprocRun) {
   const std::string out = temp_dir("522");
-  const auto dds = coop_test::run_coop("run " + kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml --quiet --no-report --domain 101 --out " + out + "/dds");
+  const auto dds = run_thesis_522("--domain 101", out + "/dds");
   ASSERT_EQ(dds.exit_code, 0) << dds.output;
-  const auto inproc = coop_test::run_coop("run " + kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml --quiet --no-report --transport inproc --out " + out + "/inproc");
+  const auto inproc = run_thesis_522("--transport inproc", out + "/inproc");
   ASSERT_EQ(inproc.exit_code, 0) << inproc.output;
   const auto s = summary_of(out + "/dds");
   EXPECT_EQ(s["transport"], "dds");
@@ -198,8 +203,7 @@ TEST(DdsRun, KilledAgentStopsTheRunWithExitThreeNamingIt) {
 
 TEST(DdsRun, LateLeaderPlansAreReplacedByTheNewestShiftedAndCounted) {
   const std::string out = temp_dir("delay");
-  const auto r = coop_test::run_coop("run " + kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml --quiet --no-report --domain 105 "
-                                     "--plan-wait 0.05 --inject-leader-plan-delay 0.2 --out " + out);
+  const auto r = run_thesis_522("--domain 105 --plan-wait 0.05 --inject-leader-plan-delay 0.2", out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto s = summary_of(out);
   EXPECT_GE(s["fallbacks"].get<int>(), 20) << "one late plan every 10th of 200 cycles";
@@ -211,7 +215,7 @@ TEST(DdsRun, LateLeaderPlansAreReplacedByTheNewestShiftedAndCounted) {
 TEST(DdsRun, GarbageOnEveryTopicIsDroppedAndCountedAndTheRunConverges) {
   const std::string out = temp_dir("garbage");
   std::thread runner([&] {
-    const auto r = coop_test::run_coop("run " + kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml --quiet --no-report --domain 106 --out " + out);
+    const auto r = run_thesis_522("--domain 106", out);
     EXPECT_EQ(r.exit_code, 0) << r.output;
   });
   // the hostile participant, on the same domain and the same loopback profile
@@ -232,8 +236,7 @@ TEST(DdsRun, ARecorderThatStallsLosesNoCycle) {
   // a full-suite run here, as a ctest timeout); now nothing is lost, and a cycle that never came would be
   // named at once
   const std::string out = temp_dir("stall");
-  const auto r = coop_test::run_coop("run " + kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml --quiet --no-report --domain 115 "
-                                     "--inject-recorder-stall 1.0 --out " + out);
+  const auto r = run_thesis_522("--domain 115 --inject-recorder-stall 1.0", out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto s = summary_of(out);
   EXPECT_EQ(s["steps"].get<int>(), 200);
@@ -255,8 +258,7 @@ TEST(DdsRun, TransportDelayIsTheSameOverDdsAsInProcess) {
 TEST(DdsRun, CommandsLaterThanTheLockstepTimeoutAreDeadlineMissesAndTheRunGoesOn) {
   const std::string out = temp_dir("deadline");
   // the follower waits 0.4 s for a plan that is 0.3 s late every 10th cycle; the sim waits only 0.1 s
-  const auto r = coop_test::run_coop("run " + kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml --quiet --no-report --domain 108 "
-                                     "--lockstep-timeout 0.1 --plan-wait 0.4 --inject-leader-plan-delay 0.3 --out " + out);
+  const auto r = run_thesis_522("--domain 108 --lockstep-timeout 0.1 --plan-wait 0.4 --inject-leader-plan-delay 0.3", out);
   EXPECT_NE(r.exit_code, 3) << r.output;  // the run ends normally, whatever became of the task
   const auto s = summary_of(out);
   EXPECT_GE(s["deadline_misses"].get<int>(), 20);
