@@ -188,7 +188,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
       if (reason == "finished") {
         finished = true;
       } else if (result.failure.empty()) {
-        result.failure = std::string(s.source, strnlen(s.source, sizeof s.source)) + " stopped the team: " + reason;
+        result.failure = dds::text(s.source) + " stopped the team: " + reason;
       }
     });
   };
@@ -222,7 +222,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     });
     status_reader.take_each([&](const coop_ParticipantStatus& s) {
       if (checker.status(s)) {
-        dropped_by[std::string(s.name, strnlen(s.name, sizeof s.name))] = s.dropped_samples;
+        dropped_by[dds::text(s.name)] = s.dropped_samples;
         deadline_misses = std::max(deadline_misses, s.deadline_misses);
       }
     });
@@ -325,7 +325,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   end_children(children, 2.0);
   status_reader.take_each([&](const coop_ParticipantStatus& s) {  // the final counts
     if (checker.status(s)) {
-      dropped_by[std::string(s.name, strnlen(s.name, sizeof s.name))] = s.dropped_samples;
+      dropped_by[dds::text(s.name)] = s.dropped_samples;
       deadline_misses = std::max(deadline_misses, s.deadline_misses);
     }
   });

@@ -51,7 +51,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
   ctx.wait_until_matched(
       [&] {
         status_reader.take_each([&](const coop_ParticipantStatus& s) {
-          if (ctx.checker.status(s)) lifecycle[std::string(s.name, strnlen(s.name, sizeof s.name))] = s.state;
+          if (ctx.checker.status(s)) lifecycle[text(s.name)] = s.state;
         });
         for (const auto& c : controllers)
           if (!lifecycle.count(c) || lifecycle[c] != coop_LIFECYCLE_READY) return false;

@@ -108,7 +108,6 @@ bool finite(const dds_sequence_double& s) {
 Eigen::VectorXd to_vector(const dds_sequence_double& s) {
   return Eigen::Map<const Eigen::VectorXd>(s._buffer, static_cast<Eigen::Index>(s._length));
 }
-std::string text(const char* field, std::size_t max) { return std::string(field, strnlen(field, max)); }
 }  // namespace
 
 std::optional<StateSample> SampleChecker::state(const coop_AgentState& s) {
@@ -140,7 +139,7 @@ std::optional<CommandSample> SampleChecker::command(const coop_AgentCommand& s) 
   if (s.expiry_s < 0.0) return drop("AgentCommand " + std::to_string(s.agent_id) + ": negative expiry"), std::nullopt;
   if (!cycle_ok("AgentCommand " + std::to_string(s.agent_id), s.cycle)) return std::nullopt;
   CommandSample c{s.agent_id, s.cycle, s.stamp_s, s.mode, Eigen::VectorXd::Zero(dof->second), s.expiry_s,
-                  text(s.sender, sizeof s.sender)};
+                  text(s.sender)};
   if (s.mode == coop_COMMAND_VELOCITY) c.values = to_vector(s.values);
   return c;
 }
@@ -164,9 +163,9 @@ std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
   p.iterations = s.iterations;
   p.shifts = s.shifts;
   p.solve_time_ms = s.solve_time_ms;
-  p.status = text(s.status, sizeof s.status);
-  p.source = text(s.source, sizeof s.source);
-  p.solver = text(s.solver, sizeof s.solver);
+  p.status = text(s.status);
+  p.source = text(s.source);
+  p.solver = text(s.solver);
   const auto kinds = {ocp::SolverKind::ipopt, ocp::SolverKind::sqp, ocp::SolverKind::rti};
   if (std::none_of(kinds.begin(), kinds.end(), [&](ocp::SolverKind k) { return ocp::to_string(k) == p.solver; }))
     return drop("ObjectPlan " + std::to_string(s.agent_id) + ": unknown solver '" + p.solver + "'"), std::nullopt;
@@ -185,14 +184,14 @@ bool SampleChecker::known_participant(const std::string& name) const {
 }
 
 std::optional<std::string> SampleChecker::stop(const coop_Stop& s) {
-  const std::string source = text(s.source, sizeof s.source), reason = text(s.reason, sizeof s.reason);
+  const std::string source = text(s.source), reason = text(s.reason);
   if (!known_participant(source)) return drop("Stop: from unknown participant '" + source + "'"), std::nullopt;
   if (reason.empty()) return drop("Stop from " + source + ": no reason"), std::nullopt;
   return reason;
 }
 
 bool SampleChecker::status(const coop_ParticipantStatus& s) {
-  const std::string name = text(s.name, sizeof s.name);
+  const std::string name = text(s.name);
   if (!known_participant(name)) return drop("ParticipantStatus: unknown participant '" + name + "'");
   if (static_cast<int>(s.state) < 0 || s.state > coop_LIFECYCLE_FAILED || !std::isfinite(s.last_solve_ms))
     return drop("ParticipantStatus from " + name + ": invalid values");

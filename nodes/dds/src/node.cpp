@@ -74,7 +74,7 @@ bool NodeContext::stop_received(std::string* reason) {
     if (!valid) return;
     got = true;
     if (*valid == "finished") finished_ = true;
-    else spdlog::warn("{}: Stop from {}: {}: stopping", name, std::string(s.source, strnlen(s.source, sizeof s.source)), *valid);
+    else spdlog::warn("{}: Stop from {}: {}: stopping", name, text(s.source), *valid);
     if (reason) *reason = *valid;
   });
   if (got || finished_) return got;
@@ -98,7 +98,7 @@ std::optional<std::string> NodeContext::lost_peer() {
   // which writer is whose: the publication handle of each participant's status samples
   peer_status.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
     if (!checker.status(s)) return;
-    const std::string peer(s.name, strnlen(s.name, sizeof s.name));
+    const std::string peer = text(s.name);
     if (peer != name) peer_writers_[info.publication_handle] = {peer, s.state};
   });
   if (st.not_alive_count_change <= 0 && st.alive_count_change >= 0) return std::nullopt;

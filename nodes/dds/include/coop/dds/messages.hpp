@@ -3,6 +3,7 @@
 // their samples. Every received sample passes SampleChecker before use: sizes, NaN/inf, agent ids the
 // scenario knows, cycles that go backwards; a bad sample is dropped and counted, never trusted.
 #include <Eigen/Core>
+#include <cstring>
 #include <map>
 #include <optional>
 #include <string>
@@ -40,6 +41,12 @@ constexpr int kCommandDeadlinePeriods = 3;
 /// period, and a late successor must not let the robot run on it (on an overloaded host a command held for
 /// the 3-period watchdog drove a joint 0.29 rad past its bound). Half a period of slack for the jitter.
 constexpr double kCommandHoldPeriods = 1.5;
+
+/// A bounded IDL string field as text (up to its terminator, or the whole field when it has none).
+template <std::size_t N>
+std::string text(const char (&field)[N]) {
+  return std::string(field, strnlen(field, N));
+}
 
 /// All topics of the domain, created with their QoS.
 struct Topics {
