@@ -6,13 +6,13 @@
 #include <unistd.h>
 
 #include <fcntl.h>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <chrono>
 #include <thread>
 
 #include "coop/dds/messages.hpp"
@@ -177,9 +177,17 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   bool finished = false;
   Result result;
   const double overall_deadline = start + 60.0 + steps * o.lockstep_timeout_s;
-  bool drained_after_exit = false;
-  bool stalled = false;  // the readers were taken once more after every participant ended
+  bool drained_after_exit = false;  // the readers were taken once more after every participant ended
+  bool stalled = false;             // fault injection: the recorder stall happened
 
+  auto take_statuses = [&] {  // the participants' counts of dropped samples, the sim's deadline misses
+    status_reader.take_each([&](const coop_ParticipantStatus& s) {
+      if (checker.status(s)) {
+        dropped_by[dds::text(s.name)] = s.dropped_samples;
+        deadline_misses = std::max(deadline_misses, s.deadline_misses);
+      }
+    });
+  };
   auto take_stops = [&] {
     stop_reader.take_each([&](const coop_Stop& s) {
       const auto valid = checker.stop(s);
@@ -220,12 +228,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
                                          p->object_poses};
       }
     });
-    status_reader.take_each([&](const coop_ParticipantStatus& s) {
-      if (checker.status(s)) {
-        dropped_by[dds::text(s.name)] = s.dropped_samples;
-        deadline_misses = std::max(deadline_misses, s.deadline_misses);
-      }
-    });
+    take_statuses();
     take_stops();
     if (o.inject_recorder_stall_s > 0 && next == 10 && !stalled) {  // fault injection: a starved recorder
       stalled = true;
@@ -323,12 +326,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     usleep(20000);
   }
   end_children(children, 2.0);
-  status_reader.take_each([&](const coop_ParticipantStatus& s) {  // the final counts
-    if (checker.status(s)) {
-      dropped_by[dds::text(s.name)] = s.dropped_samples;
-      deadline_misses = std::max(deadline_misses, s.deadline_misses);
-    }
-  });
+  take_statuses();  // the final counts
   result.summary = recorder.summary("dds", dds::monotonic_s() - start);
   result.summary.dropped_samples = checker.dropped();
   if (checker.dropped() > 0)

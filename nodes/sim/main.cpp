@@ -67,7 +67,6 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
   const int steps = sc.steps();
   std::map<std::uint32_t, std::size_t> index;
   for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
-  int deadline_misses = 0;
   // transport delay in whole sampling periods, as in the in-process loop: the controllers see the
   // measurement of `delay` periods ago
   const int delay_steps = static_cast<int>(std::lround(sc.simulation.delay_s / sc.sampling_time_s));
@@ -127,8 +126,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
         });
         if (received == sc.agents.size()) break;
         if (monotonic_s() > deadline) {
-          ++deadline_misses;
-          ctx.deadline_misses = static_cast<std::uint32_t>(deadline_misses);
+          ++ctx.deadline_misses;
           spdlog::warn("coop-sim: cycle {}: {} of {} commands within {} s; the rest hold still", k, received,
                        sc.agents.size(), wait_s);
           break;
@@ -190,8 +188,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
     expire_until(period_end);
     advance_to(period_end);
     if (received < sc.agents.size() && k > 0) {
-      ++deadline_misses;
-      ctx.deadline_misses = static_cast<std::uint32_t>(deadline_misses);
+      ++ctx.deadline_misses;
     }
     // watchdog, behind the commands' expiry (a controller may send long ones): a robot that has held one
     // command for 3 periods (no answer to the 2 cycles since) stops. Its trigger is the commands' DDS
