@@ -49,12 +49,7 @@ void MpcController::set_initial_guess(const std::vector<VectorXd>& states, const
   if (static_cast<int>(states.size()) != n + 1 || static_cast<int>(inputs.size()) != n)
     throw Error("MpcController::set_initial_guess: expected " + std::to_string(n + 1) + " states and " +
                 std::to_string(n) + " inputs");
-  VectorXd z = VectorXd::Zero(nlp_.num_variables());
-  for (int k = 0; k <= n; ++k) {
-    z.segment(nlp_.state_offset(k), problem_->state_dim()) = states[k];
-    if (k < n) z.segment(nlp_.input_offset(k), problem_->input_dim()) = inputs[k];
-  }
-  solver_.set_guess(z);
+  solver_.set_guess(nlp_.join(states, inputs));
   started_ = true;
 }
 
@@ -108,11 +103,7 @@ const Plan& MpcController::step(const VectorXd& state) {
     spent_s = r.solve_time_s;
     sqp_ready_ = false;
     ++ipopt_fallbacks_;
-    last_good_.setZero(nlp_.num_variables());
-    for (int k = 0; k <= problem_->horizon(); ++k) {
-      last_good_.segment(nlp_.state_offset(k), problem_->state_dim()) = plan_.states[k];
-      if (k < problem_->horizon()) last_good_.segment(nlp_.input_offset(k), problem_->input_dim()) = plan_.inputs[k];
-    }
+    last_good_ = nlp_.join(plan_.states, plan_.inputs);
     solver_.set_guess(nlp_.shift_primal(last_good_));
     guess_ready_ = true;
   }

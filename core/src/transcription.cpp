@@ -254,4 +254,13 @@ void MultipleShootingNlp::split(const VectorXd& z, std::vector<VectorXd>& states
   }
 }
 
+VectorXd MultipleShootingNlp::join(const std::vector<VectorXd>& states, const std::vector<VectorXd>& inputs) const {
+  VectorXd z = VectorXd::Zero(num_variables_);
+  for (int k = 0; k <= horizon_; ++k) {
+    z.segment(state_offset(k), nx_) = states[k];
+    if (k < horizon_) z.segment(input_offset(k), nu_) = inputs[k];
+  }
+  return z;
+}
+
 }  // namespace coop::ocp

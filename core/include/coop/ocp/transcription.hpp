@@ -58,6 +58,8 @@ class MultipleShootingNlp {
 
   /// States x_0..x_N and inputs u_0..u_{N-1} of z.
   void split(const VectorXd& z, std::vector<VectorXd>& states, std::vector<VectorXd>& inputs) const;
+  /// The inverse of split: z of states x_0..x_N and inputs u_0..u_{N-1}, every slack zero.
+  VectorXd join(const std::vector<VectorXd>& states, const std::vector<VectorXd>& inputs) const;
 
  private:
   void evaluate_at(const double* z);
