@@ -272,14 +272,16 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state, SqpMode mode) {
 
     double alpha = 1.0;
     if (mode == SqpMode::converged) {
-      if (step <= settings_.step_tolerance && hard_violation(values_, x_) <= settings_.feasibility_tolerance) {
+      const bool feasible = hard_violation(values_, x_) <= settings_.feasibility_tolerance;
+      if (step <= settings_.step_tolerance && feasible) {
         result.status = SolveStatus::solved;
         break;
       }
+      // a step this small that the merit function cannot tell from rounding: as close as double gets
+      const SolveStatus at_rounding =
+          step <= 1e3 * settings_.step_tolerance && feasible ? SolveStatus::acceptable : SolveStatus::failed;
       if (slope >= 0.0) {  // the convexified QP always gives descent, but for rounding at a tiny step
-        result.status = step <= 1e3 * settings_.step_tolerance && hard_violation(values_, x_) <= settings_.feasibility_tolerance
-                            ? SolveStatus::acceptable
-                            : SolveStatus::failed;
+        result.status = at_rounding;
         break;
       }
       bool accepted = false;
@@ -293,9 +295,7 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state, SqpMode mode) {
         if (accepted) break;
       }
       if (!accepted) {
-        // a step this small that the merit function cannot tell from rounding: as close as double gets
-        const bool rounding = step <= 1e3 * settings_.step_tolerance && hard_violation(values_, x_) <= settings_.feasibility_tolerance;
-        result.status = rounding ? SolveStatus::acceptable : SolveStatus::failed;
+        result.status = at_rounding;
         break;
       }
       std::swap(x_, x_trial_);
