@@ -10,7 +10,12 @@ namespace coop::ocp {
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+void check_dims(const OcpQpDims& d, const char* who) {
+  if (d.nx < 1 || d.nu < 1 || d.horizon < 1 || static_cast<int>(d.ng.size()) != d.horizon + 1)
+    throw Error(std::string(who) + ": dimensions must be positive and ng must have N + 1 entries");
 }
+}  // namespace
 
 std::string to_string(QpStatus s) {
   switch (s) {
@@ -22,9 +27,8 @@ std::string to_string(QpStatus s) {
 }
 
 OcpQp::OcpQp(const OcpQpDims& d) : dims(d) {
+  check_dims(d, "OcpQp");
   const int n = d.horizon;
-  if (d.nx < 1 || d.nu < 1 || n < 1 || static_cast<int>(d.ng.size()) != n + 1)
-    throw Error("OcpQp: dimensions must be positive and ng must have N + 1 entries");
   H.resize(n + 1);
   h.resize(n + 1);
   A.resize(n);
@@ -68,9 +72,8 @@ OcpQpSolution::OcpQpSolution(const OcpQpDims& d) {
 }
 
 RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(dims), settings_(settings) {
+  check_dims(dims, "RiccatiIpm");
   const int n = dims.horizon, nx = dims.nx, nu = dims.nu;
-  if (nx < 1 || nu < 1 || n < 1 || static_cast<int>(dims.ng.size()) != n + 1)
-    throw Error("RiccatiIpm: dimensions must be positive and ng must have N + 1 entries");
   st_.resize(n + 1);
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
