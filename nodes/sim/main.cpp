@@ -3,8 +3,9 @@
 // command is zero velocity, counted as a deadline miss; cycle 0 waits the start-up timeout), advances
 // the plant one sampling period, repeats. Real-time clock: cycle 0 as in lock-step, then one period per
 // sampling time of wall clock, each command applied from its arrival (zero-order hold on the latest), a
-// cycle whose commands do not all arrive within its period a deadline miss, a robot whose command stream
-// misses the DDS deadline (3 periods) stopped. At the end it publishes the final states and Stop("finished").
+// cycle whose commands do not all arrive within its period a deadline miss, a command held no longer than
+// its expiry, a robot that held one command for 3 periods stopped (the watchdog). At the end it publishes the
+// final states and Stop("finished").
 #include <cmath>
 #include <deque>
 #include <map>
