@@ -1,7 +1,7 @@
 # Benchmarks (Google Benchmark): speed is measured here, never in timed unit tests.
 add_executable(bench_model bench_model.cpp)
-target_link_libraries(bench_model PRIVATE coop::core benchmark::benchmark coop_warnings)
+target_link_libraries(bench_model PRIVATE coop::model benchmark::benchmark coop_warnings)
 
 add_executable(bench_ocp bench_ocp.cpp)
-target_link_libraries(bench_ocp PRIVATE coop::sim benchmark::benchmark coop_warnings)
+target_link_libraries(bench_ocp PRIVATE coop::inproc benchmark::benchmark coop_warnings)
 target_compile_definitions(bench_ocp PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

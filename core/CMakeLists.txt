@@ -1,22 +1,29 @@
-# coop::core - the model, geometry, scenario files the OCP, the Ipopt adapter, the controllers, run records. No DDS here.
-add_library(coop_core STATIC
-  src/agent.cpp
-  src/ipopt_solver.cpp
-  src/ocp_qp.cpp
-  src/sqp_solver.cpp
-  src/solve_result.cpp
-  src/kinematic_problems.cpp
-  src/mpc.cpp
-  src/recorder.cpp
-  src/team_controller.cpp
-  src/transcription.cpp
-  src/geometry.cpp
-  src/model_terms.cpp
-  src/scenario.cpp
-  src/report.cpp
-  src/svg.cpp
-  src/terms.cpp
-)
-add_library(coop::core ALIAS coop_core)
-target_include_directories(coop_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(coop_core PUBLIC Eigen3::Eigen spdlog::spdlog PRIVATE yaml-cpp PkgConfig::IPOPT nlohmann_json::nlohmann_json coop_warnings)
+# core/: everything without DDS, one library per module (src/<module> mirrors include/coop/<module>), each
+# with only the dependencies it needs (docs/architecture.md has the picture):
+#   coop::model     agent/object kinematics, geometry                         Eigen
+#   coop::ocp       the OCP transcription, the Riccati QP, the SQP / RTI      model
+#   coop::ipopt     the Ipopt adapter                                         ocp, Ipopt (+ MUMPS)
+#   coop::scenario  scenario files                                            model, ocp (solver names), yaml-cpp
+#   coop::policy    plan handoff, command hold (with expiry and watchdog)     model, ocp (result types)
+#   coop::control   the kinematic problems, MpcController, DNMPC / CNMPC      ocp, ipopt, scenario, policy
+#   coop::run       the run record (summary.json, trajectory.csv)             scenario, policy, nlohmann-json
+#   coop::report    figures and report.html (from a run folder)              scenario, nlohmann-json
+function(coop_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(coop_${name} STATIC ${M_SOURCES})
+  add_library(coop::${name} ALIAS coop_${name})
+  target_include_directories(coop_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(coop_${name} PUBLIC Eigen3::Eigen ${M_PUBLIC} PRIVATE coop_warnings ${M_PRIVATE})
+endfunction()
+
+coop_module(model SOURCES src/model/agent.cpp src/model/geometry.cpp)
+coop_module(ocp SOURCES src/ocp/solve_result.cpp src/ocp/transcription.cpp src/ocp/ocp_qp.cpp src/ocp/sqp_solver.cpp
+            PUBLIC coop::model)
+coop_module(ipopt SOURCES src/ocp/ipopt_solver.cpp PUBLIC coop::ocp PRIVATE PkgConfig::IPOPT)
+coop_module(scenario SOURCES src/scenario/scenario.cpp PUBLIC coop::model coop::ocp PRIVATE yaml-cpp)
+coop_module(policy SOURCES src/policy/command_hold.cpp src/policy/plan_handoff.cpp PUBLIC coop::model coop::ocp)
+coop_module(control SOURCES src/control/kinematic_problems.cpp src/control/mpc.cpp src/control/team_controller.cpp
+            PUBLIC coop::ocp coop::ipopt coop::scenario coop::policy)
+coop_module(run SOURCES src/run/recorder.cpp PUBLIC coop::scenario coop::policy PRIVATE nlohmann_json::nlohmann_json)
+coop_module(report SOURCES src/report/report.cpp src/report/svg.cpp
+            PRIVATE coop::scenario nlohmann_json::nlohmann_json)

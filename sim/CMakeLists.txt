@@ -1,10 +1,12 @@
-# coop::sim - the plant and the in-process closed loop. Depends on core/ only.
+# sim/: depends on core/ only.
+#   coop::plant   the kinematic plant (CVODE between samples) and the transport delay line   scenario, SUNDIALS
+#   coop::inproc  the closed loop in one process                                          plant, control, run
 find_package(SUNDIALS 6.4 REQUIRED CONFIG COMPONENTS cvode nvecserial)
-add_library(coop_sim STATIC
-  src/cvode.cpp
-  src/inproc_run.cpp
-  src/kinematic_plant.cpp
-)
-add_library(coop::sim ALIAS coop_sim)
-target_include_directories(coop_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(coop_sim PUBLIC coop::core PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial coop_warnings)
+add_library(coop_plant STATIC src/cvode.cpp src/kinematic_plant.cpp)
+add_library(coop::plant ALIAS coop_plant)
+target_include_directories(coop_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(coop_plant PUBLIC coop::scenario PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial coop_warnings)
+
+add_library(coop_inproc STATIC src/inproc_run.cpp)
+add_library(coop::inproc ALIAS coop_inproc)
+target_link_libraries(coop_inproc PUBLIC coop_plant coop::control coop::run PRIVATE coop_warnings)

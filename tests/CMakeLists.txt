@@ -7,15 +7,18 @@ add_executable(coop_unit_tests
   unit/test_sqp.cpp
   unit/test_scenario.cpp
   unit/test_terms.cpp
+  unit/test_command_hold.cpp
+  unit/test_plan_handoff.cpp
+  unit/terms.cpp
+  unit/model_terms.cpp
 )
-# WHOLE_ARCHIVE keeps every self-registering term of the static library (terms.hpp).
-target_link_libraries(coop_unit_tests PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,coop::core>" GTest::gtest_main coop_warnings)
+target_link_libraries(coop_unit_tests PRIVATE coop::control GTest::gtest_main coop_warnings)
 target_compile_definitions(coop_unit_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
 gtest_discover_tests(coop_unit_tests PROPERTIES LABELS unit)
 
 add_executable(coop_cli_tests cli/test_validate.cpp cli/test_run.cpp cli/test_report.cpp)
-target_link_libraries(coop_cli_tests PRIVATE coop::core GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
+target_link_libraries(coop_cli_tests PRIVATE coop::report GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
 target_compile_definitions(coop_cli_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                   COOP_BINARY="$<TARGET_FILE:coop>")
 add_dependencies(coop_cli_tests coop)
@@ -23,13 +26,13 @@ gtest_discover_tests(coop_cli_tests PROPERTIES LABELS cli)
 
 # Closed-loop runs of the controllers in one process (seconds each).
 add_executable(coop_loop_tests loop/test_closed_loop.cpp loop/test_plant.cpp)
-target_link_libraries(coop_loop_tests PRIVATE coop::sim GTest::gtest_main coop_warnings)
+target_link_libraries(coop_loop_tests PRIVATE coop::inproc GTest::gtest_main coop_warnings)
 target_compile_definitions(coop_loop_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coop_loop_tests PROPERTIES LABELS loop DISCOVERY_TIMEOUT 30)
 
 # The DDS system end to end: participants as processes, each test on its own domain id.
 add_executable(coop_dds_tests dds/test_dds_runs.cpp)
-target_link_libraries(coop_dds_tests PRIVATE coop::core coop_dds GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
+target_link_libraries(coop_dds_tests PRIVATE coop::report coop_dds GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
 target_compile_definitions(coop_dds_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COOP_BINARY="$<TARGET_FILE:coop>")
 add_dependencies(coop_dds_tests coop)
 gtest_discover_tests(coop_dds_tests TEST_FILTER "-*RealTime*:*WithoutCoop*" PROPERTIES LABELS dds TIMEOUT 300)
@@ -47,6 +50,21 @@ add_dependencies(coop_dds_tests coop_garbage_publisher)
 
 # The real-time solvers' steps allocate nothing: a binary of its own, as it replaces operator new to count.
 add_executable(coop_alloc_tests alloc/test_no_allocation.cpp)
-target_link_libraries(coop_alloc_tests PRIVATE coop::core GTest::gtest_main coop_warnings)
+target_link_libraries(coop_alloc_tests PRIVATE coop::control GTest::gtest_main coop_warnings)
 target_compile_definitions(coop_alloc_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coop_alloc_tests PROPERTIES LABELS unit)
+
+# What each participant binary links (its ELF NEEDED entries): the simulated plant plans nothing, so it
+# carries no Ipopt, MUMPS or BLAS; the controllers do (the check's positive control).
+set(solver_libs "libipopt|mumps|blas|lapack")
+add_test(NAME LinkDependencies.TheSimulatedPlantLinksNoSolver
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/link/check_needed.sh $<TARGET_FILE:coop-sim> --forbid "${solver_libs}"
+                 --require "libddsc|libsundials_cvode|libyaml-cpp")
+add_test(NAME LinkDependencies.TheControllersLinkTheSolverAndNoPlant
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/link/check_needed.sh $<TARGET_FILE:coop-agent> --require "libipopt|libddsc"
+                 --forbid "libsundials")
+add_test(NAME LinkDependencies.TheCentralizedControllerLinksTheSolverAndNoPlant
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/link/check_needed.sh $<TARGET_FILE:coop-cnmpc> --require "libipopt|libddsc"
+                 --forbid "libsundials")
+set_tests_properties(LinkDependencies.TheSimulatedPlantLinksNoSolver LinkDependencies.TheControllersLinkTheSolverAndNoPlant
+                     LinkDependencies.TheCentralizedControllerLinksTheSolverAndNoPlant PROPERTIES LABELS unit)

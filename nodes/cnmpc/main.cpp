@@ -2,6 +2,7 @@
 // k (bounded), solve, publish every agent's command and one ObjectPlan (agent_id 4294967295).
 #include <map>
 
+#include "coop/control/team_controller.hpp"
 #include "coop/dds/node.hpp"
 
 using namespace coop;
@@ -9,7 +10,7 @@ using namespace coop::dds;
 
 namespace {
 
-int run_cnmpc(NodeContext& ctx) {
+ExitCode run_cnmpc(NodeContext& ctx) {
   const auto& sc = ctx.scenario;
   if (sc.scheme != scenario::Scheme::cnmpc) throw Error("coop-cnmpc: the scenario's scheme is not cnmpc");
   control::CnmpcTeam team(sc);
@@ -27,11 +28,11 @@ int run_cnmpc(NodeContext& ctx) {
     if (ctx.stop_received(&reason)) {
       for (const auto& a : sc.agents)
         write_command(command_writer, static_cast<std::uint32_t>(a.id), static_cast<std::uint32_t>(std::max(last_done, 0L)),
-                      Eigen::VectorXd::Zero(a.dof()), "cnmpc", 0.0, true);  // the newest cycle's: not a stream going back
+                      Eigen::VectorXd::Zero(a.dof()), kCnmpcName, 0.0, true);  // the newest cycle's: not a stream going back
       dds_wait_for_acks(command_writer.handle(), ctx.ack_timeout());
-      return reason == "finished" ? kExitOk : kExitFailure;
+      return reason == "finished" ? ExitCode::ok : ExitCode::participant_failed;
     }
-    if (stop_requested()) return kExitFailure;
+    if (stop_requested()) return ExitCode::participant_failed;
     state_reader.take_each([&](const coop_AgentState& raw) {
       const auto s = ctx.checker.state(raw);
       if (s && static_cast<long>(s->cycle) > last_done) by_cycle[s->cycle][s->agent_id] = s->q;
@@ -45,15 +46,15 @@ int run_cnmpc(NodeContext& ctx) {
       const auto rates = team.step(q);
       const control::Plan& plan = team.plan();
       for (std::size_t i = 0; i < sc.agents.size(); ++i)
-        write_command(command_writer, static_cast<std::uint32_t>(sc.agents[i].id), k, rates[i], "cnmpc",
-                      kCommandHoldPeriods * sc.sampling_time_s, plan.source == control::PlanSource::stopped);
-      control::ObjectPlan object_plan;
+        write_command(command_writer, static_cast<std::uint32_t>(sc.agents[i].id), k, rates[i], kCnmpcName,
+                      kCommandHoldPeriods * sc.sampling_time_s, plan.source == policy::PlanSource::stopped);
+      policy::ObjectPlan object_plan;
       for (const auto& x : plan.states) {
         object_plan.object_poses.push_back(x.head<model::kPoseDim>());
         object_plan.base_poses.push_back(Eigen::Vector3d::Zero());
       }
       write_plan(plan_writer, kCnmpcPlanId, k, 0, sc.sampling_time_s, object_plan,
-                 {"cnmpc", plan.result, plan.source, object_plan.object_poses}, plan.shifts);
+                 {kCnmpcName, plan.result, plan.source, object_plan.object_poses}, plan.shifts);
       ctx.report(coop_LIFECYCLE_RUNNING, k, "", plan.result.solve_time_s * 1e3);
       last_done = k;
       by_cycle.erase(by_cycle.begin(), std::next(it));
@@ -70,5 +71,5 @@ int main(int argc, char** argv) {
   NodeOptions options;
   add_common_options(app, options);
   if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
-  return run_node("cnmpc", options, run_cnmpc);
+  return run_node(kCnmpcName, options, run_cnmpc);
 }

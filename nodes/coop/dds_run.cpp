@@ -161,12 +161,12 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
       if (o.plan_wait_s >= 0) extra.insert(extra.end(), {"--plan-wait", std::to_string(o.plan_wait_s)});
       if (a.priority == 1 && o.inject_leader_plan_delay_s > 0)
         extra.insert(extra.end(), {"--inject-plan-delay", std::to_string(o.inject_leader_plan_delay_s)});
-      start_child("agent-" + std::to_string(a.id), "coop-agent", extra);
+      start_child(participant_name(a.id), "coop-agent", extra);
     }
   } else {
-    start_child("cnmpc", "coop-cnmpc", {});
+    start_child(kCnmpcName, "coop-cnmpc", {});
   }
-  start_child("sim", "coop-sim", {});
+  start_child(kSimName, "coop-sim", {});
 
   std::map<std::uint32_t, std::size_t> index;
   for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
@@ -202,7 +202,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   };
   while (next <= steps) {
     if (dds::stop_requested()) {
-      result.exit_code = 3;
+      result.exit_code = code(ExitCode::participant_failed);
       result.failure = "interrupted";
       break;
     }
@@ -223,7 +223,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     });
     plan_reader.take_each([&](const coop_ObjectPlan& raw) {
       if (const auto p = checker.plan(raw)) {
-        const std::string name = p->agent_id == dds::kCnmpcPlanId ? "cnmpc" : "agent-" + std::to_string(p->agent_id);
+        const std::string name = p->agent_id == dds::kCnmpcPlanId ? kCnmpcName : participant_name(static_cast<int>(p->agent_id));
         cycles[p->cycle].solves[name] = {name, p->status, p->source, p->solver, static_cast<int>(p->iterations), p->solve_time_ms,
                                          p->object_poses};
       }
@@ -294,14 +294,14 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
       drained_after_exit = true;
     }
     if (!result.failure.empty()) {
-      result.exit_code = 3;
-      dds::write_stop(stop_writer, "coop", static_cast<std::uint32_t>(next), result.failure);
+      result.exit_code = code(ExitCode::participant_failed);
+      dds::write_stop(stop_writer, kRecorderName, static_cast<std::uint32_t>(next), result.failure);
       break;
     }
     if (dds::monotonic_s() > overall_deadline) {
-      result.exit_code = 3;
+      result.exit_code = code(ExitCode::participant_failed);
       result.failure = "the run did not finish in time (cycle " + std::to_string(next) + " of " + std::to_string(steps) + ")";
-      dds::write_stop(stop_writer, "coop", static_cast<std::uint32_t>(next), result.failure);
+      dds::write_stop(stop_writer, kRecorderName, static_cast<std::uint32_t>(next), result.failure);
       break;
     }
     waitset.wait(0.05);
@@ -315,7 +315,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
         if (waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
           c.exited = true;
           if (result.exit_code == 0 && !(WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) {
-            result.exit_code = 3;
+            result.exit_code = code(ExitCode::participant_failed);
             note_failure(result, c, o.out_dir);
           }
         } else {

@@ -18,6 +18,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "coop/core/names.hpp"
 #include "coop/report/report.hpp"
 #include "dds_run.hpp"
 #include "coop/run/recorder.hpp"
@@ -26,10 +27,11 @@
 
 namespace {
 
-constexpr int kExitOk = 0;
-constexpr int kExitTaskFailed = 1;
-constexpr int kExitBadInput = 2;
-constexpr int kExitParticipantFailed = 3;
+using coop::ExitCode;
+constexpr int kExitOk = coop::code(ExitCode::ok);
+constexpr int kExitTaskFailed = coop::code(ExitCode::task_failed);
+constexpr int kExitBadInput = coop::code(ExitCode::bad_input);
+constexpr int kExitParticipantFailed = coop::code(ExitCode::participant_failed);
 
 struct RunOptions {
   std::string scenario;

@@ -6,12 +6,13 @@
 // cycle whose commands do not all arrive within its period a deadline miss, a command held no longer than
 // its expiry, a robot that held one command for 3 periods stopped (the watchdog). At the end it publishes the
 // final states and Stop("finished").
-#include <cmath>
-#include <deque>
 #include <map>
 #include <optional>
 
+#include "coop/core/names.hpp"
 #include "coop/dds/node.hpp"
+#include "coop/policy/command_hold.hpp"
+#include "coop/sim/delay_line.hpp"
 #include "coop/sim/kinematic_plant.hpp"
 
 using namespace coop;
@@ -19,7 +20,7 @@ using namespace coop::dds;
 
 namespace {
 
-int run_sim(NodeContext& ctx, bool without_recorder) {
+ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
   const auto& sc = ctx.scenario;
   if (sc.model != scenario::Model::kinematic) throw Error("coop-sim: only the kinematic plant is implemented");
   const bool realtime = sc.simulation.clock == scenario::Clock::realtime;
@@ -43,9 +44,9 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
   // start: every controller reports READY (it sees everything it needs), and the sim sees them and the recorder
   std::vector<std::string> controllers;
   if (sc.scheme == scenario::Scheme::dnmpc) {
-    for (const auto& a : sc.agents) controllers.push_back("agent-" + std::to_string(a.id));
+    for (const auto& a : sc.agents) controllers.push_back(participant_name(a.id));
   } else {
-    controllers.push_back("cnmpc");
+    controllers.push_back(kCnmpcName);
   }
   auto status_reader = make_reader(ctx.participant, ctx.topics.status, qos::status);
   std::map<std::string, coop_Lifecycle> lifecycle;
@@ -68,22 +69,28 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
   const int steps = sc.steps();
   std::map<std::uint32_t, std::size_t> index;
   for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
-  // transport delay in whole sampling periods, as in the in-process loop: the controllers see the
-  // measurement of `delay` periods ago
-  const int delay_steps = static_cast<int>(std::lround(sc.simulation.delay_s / sc.sampling_time_s));
-  std::deque<std::vector<Eigen::VectorXd>> measurements;
+  sim::DelayLine delay(sc.simulation.delay_s, sc.sampling_time_s);  // the controllers see the past measurement
   std::vector<Eigen::VectorXd> applied;  // the rates applied over the previous period (on the true state;
                                          // real time: those in effect at its end)
-  for (const auto& a : sc.agents) applied.push_back(Eigen::VectorXd::Zero(a.dof()));
-  std::vector<Eigen::VectorXd> held = applied;  // real time: the latest command per agent
-  std::vector<double> held_until(sc.agents.size(), 0.0);  // real time: when it expires (monotonic s)
-  int expired_commands = 0;
-  std::vector<int> last_command_cycle(sc.agents.size(), 0);
+  std::vector<int> dofs;
+  for (const auto& a : sc.agents) {
+    applied.push_back(Eigen::VectorXd::Zero(a.dof()));
+    dofs.push_back(a.dof());
+  }
+  // real time: the zero-order hold of each robot's latest command, with its expiry and the watchdog
+  policy::CommandHold hold(dofs, qos::kCommandDeadlinePeriods);
+  hold.on_expired = [&](std::size_t i, double) {
+    if (hold.expired_commands() == 1 || hold.expired_commands() % 100 == 0)
+      spdlog::warn("coop-sim: agent {}: its command expired before the next one came ({} so far): stopped",
+                   sc.agents[i].id, hold.expired_commands());
+  };
+  const policy::CommandHold::Advance drive = [&](const std::vector<Eigen::VectorXd>& rates, double dt) {
+    plant.advance(rates, dt);
+  };
   double period_start = 0.0;
   for (int k = 0; k <= steps; ++k) {
-    measurements.push_back(plant.measure());
-    if (static_cast<int>(measurements.size()) > delay_steps + 1) measurements.pop_front();
-    const auto& measured = measurements.front();
+    // write this cycle's states
+    const auto& measured = delay.push(plant.measure());
     for (std::size_t i = 0; i < sc.agents.size(); ++i) {
       write_state(true_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(k), plant.states()[i],
                   applied[i]);
@@ -92,7 +99,7 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
     if (k == steps) break;
     std::vector<bool> have(sc.agents.size(), false);
     std::size_t received = 0;
-    // takes the commands of cycle k; on_command(i, rates, expiry_s) for each agent's first
+    // reads the commands of cycle k; on_command(i, rates, expiry_s) for each agent's first
     auto take_commands = [&](auto&& on_command) {
       command_reader.take_each([&](const coop_AgentCommand& raw) {
         const auto c = ctx.checker.command(raw);
@@ -101,26 +108,29 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
         if (have[i]) return;
         have[i] = true;
         ++received;
-        last_command_cycle[i] = k;
         on_command(i, c->mode == coop_COMMAND_STOP ? Eigen::VectorXd::Zero(sc.agents[i].dof()) : c->values, c->expiry_s);
       });
     };
     std::string reason;
+    auto stopped = [&] {
+      if (ctx.stop_received(&reason)) {
+        spdlog::warn("coop-sim: stop at cycle {}: {}", k, reason);
+        return true;
+      }
+      return stop_requested();
+    };
     if (!realtime || k == 0) {
       // lock-step (and the real-time clock's cycle 0): wait for every command of cycle k, bounded. The
       // controllers' first solve is cold (solver set-up, no warm start): the deadline applies from their
       // first commands on, and cycle 0 gets the start-up timeout (a robot does not move before then anyway)
-      std::vector<Eigen::VectorXd> rates(sc.agents.size());
+      std::vector<Eigen::VectorXd> rates = applied;
+      for (auto& r : rates) r.setZero();  // a missing command is zero
       std::vector<double> expiry_s(sc.agents.size(), 0.0);
       const double wait_s = k == 0 ? std::max(ctx.options.start_timeout_s, ctx.options.lockstep_timeout_s)
                                    : ctx.options.lockstep_timeout_s;
       const double deadline = monotonic_s() + wait_s;
       while (received < sc.agents.size()) {
-        if (ctx.stop_received(&reason)) {
-          spdlog::warn("coop-sim: stop at cycle {}: {}", k, reason);
-          return kExitFailure;
-        }
-        if (stop_requested()) return kExitFailure;
+        if (stopped()) return ExitCode::participant_failed;
         take_commands([&](std::size_t i, const Eigen::VectorXd& r, double e) {
           rates[i] = r;
           expiry_s[i] = e;
@@ -134,95 +144,58 @@ int run_sim(NodeContext& ctx, bool without_recorder) {
         }
         waitset.wait(0.05);
       }
-      for (std::size_t i = 0; i < rates.size(); ++i)
-        if (!have[i]) rates[i] = Eigen::VectorXd::Zero(sc.agents[i].dof());
       if (!realtime) {
         plant.advance(rates, sc.sampling_time_s);
         applied = rates;
         continue;
       }
-      held = rates;  // the real-time clock starts now, with every first command in
+      // the real-time clock starts now, with every first command in
       period_start = monotonic_s();
-      for (std::size_t i = 0; i < held.size(); ++i) held_until[i] = period_start + expiry_s[i];
+      hold.start(period_start);
+      for (std::size_t i = 0; i < rates.size(); ++i)
+        if (have[i]) hold.accept(i, rates[i], 0, period_start, expiry_s[i], drive);
     }
     // real time: the period runs over [period_start, period_start + h) on the wall clock; each command of
-    // cycle k takes effect when it arrives (zero-order hold on the latest command), the plant integrated
-    // piecewise between arrivals
+    // cycle k takes effect when it arrives, the plant driven piecewise between arrivals and expiries
     const double period_end = period_start + sc.sampling_time_s;
-    double integrated_to = period_start;
-    auto advance_to = [&](double t) {
-      if (t > integrated_to + 1e-9) plant.advance(held, t - integrated_to);
-      integrated_to = std::max(integrated_to, t);
-    };
-    // a command held past its expiry becomes zero at that instant (in time order, before what comes later)
-    auto expire_until = [&](double t) {
-      for (;;) {
-        std::size_t first = held.size();
-        for (std::size_t i = 0; i < held.size(); ++i)
-          if (held[i].squaredNorm() > 0 && held_until[i] <= t && (first == held.size() || held_until[i] < held_until[first]))
-            first = i;
-        if (first == held.size()) return;
-        advance_to(held_until[first]);
-        held[first].setZero();
-        if (expired_commands++ == 0 || expired_commands % 100 == 0)
-          spdlog::warn("coop-sim: agent {}: its command expired before the next one came ({} so far): stopped",
-                       sc.agents[first].id, expired_commands);
-      }
-    };
     for (;;) {
-      if (ctx.stop_received(&reason)) {
-        spdlog::warn("coop-sim: stop at cycle {}: {}", k, reason);
-        return kExitFailure;
-      }
-      if (stop_requested()) return kExitFailure;
+      if (stopped()) return ExitCode::participant_failed;
       take_commands([&](std::size_t i, const Eigen::VectorXd& r, double e) {
-        const double arrival = std::min(monotonic_s(), period_end);
-        expire_until(arrival);
-        advance_to(arrival);
-        held[i] = r;
-        held_until[i] = arrival + e;
+        hold.accept(i, r, static_cast<std::uint32_t>(k), std::min(monotonic_s(), period_end), e, drive);
       });
       const double now = monotonic_s();
       if (now >= period_end) break;
       waitset.wait(std::min(0.05, period_end - now));
     }
-    expire_until(period_end);
-    advance_to(period_end);
-    if (received < sc.agents.size() && k > 0) {
-      ++ctx.deadline_misses;
-    }
-    // watchdog, behind the commands' expiry (a controller may send long ones): a robot that has held one
-    // command for 3 periods (no answer to the 2 cycles since) stops. Its trigger is the commands' DDS
-    // deadline QoS (3 periods, offered by the controllers, requested here), confirmed by the robot's last
-    // answered cycle (the deadline's wall clock also runs through the lock-step cycle 0); the notification
-    // names only the last instance that missed, and robots miss together when a host stalls, so every robot
-    // is checked by its cycles too: otherwise the others ran on
+    hold.advance_to(period_end, drive);
+    if (received < sc.agents.size() && k > 0) ++ctx.deadline_misses;
+    // the watchdog, behind the commands' expiry (a controller may send long ones). Its trigger is the commands'
+    // DDS deadline QoS (3 periods, offered by the controllers, requested here); the notification names only the
+    // last instance that missed, and robots miss together when a host stalls: the hold checks every robot by
+    // its cycles too
     dds_requested_deadline_missed_status_t missed{};
     check(dds_get_requested_deadline_missed_status(command_reader.handle(), &missed), "deadline missed status");
-    std::optional<std::uint32_t> named;  // the agent id the notification names
+    std::optional<std::size_t> named;  // the robot the notification names
     if (missed.total_count_change > 0) {
       coop_AgentCommand key{};
-      if (dds_instance_get_key(command_reader.handle(), missed.last_instance_handle, &key) == DDS_RETCODE_OK) named = key.agent_id;
+      if (dds_instance_get_key(command_reader.handle(), missed.last_instance_handle, &key) == DDS_RETCODE_OK &&
+          index.count(key.agent_id))
+        named = index.at(key.agent_id);
       coop_AgentCommand_free(&key, DDS_FREE_CONTENTS);
     }
-    for (std::size_t i = 0; i < held.size(); ++i) {
-      const int unanswered = k - last_command_cycle[i];
-      const bool deadline = named && *named == static_cast<std::uint32_t>(sc.agents[i].id) && unanswered > 0;
-      if ((deadline || unanswered >= qos::kCommandDeadlinePeriods - 1) && held[i].squaredNorm() > 0) {
-        spdlog::warn("coop-sim: agent {}: the same command for {} periods{}: stopped", sc.agents[i].id, unanswered + 1,
-                     deadline ? " (its DDS deadline missed)" : "");
-        held[i].setZero();
-      }
-    }
-    applied = held;
+    for (std::size_t i : hold.watchdog(static_cast<std::uint32_t>(k), named))
+      spdlog::warn("coop-sim: agent {}: the same command for {} periods{}: stopped", sc.agents[i].id,
+                   k - static_cast<int>(hold.last_answered_cycle(i)) + 1, named && *named == i ? " (its DDS deadline missed)" : "");
+    applied = hold.rates();
     // the next period starts on the grid, or now if this one overran by a whole period
     period_start = monotonic_s() > period_end + sc.sampling_time_s ? monotonic_s() : period_end;
   }
-  if (expired_commands > 0) spdlog::warn("coop-sim: {} commands expired before their successors came", expired_commands);
-  write_stop(stop_writer, "sim", static_cast<std::uint32_t>(steps), "finished");
+  if (hold.expired_commands() > 0)
+    spdlog::warn("coop-sim: {} commands expired before their successors came", hold.expired_commands());
+  write_stop(stop_writer, kSimName, static_cast<std::uint32_t>(steps), "finished");
   dds_wait_for_acks(stop_writer.handle(), DDS_SECS(2));
   dds_wait_for_acks(true_writer.handle(), DDS_SECS(2));
-  return kExitOk;
+  return ExitCode::ok;
 }
 
 }  // namespace
@@ -235,5 +208,5 @@ int main(int argc, char** argv) {
   app.add_flag("--without-recorder", without_recorder,
                "start without waiting for a reader of the true states (a deployment without `coop run`)");
   if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
-  return run_node("sim", options, [&](NodeContext& ctx) { return run_sim(ctx, without_recorder); });
+  return run_node(kSimName, options, [&](NodeContext& ctx) { return run_sim(ctx, without_recorder); });
 }

@@ -1,10 +1,9 @@
 #include "coop/sim/inproc_run.hpp"
 
 #include <chrono>
-#include <cmath>
-#include <deque>
 
 #include "coop/control/team_controller.hpp"
+#include "coop/sim/delay_line.hpp"
 #include "coop/sim/kinematic_plant.hpp"
 
 namespace coop::sim {
@@ -16,14 +15,11 @@ InprocResult run_inproc(const scenario::Scenario& sc, run::Recorder& recorder,
   control::TeamController controller(sc);
   KinematicPlant plant(sc);
   const int steps = sc.steps();
-  // transport delay in whole sampling periods: the controller sees the measurement of `delay` periods ago
-  const int delay_steps = static_cast<int>(std::lround(sc.simulation.delay_s / sc.sampling_time_s));
-  std::deque<std::vector<Eigen::VectorXd>> measurements;
+  DelayLine delay(sc.simulation.delay_s, sc.sampling_time_s);  // the controller sees the past measurement
   for (int k = 0; k < steps; ++k) {
-    measurements.push_back(plant.measure());
-    if (static_cast<int>(measurements.size()) > delay_steps + 1) measurements.pop_front();
+    const auto& measured = delay.push(plant.measure());
     const auto cycle_start = clock::now();
-    control::TeamCommand cmd = controller.step(measurements.front());
+    control::TeamCommand cmd = controller.step(measured);
     const double cycle_ms = std::chrono::duration<double, std::milli>(clock::now() - cycle_start).count();
     recorder.record(k * sc.sampling_time_s, plant.states(), cmd.joint_rates, cmd.reports, cycle_ms);
     plant.advance(cmd.joint_rates, sc.sampling_time_s);

@@ -73,7 +73,7 @@ long allocations_per_step(control::MpcController& mpc, VectorXd x, int warmup, i
       during += g_allocations.load() - before;
       ++counted;
     }
-    EXPECT_EQ(plan.source, control::PlanSource::solved) << "step " << k;
+    EXPECT_EQ(plan.source, policy::PlanSource::solved) << "step " << k;
     x = plan.states[1];
   }
   EXPECT_GE(counted, min_steps);

@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
     write_command(command, agent, round, too_short, "garbage", 1.0);
     write_command(command, agent, 1000000, with_nan, "garbage", 1.0);
     // (an out-of-range command mode cannot be sent: Cyclone refuses it at the writer)
-    coop::control::ObjectPlan op;
+    coop::policy::ObjectPlan op;
     for (int k = 0; k < 2; ++k) {  // a wrong horizon
       op.object_poses.push_back(coop::model::Pose5::Constant(0.1));
       op.base_poses.push_back(Eigen::Vector3d::Zero());

@@ -2,6 +2,7 @@
 // generated 3- and 4-agent teams, in one process: convergence, clearance, bounds, grasp error.
 #include <gtest/gtest.h>
 
+#include "coop/control/team_controller.hpp"
 #include "coop/run/recorder.hpp"
 #include "coop/sim/inproc_run.hpp"
 
@@ -135,7 +136,7 @@ TEST(ClosedLoop, AStoppedAgentStopsTheWholeTeam) {
   q[1](1) -= 0.2;
   control::TeamCommand cmd;
   for (int k = 0; k < 4; ++k) cmd = team.step(q);
-  EXPECT_EQ(cmd.reports[1].source, control::PlanSource::stopped);
+  EXPECT_EQ(cmd.reports[1].source, policy::PlanSource::stopped);
   for (const auto& w : cmd.joint_rates) EXPECT_EQ(w, Eigen::VectorXd::Zero(6));
 }
 

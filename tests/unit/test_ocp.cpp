@@ -270,17 +270,17 @@ TEST(MpcController, FallsBackToThePreviousPlanShiftedThenStops) {
                                                              ocp::IpoptSettings{});
   const VectorXd x0 = start(false);
   const control::Plan first = controller->step(x0);
-  ASSERT_EQ(first.source, control::PlanSource::solved);
+  ASSERT_EQ(first.source, policy::PlanSource::solved);
   controller->set_time_budget(1e-9);  // every solve now runs out of time
   const control::Plan& second = controller->step(first.states[1]);
-  EXPECT_EQ(second.source, control::PlanSource::fallback);
+  EXPECT_EQ(second.source, policy::PlanSource::fallback);
   EXPECT_EQ(second.result.status, ocp::SolveStatus::time_limit);
   EXPECT_LT((second.inputs[0] - first.inputs[1]).norm(), 1e-12);
   EXPECT_LT((second.inputs[1] - first.inputs[2]).norm(), 1e-12);
   EXPECT_EQ(second.inputs[2], VectorXd::Zero(6));
   controller->step(first.states[2]);
   const control::Plan& stopped = controller->step(first.states[3]);
-  EXPECT_EQ(stopped.source, control::PlanSource::stopped);
+  EXPECT_EQ(stopped.source, policy::PlanSource::stopped);
   for (const auto& u : stopped.inputs) EXPECT_EQ(u, VectorXd::Zero(6));
 }
 
@@ -289,7 +289,7 @@ TEST(MpcController, NeverSolvedMeansStoppedWithZeroInput) {
   s.max_wall_time_s = 1e-9;
   control::MpcController controller(std::make_unique<control::AgentProblem>(agent_config(false)), s);
   const control::Plan& plan = controller.step(start(false));
-  EXPECT_EQ(plan.source, control::PlanSource::stopped);
+  EXPECT_EQ(plan.source, policy::PlanSource::stopped);
   ASSERT_EQ(plan.inputs.size(), 3u);
   EXPECT_EQ(plan.inputs[0], VectorXd::Zero(6));
 }

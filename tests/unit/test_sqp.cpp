@@ -121,7 +121,7 @@ DnmpcMidRun run_dnmpc(scenario::Scenario sc, int steps) {
       if (k == 0) r.guesses = {held_still(leader.problem(), r.q[0]), held_still(follower.problem(), r.q[1])};
     }
     const auto& lp = leader.step(r.q[0], nullptr, {});
-    const control::ObjectPlan plan = leader.object_plan();
+    const policy::ObjectPlan plan = leader.object_plan();
     if (k == steps) r.problems[1].set_leader_plan(plan.object_poses);
     const auto& fp = follower.step(r.q[1], &plan, {});
     if (k == steps) break;
@@ -198,7 +198,7 @@ TEST(Sqp, RealTimeIterationInTroubleIsReplacedByIpoptFromTheLastGoodPlan) {
     const control::Plan& a = troubled.step(q);
     const control::Plan& b = reference.step(q);
     EXPECT_EQ(a.result.solver, ocp::SolverKind::ipopt);
-    EXPECT_EQ(a.source, control::PlanSource::solved);
+    EXPECT_EQ(a.source, policy::PlanSource::solved);
     EXPECT_LE(plan_difference({a.states, a.inputs}, {b.states, b.inputs}), 1e-6) << "step " << k;
     q += sc.sampling_time_s * a.inputs[0];
   }

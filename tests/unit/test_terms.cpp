@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "coop/model/terms.hpp"
+#include "terms.hpp"
 
 using coop::model::TermRegistry;
 

@@ -68,16 +68,12 @@ Topics::Topics(const Participant& p)
       status(p, "coop_ParticipantStatus", topic_qos(qos::status)),
       stop(p, "coop_Stop", topic_qos(qos::stop)) {}
 
-control::ObjectPlan PlanSample::shifted(int by) const {
-  control::ObjectPlan p;
+policy::ObjectPlan PlanSample::object_plan() const {
+  policy::ObjectPlan p;
   p.agent_id = static_cast<int>(agent_id);
   p.priority_rank = static_cast<int>(rank);
-  const int n = static_cast<int>(object_poses.size());
-  for (int k = 0; k < n; ++k) {
-    const int from = std::min(n - 1, k + by);  // the last pose held past the plan's end
-    p.object_poses.push_back(object_poses[from]);
-    p.base_poses.push_back(base_poses[from]);
-  }
+  p.object_poses = object_poses;
+  p.base_poses = base_poses;
   return p;
 }
 
@@ -177,9 +173,9 @@ std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
 }
 
 bool SampleChecker::known_participant(const std::string& name) const {
-  if (name == "sim" || name == "coop" || name == "cnmpc") return true;
+  if (name == kSimName || name == kRecorderName || name == kCnmpcName) return true;
   for (const auto& [id, n] : dof_)
-    if (name == "agent-" + std::to_string(id)) return true;
+    if (name == participant_name(static_cast<int>(id))) return true;
   return false;
 }
 
@@ -234,7 +230,7 @@ void write_command(const Writer<coop_AgentCommand>& w, std::uint32_t agent_id, s
 }
 
 void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::uint32_t cycle, std::uint32_t rank,
-                double sampling_time_s, const control::ObjectPlan& plan, const control::SolveReport& report, int shifts) {
+                double sampling_time_s, const policy::ObjectPlan& plan, const policy::SolveReport& report, int shifts) {
   std::vector<double> poses, bases;
   for (const auto& p : plan.object_poses) poses.insert(poses.end(), p.data(), p.data() + 5);
   for (const auto& b : plan.base_poses) bases.insert(bases.end(), b.data(), b.data() + 3);
@@ -247,7 +243,7 @@ void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::u
   s.object_poses = view(poses.data(), poses.size());
   s.base_poses = view(bases.data(), bases.size());
   copy_string(s.status, ocp::to_string(report.result.status));
-  copy_string(s.source, control::to_string(report.source));
+  copy_string(s.source, policy::to_string(report.source));
   copy_string(s.solver, ocp::to_string(report.result.solver));
   s.iterations = static_cast<std::uint32_t>(report.result.iterations);
   s.solve_time_ms = report.result.solve_time_s * 1e3;

@@ -115,34 +115,34 @@ int parse_command_line(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitBadInput;
+    return app.exit(e) == 0 ? code(ExitCode::ok) : code(ExitCode::bad_input);
   }
   return -1;
 }
 
-int run_node(const std::string& name, const NodeOptions& options, const std::function<int(NodeContext&)>& body) {
+int run_node(const std::string& name, const NodeOptions& options, const std::function<ExitCode(NodeContext&)>& body) {
   install_stop_signals();
   std::unique_ptr<NodeContext> ctx;
   try {
     ctx = std::make_unique<NodeContext>(name, options);
   } catch (const scenario::ScenarioError& e) {
     for (const auto& p : e.problems()) spdlog::error("{}: {}", name, p.to_string());
-    return kExitBadInput;
+    return code(ExitCode::bad_input);
   } catch (const std::exception& e) {
     spdlog::error("{}: {}", name, e.what());
-    return kExitFailure;
+    return code(ExitCode::participant_failed);
   }
   try {
     ctx->report(coop_LIFECYCLE_STARTING, 0);
-    const int code = body(*ctx);
-    ctx->report(code == kExitOk ? coop_LIFECYCLE_FINISHED : coop_LIFECYCLE_FAILED, 0);
+    const ExitCode exit = body(*ctx);
+    ctx->report(exit == ExitCode::ok ? coop_LIFECYCLE_FINISHED : coop_LIFECYCLE_FAILED, 0);
     dds_wait_for_acks(ctx->status.handle(), ctx->ack_timeout());  // the final counts reach the recorder
     if (ctx->checker.dropped() > 0)
       spdlog::warn("{}: dropped {} invalid samples (last: {})", name, ctx->checker.dropped(), ctx->checker.last_reason());
-    return code;
+    return code(exit);
   } catch (const std::exception& e) {
     spdlog::error("{}: {}", name, e.what());
-    return kExitFailure;
+    return code(ExitCode::participant_failed);
   }
 }
 

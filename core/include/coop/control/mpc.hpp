@@ -13,19 +13,17 @@
 #include "coop/ocp/sqp_solver.hpp"
 #include "coop/ocp/stage_problem.hpp"
 #include "coop/ocp/transcription.hpp"
+#include "coop/policy/object_plan.hpp"
 
 namespace coop::control {
 
 using Eigen::VectorXd;
 
-enum class PlanSource { solved, fallback, stopped };
-std::string to_string(PlanSource s);
-
 /// A controller's prediction over its horizon, k = 0 .. N.
 struct Plan {
   std::vector<VectorXd> states;  ///< x_0 .. x_N of the OCP
   std::vector<VectorXd> inputs;  ///< u_0 .. u_{N-1}
-  PlanSource source = PlanSource::stopped;
+  policy::PlanSource source = policy::PlanSource::stopped;
   int shifts = 0;                ///< steps since the plan was solved (0 when solved now)
   ocp::SolveResult result;       ///< this step's solve, whatever became of it
 };

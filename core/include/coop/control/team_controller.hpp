@@ -15,22 +15,6 @@
 
 namespace coop::control {
 
-/// What one controller did in one sampling period.
-struct SolveReport {
-  std::string name;  ///< "agent-<id>" or "cnmpc"
-  ocp::SolveResult result;
-  PlanSource source = PlanSource::stopped;
-  std::vector<model::Pose5> predicted_object_poses;  ///< the plan's object poses, k = 0 .. N
-};
-
-/// A DNMPC agent's plan as the next rank needs it (the ObjectPlan topic's content).
-struct ObjectPlan {
-  int agent_id = 0;
-  int priority_rank = 0;
-  std::vector<model::Pose5> object_poses;      ///< k = 0 .. N, from the agent's predicted states
-  std::vector<Eigen::Vector3d> base_poses;     ///< k = 0 .. N, [xB, yB, psiB]
-};
-
 class DnmpcAgent {
  public:
   /// Agent `index` of the scenario (its rank is its priority).
@@ -43,8 +27,8 @@ class DnmpcAgent {
 
   /// One period: q is this agent's measured state; `leader` the leader's plan of this period (followers);
   /// `higher` the plans of avoided_agents() (same order). Returns this agent's plan.
-  const Plan& step(const VectorXd& q, const ObjectPlan* leader, const std::vector<const ObjectPlan*>& higher);
-  ObjectPlan object_plan() const;
+  const Plan& step(const VectorXd& q, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher);
+  policy::ObjectPlan object_plan() const;
   const AgentProblem& problem() const;
 
  private:
@@ -75,7 +59,7 @@ class CnmpcTeam {
 /// Commands of one period for the whole team, with what each controller did.
 struct TeamCommand {
   std::vector<VectorXd> joint_rates;          ///< per agent (scenario order)
-  std::vector<SolveReport> reports;           ///< per controller, with its predicted object trajectory
+  std::vector<policy::SolveReport> reports;           ///< per controller, with its predicted object trajectory
 };
 
 class TeamController {

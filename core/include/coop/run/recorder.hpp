@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "coop/control/team_controller.hpp"
+#include "coop/policy/object_plan.hpp"
 #include "coop/scenario/scenario.hpp"
 
 namespace coop::run {
@@ -76,7 +76,7 @@ class Recorder {
   explicit Recorder(const scenario::Scenario& scenario);
   /// The true states at t, the applied rates (empty at the final instant) and what the controllers did.
   void record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates,
-              const std::vector<control::SolveReport>& reports, double cycle_time_ms);
+              const std::vector<policy::SolveReport>& reports, double cycle_time_ms);
   /// The same with the solves as they arrive from DDS samples.
   void record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates,
               std::vector<SolveSample> solves, double cycle_time_ms);

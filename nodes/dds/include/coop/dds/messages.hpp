@@ -9,7 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "coop/control/team_controller.hpp"
+#include "coop/policy/object_plan.hpp"
+#include "coop/core/names.hpp"
 #include "coop/dds/dds.hpp"
 #include "coop/model/agent.hpp"
 #include "coop/scenario/scenario.hpp"
@@ -96,8 +97,8 @@ struct PlanSample {
   std::vector<Eigen::Vector3d> base_poses;
   std::string status, source, solver;
   double solve_time_ms = 0.0;
-  /// The plan as the next rank uses it (control::ObjectPlan), moved on by `by` cycles (the fallback of a late plan).
-  control::ObjectPlan shifted(int by) const;
+  /// The plan as the next rank uses it.
+  policy::ObjectPlan object_plan() const;
 };
 
 class SampleChecker {
@@ -129,7 +130,7 @@ void write_state(const Writer<coop_AgentState>& w, std::uint32_t agent_id, std::
 void write_command(const Writer<coop_AgentCommand>& w, std::uint32_t agent_id, std::uint32_t cycle,
                    const Eigen::VectorXd& rates, const std::string& sender, double expiry_s, bool stop = false);
 void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::uint32_t cycle, std::uint32_t rank,
-                double sampling_time_s, const control::ObjectPlan& plan, const control::SolveReport& report, int shifts);
+                double sampling_time_s, const policy::ObjectPlan& plan, const policy::SolveReport& report, int shifts);
 void write_stop(const Writer<coop_Stop>& w, const std::string& source, std::uint32_t cycle, const std::string& reason);
 void write_status(const Writer<coop_ParticipantStatus>& w, const std::string& name, coop_Lifecycle state,
                   std::uint32_t cycle, double last_solve_ms, std::uint32_t fallbacks, std::uint32_t dropped,

@@ -1,6 +1,6 @@
 #pragma once
 // What every coop participant shares: its command line, the scenario it loads (bad input: exit 2), its
-// participant and topics on the run's domain, its status, and the exit codes of contracts.md.
+// participant and topics on the run's domain, its status; its exit code is an ExitCode (coop/core/names.hpp).
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -14,10 +14,6 @@
 #include "coop/dds/messages.hpp"
 
 namespace coop::dds {
-
-constexpr int kExitOk = 0;
-constexpr int kExitBadInput = 2;
-constexpr int kExitFailure = 3;
 
 struct NodeOptions {
   std::string scenario_path;
@@ -89,6 +85,6 @@ int matched_publications(dds_entity_t reader);
 int parse_command_line(CLI::App& app, int argc, char** argv);
 
 /// Runs `body` with the scenario-loading, DDS and signal handling of a participant; returns the exit code.
-int run_node(const std::string& name, const NodeOptions& options, const std::function<int(NodeContext&)>& body);
+int run_node(const std::string& name, const NodeOptions& options, const std::function<ExitCode(NodeContext&)>& body);
 
 }  // namespace coop::dds

@@ -1,4 +1,4 @@
-#include "coop/model/terms.hpp"
+#include "terms.hpp"
 
 #include <map>
 

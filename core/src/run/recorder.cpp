@@ -53,10 +53,10 @@ Recorder::Recorder(const scenario::Scenario& sc) : scenario_(sc) {
 }
 
 void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates,
-                      const std::vector<control::SolveReport>& reports, double cycle_time_ms) {
+                      const std::vector<policy::SolveReport>& reports, double cycle_time_ms) {
   std::vector<SolveSample> solves;
   for (const auto& rep : reports)
-    solves.push_back({rep.name, ocp::to_string(rep.result.status), control::to_string(rep.source),
+    solves.push_back({rep.name, ocp::to_string(rep.result.status), policy::to_string(rep.source),
                       ocp::to_string(rep.result.solver), rep.result.iterations,
                       rep.result.solve_time_s * 1e3, rep.predicted_object_poses});
   record(t_s, q, rates, std::move(solves), cycle_time_ms);

@@ -6,15 +6,6 @@
 
 namespace coop::control {
 
-std::string to_string(PlanSource s) {
-  switch (s) {
-    case PlanSource::solved: return "solved";
-    case PlanSource::fallback: return "fallback";
-    case PlanSource::stopped: return "stopped";
-  }
-  return "stopped";
-}
-
 MpcController::MpcController(std::unique_ptr<ocp::StageProblem> problem, SolverSettings settings)
     : problem_(std::move(problem)),
       nlp_(*problem_),
@@ -67,13 +58,13 @@ void MpcController::clamp_in_place(int stage, VectorXd& u) const {
 }
 
 void MpcController::shift_plan() {
-  if (plan_.inputs.empty() || plan_.source == PlanSource::stopped) {
-    plan_.source = PlanSource::stopped;
+  if (plan_.inputs.empty() || plan_.source == policy::PlanSource::stopped) {
+    plan_.source = policy::PlanSource::stopped;
     return;
   }
   ++plan_.shifts;
   if (plan_.shifts >= problem_->horizon()) {
-    plan_.source = PlanSource::stopped;
+    plan_.source = policy::PlanSource::stopped;
     for (auto& u : plan_.inputs) u = clamp_input(0, VectorXd::Zero(problem_->input_dim()));
     return;
   }
@@ -81,7 +72,7 @@ void MpcController::shift_plan() {
   plan_.states.push_back(plan_.states.back());
   plan_.inputs.erase(plan_.inputs.begin());
   plan_.inputs.push_back(clamp_input(problem_->horizon() - 1, VectorXd::Zero(problem_->input_dim())));
-  plan_.source = PlanSource::fallback;
+  plan_.source = policy::PlanSource::fallback;
 }
 
 const Plan& MpcController::step(const VectorXd& state) {
@@ -114,7 +105,7 @@ const Plan& MpcController::step(const VectorXd& state) {
   if (plan_.inputs.empty()) {  // nothing was ever solved: hold still
     plan_.states.assign(problem_->horizon() + 1, state);
     plan_.inputs.assign(problem_->horizon(), clamp_input(0, VectorXd::Zero(problem_->input_dim())));
-    plan_.source = PlanSource::stopped;
+    plan_.source = policy::PlanSource::stopped;
   }
   return plan_;
 }
@@ -144,7 +135,7 @@ ocp::SolveResult MpcController::solve_with_ipopt(const VectorXd& state) {
   if (result.usable() && z.allFinite()) {
     nlp_.split(z, plan_.states, plan_.inputs);
     for (int k = 0; k < problem_->horizon(); ++k) clamp_in_place(k, plan_.inputs[k]);
-    plan_.source = PlanSource::solved;
+    plan_.source = policy::PlanSource::solved;
     plan_.shifts = 0;
     last_good_ = z;
   } else {
@@ -171,7 +162,7 @@ void MpcController::take_sqp_plan() {
       clamp_in_place(k, plan_.inputs[k]);
     }
   }
-  plan_.source = PlanSource::solved;
+  plan_.source = policy::PlanSource::solved;
   plan_.shifts = 0;
 }
 

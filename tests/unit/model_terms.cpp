@@ -5,7 +5,7 @@
 #include "coop/model/agent.hpp"
 #include "coop/model/geometry.hpp"
 #include "coop/model/rotation.hpp"
-#include "coop/model/terms.hpp"
+#include "terms.hpp"
 
 namespace coop::model {
 namespace {

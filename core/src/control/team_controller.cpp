@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "coop/core/error.hpp"
+#include "coop/core/names.hpp"
 
 namespace coop::control {
 
@@ -94,7 +95,7 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
 
 const AgentProblem& DnmpcAgent::problem() const { return *problem_; }
 
-const Plan& DnmpcAgent::step(const VectorXd& q, const ObjectPlan* leader, const std::vector<const ObjectPlan*>& higher) {
+const Plan& DnmpcAgent::step(const VectorXd& q, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher) {
   if (!is_leader()) {
     if (leader == nullptr) throw Error("DnmpcAgent " + std::to_string(id_) + ": a follower needs the leader's plan");
     problem_->set_leader_plan(leader->object_poses);
@@ -104,14 +105,14 @@ const Plan& DnmpcAgent::step(const VectorXd& q, const ObjectPlan* leader, const 
                 " higher-ranked plans, got " + std::to_string(higher.size()));
   if (!higher.empty()) {
     std::vector<std::vector<Eigen::Vector3d>> bases;
-    for (const ObjectPlan* p : higher) bases.push_back(p->base_poses);
+    for (const policy::ObjectPlan* p : higher) bases.push_back(p->base_poses);
     problem_->set_higher_ranked_bases(bases);
   }
   return mpc_->step(q);
 }
 
-ObjectPlan DnmpcAgent::object_plan() const {
-  ObjectPlan p;
+policy::ObjectPlan DnmpcAgent::object_plan() const {
+  policy::ObjectPlan p;
   p.agent_id = id_;
   p.priority_rank = rank_;
   for (const VectorXd& x : mpc_->plan().states) {
@@ -171,7 +172,7 @@ std::vector<VectorXd> CnmpcTeam::step(const std::vector<VectorXd>& q) {
   const Plan& plan = mpc_->step(x);
   std::vector<VectorXd> rates;
   for (std::size_t i = 0; i < q.size(); ++i) {
-    const VectorXd w = plan.source == PlanSource::stopped ? VectorXd::Zero(q[i].size())
+    const VectorXd w = plan.source == policy::PlanSource::stopped ? VectorXd::Zero(q[i].size())
                                                            : problem_->joint_rates(static_cast<int>(i), q[i], plan.inputs[0]);
     rates.push_back(clamp(w, rate_min_[i], rate_max_[i]));
   }
@@ -199,26 +200,26 @@ TeamCommand TeamController::step(const std::vector<VectorXd>& q) {
     const Plan& plan = cnmpc_->plan();
     std::vector<model::Pose5> poses;
     for (const VectorXd& x : plan.states) poses.push_back(x.head<model::kPoseDim>());
-    cmd.reports.push_back({"cnmpc", plan.result, plan.source, poses});
+    cmd.reports.push_back({kCnmpcName, plan.result, plan.source, poses});
     return cmd;
   }
-  std::vector<ObjectPlan> plans(q.size());  // by scenario index, filled in rank order
-  const ObjectPlan* leader = nullptr;
+  std::vector<policy::ObjectPlan> plans(q.size());  // by scenario index, filled in rank order
+  const policy::ObjectPlan* leader = nullptr;
   for (std::size_t r = 0; r < agents_.size(); ++r) {
     DnmpcAgent& agent = *agents_[r];
     const int index = order_[r];
-    std::vector<const ObjectPlan*> higher;
+    std::vector<const policy::ObjectPlan*> higher;
     for (int j : agent.avoided_agents()) higher.push_back(&plans[j]);
     const Plan& plan = agent.step(q[index], leader, higher);
     plans[index] = agent.object_plan();
     if (agent.is_leader()) leader = &plans[index];
     cmd.joint_rates[index] = plan.inputs[0];
-    cmd.reports.push_back({"agent-" + std::to_string(agent.id()), plan.result, plan.source, plans[index].object_poses});
+    cmd.reports.push_back({participant_name(agent.id()), plan.result, plan.source, plans[index].object_poses});
   }
   // one robot that stops holds the object still: the others must not drag it (the DDS agents do the same
   // on a Stop sample)
   const bool any_stopped = std::any_of(cmd.reports.begin(), cmd.reports.end(),
-                                       [](const SolveReport& r) { return r.source == PlanSource::stopped; });
+                                       [](const policy::SolveReport& r) { return r.source == policy::PlanSource::stopped; });
   if (any_stopped)
     for (auto& w : cmd.joint_rates) w.setZero();
   return cmd;

@@ -1,0 +1,26 @@
+#pragma once
+// The names and codes every part of coop shares: the participants' names and the processes' exit codes.
+// Kept as enums and ints inside; turned into text only at the edges (files, IDL strings, logs).
+#include <string>
+
+namespace coop {
+
+/// Exit codes of `coop` and of every participant (docs/architecture.md).
+enum class ExitCode : int {
+  ok = 0,
+  task_failed = 1,         ///< coop run: the run ended, its task was not met (not converged, a bound broken)
+  bad_input = 2,           ///< a scenario file, a command line or a configuration is wrong (named on stderr)
+  participant_failed = 3,  ///< a participant failed, was stopped, or lost a peer; the team was stopped
+};
+constexpr int code(ExitCode c) { return static_cast<int>(c); }
+
+/// The name of the centralized controller's participant.
+inline const std::string kCnmpcName = "cnmpc";
+/// The name of the simulated plant's participant.
+inline const std::string kSimName = "sim";
+/// The name of `coop run`'s own participant (the recorder).
+inline const std::string kRecorderName = "coop";
+/// The name of agent `agent_id`'s participant (its DNMPC controller): "agent-<id>".
+inline std::string participant_name(int agent_id) { return "agent-" + std::to_string(agent_id); }
+
+}  // namespace coop

@@ -1,0 +1,88 @@
+#include "coop/policy/plan_handoff.hpp"
+
+#include <algorithm>
+
+#include "coop/core/names.hpp"
+
+namespace coop::policy {
+
+PlanHandoff::PlanHandoff(std::vector<int> awaited_agent_ids, Settings settings)
+    : awaited_(std::move(awaited_agent_ids)), settings_(settings) {}
+
+bool PlanHandoff::state_arrived(std::uint32_t cycle, double t) {
+  if (static_cast<long>(cycle) <= last_answered_) return false;
+  pending_ = cycle;
+  waiting_since_ = t;
+  return true;
+}
+
+void PlanHandoff::plan_arrived(std::uint32_t cycle, const ObjectPlan& plan) {
+  if (std::find(awaited_.begin(), awaited_.end(), plan.agent_id) == awaited_.end()) return;
+  newest_[plan.agent_id] = {cycle, plan};
+}
+
+PlanHandoff::Decision PlanHandoff::decide(double t) {
+  Decision d;
+  if (!pending_) return d;
+  const std::uint32_t k = *pending_;
+  d.cycle = k;
+  bool all_current = true, have_all = true;
+  for (int id : awaited_) {
+    const auto it = newest_.find(id);
+    have_all = have_all && it != newest_.end();
+    all_current = all_current && it != newest_.end() && it->second.cycle == k;
+  }
+  const double wait_s = have_all ? settings_.plan_wait_s : settings_.startup_wait_s;
+  if (!all_current && !(t - waiting_since_ > wait_s)) return d;  // still waiting
+
+  bool too_old = false, missing = false;
+  for (int id : awaited_) {
+    const auto it = newest_.find(id);
+    const long age = static_cast<long>(k) - (it != newest_.end() ? static_cast<long>(it->second.cycle) : -1L);
+    if (age >= settings_.horizon) {
+      too_old = true;
+      d.why = "the plan of " + participant_name(id) + " is " + (it == newest_.end() ? "missing" : "older") +
+              " than the horizon at cycle " + std::to_string(k);
+    } else if (it != newest_.end()) {
+      d.plans[id] = it->second.plan.shifted(static_cast<int>(age));
+    } else {
+      missing = true;
+    }
+  }
+  if (!all_current) ++late_;
+  pending_.reset();
+  last_answered_ = k;
+  if (too_old) {
+    d.verdict = Verdict::stop;
+  } else if (missing) {
+    d.verdict = Verdict::hold_still;
+    d.why = "no plan yet from the agents it follows at cycle " + std::to_string(k);
+  } else {
+    d.verdict = all_current ? Verdict::solve : Verdict::solve_late;
+  }
+  return d;
+}
+
+ObjectPlan ObjectPlan::shifted(int by) const {
+  ObjectPlan p;
+  p.agent_id = agent_id;
+  p.priority_rank = priority_rank;
+  const int n = static_cast<int>(object_poses.size());
+  for (int k = 0; k < n; ++k) {
+    const int from = std::min(n - 1, k + by);  // the last pose held past the plan's end
+    p.object_poses.push_back(object_poses[from]);
+    p.base_poses.push_back(base_poses[from]);
+  }
+  return p;
+}
+
+std::string to_string(PlanSource s) {
+  switch (s) {
+    case PlanSource::solved: return "solved";
+    case PlanSource::fallback: return "fallback";
+    case PlanSource::stopped: return "stopped";
+  }
+  return "?";
+}
+
+}  // namespace coop::policy
