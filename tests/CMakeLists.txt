@@ -17,7 +17,7 @@ target_compile_definitions(coop_unit_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SO
 include(GoogleTest)
 gtest_discover_tests(coop_unit_tests PROPERTIES LABELS unit)
 
-add_executable(coop_cli_tests cli/test_validate.cpp cli/test_run.cpp cli/test_report.cpp)
+add_executable(coop_cli_tests cli/test_validate.cpp cli/test_run.cpp cli/test_report.cpp cli/test_limits.cpp)
 target_link_libraries(coop_cli_tests PRIVATE coop::report GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
 target_compile_definitions(coop_cli_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                   COOP_BINARY="$<TARGET_FILE:coop>")

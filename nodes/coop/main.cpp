@@ -18,6 +18,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "coop/core/limits.hpp"
 #include "coop/core/names.hpp"
 #include "coop/report/report.hpp"
 #include "dds_run.hpp"
@@ -223,7 +224,7 @@ int main(int argc, char** argv) {
                       "dds, fault injection: coop stops taking samples for this many s at cycle 10 (a starved recorder)")
       ->check(CLI::Range(0.0, 60.0));
   run_cmd->add_flag("!--no-report", run_options.report, "do not write figures/ and report.html");
-  run_cmd->add_option("--horizon", run_options.horizon, "override the scenario's horizon (steps)")->check(CLI::Range(1, 1000));
+  run_cmd->add_option("--horizon", run_options.horizon, "override the scenario's horizon (steps)")->check(CLI::Range(1, coop::limits::kMaxHorizon));
 
   std::string report_dir;
   CLI::App* report_cmd = app.add_subcommand("report", "write RUN_DIR/figures/*.svg and RUN_DIR/report.html for a recorded run");

@@ -4,6 +4,7 @@
 #include <type_traits>
 
 #include "coop/core/error.hpp"
+#include "coop/core/limits.hpp"
 #include "coop/model/dual2.hpp"
 
 namespace coop::control {
@@ -11,8 +12,8 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Scratch of one agent's size on the stack (dof <= 12): evaluating a stage allocates nothing.
-constexpr int kMaxDof = 12;
+// Scratch of one agent's size on the stack (dof <= limits::kMaxJoints): evaluating a stage allocates nothing.
+constexpr int kMaxDof = limits::kMaxJoints;
 using DofVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDof, 1>;
 using DofMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDof, kMaxDof>;
 using PoseJacobian = Eigen::Matrix<double, model::kPoseDim, Eigen::Dynamic, 0, model::kPoseDim, kMaxDof>;
@@ -314,7 +315,10 @@ void dispatch_flow(const model::AgentModel& agent, double h, Integrator integrat
     case 10: return agent_flow<10, kHessian>(agent, h, integrator, f);
     case 11: return agent_flow<11, kHessian>(agent, h, integrator, f);
     case 12: return agent_flow<12, kHessian>(agent, h, integrator, f);
-    default: throw Error("TeamProblem: CNMPC supports arms of 1 to 6 links, got " + std::to_string(agent.links()));
+    default:
+      static_assert(limits::kMaxLinksCnmpc + 6 == 12, "the CNMPC's flow is instantiated for 1 to kMaxLinksCnmpc links");
+      throw Error("TeamProblem: CNMPC supports arms of 1 to " + std::to_string(limits::kMaxLinksCnmpc) + " links, got " +
+                  std::to_string(agent.links()));
   }
 }
 
@@ -328,7 +332,8 @@ TeamProblem::TeamProblem(TeamProblemConfig config) : config_(std::move(config)) 
   for (const auto& a : config_.agents) {
     offsets_.push_back(nx_);
     nx_ += a.dof();
-    if (a.dof() + model::kPoseDim > 14) throw Error("TeamProblem: CNMPC supports arms of 1 to 6 links");
+    if (a.links() > limits::kMaxLinksCnmpc)
+      throw Error("TeamProblem: CNMPC supports arms of 1 to " + std::to_string(limits::kMaxLinksCnmpc) + " links");
   }
   check_size(config_.Q, nx_, "Q");
   check_size(config_.P, nx_, "P");

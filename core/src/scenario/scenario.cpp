@@ -1,5 +1,7 @@
 #include "coop/scenario/scenario.hpp"
 
+#include "coop/core/limits.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cerrno>
@@ -19,10 +21,11 @@ namespace {
 constexpr std::size_t kMaxFileBytes = 1 << 20;  // a scenario is a few kB; anything past 1 MiB is not one
 constexpr int kMaxFlowDepth = 32;
 constexpr int kMaxLineIndent = 256;
-constexpr int kMaxAgents = 64;
-constexpr int kMaxLinks = model::Dual2::kMaxInputs - model::kBaseDof;
-constexpr int kMaxObstacles = 256;
-constexpr int kMaxHorizon = 1000;
+using limits::kMaxAgents;
+using limits::kMaxHorizon;
+using limits::kMaxObstacles;
+static_assert(limits::kMaxJoints == model::Dual2::kMaxInputs && limits::kBaseJoints == model::kBaseDof,
+              "limits.hpp and the model's derivative storage disagree");
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::string fmt_double(double v) {
@@ -328,7 +331,7 @@ void read_agent(Reader& r, const YAML::Node& node, const std::string& path, cons
     if (auto v = r.integer(node["priority"], at("priority"), 1, kMaxAgents)) agent.priority = static_cast<int>(*v);
   }
   if (node["links"]) {
-    if (auto v = r.vector(node["links"], at("links"), -1, false, kMaxLinks)) {
+    if (auto v = r.vector(node["links"], at("links"), -1, false, limits::kMaxLinksDnmpc)) {
       for (int j = 0; j < v->size(); ++j)
         if (!((*v)(j) > 0.0)) r.problem(Reader::index(at("links"), j), "link length must be > 0, got " + fmt_double((*v)(j)));
       agent.links_m.assign(v->data(), v->data() + v->size());
@@ -595,6 +598,12 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
     agents_good = false;
   }
 
+  if (sc.scheme == Scheme::cnmpc)
+    for (std::size_t i = 0; i < sc.agents.size(); ++i)
+      if (sc.agents[i].links_m.size() > static_cast<std::size_t>(limits::kMaxLinksCnmpc))
+        r.problem(Reader::join(Reader::index("agents", i), "links"),
+                  "scheme cnmpc supports at most " + std::to_string(limits::kMaxLinksCnmpc) + " links per agent, got " +
+                      std::to_string(sc.agents[i].links_m.size()));
   if (sc.scheme == Scheme::dnmpc && root["cnmpc"]) r.problem("cnmpc", "only allowed with scheme: cnmpc");
   if (sc.scheme == Scheme::dnmpc && agents_good && sc.agents.size() > 1 && !sc.coupling_tolerance)
     r.problem("coupling_tolerance", "missing: DNMPC followers need it (with more than one agent)");

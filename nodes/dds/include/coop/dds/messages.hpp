@@ -10,12 +10,18 @@
 #include <vector>
 
 #include "coop/policy/object_plan.hpp"
+#include "coop/core/limits.hpp"
 #include "coop/core/names.hpp"
 #include "coop/dds/dds.hpp"
 #include "coop/model/agent.hpp"
 #include "coop/scenario/scenario.hpp"
 
 namespace coop::dds {
+
+// the topics carry what a valid scenario can hold (coop.idl's bounds are coop::limits')
+static_assert(coop_MAX_DOF == limits::kMaxJoints, "coop.idl MAX_DOF != limits::kMaxJoints");
+static_assert(coop_MAX_PLAN_POSES == model::kPoseDim * (limits::kMaxHorizon + 1), "coop.idl MAX_PLAN_POSES");
+static_assert(coop_MAX_PLAN_BASES == 3 * (limits::kMaxHorizon + 1), "coop.idl MAX_PLAN_BASES");
 
 constexpr std::uint32_t kCnmpcPlanId = 0xFFFFFFFFu;  ///< ObjectPlan.agent_id of the centralized controller
 
