@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-# C is enabled for the idlc-generated DDS type support (toolchain.md: without it the .c is not compiled).
+# C is enabled for the idlc-generated DDS type support (docs/toolchain.md: without it the .c is not compiled).
 project(coop VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- coop's default Cyclone DDS profile: every participant on this host, on the loopback interface only
-     (toolchain.md: the machines' other interface leads outside). No multicast on lo: unicast discovery to
+     (docs/toolchain.md: the machines' other interface leads outside). No multicast on lo: unicast discovery to
      localhost, with room for 100 participants on one host (the default caps it at 10). -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">

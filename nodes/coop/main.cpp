@@ -1,4 +1,4 @@
-// coop: the user's command (contracts.md). Exit status: 0 ok, 1 task failed, 2 bad input, 3 participant or
+// coop: the user's command (README, docs/architecture.md). Exit status (coop::ExitCode): 0 ok, 1 task failed, 2 bad input, 3 participant or
 // middleware failure.
 #include <spdlog/spdlog.h>
 

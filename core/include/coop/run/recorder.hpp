@@ -1,5 +1,5 @@
 #pragma once
-// The time series of a run and its summary (contracts.md: summary.json), computed from the plant's true
+// The time series of a run and its summary (docs/run-format.md: summary.json), computed from the plant's true
 // states. Knows nothing of transports: `coop run` feeds it from the in-process loop or from DDS samples.
 #include <map>
 #include <string>

@@ -1,5 +1,5 @@
 #pragma once
-// A scenario: everything one run needs (docs/scenario.md; contracts.md). Loading validates every key and
+// A scenario: everything one run needs (docs/scenario.md). Loading validates every key and
 // collects every problem, each with the file, the key path (agents[1].links, 0-based) and what is wrong.
 #include <Eigen/Core>
 #include <cstdint>
@@ -68,7 +68,7 @@ struct ControllerSpec {
   bool soft_coupling = false;       ///< exact L1 penalty instead of hard coupling rows (DNMPC followers)
   bool soft_obstacles = false;      ///< exact L1 penalty instead of hard obstacle rows
   double soft_penalty = 1e3;        ///< cost per unit of soft-constraint violation
-  double time_budget_s = 0.0;       ///< a solve's CPU time budget; 0: the sampling time
+  double time_budget_s = 0.0;       ///< a solve's wall-clock budget (s); 0: none in lock-step, the sampling time on the real-time clock
   int max_iterations = 100;
   ocp::SolverKind solver = ocp::SolverKind::rti;  ///< ipopt | sqp | rti (docs/ocp.md); rti: the fastest that passes every test
 };

@@ -1,7 +1,7 @@
 #pragma once
 // A CVODE (SUNDIALS) integrator for y' = f(t, y) between samples: Adams-Moulton with fixed-point iteration
 // (the kinematic plant is non-stiff), re-initialized at every sample because the zero-order-held input
-// jumps there. Only sim/ links SUNDIALS, so the robots' runtime needs none of it (toolchain.md).
+// jumps there. Only sim/ links SUNDIALS, so the robots' runtime needs none of it (docs/toolchain.md).
 #include <Eigen/Core>
 #include <functional>
 #include <memory>

@@ -1,6 +1,6 @@
 #pragma once
 // A small C++ layer over Cyclone DDS' C API: RAII entities, every return code checked and reported with
-// dds_strretcode, QoS built in one place (qos.hpp), typed write and take, and a stop flag that SIGINT and
+// dds_strretcode, QoS built in one place (the qos namespace of messages.hpp), typed write and take, and a stop flag that SIGINT and
 // SIGTERM set (waits are bounded, so a node notices within one wait).
 #include <dds/dds.h>
 
