@@ -18,6 +18,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "coop/core/files.hpp"
 #include "coop/core/limits.hpp"
 #include "coop/core/names.hpp"
 #include "coop/report/report.hpp"
@@ -33,6 +34,7 @@ constexpr int kExitOk = coop::code(ExitCode::ok);
 constexpr int kExitTaskFailed = coop::code(ExitCode::task_failed);
 constexpr int kExitBadInput = coop::code(ExitCode::bad_input);
 constexpr int kExitParticipantFailed = coop::code(ExitCode::participant_failed);
+constexpr int kExitOutputFailed = coop::code(ExitCode::output_failed);
 
 struct RunOptions {
   std::string scenario;
@@ -140,16 +142,15 @@ int run(const RunOptions& options) {
   coop::run::Summary& s = result.summary;
   rusage usage{};
   if (getrusage(RUSAGE_SELF, &usage) == 0) s.peak_memory_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;
-  std::ofstream(out + "/summary.json") << s.to_json();
-  recorder.write_csv(out + "/trajectory.csv");
-  std::filesystem::copy_file(options.scenario, out + "/scenario.yaml", std::filesystem::copy_options::overwrite_existing, ec);
-  if (ec) std::cerr << "coop run: cannot copy the scenario into " << out << ": " << ec.message() << "\n";
-  if (options.report && !ec) {
-    try {
-      coop::report::write_report(out);
-    } catch (const std::exception& e) {
-      std::cerr << "coop run: the report failed: " << e.what() << "\n";
-    }
+  try {  // a run whose record cannot be written has not produced what it was run for
+    coop::write_text_file(out + "/summary.json", s.to_json());
+    recorder.write_csv(out + "/trajectory.csv");
+    std::filesystem::copy_file(options.scenario, out + "/scenario.yaml", std::filesystem::copy_options::overwrite_existing, ec);
+    if (ec) throw coop::Error("cannot copy the scenario to " + out + "/scenario.yaml: " + ec.message());
+    if (options.report) coop::report::write_report(out);
+  } catch (const std::exception& e) {
+    std::cerr << "coop run: " << e.what() << "\n";
+    return kExitOutputFailed;
   }
   const auto failures = s.failures();
   if (!options.quiet) {

@@ -112,3 +112,32 @@ TEST(CoopRun, ProgressIsOnePlainLinePerSimulatedSecondWhenNotATerminal) {
   EXPECT_FALSE(std::filesystem::exists(out + "/report.html")) << "--no-report";
   std::filesystem::remove_all(out);
 }
+
+// A run whose files cannot be written exits 4 naming the file, never 0 with a missing summary. As root a
+// read-only folder is no obstacle, so: a folder where the summary goes, and the series on a full device.
+TEST(CoopRun, AnOutputThatCannotBeWrittenExitsFourNamingTheFile) {
+  const std::string scenario = kSource + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml";
+  {
+    const std::string out = temp_dir("unwritable-summary");
+    std::filesystem::create_directories(out + "/summary.json");
+    const Result r = run("run " + scenario + " --transport inproc --quiet --no-report --out " + out);
+    EXPECT_EQ(r.exit_code, 4) << r.output;
+    EXPECT_NE(r.output.find(out + "/summary.json"), std::string::npos) << r.output;
+  }
+  {
+    const std::string out = temp_dir("full-series");
+    std::filesystem::create_directories(out);
+    std::filesystem::create_symlink("/dev/full", out + "/trajectory.csv");  // every write: ENOSPC
+    const Result r = run("run " + scenario + " --transport inproc --quiet --no-report --out " + out);
+    EXPECT_EQ(r.exit_code, 4) << r.output;
+    EXPECT_NE(r.output.find(out + "/trajectory.csv"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("No space left on device"), std::string::npos) << r.output;
+  }
+  {
+    const std::string out = temp_dir("under-a-file");
+    std::ofstream(out) << "a file, not a folder\n";
+    const Result r = run("run " + scenario + " --transport inproc --quiet --no-report --out " + out + "/run");
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(out + "/run"), std::string::npos) << r.output;
+  }
+}

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "coop/core/error.hpp"
+#include "coop/core/files.hpp"
 #include "coop/report/svg.hpp"
 #include "coop/scenario/scenario.hpp"
 
@@ -82,9 +83,7 @@ class FigureWriter {
   explicit FigureWriter(std::string dir) : dir_(std::move(dir)) { fs::create_directories(dir_ + "/figures"); }
   void add(const std::string& name, const std::string& caption, const std::string& svg) {
     const std::string path = dir_ + "/figures/" + name + ".svg";
-    std::ofstream out(path);
-    if (!out) throw Error("report: cannot write " + path);
-    out << svg;
+    write_text_file(path, svg);
     figures_.push_back({name, caption, svg});
     result.figure_paths.push_back(path);
   }
@@ -284,7 +283,7 @@ ReportResult write_report(const std::string& run_dir) {
 
   const std::string body = "<h2>Summary</h2>\n" + summary_table(r.summary) + "<h2>Figures</h2>\n" + fw.html_body();
   fw.result.html_path = run_dir + "/report.html";
-  std::ofstream(fw.result.html_path) << html_page("coop run: " + r.scenario.name, body);
+  write_text_file(fw.result.html_path, html_page("coop run: " + r.scenario.name, body));
   return fw.result;
 }
 
@@ -332,7 +331,7 @@ ReportResult write_comparison(const std::vector<std::string>& run_dirs, const st
   fw.add("compare_obstacle_clearance", "Clearance to the first obstacle", clearance.svg(760, 340));
   fw.add("compare_object_path_3d", "The object's paths (obstacles of the first run)", path3d_svg("Object paths", paths, spheres, 760, 480));
   fw.result.html_path = out_dir + "/compare.html";
-  std::ofstream(fw.result.html_path) << html_page("coop compare", "<h2>Summary</h2>\n" + table.str() + "<h2>Figures</h2>\n" + fw.html_body());
+  write_text_file(fw.result.html_path, html_page("coop compare", "<h2>Summary</h2>\n" + table.str() + "<h2>Figures</h2>\n" + fw.html_body()));
   return fw.result;
 }
 

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "coop/core/error.hpp"
+#include "coop/core/files.hpp"
 #include "coop/model/rotation.hpp"
 
 namespace coop::run {
@@ -203,8 +204,10 @@ std::string Summary::to_json() const {
 }
 
 void Recorder::write_csv(const std::string& path) const {
-  std::ofstream out(path);
-  if (!out) throw Error("Recorder: cannot write " + path);
+  write_file(path, [&](std::ostream& out) { write_csv(out); });
+}
+
+void Recorder::write_csv(std::ostream& out) const {
   out.precision(12);
   // header
   out << "t_s";

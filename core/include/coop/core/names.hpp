@@ -11,6 +11,7 @@ enum class ExitCode : int {
   task_failed = 1,         ///< coop run: the run ended, its task was not met (not converged, a bound broken)
   bad_input = 2,           ///< a scenario file, a command line or a configuration is wrong (named on stderr)
   participant_failed = 3,  ///< a participant failed, was stopped, or lost a peer; the team was stopped
+  output_failed = 4,       ///< coop run: the run's files could not be written (the file is named on stderr)
 };
 constexpr int code(ExitCode c) { return static_cast<int>(c); }
 

@@ -2,6 +2,7 @@
 // The time series of a run and its summary (docs/run-format.md: summary.json), computed from the plant's true
 // states. Knows nothing of transports: `coop run` feeds it from the in-process loop or from DDS samples.
 #include <map>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -84,7 +85,8 @@ class Recorder {
   const model::Pose5& object_goal() const { return object_goal_; }
   Summary summary(const std::string& transport, double wall_time_s) const;
   /// The series as CSV, one row per instant, a header line naming every column (with units).
-  void write_csv(const std::string& path) const;
+  void write_csv(const std::string& path) const;  ///< throws Error naming the file when it cannot be written
+  void write_csv(std::ostream& out) const;
 
  private:
   const scenario::Scenario& scenario_;

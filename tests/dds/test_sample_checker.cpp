@@ -1,0 +1,212 @@
+// SampleChecker, rule by rule: one row per rule, each a sample that breaks it (dropped, counted, the reason
+// named) or a sample at its edge that must pass. The scenario is the thesis' 5.2.2: agents 1 and 2 with six
+// joints each, horizon 3. No DDS traffic: the samples are built in memory.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+
+#include "coop/dds/messages.hpp"
+
+using namespace coop;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// a sequence viewing `v` (which the row keeps alive)
+dds_sequence_double seq(std::vector<double>& v) {
+  dds_sequence_double s{};
+  s._maximum = s._length = static_cast<std::uint32_t>(v.size());
+  s._buffer = v.empty() ? nullptr : v.data();
+  return s;
+}
+
+template <std::size_t N>
+void set(char (&field)[N], const std::string& text) {
+  std::snprintf(field, N, "%s", text.c_str());
+}
+
+const scenario::Scenario& thesis() {
+  static const scenario::Scenario sc = scenario::load_scenario(std::string(COOP_SOURCE_DIR) + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml");
+  return sc;
+}
+
+// each returns whether the checker accepted its last sample; the samples before it set up the rule (a cycle)
+using Feed = std::function<bool(dds::SampleChecker&)>;
+
+Feed state(std::function<void(coop_AgentState&, std::vector<double>& q, std::vector<double>& qdot)> edit,
+           std::uint32_t previous_cycle = 0, bool with_previous = false) {
+  return [=](dds::SampleChecker& c) {
+    std::vector<double> q(6, 0.1), qdot;
+    coop_AgentState s{};
+    s.agent_id = 1;
+    s.cycle = 3;
+    s.stamp_s = 1.0;
+    if (with_previous) {
+      coop_AgentState p = s;
+      p.cycle = previous_cycle;
+      p.q = seq(q);
+      c.state(p);
+    }
+    edit(s, q, qdot);
+    s.q = seq(q);
+    s.qdot = seq(qdot);
+    return c.state(s).has_value();
+  };
+}
+
+Feed command(std::function<void(coop_AgentCommand&, std::vector<double>& values)> edit, bool after_cycle_5 = false) {
+  return [=](dds::SampleChecker& c) {
+    std::vector<double> values(6, 0.05);
+    coop_AgentCommand s{};
+    s.agent_id = 2;
+    s.cycle = 4;
+    s.mode = coop_COMMAND_VELOCITY;
+    s.expiry_s = 0.15;
+    set(s.sender, "agent-2");
+    if (after_cycle_5) {
+      coop_AgentCommand p = s;
+      p.cycle = 5;
+      p.values = seq(values);
+      c.command(p);
+    }
+    edit(s, values);
+    s.values = seq(values);
+    return c.command(s).has_value();
+  };
+}
+
+Feed plan(std::function<void(coop_ObjectPlan&, std::vector<double>& poses, std::vector<double>& bases)> edit,
+          bool after_cycle_5 = false) {
+  return [=](dds::SampleChecker& c) {
+    std::vector<double> poses(5 * 4, 0.2), bases(3 * 4, 0.0);
+    coop_ObjectPlan s{};
+    s.agent_id = 1;
+    s.cycle = 4;
+    s.priority_rank = 1;
+    s.sampling_time_s = 0.1;
+    s.steps = 3;
+    set(s.status, "solved");
+    set(s.source, "solved");
+    set(s.solver, "rti");
+    if (after_cycle_5) {
+      coop_ObjectPlan p = s;
+      p.cycle = 5;
+      p.object_poses = seq(poses);
+      p.base_poses = seq(bases);
+      c.plan(p);
+    }
+    edit(s, poses, bases);
+    s.object_poses = seq(poses);
+    s.base_poses = seq(bases);
+    return c.plan(s).has_value();
+  };
+}
+
+Feed stop(const std::string& source, const std::string& reason) {
+  return [=](dds::SampleChecker& c) {
+    coop_Stop s{};
+    set(s.source, source);
+    set(s.reason, reason);
+    return c.stop(s).has_value();
+  };
+}
+
+Feed status(const std::string& name, int state, double solve_ms = 1.0) {
+  return [=](dds::SampleChecker& c) {
+    coop_ParticipantStatus s{};
+    set(s.name, name);
+    s.state = static_cast<coop_Lifecycle>(state);
+    s.last_solve_ms = solve_ms;
+    return c.status(s);
+  };
+}
+
+struct Rule {
+  std::string name;
+  Feed feed;
+  bool accepted;
+  std::string reason;  ///< in last_reason() when dropped
+};
+
+std::ostream& operator<<(std::ostream& o, const Rule& r) { return o << r.name; }
+
+const std::vector<Rule>& rules() {
+  static const std::vector<Rule> r = {
+      // AgentState
+      {"StateValid", state([](auto&, auto&, auto&) {}), true, ""},
+      {"StateWithQdotOfTheSameLength", state([](auto&, auto&, auto& qdot) { qdot.assign(6, 0.0); }), true, ""},
+      {"StateUnknownAgent", state([](auto& s, auto&, auto&) { s.agent_id = 7; }), false, "unknown agent id 7"},
+      {"StateQTooShort", state([](auto&, auto& q, auto&) { q.resize(5); }), false, "q has 5 entries, expected 6"},
+      {"StateQTooLong", state([](auto&, auto& q, auto&) { q.resize(7, 0.0); }), false, "q has 7 entries, expected 6"},
+      {"StateQdotOfAnotherLength", state([](auto&, auto&, auto& qdot) { qdot.assign(3, 0.0); }), false, "qdot has 3 entries"},
+      {"StateNaNInQ", state([](auto&, auto& q, auto&) { q[2] = kNaN; }), false, "non-finite"},
+      {"StateInfInQdot", state([](auto&, auto&, auto& qdot) { qdot.assign(6, 0.0), qdot[0] = kInf; }), false, "non-finite"},
+      {"StateInfStamp", state([](auto& s, auto&, auto&) { s.stamp_s = kInf; }), false, "non-finite"},
+      {"StateCycleGoingBackwards", state([](auto&, auto&, auto&) {}, 4, true), false, "cycle 3 after 4"},
+      {"StateSameCycleAgain", state([](auto&, auto&, auto&) {}, 3, true), true, ""},
+      // AgentCommand
+      {"CommandValid", command([](auto&, auto&) {}), true, ""},
+      {"CommandStopWithoutValues", command([](auto& s, auto& v) { s.mode = coop_COMMAND_STOP, v.clear(); }), true, ""},
+      {"CommandUnknownAgent", command([](auto& s, auto&) { s.agent_id = 9; }), false, "unknown agent id 9"},
+      {"CommandTorqueMode", command([](auto& s, auto&) { s.mode = coop_COMMAND_TORQUE; }), false, "is not velocity or stop"},
+      // 3: no enumerator, still a value of the type (a larger one would be undefined behaviour in C++ before the check)
+      {"CommandModeOutOfRange", command([](auto& s, auto&) { s.mode = static_cast<coop_CommandMode>(3); }), false, "mode 3"},
+      {"CommandWrongLength", command([](auto&, auto& v) { v.resize(4); }), false, "4 values, expected 6"},
+      {"CommandNaNValue", command([](auto&, auto& v) { v[5] = kNaN; }), false, "non-finite"},
+      {"CommandInfExpiry", command([](auto& s, auto&) { s.expiry_s = kInf; }), false, "non-finite"},
+      {"CommandNegativeExpiry", command([](auto& s, auto&) { s.expiry_s = -0.1; }), false, "negative expiry"},
+      {"CommandZeroExpiry", command([](auto& s, auto&) { s.expiry_s = 0.0; }), true, ""},
+      {"CommandCycleGoingBackwards", command([](auto&, auto&) {}, true), false, "cycle 4 after 5"},
+      // ObjectPlan
+      {"PlanValid", plan([](auto&, auto&, auto&) {}), true, ""},
+      {"PlanOfTheCentralizedController", plan([](auto& s, auto&, auto&) { s.agent_id = dds::kCnmpcPlanId; }), true, ""},
+      {"PlanUnknownAgent", plan([](auto& s, auto&, auto&) { s.agent_id = 3; }), false, "unknown agent id 3"},
+      {"PlanStepsOtherThanTheHorizon", plan([](auto& s, auto&, auto&) { s.steps = 4; }), false, "4 steps, the horizon is 3"},
+      {"PlanPosesShort", plan([](auto&, auto& p, auto&) { p.resize(19); }), false, "trajectory lengths"},
+      {"PlanBasesLong", plan([](auto&, auto&, auto& b) { b.resize(15, 0.0); }), false, "trajectory lengths"},
+      {"PlanNaNPose", plan([](auto&, auto& p, auto&) { p[7] = kNaN; }), false, "non-finite"},
+      {"PlanInfSolveTime", plan([](auto& s, auto&, auto&) { s.solve_time_ms = kInf; }), false, "non-finite"},
+      {"PlanUnknownSolver", plan([](auto& s, auto&, auto&) { set(s.solver, "acados"); }), false, "unknown solver 'acados'"},
+      {"PlanCycleGoingBackwards", plan([](auto&, auto&, auto&) {}, true), false, "cycle 4 after 5"},
+      // Stop
+      {"StopFromTheSim", stop("sim", "finished"), true, ""},
+      {"StopFromTheRecorder", stop("coop", "interrupted"), true, ""},
+      {"StopFromAnAgent", stop("agent-2", "lost participant agent-1"), true, ""},
+      {"StopFromTheCentralizedController", stop("cnmpc", "x"), true, ""},
+      {"StopFromAnAgentNotInTheRun", stop("agent-3", "forged"), false, "unknown participant 'agent-3'"},
+      {"StopFromAStranger", stop("mallory", "forged"), false, "unknown participant 'mallory'"},
+      {"StopWithoutReason", stop("sim", ""), false, "no reason"},
+      // ParticipantStatus
+      {"StatusValid", status("agent-1", coop_LIFECYCLE_RUNNING), true, ""},
+      {"StatusLastLifecycleState", status("sim", coop_LIFECYCLE_FAILED), true, ""},
+      {"StatusUnknownParticipant", status("agent-5", coop_LIFECYCLE_READY), false, "unknown participant 'agent-5'"},
+      {"StatusStateOutOfRange", status("sim", coop_LIFECYCLE_FAILED + 1), false, "invalid values"},
+      {"StatusNaNSolveTime", status("cnmpc", coop_LIFECYCLE_RUNNING, kNaN), false, "invalid values"},
+  };
+  return r;
+}
+
+class SampleCheckerRule : public ::testing::TestWithParam<Rule> {};
+
+}  // namespace
+
+TEST_P(SampleCheckerRule, AcceptsOrDropsCountsAndNamesTheReason) {
+  const Rule& rule = GetParam();
+  dds::SampleChecker checker(thesis());
+  const bool accepted = rule.feed(checker);
+  EXPECT_EQ(accepted, rule.accepted) << checker.last_reason();
+  if (rule.accepted) {
+    EXPECT_EQ(checker.dropped(), 0) << checker.last_reason();
+  } else {
+    EXPECT_EQ(checker.dropped(), 1);
+    EXPECT_NE(checker.last_reason().find(rule.reason), std::string::npos)
+        << "reason '" << checker.last_reason() << "' does not say '" << rule.reason << "'";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryRule, SampleCheckerRule, ::testing::ValuesIn(rules()),
+                         [](const ::testing::TestParamInfo<Rule>& info) { return info.param.name; });
