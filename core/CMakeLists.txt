@@ -22,7 +22,7 @@ coop_module(ocp SOURCES src/ocp/solve_result.cpp src/ocp/transcription.cpp src/o
 coop_module(ipopt SOURCES src/ocp/ipopt_solver.cpp PUBLIC coop::ocp PRIVATE PkgConfig::IPOPT)
 coop_module(scenario SOURCES src/scenario/scenario.cpp PUBLIC coop::model coop::ocp PRIVATE yaml-cpp)
 coop_module(policy SOURCES src/policy/command_hold.cpp src/policy/plan_handoff.cpp PUBLIC coop::model coop::ocp)
-coop_module(control SOURCES src/control/kinematic_problems.cpp src/control/mpc.cpp src/control/team_controller.cpp
+coop_module(control SOURCES src/control/constraint_terms.cpp src/control/kinematic_problems.cpp src/control/mpc.cpp src/control/team_controller.cpp
             PUBLIC coop::ocp coop::ipopt coop::scenario coop::policy)
 coop_module(run SOURCES src/run/recorder.cpp PUBLIC coop::scenario coop::policy PRIVATE nlohmann_json::nlohmann_json)
 coop_module(report SOURCES src/report/report.cpp src/report/svg.cpp

@@ -178,6 +178,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   Result result;
   const double overall_deadline = start + 60.0 + steps * o.lockstep_timeout_s;
   bool drained_after_exit = false;  // the readers were taken once more after every participant ended
+  bool all_ended = false;           // every participant has ended (what they wrote is in: they wait for acks)
   bool stalled = false;             // fault injection: the recorder stall happened
 
   auto take_statuses = [&] {  // the participants' counts of dropped samples, the sim's deadline misses
@@ -251,7 +252,10 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
         if (later == cycles.end() || later->second.applied_before.size() < sc.agents.size()) break;
         const auto two_on = cycles.find(static_cast<std::uint32_t>(next + 2));
         const bool plans_in = c.solves.size() >= controllers;
-        if (!plans_in && !finished && (two_on == cycles.end() || two_on->second.q.size() < sc.agents.size())) break;
+        // (the last cycle has no cycle two on: its plans are waited for until every participant has ended; the
+        // sim's "finished" can overtake a controller's last plan)
+        if (!plans_in && !(finished && all_ended) && (two_on == cycles.end() || two_on->second.q.size() < sc.agents.size()))
+          break;
         rates.resize(sc.agents.size());
         for (const auto& [id, r] : later->second.applied_before) rates[index.at(id)] = r;
         for (auto& [name, s] : c.solves) solves.push_back(s);
@@ -285,6 +289,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
       }
       all_exited = all_exited && c.exited;
     }
+    all_ended = all_exited;
     // every participant has finished and ended: what they sent is in (they wait for its acknowledgement), so
     // after one more pass over the readers a cycle still missing will never come
     if (finished && all_exited && result.failure.empty()) {

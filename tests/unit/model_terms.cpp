@@ -1,7 +1,8 @@
-// Registers the model's differentiable terms (kinematics, manipulability, separations) for the
-// derivative checks over every term (see terms.hpp).
+// Registers the differentiable terms for the derivative checks over every term (see terms.hpp): the model's
+// (kinematics, manipulability, separations) and the OCP's constraint terms as the solvers see them.
 #include <cmath>
 
+#include "coop/control/constraint_terms.hpp"
 #include "coop/model/agent.hpp"
 #include "coop/model/geometry.hpp"
 #include "coop/model/rotation.hpp"
@@ -166,6 +167,94 @@ COOP_REGISTER_TERM("geometry.object_obstacle_function/ellipsoid",
                    [] { return object_obstacle_term(sample_ellipsoid(), "ellipsoid"); });
 COOP_REGISTER_TERM("geometry.agent_agent_separation", agent_agent_term);
 COOP_REGISTER_TERM("geometry.agent_obstacle_separation", agent_obstacle_term);
+
+// A constraint term through a StageConstraints of its own (with the pose chain after a pose term): its rows'
+// values, Jacobian and multiplier-weighted Hessian on one agent's joints, at stage 1 of a horizon-3 problem.
+struct TermUnderTest {
+  explicit TermUnderTest(AgentModel a) : agent(std::move(a)), constraints({{&agent, 0}}) {}
+  AgentModel agent;
+  control::StageConstraints constraints;
+};
+
+std::unique_ptr<DifferentiableTerm> constraint_term(const std::string& name, int links,
+                                                    const std::function<void(control::StageConstraints&)>& add) {
+  auto t = std::make_shared<TermUnderTest>(sample_agent(links, false));
+  add(t->constraints);
+  const int n = t->agent.dof(), rows = t->constraints.rows();
+  return std::make_unique<FunctionTerm>(
+      "control." + name, rows, agent_box(links, -1.0), agent_box(links, 1.0),
+      [t, rows](const Eigen::VectorXd& q, Eigen::VectorXd& f) {
+        Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(rows, q.size());
+        f.resize(rows);
+        t->constraints.evaluate(1, q, 0, f, jac);
+      },
+      [t, rows](const Eigen::VectorXd& q, Eigen::MatrixXd& j) {
+        Eigen::VectorXd f(rows);
+        j.setZero(rows, q.size());
+        t->constraints.evaluate(1, q, 0, f, j);
+      },
+      [t, n](const Eigen::VectorXd& q, const Eigen::VectorXd& w, Eigen::MatrixXd& h) {
+        h.setZero(n, n);
+        t->constraints.add_hessian(1, q, w, h);
+      });
+}
+
+std::vector<Ellipsoid> sample_obstacles() { return {Ellipsoid::sphere({0.3, -0.28, 0.35}, 0.07), sample_ellipsoid()}; }
+
+std::unique_ptr<DifferentiableTerm> coupling_term() {
+  return constraint_term("coupling", 3, [](control::StageConstraints& c) {
+    auto* term = c.add(0, std::make_unique<control::CouplingTerm>(control::PoseTolerance{0.015, 0.05}, false, 3));
+    std::vector<Pose5> plan(4);
+    for (int k = 0; k < 4; ++k) plan[k] << 0.1 * k, -0.2, 0.3, 0.05 * k, -0.1;
+    term->set_leader_plan(plan);
+    c.add_pose_chain(0);
+  });
+}
+
+std::unique_ptr<DifferentiableTerm> agent_agent_constraint() {
+  return constraint_term("agent-agent", 3, [](control::StageConstraints& c) {
+    auto* term = c.add(0, std::make_unique<control::AgentAgentTerm>(sample_bound(1.0),
+                                                                    std::vector<AgentBound>{sample_bound(0.8), sample_bound(0.5)}, 3));
+    std::vector<std::vector<Eigen::Vector3d>> bases(2);
+    for (int k = 0; k < 4; ++k) {
+      bases[0].emplace_back(0.5, 0.2 * k, 0.1);
+      bases[1].emplace_back(-0.4, 0.3, -0.2 * k);
+    }
+    term->set_other_bases(bases);
+  });
+}
+
+// every term of a DNMPC follower with a bound, in the agent problem's order
+std::unique_ptr<DifferentiableTerm> follower_constraints() {
+  return constraint_term("follower-stage", 3, [](control::StageConstraints& c) {
+    c.add(0, std::make_unique<control::ObjectObstacleTerm>(sample_obstacles(), 0.04, false));
+    c.add(0, std::make_unique<control::ArmSingularityTerm>(1e-4));
+    auto* coupling = c.add(0, std::make_unique<control::CouplingTerm>(control::PoseTolerance{0.015, 0.05}, true, 3));
+    coupling->set_leader_plan(std::vector<Pose5>(4, Pose5::Constant(0.1)));
+    c.add_pose_chain(0);
+    c.add(0, std::make_unique<control::AgentAgentTerm>(sample_bound(1.0), std::vector<AgentBound>{sample_bound(0.8)}, 3));
+    c.add(0, std::make_unique<control::AgentObstacleTerm>(sample_bound(1.0), sample_obstacles(), false));
+  });
+}
+
+COOP_REGISTER_TERM("control.object-obstacle", [] {
+  return constraint_term("object-obstacle", 3, [](control::StageConstraints& c) {
+    c.add(0, std::make_unique<control::ObjectObstacleTerm>(sample_obstacles(), 0.04, false));
+    c.add_pose_chain(0);
+  });
+});
+COOP_REGISTER_TERM("control.arm-singularity", [] {
+  return constraint_term("arm-singularity", 3,
+                         [](control::StageConstraints& c) { c.add(0, std::make_unique<control::ArmSingularityTerm>(1e-3)); });
+});
+COOP_REGISTER_TERM("control.coupling", coupling_term);
+COOP_REGISTER_TERM("control.agent-agent", agent_agent_constraint);
+COOP_REGISTER_TERM("control.agent-obstacle", [] {
+  return constraint_term("agent-obstacle", 3, [](control::StageConstraints& c) {
+    c.add(0, std::make_unique<control::AgentObstacleTerm>(sample_bound(1.0), sample_obstacles(), false));
+  });
+});
+COOP_REGISTER_TERM("control.follower-stage", follower_constraints);
 
 }  // namespace
 }  // namespace coop::model

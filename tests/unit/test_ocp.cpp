@@ -259,7 +259,8 @@ TEST(OcpDerivatives, Rk4FlowKeepsTheObjectOnItsTwist) {
   const model::AgentModel a = thesis_agent(false);
   const VectorXd q = start(false);
   const VectorXd u = (VectorXd(5) << 0.2, 0.04, -0.04, 0.02, 0.0).finished();
-  const auto& f = p.flow(0, 0, q, u);
+  auto data = p.make_data(0);
+  const auto& f = p.flow(*data, 0, q, u);
   const model::Pose5 moved = a.object_pose(f.next);
   const model::Pose5 expected = a.object_pose(q) + 0.1 * u;
   EXPECT_LT((moved - expected).cwiseAbs().maxCoeff(), 1e-6);

@@ -40,7 +40,7 @@ class QpAsStageProblem : public StageProblem {
     hi = qp_.z_hi[k].tail(qp_.dims.nu);
   }
   double soft_penalty() const override { return qp_.soft_penalty; }
-  void evaluate(int k, const ConstVec& x, const ConstVec& u, StageValues& out) const override {
+  void evaluate(int k, const ConstVec& x, const ConstVec& u, StageData&, StageValues& out) const override {
     VectorXd z(qp_.nz(k));
     z << x, u;
     out.cost = 0.5 * z.dot(qp_.H[k] * z) + qp_.h[k].dot(z);
@@ -54,7 +54,7 @@ class QpAsStageProblem : public StageProblem {
     out.g_jac = qp_.G[k];
   }
   void lagrangian_hessian(int k, const ConstVec&, const ConstVec&, double w, const ConstVec&, const ConstVec&,
-                          MatrixXd& hessian) const override {
+                          StageData&, MatrixXd& hessian) const override {
     hessian = w * qp_.H[k];
   }
 

@@ -117,7 +117,9 @@ DnmpcMidRun run_dnmpc(scenario::Scenario sc, int steps) {
   r.guesses = {Plans{}, Plans{}};
   for (int k = 0;; ++k) {
     if (k == steps) {  // the problems of this period, before the agents solve them
-      r.problems = {leader.problem(), follower.problem()};
+      r.problems.clear();  // (problems copy, they do not assign: their terms point into their own config)
+      r.problems.push_back(leader.problem());
+      r.problems.push_back(follower.problem());
       if (k == 0) r.guesses = {held_still(leader.problem(), r.q[0]), held_still(follower.problem(), r.q[1])};
     }
     const auto& lp = leader.step(r.q[0], nullptr, {});

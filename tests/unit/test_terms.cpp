@@ -2,6 +2,7 @@
 // Hessian against central differences at many random points.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <random>
 
 #include "terms.hpp"
@@ -16,14 +17,26 @@ TEST(Terms, RegistryHoldsTheModelTerms) {
   const auto names = TermRegistry::names();
   for (const char* expected : {"agent.object_pose/3-link", "agent.arm_manipulability/3-link",
                                "geometry.object_obstacle_function/ellipsoid", "geometry.agent_agent_separation",
-                               "geometry.agent_obstacle_separation"})
+                               "geometry.agent_obstacle_separation", "control.object-obstacle", "control.arm-singularity",
+                               "control.coupling", "control.agent-agent", "control.agent-obstacle"})
     EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
-  EXPECT_GE(names.size(), 12u);
+  EXPECT_GE(names.size(), 18u);
 }
 
-TEST(Terms, EveryTermsDerivativesMatchCentralDifferences) {
-  for (const auto& name : TermRegistry::names()) {
-    SCOPED_TRACE(name);
+class TermDerivatives : public ::testing::TestWithParam<std::string> {};
+
+// one ctest per registered term (its name with every character gtest refuses as '_')
+INSTANTIATE_TEST_SUITE_P(EveryTerm, TermDerivatives, ::testing::ValuesIn(TermRegistry::names()),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           std::string name = info.param;
+                           for (char& c : name)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return name;
+                         });
+
+TEST_P(TermDerivatives, MatchCentralDifferences) {
+  {
+    const std::string& name = GetParam();
     const auto term = TermRegistry::make(name);
     EXPECT_EQ(term->name(), name);
     const int n = term->input_dim(), m = term->output_dim();

@@ -29,7 +29,8 @@ void check_size(const VectorXd& v, int n, const char* what) {
 
 // ------------------------------------------------------------------------------------------------ agent
 
-AgentProblem::AgentProblem(AgentProblemConfig config) : config_(std::move(config)), n_(config_.model.dof()) {
+AgentProblem::AgentProblem(AgentProblemConfig config)
+    : config_(std::move(config)), n_(config_.model.dof()), constraints_({{&config_.model, 0}}) {
   for (const auto& [v, name] : {std::pair<const VectorXd&, const char*>{config_.goal, "goal"}, {config_.Q, "Q"},
                                 {config_.P, "P"}, {config_.R, "R"}, {config_.state_min, "state_min"},
                                 {config_.state_max, "state_max"}, {config_.input_min, "input_min"},
@@ -39,54 +40,52 @@ AgentProblem::AgentProblem(AgentProblemConfig config) : config_(std::move(config
   if (!(config_.sampling_time_s > 0)) throw Error("AgentProblem: sampling time must be > 0");
   if (!config_.obstacles.empty() && !(config_.object_radius_m > 0.0))
     throw Error("AgentProblem: obstacles need an object radius > 0");
-  leader_plan_.assign(config_.horizon + 1, model::Pose5::Zero());
-  higher_bases_.assign(config_.higher_ranked_bounds.size(), std::vector<Eigen::Vector3d>(config_.horizon + 1, Eigen::Vector3d::Zero()));
+  // the rows of every stage k >= 1, in this order (x_0 is the measurement: no rows)
+  constraints_.add(0, std::make_unique<ObjectObstacleTerm>(config_.obstacles, config_.object_radius_m, config_.soft.obstacles));
+  if (config_.min_arm_manipulability > 0)
+    constraints_.add(0, std::make_unique<ArmSingularityTerm>(config_.min_arm_manipulability));
+  if (config_.follower)
+    coupling_ = constraints_.add(0, std::make_unique<CouplingTerm>(config_.coupling, config_.soft.coupling, config_.horizon));
+  if (!config_.obstacles.empty() || config_.follower) constraints_.add_pose_chain(0);
+  if (config_.bound) {
+    agent_agent_ = constraints_.add(
+        0, std::make_unique<AgentAgentTerm>(*config_.bound, config_.higher_ranked_bounds, config_.horizon));
+    constraints_.add(0, std::make_unique<AgentObstacleTerm>(*config_.bound, config_.obstacles, config_.soft.obstacles));
+  }
+}
+
+AgentProblem::AgentProblem(const AgentProblem& other) : AgentProblem(other.config_) {
+  if (coupling_) coupling_->set_leader_plan(other.coupling_->leader_plan());
+  if (agent_agent_) agent_agent_->set_other_bases(other.agent_agent_->other_bases());
 }
 
 void AgentProblem::set_leader_plan(const std::vector<model::Pose5>& poses) {
-  if (static_cast<int>(poses.size()) != config_.horizon + 1)
-    throw Error("AgentProblem: the leader's plan has " + std::to_string(poses.size()) + " poses, expected " +
-                std::to_string(config_.horizon + 1));
-  leader_plan_ = poses;
+  if (!coupling_) throw Error("AgentProblem: a leader's plan for an agent that is not a follower");
+  try {
+    coupling_->set_leader_plan(poses);
+  } catch (const Error& e) {
+    throw Error(std::string("AgentProblem: ") + e.what());
+  }
 }
 
 void AgentProblem::set_higher_ranked_bases(const std::vector<std::vector<Eigen::Vector3d>>& bases) {
-  if (bases.size() != config_.higher_ranked_bounds.size())
-    throw Error("AgentProblem: " + std::to_string(bases.size()) + " higher-ranked trajectories, expected " +
-                std::to_string(config_.higher_ranked_bounds.size()));
-  for (const auto& b : bases)
-    if (static_cast<int>(b.size()) != config_.horizon + 1) throw Error("AgentProblem: a higher-ranked trajectory has the wrong length");
-  higher_bases_ = bases;
+  if (!agent_agent_) {
+    if (!bases.empty())
+      throw Error("AgentProblem: " + std::to_string(bases.size()) + " higher-ranked trajectories, expected 0");
+    return;
+  }
+  try {
+    agent_agent_->set_other_bases(bases);
+  } catch (const Error& e) {
+    throw Error(std::string("AgentProblem: ") + e.what());
+  }
 }
 
-int AgentProblem::rows_per_stage() const {
-  const int obstacles = static_cast<int>(config_.obstacles.size());
-  const bool has_bound = config_.bound.has_value();
-  return obstacles + (config_.min_arm_manipulability > 0 ? 1 : 0) + (config_.follower ? model::kPoseDim : 0) +
-         (has_bound ? static_cast<int>(config_.higher_ranked_bounds.size()) + obstacles : 0);
-}
-
-int AgentProblem::constraint_dim(int stage) const { return stage == 0 ? 0 : rows_per_stage(); }
+int AgentProblem::constraint_dim(int stage) const { return stage == 0 ? 0 : constraints_.rows(); }
 
 ocp::ConstraintBounds AgentProblem::constraint_bounds(int stage) const {
-  const int rows = constraint_dim(stage);
-  ocp::ConstraintBounds b = ocp::ConstraintBounds::nonnegative(rows);
-  if (rows == 0) return b;
-  int r = 0;
-  for (std::size_t o = 0; o < config_.obstacles.size(); ++o, ++r) b.soft[r] = config_.soft.obstacles;
-  if (config_.min_arm_manipulability > 0) b.lo(r++) = config_.min_arm_manipulability;
-  if (config_.follower) {
-    for (int c = 0; c < model::kPoseDim; ++c, ++r) {
-      const double eps = c < 3 ? config_.coupling.position_m : config_.coupling.angle_rad;
-      b.lo(r) = -eps;
-      b.hi(r) = eps;
-      b.soft[r] = config_.soft.coupling;
-    }
-  }
-  if (config_.bound) {
-    r += static_cast<int>(config_.higher_ranked_bounds.size());
-    for (std::size_t o = 0; o < config_.obstacles.size(); ++o, ++r) b.soft[r] = config_.soft.obstacles;
-  }
+  ocp::ConstraintBounds b = ocp::ConstraintBounds::nonnegative(constraint_dim(stage));
+  if (stage > 0) constraints_.bounds(b, 0);
   return b;
 }
 
@@ -100,7 +99,8 @@ void AgentProblem::input_bounds(int, VectorXd& lo, VectorXd& hi) const {
   hi = config_.input_max;
 }
 
-void AgentProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageValues& out) const {
+void AgentProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageData&,
+                            ocp::StageValues& out) const {
   const bool terminal = stage == config_.horizon;
   const double h = config_.sampling_time_s;
   const auto e = x - config_.goal;
@@ -117,92 +117,18 @@ void AgentProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstV
   }
   if (stage == 0) return;
   out.g_jac.setZero();
-  const model::Pose5 pose = config_.model.object_pose(x);
-  PoseJacobian jac(model::kPoseDim, n_);
-  config_.model.object_pose_jacobian(x, jac);
-  int r = 0;
-  for (const auto& obstacle : config_.obstacles) {
-    const auto sv = model::object_obstacle_function(pose.head<3>(), config_.object_radius_m, obstacle);
-    out.g(r) = sv.value;
-    out.g_jac.row(r).head(n_).noalias() = sv.gradient.transpose() * jac.topRows<3>();
-    ++r;
-  }
-  if (config_.min_arm_manipulability > 0) {
-    DofVector grad(n_);
-    DofMatrix hess(n_, n_);
-    config_.model.arm_manipulability_derivatives(x, grad, hess);
-    out.g(r) = config_.model.arm_manipulability(x);
-    out.g_jac.row(r).head(n_) = grad.transpose();
-    ++r;
-  }
-  if (config_.follower) {
-    for (int c = 0; c < model::kPoseDim; ++c, ++r) {
-      out.g(r) = pose(c) - leader_plan_[stage](c);
-      out.g_jac.row(r).head(n_) = jac.row(c);
-    }
-  }
-  if (config_.bound) {
-    for (std::size_t j = 0; j < config_.higher_ranked_bounds.size(); ++j, ++r) {
-      const auto sv = model::agent_agent_separation(x.head<3>(), *config_.bound, higher_bases_[j][stage],
-                                                    config_.higher_ranked_bounds[j]);
-      out.g(r) = sv.value;
-      out.g_jac.row(r).head<3>() = sv.gradient.head<3>().transpose();
-    }
-    for (const auto& obstacle : config_.obstacles) {
-      const auto sv = model::agent_obstacle_separation(x.head<3>(), *config_.bound, obstacle);
-      out.g(r) = sv.value;
-      out.g_jac.row(r).head<3>() = sv.gradient.transpose();
-      ++r;
-    }
-  }
+  constraints_.evaluate(stage, x, 0, out.g, out.g_jac);
 }
 
 void AgentProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec&, double sigma,
-                                      const ocp::ConstVec&, const ocp::ConstVec& mu, MatrixXd& hess) const {
+                                      const ocp::ConstVec&, const ocp::ConstVec& mu, ocp::StageData&,
+                                      MatrixXd& hess) const {
   const bool terminal = stage == config_.horizon;
   hess.setZero();
   hess.topLeftCorner(n_, n_).diagonal() = 2.0 * sigma * (terminal ? config_.P : config_.Q);
   if (!terminal) hess.bottomRightCorner(n_, n_).diagonal() = 2.0 * sigma * config_.R;
   if (stage == 0) return;
-  const model::Pose5 pose = config_.model.object_pose(x);
-  PoseJacobian jac(model::kPoseDim, n_);
-  config_.model.object_pose_jacobian(x, jac);
-  auto hxx = hess.topLeftCorner(n_, n_);
-  model::Pose5 pose_weights = model::Pose5::Zero();  // multipliers on k(x)'s components, for one Hessian call
-  int r = 0;
-  for (const auto& obstacle : config_.obstacles) {
-    const auto sv = model::object_obstacle_function(pose.head<3>(), config_.object_radius_m, obstacle);
-    const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxDof> hj = sv.hessian * jac.topRows<3>();
-    hxx.noalias() += mu(r) * jac.topRows<3>().transpose() * hj;
-    pose_weights.head<3>() += mu(r) * sv.gradient;
-    ++r;
-  }
-  if (config_.min_arm_manipulability > 0) {
-    DofVector grad(n_);
-    DofMatrix h(n_, n_);
-    config_.model.arm_manipulability_derivatives(x, grad, h);
-    hxx += mu(r) * h;
-    ++r;
-  }
-  if (config_.follower) {
-    pose_weights += mu.segment<model::kPoseDim>(r);
-    r += model::kPoseDim;
-  }
-  DofMatrix pose_hess(n_, n_);
-  config_.model.object_pose_hessian(x, pose_weights, pose_hess);
-  hxx += pose_hess;
-  if (config_.bound) {
-    for (std::size_t j = 0; j < config_.higher_ranked_bounds.size(); ++j, ++r) {
-      const auto sv = model::agent_agent_separation(x.head<3>(), *config_.bound, higher_bases_[j][stage],
-                                                    config_.higher_ranked_bounds[j]);
-      hxx.topLeftCorner<3, 3>() += mu(r) * sv.hessian.topLeftCorner<3, 3>();
-    }
-    for (const auto& obstacle : config_.obstacles) {
-      const auto sv = model::agent_obstacle_separation(x.head<3>(), *config_.bound, obstacle);
-      hxx.topLeftCorner<3, 3>() += mu(r) * sv.hessian;
-      ++r;
-    }
-  }
+  constraints_.add_hessian(stage, x, mu, hess.topLeftCorner(n_, n_));
 }
 
 // ------------------------------------------------------------------------------------------------- team
@@ -347,27 +273,41 @@ TeamProblem::TeamProblem(TeamProblemConfig config) : config_(std::move(config)) 
       check_size(*v, config_.agents[i].dof(), "an agent vector");
   if (!config_.obstacles.empty() && !(config_.object_radius_m > 0.0))
     throw Error("TeamProblem: obstacles need an object radius > 0");
-  cache_.resize(config_.horizon + 1);
-  for (auto& stage : cache_) {
-    stage.resize(agents);
-    for (int i = 0; i < agents; ++i) {
-      const int n = config_.agents[i].dof(), v = n + model::kPoseDim;
-      AgentFlow& f = stage[i];
-      f.q = VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());  // never equal: first call computes
-      f.u = VectorXd::Zero(model::kPoseDim);
-      f.next.setZero(n);
-      f.rate.setZero(n);
-      f.next_jac.setZero(n, v);
-      f.rate_jac.setZero(n, v);
-      f.next_hess.assign(n, MatrixXd::Zero(v, v));
-      f.rate_hess.assign(n, MatrixXd::Zero(v, v));
-    }
-  }
+  // the rows of every stage k >= 1 after the joint-rate rows: every agent's implied object against the
+  // obstacles (as the plant is judged), then every agent's singularity
+  std::vector<StageConstraints::Slice> slices;
+  for (int i = 0; i < agents; ++i) slices.push_back({&config_.agents[i], offsets_[i]});
+  constraints_ = std::make_unique<StageConstraints>(std::move(slices));
+  for (int i = 0; i < agents; ++i)
+    if (constraints_->add(i, std::make_unique<ObjectObstacleTerm>(config_.obstacles, config_.object_radius_m,
+                                                                  config_.soft.obstacles)))
+      constraints_->add_pose_chain(i);
+  if (config_.min_arm_manipulability > 0)
+    for (int i = 0; i < agents; ++i)
+      constraints_->add(i, std::make_unique<ArmSingularityTerm>(config_.min_arm_manipulability));
 }
 
-const TeamProblem::AgentFlow& TeamProblem::flow(int stage, int agent, const ocp::ConstVec& q, const ocp::ConstVec& u,
-                                                bool hessians) const {
-  AgentFlow& f = cache_[stage][agent];
+std::unique_ptr<ocp::StageData> TeamProblem::make_data(int) const {
+  auto data = std::make_unique<StageData>();
+  for (const auto& agent : config_.agents) {
+    const int n = agent.dof(), v = n + model::kPoseDim;
+    AgentFlow f;
+    f.q = VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());  // never equal: first call computes
+    f.u = VectorXd::Zero(model::kPoseDim);
+    f.next.setZero(n);
+    f.rate.setZero(n);
+    f.next_jac.setZero(n, v);
+    f.rate_jac.setZero(n, v);
+    f.next_hess.assign(n, MatrixXd::Zero(v, v));
+    f.rate_hess.assign(n, MatrixXd::Zero(v, v));
+    data->flows.push_back(std::move(f));
+  }
+  return data;
+}
+
+const TeamProblem::AgentFlow& TeamProblem::flow(ocp::StageData& data, int agent, const ocp::ConstVec& q,
+                                                const ocp::ConstVec& u, bool hessians) const {
+  AgentFlow& f = static_cast<StageData&>(data).flows.at(agent);
   if (f.q == q && f.u == u && (f.has_hessians || !hessians)) return f;
   f.q = q;
   f.u = u;
@@ -387,10 +327,7 @@ int TeamProblem::constraint_dim(int stage) const {
   int rows = 0;
   if (stage < config_.horizon)
     for (const auto& a : config_.agents) rows += a.dof();
-  if (stage >= 1) {
-    rows += static_cast<int>(config_.obstacles.size() * config_.agents.size());
-    if (config_.min_arm_manipulability > 0) rows += static_cast<int>(config_.agents.size());
-  }
+  if (stage >= 1) rows += constraints_->rows();
   return rows;
 }
 
@@ -404,11 +341,7 @@ ocp::ConstraintBounds TeamProblem::constraint_bounds(int stage) const {
       b.hi.segment(r, n) = config_.rate_max[i];
       r += n;
     }
-  if (stage >= 1) {
-    for (std::size_t o = 0; o < config_.obstacles.size() * config_.agents.size(); ++o, ++r) b.soft[r] = config_.soft.obstacles;
-    if (config_.min_arm_manipulability > 0)
-      for (std::size_t i = 0; i < config_.agents.size(); ++i) b.lo(r++) = config_.min_arm_manipulability;
-  }
+  if (stage >= 1) constraints_->bounds(b, r);
   return b;
 }
 
@@ -426,7 +359,8 @@ void TeamProblem::input_bounds(int, VectorXd& lo, VectorXd& hi) const {
   hi = config_.twist_max;
 }
 
-void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageValues& out) const {
+void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageData& data,
+                           ocp::StageValues& out) const {
   const bool terminal = stage == config_.horizon;
   constexpr int m = model::kPoseDim;
   const VectorXd& w = terminal ? config_.P : config_.Q;
@@ -450,7 +384,7 @@ void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVe
     out.next_u.topRows(m).diagonal().setConstant(config_.sampling_time_s);
     for (std::size_t i = 0; i < config_.agents.size(); ++i) {
       const int n = config_.agents[i].dof(), o = offsets_[i];
-      const AgentFlow& f = flow(stage, static_cast<int>(i), x.segment(o, n), u, false);
+      const AgentFlow& f = flow(data, static_cast<int>(i), x.segment(o, n), u, false);
       out.next.segment(o, n) = f.next;
       out.next_x.block(o, o, n, n) = f.next_jac.leftCols(n);
       out.next_u.middleRows(o, n) = f.next_jac.rightCols(m);
@@ -461,31 +395,12 @@ void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVe
     }
   }
   if (stage == 0) return;
-  for (std::size_t i = 0; i < config_.agents.size(); ++i) {  // every agent's implied object, as the plant checks
-    const int n = config_.agents[i].dof(), o = offsets_[i];
-    const model::Pose5 pose = config_.agents[i].object_pose(x.segment(o, n));
-    PoseJacobian jac(model::kPoseDim, n);
-    config_.agents[i].object_pose_jacobian(x.segment(o, n), jac);
-    for (const auto& obstacle : config_.obstacles) {
-      const auto sv = model::object_obstacle_function(pose.head<3>(), config_.object_radius_m, obstacle);
-      out.g(r) = sv.value;
-      out.g_jac.row(r).segment(o, n).noalias() = sv.gradient.transpose() * jac.topRows<3>();
-      ++r;
-    }
-  }
-  if (config_.min_arm_manipulability > 0)
-    for (std::size_t i = 0; i < config_.agents.size(); ++i, ++r) {
-      const int n = config_.agents[i].dof(), o = offsets_[i];
-      DofVector grad(n);
-      DofMatrix hess(n, n);
-      config_.agents[i].arm_manipulability_derivatives(x.segment(o, n), grad, hess);
-      out.g(r) = config_.agents[i].arm_manipulability(x.segment(o, n));
-      out.g_jac.row(r).segment(o, n) = grad.transpose();
-    }
+  constraints_->evaluate(stage, x, r, out.g, out.g_jac);
 }
 
 void TeamProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, double sigma,
-                                     const ocp::ConstVec& lambda, const ocp::ConstVec& mu, MatrixXd& hess) const {
+                                     const ocp::ConstVec& lambda, const ocp::ConstVec& mu, ocp::StageData& data,
+                                     MatrixXd& hess) const {
   const bool terminal = stage == config_.horizon;
   constexpr int m = model::kPoseDim;
   hess.setZero();
@@ -498,7 +413,7 @@ void TeamProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const oc
       // the flow's second derivatives only where a multiplier weighs them (a Gauss-Newton call passes none)
       const bool weighted = !lambda.segment(o, n).isZero(0.0) || !mu.segment(r, n).isZero(0.0);
       if (weighted) {
-        const AgentFlow& f = flow(stage, static_cast<int>(i), x.segment(o, n), u, true);
+        const AgentFlow& f = flow(data, static_cast<int>(i), x.segment(o, n), u, true);
         FlowMatrix local = FlowMatrix::Zero(n + m, n + m);  // over [q_i; u]
         for (int c = 0; c < n; ++c) local += lambda(o + c) * f.next_hess[c] + mu(r + c) * f.rate_hess[c];
         hess.block(o, o, n, n) += local.topLeftCorner(n, n);
@@ -510,37 +425,7 @@ void TeamProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const oc
     }
   }
   if (stage == 0) return;
-  for (std::size_t i = 0; i < config_.agents.size(); ++i) {
-    const int n = config_.agents[i].dof(), o = offsets_[i];
-    const int rows = static_cast<int>(config_.obstacles.size());
-    if (rows == 0 || mu.segment(r, rows).isZero(0.0)) {
-      r += rows;
-      continue;
-    }
-    const model::Pose5 pose = config_.agents[i].object_pose(x.segment(o, n));
-    PoseJacobian jac(model::kPoseDim, n);
-    DofMatrix pose_hess(n, n);
-    config_.agents[i].object_pose_jacobian(x.segment(o, n), jac);
-    model::Pose5 weights = model::Pose5::Zero();
-    for (const auto& obstacle : config_.obstacles) {
-      const auto sv = model::object_obstacle_function(pose.head<3>(), config_.object_radius_m, obstacle);
-      const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxDof> hj = sv.hessian * jac.topRows<3>();
-      hess.block(o, o, n, n).noalias() += mu(r) * jac.topRows<3>().transpose() * hj;
-      weights.head<3>() += mu(r) * sv.gradient;
-      ++r;
-    }
-    config_.agents[i].object_pose_hessian(x.segment(o, n), weights, pose_hess);
-    hess.block(o, o, n, n) += pose_hess;
-  }
-  if (config_.min_arm_manipulability > 0)
-    for (std::size_t i = 0; i < config_.agents.size(); ++i, ++r) {
-      if (mu(r) == 0.0) continue;
-      const int n = config_.agents[i].dof(), o = offsets_[i];
-      DofVector grad(n);
-      DofMatrix h(n, n);
-      config_.agents[i].arm_manipulability_derivatives(x.segment(o, n), grad, h);
-      hess.block(o, o, n, n) += mu(r) * h;
-    }
+  constraints_->add_hessian(stage, x, mu.segment(r, constraints_->rows()), hess.topLeftCorner(nx_, nx_));
 }
 
 }  // namespace coop::control

@@ -67,6 +67,7 @@ SqpSolver::SqpSolver(const StageProblem& problem, SqpSettings settings)
     row_mult_[k].setZero(ng);
     zero_rows_.push_back(VectorXd::Zero(ng));
     values_[k] = StageValues::sized(nx_, nu_, ng, k == n);
+    data_.push_back(problem_.make_data(k));
     hessians_[k].setZero(cols, cols);
     for (int r = 0; r < ng; ++r) qp_.soft[k][r] = bounds_[k].soft[r] ? 1 : 0;
   }
@@ -120,8 +121,8 @@ void SqpSolver::shift() {
 
 void SqpSolver::evaluate_all(const std::vector<VectorXd>& x, const std::vector<VectorXd>& u,
                              std::vector<StageValues>& v) const {
-  for (int k = 0; k < horizon_; ++k) problem_.evaluate(k, x[k], u[k], v[k]);
-  problem_.evaluate(horizon_, x[horizon_], u[0].head(0), v[horizon_]);
+  for (int k = 0; k < horizon_; ++k) problem_.evaluate(k, x[k], u[k], *data_[k], v[k]);
+  problem_.evaluate(horizon_, x[horizon_], u[0].head(0), *data_[horizon_], v[horizon_]);
 }
 
 void SqpSolver::set_qp_hessians(bool convexify) {
@@ -156,7 +157,7 @@ void SqpSolver::build_qp(const VectorXd& initial_state) {
     const bool exact = settings_.hessian == SqpHessian::exact;
     const VectorXd& dyn_mult = exact ? dyn_mult_[std::min(k, n - 1)] : zero_dyn_;
     const auto dyn = k < n ? dyn_mult.head(nx_) : dyn_mult.head(0);
-    problem_.lagrangian_hessian(k, x_[k], u, 1.0, dyn, exact ? row_mult_[k] : zero_rows_[k], hessians_[k]);
+    problem_.lagrangian_hessian(k, x_[k], u, 1.0, dyn, exact ? row_mult_[k] : zero_rows_[k], *data_[k], hessians_[k]);
     qp_.h[k] = v.cost_grad;
     if (k < n) {
       qp_.A[k] = v.next_x;

@@ -78,6 +78,7 @@ MultipleShootingNlp::MultipleShootingNlp(const StageProblem& problem)
     const int ng = problem.constraint_dim(k);
     const int cols = k < horizon_ ? w : nx_;
     values_[k] = StageValues::sized(nx_, nu_, ng, k == horizon_);
+    data_.push_back(problem_.make_data(k));
     hess_blocks_[k].setZero(cols, cols);
   }
   cached_z_.resize(num_variables_);
@@ -125,9 +126,9 @@ void MultipleShootingNlp::evaluate_at(const double* z) {
   for (int k = 0; k <= horizon_; ++k) {
     const auto x = zv.segment(state_offset(k), nx_);
     if (k < horizon_) {
-      problem_.evaluate(k, x, zv.segment(input_offset(k), nu_), values_[k]);
+      problem_.evaluate(k, x, zv.segment(input_offset(k), nu_), *data_[k], values_[k]);
     } else {
-      problem_.evaluate(k, x, zv.segment(0, 0), values_[k]);
+      problem_.evaluate(k, x, zv.segment(0, 0), *data_[k], values_[k]);
     }
   }
   cached_z_ = zv;
@@ -204,9 +205,9 @@ void MultipleShootingNlp::hessian_values(const double* z, double objective_weigh
     MatrixXd& h = hess_blocks_[k];
     if (k < horizon_) {
       problem_.lagrangian_hessian(k, x, zv.segment(input_offset(k), nu_), objective_weight, lambda.segment(r0, nx_),
-                                  lambda.segment(r0 + nx_, ng), h);
+                                  lambda.segment(r0 + nx_, ng), *data_[k], h);
     } else {
-      problem_.lagrangian_hessian(k, x, zv.segment(0, 0), objective_weight, lambda.segment(0, 0), lambda.segment(r0, ng), h);
+      problem_.lagrangian_hessian(k, x, zv.segment(0, 0), objective_weight, lambda.segment(0, 0), lambda.segment(r0, ng), *data_[k], h);
     }
     for (int r = 0; r < h.rows(); ++r)
       for (int c = 0; c <= r; ++c) out[i++] = h(r, c);

@@ -20,6 +20,7 @@
 #include <optional>
 #include <vector>
 
+#include "coop/control/constraint_terms.hpp"
 #include "coop/model/agent.hpp"
 #include "coop/model/geometry.hpp"
 #include "coop/ocp/stage_problem.hpp"
@@ -28,11 +29,6 @@ namespace coop::control {
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
-
-struct PoseTolerance {
-  double position_m = 0.0;
-  double angle_rad = 0.0;
-};
 
 struct SoftConstraints {
   bool coupling = false;   ///< relax the followers' coupling rows by the L1 penalty
@@ -60,6 +56,9 @@ struct AgentProblemConfig {
 class AgentProblem : public ocp::StageProblem {
  public:
   explicit AgentProblem(AgentProblemConfig config);
+  /// A copy has terms of its own (they point into its config), with the same parameters (plans, bases).
+  AgentProblem(const AgentProblem& other);
+  AgentProblem& operator=(const AgentProblem&) = delete;
   const AgentProblemConfig& config() const { return config_; }
 
   /// The leader's predicted object poses k = 0 .. N for this cycle (followers).
@@ -75,16 +74,20 @@ class AgentProblem : public ocp::StageProblem {
   void state_bounds(int stage, VectorXd& lo, VectorXd& hi) const override;
   void input_bounds(int stage, VectorXd& lo, VectorXd& hi) const override;
   double soft_penalty() const override { return config_.soft.penalty; }
-  void evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageValues& out) const override;
+  void evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageData& data,
+                ocp::StageValues& out) const override;
   void lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, double cost_weight,
-                          const ocp::ConstVec& dyn_mult, const ocp::ConstVec& con_mult, MatrixXd& hessian) const override;
+                          const ocp::ConstVec& dyn_mult, const ocp::ConstVec& con_mult, ocp::StageData& data,
+                          MatrixXd& hessian) const override;
+  /// The constraint terms of stages k >= 1.
+  const StageConstraints& constraints() const { return constraints_; }
 
  private:
-  int rows_per_stage() const;
   AgentProblemConfig config_;
   int n_;
-  std::vector<model::Pose5> leader_plan_;
-  std::vector<std::vector<Eigen::Vector3d>> higher_bases_;
+  StageConstraints constraints_;
+  CouplingTerm* coupling_ = nullptr;       // in constraints_ (followers)
+  AgentAgentTerm* agent_agent_ = nullptr;  // in constraints_ (with a bound and agents to avoid)
 };
 
 enum class Integrator { rk4, euler };
@@ -109,6 +112,8 @@ struct TeamProblemConfig {
 class TeamProblem : public ocp::StageProblem {
  public:
   explicit TeamProblem(TeamProblemConfig config);
+  TeamProblem(const TeamProblem& other) : TeamProblem(other.config_) {}  ///< terms of its own
+  TeamProblem& operator=(const TeamProblem&) = delete;
   const TeamProblemConfig& config() const { return config_; }
   int agent_offset(int agent) const { return offsets_[agent]; }
 
@@ -120,14 +125,20 @@ class TeamProblem : public ocp::StageProblem {
   void state_bounds(int stage, VectorXd& lo, VectorXd& hi) const override;
   void input_bounds(int stage, VectorXd& lo, VectorXd& hi) const override;
   double soft_penalty() const override { return config_.soft.penalty; }
-  void evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageValues& out) const override;
+  std::unique_ptr<ocp::StageData> make_data(int stage) const override;
+  void evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageData& data,
+                ocp::StageValues& out) const override;
   void lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, double cost_weight,
-                          const ocp::ConstVec& dyn_mult, const ocp::ConstVec& con_mult, MatrixXd& hessian) const override;
+                          const ocp::ConstVec& dyn_mult, const ocp::ConstVec& con_mult, ocp::StageData& data,
+                          MatrixXd& hessian) const override;
+  /// The constraint terms of stages k >= 1, after the joint-rate rows of stages k < N.
+  const StageConstraints& constraints() const { return *constraints_; }
 
   /// Agent i's joint rates for the object twist u at q_i (the pseudo-inverse map).
   VectorXd joint_rates(int agent, const VectorXd& q, const VectorXd& twist) const;
 
-  /// One agent's flow over a step and its rate map with exact derivatives w.r.t. [q_i; u] (cached per point).
+  /// One agent's flow over a step and its rate map with exact derivatives w.r.t. [q_i; u] (cached per point in
+  /// the stage's data).
   struct AgentFlow {
     VectorXd q, u;                  ///< the point
     VectorXd next, rate;            ///< Phi(q, u), J^+(q) u
@@ -135,13 +146,18 @@ class TeamProblem : public ocp::StageProblem {
     std::vector<MatrixXd> next_hess, rate_hess;  ///< per output, (n_i + 5) square (when has_hessians)
     bool has_hessians = false;
   };
-  const AgentFlow& flow(int stage, int agent, const ocp::ConstVec& q, const ocp::ConstVec& u, bool hessians = true) const;
+  /// The caller's data of one stage: the flows of its point, one per agent.
+  struct StageData : ocp::StageData {
+    std::vector<AgentFlow> flows;
+  };
+  const AgentFlow& flow(ocp::StageData& data, int agent, const ocp::ConstVec& q, const ocp::ConstVec& u,
+                        bool hessians = true) const;
 
  private:
   TeamProblemConfig config_;
   int nx_;
   std::vector<int> offsets_;
-  mutable std::vector<std::vector<AgentFlow>> cache_;  // [stage][agent]
+  std::unique_ptr<StageConstraints> constraints_;
 };
 
 }  // namespace coop::control

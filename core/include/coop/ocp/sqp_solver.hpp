@@ -77,6 +77,7 @@ class SqpSolver {
   std::vector<VectorXd> zero_rows_;  // zero multipliers, for Gauss-Newton
   VectorXd zero_dyn_;
   std::vector<StageValues> values_, trial_values_;
+  std::vector<std::unique_ptr<StageData>> data_;  // the problem's per-stage data (iterate and trial alike)
   std::vector<MatrixXd> hessians_;
   Eigen::SelfAdjointEigenSolver<MatrixXd> eigen_big_, eigen_terminal_;
   Eigen::LLT<MatrixXd> llt_big_, llt_terminal_;

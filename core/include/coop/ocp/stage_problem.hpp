@@ -11,6 +11,7 @@
 // Each stage knows only (x_k, u_k); the transcription places its local blocks in the global NLP.
 #include <Eigen/Core>
 #include <limits>
+#include <memory>
 #include <vector>
 
 namespace coop::ocp {
@@ -57,9 +58,19 @@ struct ConstraintBounds {
   }
 };
 
+/// What a problem keeps between the calls of one stage's evaluation (caches of intermediate results, scratch).
+/// The caller owns one per stage (StageProblem::make_data), so a problem is immutable while it is evaluated and
+/// two solvers, or two threads, can evaluate it at once with their own data (the model/data split).
+struct StageData {
+  virtual ~StageData() = default;
+};
+
 class StageProblem {
  public:
   virtual ~StageProblem() = default;
+
+  /// The data stage k's evaluation needs; a problem without caches gets the empty base.
+  virtual std::unique_ptr<StageData> make_data(int /*stage*/) const { return std::make_unique<StageData>(); }
 
   virtual int state_dim() const = 0;
   virtual int input_dim() const = 0;
@@ -74,11 +85,12 @@ class StageProblem {
   virtual double soft_penalty() const { return 1e3; }
 
   /// Values and first derivatives at stage k; at k = N, u is empty and `next`/`next_*` are untouched.
-  virtual void evaluate(int stage, const ConstVec& x, const ConstVec& u, StageValues& out) const = 0;
+  virtual void evaluate(int stage, const ConstVec& x, const ConstVec& u, StageData& data, StageValues& out) const = 0;
   /// H (overwritten) = cost_weight * d2 l_k + sum_i dyn_mult_i d2 F_k,i + sum_j con_mult_j d2 g_k,j,
   /// with respect to [x; u] ((nx + nu) square; terminal: nx square). Both triangles are written.
   virtual void lagrangian_hessian(int stage, const ConstVec& x, const ConstVec& u, double cost_weight,
-                                  const ConstVec& dyn_mult, const ConstVec& con_mult, MatrixXd& hessian) const = 0;
+                                  const ConstVec& dyn_mult, const ConstVec& con_mult, StageData& data,
+                                  MatrixXd& hessian) const = 0;
 };
 
 }  // namespace coop::ocp

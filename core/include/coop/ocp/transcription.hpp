@@ -74,6 +74,7 @@ class MultipleShootingNlp {
   std::vector<ConstraintBounds> con_bounds_;
   std::vector<int> jac_rows_, jac_cols_, hess_rows_, hess_cols_;
   std::vector<StageValues> values_;
+  std::vector<std::unique_ptr<StageData>> data_;  // the problem's per-stage data, owned here
   std::vector<MatrixXd> hess_blocks_;
   VectorXd cached_z_;
   bool cache_valid_ = false;
