@@ -17,7 +17,7 @@ function(coop_module name)
 endfunction()
 
 coop_module(model SOURCES src/model/agent.cpp src/model/geometry.cpp)
-coop_module(ocp SOURCES src/ocp/solve_result.cpp src/ocp/transcription.cpp src/ocp/ocp_qp.cpp src/ocp/sqp_solver.cpp
+coop_module(ocp SOURCES src/ocp/solve_result.cpp src/ocp/ocp_solver.cpp src/ocp/transcription.cpp src/ocp/ocp_qp.cpp src/ocp/sqp_solver.cpp
             PUBLIC coop::model)
 coop_module(ipopt SOURCES src/ocp/ipopt_solver.cpp PUBLIC coop::ocp PRIVATE PkgConfig::IPOPT)
 coop_module(scenario SOURCES src/scenario/scenario.cpp PUBLIC coop::model coop::ocp PRIVATE yaml-cpp)

@@ -120,6 +120,9 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
         write_plan(plan_writer, my_id, k, static_cast<std::uint32_t>(agent.rank()), sc.sampling_time_s, object_plan, report,
                    plan.shifts);
         ctx.report(coop_LIFECYCLE_RUNNING, k, "", plan.result.solve_time_s * 1e3, late);
+        // the next cycle's preparation (RTI: shift and linearize), while the state and the plans are on their way:
+        // when they come, only the feedback step is left on the chain
+        agent.prepare();
         break;
       }
     }

@@ -56,6 +56,7 @@ ExitCode run_cnmpc(NodeContext& ctx) {
       write_plan(plan_writer, kCnmpcPlanId, k, 0, sc.sampling_time_s, object_plan,
                  {kCnmpcName, plan.result, plan.source, object_plan.object_poses}, plan.shifts);
       ctx.report(coop_LIFECYCLE_RUNNING, k, "", plan.result.solve_time_s * 1e3);
+      team.prepare();  // the next cycle's preparation while its states are on their way
       last_done = k;
       by_cycle.erase(by_cycle.begin(), std::next(it));
       solved = true;

@@ -116,17 +116,20 @@ OcpQp random_qp(std::mt19937& rng, int nx, int nu, int n, int ng, bool with_soft
 /// Ipopt's solution of the same QP, stage by stage.
 std::vector<VectorXd> ipopt_solution(const OcpQp& qp) {
   QpAsStageProblem problem(qp);
-  MultipleShootingNlp nlp(problem);
   IpoptSettings s;
   s.tolerance = 1e-12;
   s.max_wall_time_s = 30;
   s.max_iterations = 500;
   s.warm_start = false;
-  IpoptSolver ipopt(nlp, s);
+  IpoptSolver ipopt(problem, s);
   const auto r = ipopt.solve(qp.x_init);
   EXPECT_TRUE(r.usable()) << to_string(r.status);
   std::vector<VectorXd> z(qp.dims.horizon + 1);
-  for (int k = 0; k <= qp.dims.horizon; ++k) z[k] = ipopt.solution().segment(nlp.state_offset(k), qp.nz(k));
+  const auto& sol = ipopt.solution();
+  for (int k = 0; k <= qp.dims.horizon; ++k) {
+    z[k].resize(qp.nz(k));
+    z[k] << sol.states[k], (k < qp.dims.horizon ? sol.inputs[k] : VectorXd());
+  }
   return z;
 }
 
@@ -225,4 +228,36 @@ TEST(RiccatiIpm, ContradictoryHardRowsAreNotReportedSolved) {
   for (int k = 0; k <= 3; ++k) std::fill(qp.soft[k].begin(), qp.soft[k].end(), 0);
   OcpQpSolution sol(qp.dims);
   EXPECT_NE(RiccatiIpm(qp.dims).solve(qp, sol), QpStatus::solved);
+}
+
+TEST(RiccatiIpm, ReportsEachResidualOnItsOwn) {
+  std::mt19937 rng(7);
+  const OcpQp qp = random_qp(rng, 3, 2, 5, 2, false);
+  OcpQpSolution sol(qp.dims);
+  ASSERT_EQ(RiccatiIpm(qp.dims).solve(qp, sol), QpStatus::solved);
+  EXPECT_LE(sol.residuals.stationarity, 1e-8);
+  EXPECT_LE(sol.residuals.equality, 1e-8);
+  EXPECT_LE(sol.residuals.inequality, 1e-8);
+  EXPECT_LE(sol.residuals.complementarity, 1e-8);
+  // cut short after two iterations: the residuals say how far it is, each of them
+  OcpQpSettings short_of_it;
+  short_of_it.max_iterations = 2;
+  short_of_it.acceptable_tolerance = 0.0;
+  OcpQpSolution cut(qp.dims);
+  ASSERT_EQ(RiccatiIpm(qp.dims, short_of_it).solve(qp, cut), QpStatus::iteration_limit);
+  EXPECT_GT(std::max({cut.residuals.stationarity, cut.residuals.equality, cut.residuals.inequality,
+                      cut.residuals.complementarity}),
+            1e-8);
+  const std::string text = cut.residuals.to_string();
+  for (const char* word : {"stationarity", "equalities", "inequalities", "complementarity"})
+    EXPECT_NE(text.find(word), std::string::npos) << text;
+}
+
+TEST(RiccatiIpm, ContradictoryHardRowsLeaveAnInequalityResidual) {
+  std::mt19937 rng(13);
+  OcpQp qp = random_qp(rng, 3, 2, 3, 2, true);
+  for (int k = 0; k <= 3; ++k) std::fill(qp.soft[k].begin(), qp.soft[k].end(), 0);
+  OcpQpSolution sol(qp.dims);
+  ASSERT_NE(RiccatiIpm(qp.dims).solve(qp, sol), QpStatus::solved);
+  EXPECT_GT(sol.residuals.inequality + sol.residuals.complementarity, 1e-6) << sol.residuals.to_string();
 }

@@ -27,24 +27,15 @@ Plans held_still(const ocp::StageProblem& problem, const VectorXd& x0) {
 }
 
 Plans ipopt_plan(const ocp::StageProblem& problem, const VectorXd& x0, const Plans& guess) {
-  ocp::MultipleShootingNlp nlp(problem);
   ocp::IpoptSettings s;
   s.tolerance = 1e-11;
   s.max_iterations = 500;
   s.max_wall_time_s = 60;
-  ocp::IpoptSolver ipopt(nlp, s);
-  VectorXd z = VectorXd::Zero(nlp.num_variables());
-  for (int k = 0; k <= problem.horizon(); ++k) {
-    z.segment(nlp.state_offset(k), x0.size()) = guess.states[k];
-    if (k < problem.horizon()) z.segment(nlp.input_offset(k), problem.input_dim()) = guess.inputs[k];
-  }
-  ipopt.set_guess(z);
+  ocp::IpoptSolver ipopt(problem, s);
+  ipopt.set_guess({guess.states, guess.inputs, {}, {}});
   const auto r = ipopt.solve(x0);
   EXPECT_EQ(r.status, ocp::SolveStatus::solved);
-  Plans p;
-  nlp.split(ipopt.solution(), p.states, p.inputs);
-  p.objective = r.objective;
-  return p;
+  return {ipopt.solution().states, ipopt.solution().inputs, r.objective};
 }
 
 /// Converged SQP from the same guess (no Ipopt help).
@@ -52,12 +43,13 @@ Plans sqp_plan(const ocp::StageProblem& problem, const VectorXd& x0, const Plans
   ocp::SqpSettings s;
   s.step_tolerance = 1e-10;
   s.max_wall_time_s = 60;
+  s.mode = ocp::SqpMode::converged;
   ocp::SqpSolver sqp(problem, s);
-  sqp.set_guess(guess.states, guess.inputs);
-  const auto r = sqp.solve(x0, ocp::SqpMode::converged);
+  sqp.set_guess({guess.states, guess.inputs, {}, {}});
+  const auto r = sqp.solve(x0);
   EXPECT_TRUE(r.usable()) << to_string(r.status) << " after " << r.iterations << " iterations";
   *result = r;
-  return {sqp.states(), sqp.inputs(), r.objective};
+  return {sqp.solution().states, sqp.solution().inputs, r.objective};
 }
 
 double plan_difference(const Plans& a, const Plans& b) {
@@ -215,4 +207,26 @@ TEST(Sqp, RealTimeIterationInTroubleIsReplacedByIpoptFromTheLastGoodPlan) {
     EXPECT_EQ(healthy.step(q).result.solver, ocp::SolverKind::rti);
   }
   EXPECT_EQ(healthy.ipopt_fallbacks(), 0);
+}
+
+// The real-time iteration split as acados': a follower prepared before its leader's plan of the cycle is in
+// plans exactly what an unprepared one plans (the coupling rows refreshed), step after step.
+TEST(RealTimeIteration, APreparedFollowerPlansExactlyWhatAnUnpreparedOneDoes) {
+  scenario::Scenario sc = scenario::load_scenario(std::string(COOP_SOURCE_DIR) + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml");
+  sc.controller.solver = ocp::SolverKind::rti;
+  control::DnmpcAgent leader(sc, 0), prepared(sc, 1), plain(sc, 1);
+  std::vector<VectorXd> q = {sc.agents[0].initial, sc.agents[1].initial};
+  for (int k = 0; k < 30; ++k) {
+    const auto& lp = leader.step(q[0], nullptr, {});
+    const policy::ObjectPlan plan = leader.object_plan();
+    const auto& a = prepared.step(q[1], &plan, {});
+    const auto& b = plain.step(q[1], &plan, {});
+    ASSERT_EQ(a.inputs.size(), b.inputs.size());
+    for (std::size_t i = 0; i < a.inputs.size(); ++i) ASSERT_EQ(a.inputs[i], b.inputs[i]) << "step " << k << " input " << i;
+    for (std::size_t i = 0; i < a.states.size(); ++i) ASSERT_EQ(a.states[i], b.states[i]) << "step " << k << " state " << i;
+    EXPECT_EQ(a.result.solver, b.result.solver);
+    prepared.prepare();  // before the next state and the next leader plan
+    q[0] += sc.sampling_time_s * lp.inputs[0];
+    q[1] += sc.sampling_time_s * b.inputs[0];
+  }
 }

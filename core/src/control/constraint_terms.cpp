@@ -92,6 +92,10 @@ void CouplingTerm::evaluate(const TermPoint& p, Eigen::Ref<VectorXd> g, Eigen::R
   }
 }
 
+void CouplingTerm::refresh(const TermPoint& p, Eigen::Ref<VectorXd> g) const {
+  for (int c = 0; c < model::kPoseDim; ++c) g(c) = p.pose(c) - leader_plan_[p.stage](c);
+}
+
 void CouplingTerm::add_hessian(const TermPoint&, const ocp::ConstVec& mu, Eigen::Ref<MatrixXd>,
                                model::Pose5& pose_weights) const {
   pose_weights += mu.head<model::kPoseDim>();
@@ -217,6 +221,23 @@ void StageConstraints::evaluate(int stage, const ocp::ConstVec& x, int first_row
       posed = e.slice;
     }
     e.term->evaluate({*s.model, q, stage, pose, jac}, g.segment(r, rows), jacobian.block(r, s.offset, rows, n));
+    r += rows;
+  }
+}
+
+void StageConstraints::refresh(int stage, const ocp::ConstVec& x, int first_row, Eigen::Ref<VectorXd> g) const {
+  int r = first_row;
+  for (const auto& e : entries_) {
+    if (!e.term) continue;
+    const int rows = e.term->rows();
+    if (e.term->has_value_parameters()) {
+      const Slice& s = slices_[e.slice];
+      const int n = s.model->dof();
+      const auto q = x.segment(s.offset, n);
+      const model::Pose5 pose = e.term->uses_pose() ? s.model->object_pose(q) : model::Pose5::Zero();
+      PoseJacobian none;  // refresh() reads the pose only
+      e.term->refresh({*s.model, q, stage, pose, none}, g.segment(r, rows));
+    }
     r += rows;
   }
 }

@@ -66,6 +66,11 @@ void AgentProblem::set_leader_plan(const std::vector<model::Pose5>& poses) {
   } catch (const Error& e) {
     throw Error(std::string("AgentProblem: ") + e.what());
   }
+  ++plan_version_;
+}
+
+void AgentProblem::refresh_parameter_rows(int stage, const ocp::ConstVec& x, ocp::StageData&, ocp::StageValues& out) const {
+  if (stage > 0) constraints_.refresh(stage, x, 0, out.g);
 }
 
 void AgentProblem::set_higher_ranked_bases(const std::vector<std::vector<Eigen::Vector3d>>& bases) {
@@ -79,6 +84,7 @@ void AgentProblem::set_higher_ranked_bases(const std::vector<std::vector<Eigen::
   } catch (const Error& e) {
     throw Error(std::string("AgentProblem: ") + e.what());
   }
+  ++bases_version_;
 }
 
 int AgentProblem::constraint_dim(int stage) const { return stage == 0 ? 0 : constraints_.rows(); }

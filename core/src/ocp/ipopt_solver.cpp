@@ -191,17 +191,20 @@ SolveStatus map_status(Ipopt::ApplicationReturnStatus s) {
 }  // namespace
 
 struct IpoptSolver::Impl {
-  MultipleShootingNlp& nlp;
+  MultipleShootingNlp nlp;
   IpoptSettings settings;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
   Ipopt::SmartPtr<Tnlp> tnlp;
   bool structure_known = false;
   bool has_solution = false;
-  Impl(MultipleShootingNlp& n, IpoptSettings s) : nlp(n), settings(std::move(s)) {}
+  StageTrajectory solution;  // per stage, written after each solve
+  Impl(const StageProblem& p, IpoptSettings s) : nlp(p), settings(std::move(s)) {}
+  void set_flat_guess(const VectorXd& z);
+  void read_solution();
 };
 
-IpoptSolver::IpoptSolver(MultipleShootingNlp& nlp, IpoptSettings settings)
-    : impl_(std::make_unique<Impl>(nlp, std::move(settings))) {
+IpoptSolver::IpoptSolver(const StageProblem& problem, IpoptSettings settings)
+    : impl_(std::make_unique<Impl>(problem, std::move(settings))) {
   auto& app = impl_->app;
   app = IpoptApplicationFactory();
   const IpoptSettings& s = impl_->settings;
@@ -222,29 +225,46 @@ IpoptSolver::IpoptSolver(MultipleShootingNlp& nlp, IpoptSettings settings)
          opts->SetNumericValue("derivative_test_tol", 1e-5) && opts->SetIntegerValue("print_level", 4);
   if (!ok) throw Error("IpoptSolver: Ipopt refused an option (is linear_solver '" + s.linear_solver + "' available?)");
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw Error("IpoptSolver: Ipopt failed to initialize");
-  impl_->tnlp = new Tnlp(nlp);
+  impl_->tnlp = new Tnlp(impl_->nlp);
 }
 
 IpoptSolver::~IpoptSolver() = default;
 
-void IpoptSolver::set_guess(const VectorXd& z) {
-  if (z.size() != impl_->nlp.num_variables())
-    throw Error("IpoptSolver::set_guess: " + std::to_string(z.size()) + " entries, expected " +
-                std::to_string(impl_->nlp.num_variables()));
-  impl_->tnlp->z_ = z;
-  impl_->tnlp->z_lower_mult_.setZero();
-  impl_->tnlp->z_upper_mult_.setZero();
-  impl_->tnlp->lambda_.setZero();
-  impl_->tnlp->has_duals = false;
+void IpoptSolver::Impl::set_flat_guess(const VectorXd& z) {
+  tnlp->z_ = z;
+  tnlp->z_lower_mult_.setZero();
+  tnlp->z_upper_mult_.setZero();
+  tnlp->lambda_.setZero();
+  tnlp->has_duals = false;
 }
+
+void IpoptSolver::set_guess(const StageTrajectory& guess) {
+  const int n = impl_->nlp.problem().horizon();
+  if (static_cast<int>(guess.states.size()) != n + 1 || static_cast<int>(guess.inputs.size()) != n)
+    throw Error("IpoptSolver::set_guess: expected " + std::to_string(n + 1) + " states and " + std::to_string(n) + " inputs");
+  impl_->set_flat_guess(impl_->nlp.join(guess.states, guess.inputs));
+}
+
+void IpoptSolver::Impl::read_solution() {
+  const StageProblem& p = nlp.problem();
+  const int n = p.horizon();
+  nlp.split(tnlp->z_, solution.states, solution.inputs);
+  solution.dynamics.resize(n);
+  solution.rows.resize(n + 1);
+  for (int k = 0; k <= n; ++k) {
+    if (k < n) solution.dynamics[k] = tnlp->lambda_.segment(nlp.dynamics_row(k), p.state_dim());
+    solution.rows[k] = tnlp->lambda_.segment(nlp.path_row(k), p.constraint_dim(k));
+  }
+}
+
+const StageTrajectory& IpoptSolver::solution() const { return impl_->solution; }
+const MultipleShootingNlp& IpoptSolver::nlp() const { return impl_->nlp; }
 
 void IpoptSolver::set_time_budget(double seconds) {
   if (!(seconds > 0)) throw Error("IpoptSolver: the time budget must be > 0 s");
   impl_->settings.max_wall_time_s = seconds;
 }
 
-const VectorXd& IpoptSolver::solution() const { return impl_->tnlp->z_; }
-const VectorXd& IpoptSolver::constraint_multipliers() const { return impl_->tnlp->lambda_; }
 bool IpoptSolver::has_solution() const { return impl_->has_solution; }
 
 void IpoptSolver::shift() {
@@ -283,7 +303,9 @@ SolveResult IpoptSolver::solve(const VectorXd& initial_state) {
   r.iterations = t.iterations;
   r.objective = t.objective;
   r.max_slack = impl_->nlp.max_slack(t.z_);
+  r.solver = SolverKind::ipopt;
   if (r.usable()) impl_->has_solution = true;
+  impl_->read_solution();
   return r;
 }
 

@@ -1,5 +1,7 @@
 #include "coop/ocp/ocp_qp.hpp"
 
+#include <cstdio>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -16,6 +18,13 @@ void check_dims(const OcpQpDims& d, const char* who) {
     throw Error(std::string(who) + ": dimensions must be positive and ng must have N + 1 entries");
 }
 }  // namespace
+
+std::string QpResiduals::to_string() const {
+  char text[160];
+  std::snprintf(text, sizeof text, "stationarity %.1e, equalities %.1e, inequalities %.1e, complementarity %.1e",
+                stationarity, equality, inequality, complementarity);
+  return text;
+}
 
 std::string to_string(QpStatus s) {
   switch (s) {
@@ -159,7 +168,7 @@ void RiccatiIpm::build_rows(const OcpQp& qp) {
 void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
   const int n = dims_.horizon, nx = dims_.nx;
   const double rho = qp.soft_penalty;
-  residual_ = dual_residual_ = 0.0;
+  residual_ = dual_residual_ = equality_residual_ = inequality_residual_ = 0.0;
   dual_scale_ = 1.0;
   double comp = 0.0;
   for (int k = 0; k <= n; ++k) {
@@ -173,7 +182,7 @@ void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
       s.r_dyn.noalias() = qp.A[k] * z.head(nx);
       s.r_dyn.noalias() += qp.B[k] * z.tail(dims_.nu);
       s.r_dyn += qp.b[k] - sol.z[k + 1].head(nx);
-      residual_ = std::max(residual_, s.r_dyn.lpNorm<Eigen::Infinity>());
+      equality_residual_ = std::max(equality_residual_, s.r_dyn.lpNorm<Eigen::Infinity>());
     }
     if (k > 0) s.r_z.head(nx) -= sol.pi[k];
     dual_scale_ = std::max(dual_scale_, qp.h[k].lpNorm<Eigen::Infinity>());
@@ -184,7 +193,7 @@ void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
       else s.r_z(r.idx) -= r.sign * s.lam(i);
       s.c(i) = row_value(qp, k, r, z);
       s.r_t(i) = s.c(i) + (r.soft ? s.s(i) : 0.0) - s.t(i);
-      residual_ = std::max(residual_, std::abs(s.r_t(i)));
+      inequality_residual_ = std::max(inequality_residual_, std::abs(s.r_t(i)));
       comp += s.t(i) * s.lam(i);
       if (r.soft) {
         s.r_s(i) = rho - s.lam(i) - s.nu(i);
@@ -198,6 +207,7 @@ void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
     dual_residual_ = std::max(dual_residual_, s.r_z.tail(s.r_z.size() - first).lpNorm<Eigen::Infinity>());
   }
   mu_ = num_comp_ > 0 ? comp / num_comp_ : 0.0;
+  residual_ = std::max(equality_residual_, inequality_residual_);
 }
 
 bool RiccatiIpm::factorize(const OcpQp& qp) {
@@ -374,11 +384,13 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
   sol.status = QpStatus::iteration_limit;
   double best_error = kInf;
   int since_best = 0;
+  bool residuals_fresh = false;  // the last residuals() was at the iterate returned
   for (sol.iterations = 0; sol.iterations < settings_.max_iterations; ++sol.iterations) {
     residuals(qp, sol);
     const double error = kkt_error();
     if (error <= settings_.tolerance) {
       sol.status = QpStatus::solved;
+      residuals_fresh = true;
       break;
     }
     if (error < best_error) {
@@ -435,6 +447,9 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
     restore_best(sol);
     sol.status = QpStatus::solved;
   }
+  // the residuals of the returned iterate, each on its own
+  if (!residuals_fresh) residuals(qp, sol);
+  sol.residuals = {dual_residual_ / dual_scale_, equality_residual_, inequality_residual_, mu_};
   // multipliers of the general rows in the NLP's sign, and the slacks
   sol.max_slack = 0.0;
   for (int k = 0; k <= n; ++k) {

@@ -86,9 +86,10 @@ SqpSolver::SqpSolver(const StageProblem& problem, SqpSettings settings)
   qp_.soft_penalty = problem.soft_penalty();
 }
 
-void SqpSolver::set_guess(const std::vector<VectorXd>& states, const std::vector<VectorXd>& inputs,
-                          const std::vector<VectorXd>& dynamics_mult, const std::vector<VectorXd>& row_mult) {
+void SqpSolver::set_guess(const StageTrajectory& guess) {
   const int n = horizon_;
+  const auto& states = guess.states;
+  const auto& inputs = guess.inputs;
   if (static_cast<int>(states.size()) != n + 1 || static_cast<int>(inputs.size()) != n)
     throw Error("SqpSolver::set_guess: expected " + std::to_string(n + 1) + " states and " + std::to_string(n) + " inputs");
   for (int k = 0; k <= n; ++k) {
@@ -98,13 +99,14 @@ void SqpSolver::set_guess(const std::vector<VectorXd>& states, const std::vector
     if (k < n) u_[k] = inputs[k].cwiseMax(u_lo_[k]).cwiseMin(u_hi_[k]);
   }
   for (int k = 0; k < n; ++k)
-    if (dynamics_mult.empty()) dyn_mult_[k].setZero();
-    else if (dynamics_mult.at(k).size() == nx_) dyn_mult_[k] = dynamics_mult[k];
+    if (guess.dynamics.empty()) dyn_mult_[k].setZero();
+    else if (guess.dynamics.at(k).size() == nx_) dyn_mult_[k] = guess.dynamics[k];
     else throw Error("SqpSolver::set_guess: dynamics multipliers of stage " + std::to_string(k) + " have the wrong size");
   for (int k = 0; k <= n; ++k)
-    if (row_mult.empty()) row_mult_[k].setZero();
-    else if (row_mult.at(k).size() == row_mult_[k].size()) row_mult_[k] = row_mult[k];
+    if (guess.rows.empty()) row_mult_[k].setZero();
+    else if (guess.rows.at(k).size() == row_mult_[k].size()) row_mult_[k] = guess.rows[k];
     else throw Error("SqpSolver::set_guess: row multipliers of stage " + std::to_string(k) + " have the wrong size");
+  prepared_ = false;
 }
 
 void SqpSolver::shift() {
@@ -117,16 +119,34 @@ void SqpSolver::shift() {
   x_[n - 1] = x_[n];  // the last state and input are repeated
   for (int k = 0; k < n; ++k)
     if (row_mult_[k].size() == row_mult_[k + 1].size()) row_mult_[k] = row_mult_[k + 1];
+  prepared_ = false;
+}
+
+void SqpSolver::evaluate_stage(int k, const std::vector<VectorXd>& x, const std::vector<VectorXd>& u,
+                               std::vector<StageValues>& v) const {
+  if (k < horizon_) problem_.evaluate(k, x[k], u[k], *data_[k], v[k]);
+  else problem_.evaluate(horizon_, x[horizon_], u[0].head(0), *data_[horizon_], v[horizon_]);
 }
 
 void SqpSolver::evaluate_all(const std::vector<VectorXd>& x, const std::vector<VectorXd>& u,
                              std::vector<StageValues>& v) const {
-  for (int k = 0; k < horizon_; ++k) problem_.evaluate(k, x[k], u[k], *data_[k], v[k]);
-  problem_.evaluate(horizon_, x[horizon_], u[0].head(0), *data_[horizon_], v[horizon_]);
+  for (int k = 0; k <= horizon_; ++k) evaluate_stage(k, x, u, v);
 }
 
-void SqpSolver::set_qp_hessians(bool convexify) {
-  for (int k = 0; k <= horizon_; ++k) {
+void SqpSolver::prepare() {
+  for (int k = 1; k <= horizon_; ++k) {
+    evaluate_stage(k, x_, u_, values_);
+    build_qp_stage(k);
+  }
+  // Gauss-Newton: the blocks are convexified in any case (exact: only when the exact Hessian fails)
+  if (settings_.hessian == SqpHessian::gauss_newton) set_qp_hessians(true, 1);
+  prepared_values_ = problem_.value_parameter_version();
+  prepared_derivatives_ = problem_.derivative_parameter_version();
+  prepared_ = true;
+}
+
+void SqpSolver::set_qp_hessians(bool convexify, int first_stage, int last_stage) {
+  for (int k = first_stage; k <= (last_stage < 0 ? horizon_ : last_stage); ++k) {
     qp_.H[k] = hessians_[k];
     if (convexify) regularize(k);
   }
@@ -149,29 +169,31 @@ void SqpSolver::regularize(int k) {
   H.noalias() = shifted * eigen.eigenvectors().transpose();
 }
 
-void SqpSolver::build_qp(const VectorXd& initial_state) {
+void SqpSolver::build_qp_stage(int k) {
   const int n = horizon_;
-  for (int k = 0; k <= n; ++k) {
-    const StageValues& v = values_[k];
-    const auto u = k < n ? u_[k].head(nu_) : u_[0].head(0);
-    const bool exact = settings_.hessian == SqpHessian::exact;
-    const VectorXd& dyn_mult = exact ? dyn_mult_[std::min(k, n - 1)] : zero_dyn_;
-    const auto dyn = k < n ? dyn_mult.head(nx_) : dyn_mult.head(0);
-    problem_.lagrangian_hessian(k, x_[k], u, 1.0, dyn, exact ? row_mult_[k] : zero_rows_[k], *data_[k], hessians_[k]);
-    qp_.h[k] = v.cost_grad;
-    if (k < n) {
-      qp_.A[k] = v.next_x;
-      qp_.B[k] = v.next_u;
-      qp_.b[k] = v.next - x_[k + 1];
-      qp_.z_lo[k].tail(nu_) = u_lo_[k] - u_[k];
-      qp_.z_hi[k].tail(nu_) = u_hi_[k] - u_[k];
-    }
-    qp_.z_lo[k].head(nx_) = x_lo_[k] - x_[k];
-    qp_.z_hi[k].head(nx_) = x_hi_[k] - x_[k];
-    qp_.G[k] = v.g_jac;
-    qp_.g_lo[k] = bounds_[k].lo - v.g;
-    qp_.g_hi[k] = bounds_[k].hi - v.g;
+  const StageValues& v = values_[k];
+  const auto u = k < n ? u_[k].head(nu_) : u_[0].head(0);
+  const bool exact = settings_.hessian == SqpHessian::exact;
+  const VectorXd& dyn_mult = exact ? dyn_mult_[std::min(k, n - 1)] : zero_dyn_;
+  const auto dyn = k < n ? dyn_mult.head(nx_) : dyn_mult.head(0);
+  problem_.lagrangian_hessian(k, x_[k], u, 1.0, dyn, exact ? row_mult_[k] : zero_rows_[k], *data_[k], hessians_[k]);
+  qp_.h[k] = v.cost_grad;
+  if (k < n) {
+    qp_.A[k] = v.next_x;
+    qp_.B[k] = v.next_u;
+    qp_.b[k] = v.next - x_[k + 1];
+    qp_.z_lo[k].tail(nu_) = u_lo_[k] - u_[k];
+    qp_.z_hi[k].tail(nu_) = u_hi_[k] - u_[k];
   }
+  qp_.z_lo[k].head(nx_) = x_lo_[k] - x_[k];
+  qp_.z_hi[k].head(nx_) = x_hi_[k] - x_[k];
+  qp_.G[k] = v.g_jac;
+  qp_.g_lo[k] = bounds_[k].lo - v.g;
+  qp_.g_hi[k] = bounds_[k].hi - v.g;
+}
+
+void SqpSolver::build_qp(const VectorXd& initial_state) {
+  for (int k = 0; k <= horizon_; ++k) build_qp_stage(k);
   qp_.x_init = initial_state - x_[0];
 }
 
@@ -219,9 +241,11 @@ double SqpSolver::hard_violation(const std::vector<StageValues>& v, const std::v
   return worst;
 }
 
-SolveResult SqpSolver::solve(const VectorXd& initial_state, SqpMode mode) {
+SolveResult SqpSolver::solve(const VectorXd& initial_state) {
+  const SqpMode mode = settings_.mode;
   const auto t0 = std::chrono::steady_clock::now();
   SolveResult result;
+  result.solver = kind();
   result.status = SolveStatus::failed;
   if (initial_state.size() != nx_ || !initial_state.allFinite()) {
     result.solve_time_s = seconds_since(t0);
@@ -229,20 +253,38 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state, SqpMode mode) {
   }
   const int n = horizon_;
   const double rho = problem_.soft_penalty();
-  x_[0] = initial_state;  // linearize at the measurement: x_0 is fixed
+  // the first QP: stages k >= 1 as prepared (brought up to date with parameters set since), then stage 0 at
+  // the measurement (x_0 is fixed)
+  if (prepared_ && problem_.derivative_parameter_version() != prepared_derivatives_) prepared_ = false;
+  if (!prepared_) {
+    prepare();
+  } else if (problem_.value_parameter_version() != prepared_values_) {
+    for (int k = 1; k <= n; ++k) {
+      problem_.refresh_parameter_rows(k, x_[k], *data_[k], values_[k]);
+      qp_.g_lo[k] = bounds_[k].lo - values_[k].g;
+      qp_.g_hi[k] = bounds_[k].hi - values_[k].g;
+    }
+  }
+  prepared_ = false;  // what follows moves the iterate
+  x_[0] = initial_state;
+  evaluate_stage(0, x_, u_, values_);
+  build_qp_stage(0);
+  qp_.x_init = initial_state - x_[0];
   qp_iterations_ = 0;
   const int max_iterations = mode == SqpMode::real_time_iteration ? 1 : settings_.max_iterations;
-  evaluate_all(x_, u_, values_);
   for (int it = 0; it < max_iterations; ++it) {
-    build_qp(initial_state);
+    if (it > 0) build_qp(initial_state);
     result.iterations = it + 1;
     // the exact Hessian first (Newton's quadratic convergence; the Riccati factorization fails where it is not
     // positive definite on the QP's free directions); blocks convexified when it fails or gives no descent
     bool convexified = settings_.hessian == SqpHessian::gauss_newton;
     double step = 0.0, slope = 0.0, phi0 = 0.0;
     QpStatus qs = QpStatus::numerical_failure;
-    for (;;) {
-      set_qp_hessians(convexified);
+    for (bool first_pass = true;; first_pass = false) {
+      // a prepared Gauss-Newton QP has its stages k >= 1 convexified already
+      const bool prepared_blocks = it == 0 && first_pass && settings_.hessian == SqpHessian::gauss_newton;
+      if (prepared_blocks) set_qp_hessians(true, 0, 0);
+      else set_qp_hessians(convexified);
       for (auto& z : qp_solution_.z) z.setZero();
       qs = ipm_.solve(qp_, qp_solution_);
       qp_iterations_ += qp_solution_.iterations;
@@ -267,6 +309,7 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state, SqpMode mode) {
     }
     if (qs != QpStatus::solved) {
       result.status = SolveStatus::infeasible;
+      result.trouble = "the QP was not solved (" + to_string(qs) + "; " + qp_solution_.residuals.to_string() + ")";
       break;
     }
     if (!std::isfinite(step)) break;
@@ -314,7 +357,10 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state, SqpMode mode) {
       row_mult_[k] += alpha * (qp_solution_.g_mult[k] - row_mult_[k]);
     }
     if (mode == SqpMode::real_time_iteration) {
-      result.status = hard_violation(values_, x_) <= settings_.trouble_violation ? SolveStatus::solved : SolveStatus::failed;
+      const double violation = hard_violation(values_, x_);
+      result.status = violation <= settings_.trouble_violation ? SolveStatus::solved : SolveStatus::failed;
+      if (!result.usable())
+        result.trouble = "the step breaks hard rows or the dynamics by " + std::to_string(violation);
       break;
     }
     if (alpha == 1.0 && step <= settings_.step_tolerance && hard_violation(values_, x_) <= settings_.feasibility_tolerance) {
@@ -338,6 +384,7 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state, SqpMode mode) {
         result.max_slack = std::max(result.max_slack, v);
       }
   }
+  if (result.usable()) has_solution_ = true;
   result.solve_time_s = seconds_since(t0);
   return result;
 }

@@ -48,6 +48,11 @@ class ConstraintTerm {
   /// Whether it is a function of the object pose k_i(q) (then TermPoint carries it, and its Hessian needs the
   /// slice's pose chain after it).
   virtual bool uses_pose() const { return false; }
+  /// Whether its values depend on parameters set between solves while its derivatives do not (refresh()
+  /// then brings them up to date without a new evaluation).
+  virtual bool has_value_parameters() const { return false; }
+  /// Rewrites g after its value parameters changed (has_value_parameters() terms).
+  virtual void refresh(const TermPoint&, Eigen::Ref<VectorXd>) const {}
   /// Its rows' bounds and soft flags, from row `first` of `bounds` (which starts as g >= 0, hard).
   virtual void bounds(ocp::ConstraintBounds& bounds, int first) const = 0;
   /// g (rows) and dg/dq (rows x n) at the point; `jacobian` is zero on entry.
@@ -97,6 +102,8 @@ class CouplingTerm : public ConstraintTerm {
  public:
   CouplingTerm(PoseTolerance tolerance, bool soft, int horizon);
   std::string name() const override { return "coupling"; }
+  bool has_value_parameters() const override { return true; }  ///< the leader's plan moves g, not dg/dq
+  void refresh(const TermPoint& p, Eigen::Ref<VectorXd> g) const override;
   bool uses_pose() const override { return true; }
   int rows() const override { return model::kPoseDim; }
   void bounds(ocp::ConstraintBounds& b, int first) const override;
@@ -179,6 +186,8 @@ class StageConstraints {
   void bounds(ocp::ConstraintBounds& b, int first_row) const;
   /// g and its Jacobian (columns: the stage's x) from row `first_row`.
   void evaluate(int stage, const ocp::ConstVec& x, int first_row, Eigen::Ref<VectorXd> g, Eigen::Ref<MatrixXd> jacobian) const;
+  /// Rewrites the rows of terms with value parameters (from row `first_row` of g), at x.
+  void refresh(int stage, const ocp::ConstVec& x, int first_row, Eigen::Ref<VectorXd> g) const;
   /// hessian (the x-block) += sum mu_r d2 g_r / dx2, `mu` from the collection's first row. A term whose
   /// multipliers are all zero adds nothing (a Gauss-Newton call costs no second derivatives).
   void add_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec& mu, Eigen::Ref<MatrixXd> hessian) const;

@@ -81,6 +81,10 @@ class AgentProblem : public ocp::StageProblem {
                           MatrixXd& hessian) const override;
   /// The constraint terms of stages k >= 1.
   const StageConstraints& constraints() const { return constraints_; }
+  /// The leader's plan moves the coupling rows' values only; the other agents' bases move derivatives.
+  unsigned long value_parameter_version() const override { return plan_version_; }
+  unsigned long derivative_parameter_version() const override { return bases_version_; }
+  void refresh_parameter_rows(int stage, const ocp::ConstVec& x, ocp::StageData& data, ocp::StageValues& out) const override;
 
  private:
   AgentProblemConfig config_;
@@ -88,6 +92,7 @@ class AgentProblem : public ocp::StageProblem {
   StageConstraints constraints_;
   CouplingTerm* coupling_ = nullptr;       // in constraints_ (followers)
   AgentAgentTerm* agent_agent_ = nullptr;  // in constraints_ (with a bound and agents to avoid)
+  unsigned long plan_version_ = 0, bases_version_ = 0;
 };
 
 enum class Integrator { rk4, euler };

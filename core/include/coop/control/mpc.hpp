@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "coop/ocp/ipopt_solver.hpp"
+#include "coop/ocp/ocp_solver.hpp"
 #include "coop/ocp/sqp_solver.hpp"
 #include "coop/ocp/stage_problem.hpp"
-#include "coop/ocp/transcription.hpp"
 #include "coop/policy/object_plan.hpp"
 
 namespace coop::control {
@@ -43,6 +43,10 @@ class MpcController {
   MpcController(std::unique_ptr<ocp::StageProblem> problem, ocp::IpoptSettings settings);
   virtual ~MpcController();
 
+  /// The part of the next step that needs no measured state (the real-time iteration's preparation: the warm
+  /// start shifted and linearized), e.g. while a follower waits for its leader's plan. step() does it when
+  /// it was not called. Nothing for Ipopt.
+  void prepare();
   /// One sampling period: solve from `state`, return the plan whose inputs[0] is to be applied.
   const Plan& step(const VectorXd& state);
   const Plan& plan() const { return plan_; }
@@ -61,22 +65,21 @@ class MpcController {
   VectorXd clamp_input(int stage, const VectorXd& u) const;
   void clamp_in_place(int stage, VectorXd& u) const;
   ocp::SolveResult solve_with_ipopt(const VectorXd& state);
-  void take_sqp_plan();
-  void load_sqp_from_ipopt();
+  void take_plan(const ocp::StageTrajectory& solution);  // a solved plan, inputs clamped
+  void load_primary_from_ipopt();
 
   std::unique_ptr<ocp::StageProblem> problem_;
-  ocp::MultipleShootingNlp nlp_;
-  ocp::IpoptSolver solver_;
+  ocp::IpoptSolver ipopt_;                 // the start-up and fallback solver (and the solver, for kind ipopt)
   ocp::SolverKind kind_;
-  std::unique_ptr<ocp::SqpSolver> sqp_;
-  bool sqp_ready_ = false;   // the SQP's iterate is a good plan (moved on by one step per sample)
+  std::unique_ptr<ocp::OcpSolver> primary_;  // sqp / rti
+  bool primary_ready_ = false;  // its iterate is a good plan (moved on by one step per sample)
+  bool prepared_ = false;       // prepare() ran for the coming step
   int ipopt_fallbacks_ = 0;
   double time_budget_s_, startup_time_budget_s_;
-  std::vector<VectorXd> dyn_mult_, row_mult_;  // scratch: Ipopt's multipliers per stage
   Plan plan_;
   bool started_ = false;
-  bool guess_ready_ = false;  // the solver's guess is already the one for the next step
-  VectorXd last_good_;        // the last usable solution (NLP layout), moved on by one step per fallback
+  bool guess_ready_ = false;       // Ipopt's guess is already the one for the next step
+  ocp::StageTrajectory last_good_;  // the last usable plan (empty: none), moved on by one step per fallback
   std::vector<VectorXd> u_lo_, u_hi_;  // input bounds per stage
 };
 

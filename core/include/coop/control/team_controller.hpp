@@ -28,6 +28,9 @@ class DnmpcAgent {
   /// One period: q is this agent's measured state; `leader` the leader's plan of this period (followers);
   /// `higher` the plans of avoided_agents() (same order). Returns this agent's plan.
   const Plan& step(const VectorXd& q, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher);
+  /// The next step's work that needs neither the state nor the plans (MpcController::prepare): call it after
+  /// a step's outputs are out, and the next step after the leader's plan comes is the feedback alone.
+  void prepare() { mpc_->prepare(); }
   policy::ObjectPlan object_plan() const;
   const AgentProblem& problem() const;
 
@@ -44,6 +47,8 @@ class CnmpcTeam {
   explicit CnmpcTeam(const scenario::Scenario& scenario);
   /// One period from the agents' measured states; returns the joint rates for every agent.
   std::vector<VectorXd> step(const std::vector<VectorXd>& q);
+  /// The next step's work that needs no state (MpcController::prepare).
+  void prepare() { mpc_->prepare(); }
   const Plan& plan() const { return mpc_->plan(); }
   const TeamProblem& problem() const { return *problem_; }
   /// The object pose the team's states imply: the mean of the agents' (the kinematic plant's convention).

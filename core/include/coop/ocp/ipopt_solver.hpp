@@ -1,10 +1,11 @@
 #pragma once
-// The one Ipopt adapter: solves a MultipleShootingNlp, keeps one IpoptApplication alive across solves and
-// warm-starts primal and dual variables from the previous solution shifted by one stage. Ipopt's headers
-// stay in the .cpp.
+// The one Ipopt adapter, an OcpSolver: transcribes the StageProblem (MultipleShootingNlp), keeps one
+// IpoptApplication alive across solves and warm-starts primal and dual variables from the previous solution
+// shifted by one stage. Ipopt's headers stay in the .cpp; Ipopt's flat vectors stay inside.
 #include <memory>
 #include <string>
 
+#include "coop/ocp/ocp_solver.hpp"
 #include "coop/ocp/solve_result.hpp"
 #include "coop/ocp/transcription.hpp"
 
@@ -21,26 +22,28 @@ struct IpoptSettings {
   std::string linear_solver = "mumps";
 };
 
-class IpoptSolver {
+class IpoptSolver : public OcpSolver {
  public:
-  IpoptSolver(MultipleShootingNlp& nlp, IpoptSettings settings = {});
-  ~IpoptSolver();
+  /// Transcribes `problem` (MultipleShootingNlp) and keeps one IpoptApplication for every solve.
+  IpoptSolver(const StageProblem& problem, IpoptSettings settings = {});
+  ~IpoptSolver() override;
   IpoptSolver(const IpoptSolver&) = delete;
   IpoptSolver& operator=(const IpoptSolver&) = delete;
 
-  /// Solves from the stored guess (the previous solution shifted, once there is one) with x_0 fixed to
-  /// `initial_state`. The primal guess of the very first solve is `initial_guess` (or the state repeated).
-  SolveResult solve(const VectorXd& initial_state);
-  /// Sets the primal guess for the next solve and forgets the dual one (a cold start).
-  void set_guess(const VectorXd& z);
-  /// The last solution (or the last iterate, when the solve failed).
-  const VectorXd& solution() const;
-  /// Its constraint multipliers (the NLP's rows, Lagrangian f + lambda' c).
-  const VectorXd& constraint_multipliers() const;
-  bool has_solution() const;
-  void set_time_budget(double seconds);
-  /// Moves the stored primal and dual solution one stage earlier: the next solve's warm start.
-  void shift();
+  SolverKind kind() const override { return SolverKind::ipopt; }
+  /// The primal guess of the next solve (soft rows' slacks at zero); the dual one is forgotten (a cold start).
+  /// Before any guess, the first solve starts from zero.
+  void set_guess(const StageTrajectory& guess) override;
+  /// Moves the stored primal and dual solution (or guess) one stage earlier: the next solve's warm start.
+  void shift() override;
+  /// Solves from the stored guess with x_0 fixed to `initial_state`.
+  SolveResult solve(const VectorXd& initial_state) override;
+  /// The last solution per stage with its multipliers (after a failed solve: the last iterate).
+  const StageTrajectory& solution() const override;
+  bool has_solution() const override;
+  void set_time_budget(double seconds) override;
+  /// The transcription (layouts, slacks).
+  const MultipleShootingNlp& nlp() const;
 
  private:
   struct Impl;

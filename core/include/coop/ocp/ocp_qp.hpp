@@ -66,9 +66,19 @@ std::string to_string(QpStatus s);
 /// The solution: primal z_k, dynamics multipliers pi_k (k = 1 .. N; pi_0 unused), and per stage the
 /// multipliers of the general rows in the NLP's sign (upper side minus lower side: d(f)/d(g_hi)) and the
 /// largest slack.
+/// The KKT residuals of a QP iterate, each on its own (inf-norms): which one stalled when a solve fails.
+struct QpResiduals {
+  double stationarity = 0.0;     ///< of the Lagrangian, scaled by max(1, |h|, rho)
+  double equality = 0.0;         ///< the dynamics x_{k+1} = A x_k + B u_k + b
+  double inequality = 0.0;       ///< bounds and general rows (with their slacks)
+  double complementarity = 0.0;  ///< the mean t lambda (+ s nu) of the rows: the barrier parameter
+  std::string to_string() const;
+};
+
 struct OcpQpSolution {
   explicit OcpQpSolution(const OcpQpDims& dims);
   std::vector<VectorXd> z, pi, g_mult;
+  QpResiduals residuals;  ///< at the returned iterate
   double max_slack = 0.0;
   QpStatus status = QpStatus::numerical_failure;
   int iterations = 0;
@@ -114,6 +124,7 @@ class RiccatiIpm {
   std::vector<Stage> st_;
   double mu_ = 0.0, residual_ = 0.0, dual_residual_ = 0.0, dual_scale_ = 1.0;  // primal, dual (scaled by
                                                                               // max(1, |h|, rho)) residuals
+  double equality_residual_ = 0.0, inequality_residual_ = 0.0;  // residual_ = the larger
   int num_comp_ = 0;
   std::vector<VectorXd> best_z_, best_pi_;
 };

@@ -18,6 +18,7 @@ struct SolveResult {
   double solve_time_s = 0.0;  ///< wall time of the whole call
   double objective = 0.0;
   double max_slack = 0.0;     ///< largest soft-constraint violation
+  std::string trouble;        ///< when not usable and the solver can tell: what went wrong
   bool usable() const { return status == SolveStatus::solved || status == SolveStatus::acceptable; }
 };
 

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "coop/ocp/ocp_qp.hpp"
+#include "coop/ocp/ocp_solver.hpp"
 #include "coop/ocp/solve_result.hpp"
 #include "coop/ocp/stage_problem.hpp"
 
@@ -26,6 +27,7 @@ enum class SqpMode { real_time_iteration, converged };
 enum class SqpHessian { exact, gauss_newton };
 
 struct SqpSettings {
+  SqpMode mode = SqpMode::converged;
   int max_iterations = 50;            ///< converged mode
   double step_tolerance = 1e-9;       ///< converged: inf-norm of the last full step
   double feasibility_tolerance = 1e-8;
@@ -36,33 +38,38 @@ struct SqpSettings {
   OcpQpSettings qp;
 };
 
-class SqpSolver {
+class SqpSolver : public OcpSolver {
  public:
   SqpSolver(const StageProblem& problem, SqpSettings settings = {});
 
-  /// Starts from states x_0..x_N and inputs u_0..u_{N-1} (clipped into their bounds) with the given
-  /// multipliers: dynamics (N x nx, of x_{k+1} = F_k) and path rows (ng_k per stage, k = 0..N), in the
-  /// Lagrangian's sign f + mult' c (Ipopt's). Empty multipliers mean zero.
-  void set_guess(const std::vector<VectorXd>& states, const std::vector<VectorXd>& inputs,
-                 const std::vector<VectorXd>& dynamics_mult = {}, const std::vector<VectorXd>& row_mult = {});
-  /// One solve from the stored iterate with x_0 = initial_state. solved / acceptable: a usable plan.
-  SolveResult solve(const VectorXd& initial_state, SqpMode mode);
+  SolverKind kind() const override {
+    return settings_.mode == SqpMode::real_time_iteration ? SolverKind::rti : SolverKind::sqp;
+  }
+  /// States and inputs are clipped into their bounds; empty multipliers are zero.
+  void set_guess(const StageTrajectory& guess) override;
   /// Moves the iterate and its multipliers one stage earlier, the last stage repeated (the next warm start).
-  void shift();
+  void shift() override;
+  /// Linearizes the stages k >= 1 at the iterate (the first QP's data but stage 0's): what needs no state.
+  void prepare() override;
+  /// One solve (one QP in RTI mode) from the iterate with x_0 = initial_state. solved / acceptable: usable.
+  /// On trouble, result.trouble says what (with the QP's residuals when the QP failed).
+  SolveResult solve(const VectorXd& initial_state) override;
+  const StageTrajectory& solution() const override { return it_; }
+  bool has_solution() const override { return has_solution_; }
   /// Wall-clock budget of a converged solve (s).
-  void set_time_budget(double seconds) { settings_.max_wall_time_s = seconds; }
+  void set_time_budget(double seconds) override { settings_.max_wall_time_s = seconds; }
 
-  const std::vector<VectorXd>& states() const { return x_; }
-  const std::vector<VectorXd>& inputs() const { return u_; }
-  const std::vector<VectorXd>& dynamics_multipliers() const { return dyn_mult_; }
-  const std::vector<VectorXd>& row_multipliers() const { return row_mult_; }
   int last_qp_iterations() const { return qp_iterations_; }
+  const QpResiduals& last_qp_residuals() const { return qp_solution_.residuals; }
 
  private:
   void evaluate_all(const std::vector<VectorXd>& x, const std::vector<VectorXd>& u, std::vector<StageValues>& v) const;
+  void evaluate_stage(int k, const std::vector<VectorXd>& x, const std::vector<VectorXd>& u, std::vector<StageValues>& v) const;
   void build_qp(const VectorXd& initial_state);
+  void build_qp_stage(int k);
   void regularize(int stage);
-  void set_qp_hessians(bool convexify);  // qp_.H from hessians_, each block's eigenvalues raised to the floor
+  // qp_.H of stages first..last (-1: N) from hessians_, each block's eigenvalues raised to the floor
+  void set_qp_hessians(bool convexify, int first_stage = 0, int last_stage = -1);
   double merit(const std::vector<StageValues>& v, const std::vector<VectorXd>& x, double weight) const;
   double merit_slope() const;
   double hard_violation(const std::vector<StageValues>& v, const std::vector<VectorXd>& x) const;
@@ -72,7 +79,11 @@ class SqpSolver {
   int nx_, nu_, horizon_;
   std::vector<ConstraintBounds> bounds_;
   std::vector<VectorXd> x_lo_, x_hi_, u_lo_, u_hi_;
-  std::vector<VectorXd> x_, u_, dyn_mult_, row_mult_;  // iterate
+  StageTrajectory it_;  // the iterate: states, inputs, and multipliers
+  std::vector<VectorXd>& x_ = it_.states;
+  std::vector<VectorXd>& u_ = it_.inputs;
+  std::vector<VectorXd>& dyn_mult_ = it_.dynamics;
+  std::vector<VectorXd>& row_mult_ = it_.rows;
   std::vector<VectorXd> x_trial_, u_trial_;
   std::vector<VectorXd> zero_rows_;  // zero multipliers, for Gauss-Newton
   VectorXd zero_dyn_;
@@ -88,6 +99,9 @@ class SqpSolver {
   RiccatiIpm ipm_;
   double merit_weight_ = 0.0;
   int qp_iterations_ = 0;
+  bool has_solution_ = false;
+  bool prepared_ = false;                       // stages k >= 1 of the first QP are built
+  unsigned long prepared_values_ = 0, prepared_derivatives_ = 0;  // the problem's parameter versions then
 };
 
 }  // namespace coop::ocp

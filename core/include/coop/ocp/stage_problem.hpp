@@ -84,6 +84,14 @@ class StageProblem {
   /// Weight of the L1 penalty on soft rows (cost per unit of violation).
   virtual double soft_penalty() const { return 1e3; }
 
+  /// A problem's parameters (a leader's plan, other agents' predictions) are set between solves. These count
+  /// their changes: of parameters that move only the values of some rows (refresh_parameter_rows() brings a
+  /// stage evaluated before up to date), and of parameters that move derivatives too (evaluate again).
+  virtual unsigned long value_parameter_version() const { return 0; }
+  virtual unsigned long derivative_parameter_version() const { return 0; }
+  /// Rewrites out.g's rows that depend on value parameters, at the point of the stage's last evaluate().
+  virtual void refresh_parameter_rows(int /*stage*/, const ConstVec& /*x*/, StageData& /*data*/, StageValues& /*out*/) const {}
+
   /// Values and first derivatives at stage k; at k = N, u is empty and `next`/`next_*` are untouched.
   virtual void evaluate(int stage, const ConstVec& x, const ConstVec& u, StageData& data, StageValues& out) const = 0;
   /// H (overwritten) = cost_weight * d2 l_k + sum_i dyn_mult_i d2 F_k,i + sum_j con_mult_j d2 g_k,j,
