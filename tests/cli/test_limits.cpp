@@ -99,47 +99,31 @@ void expect_refused(const std::string& name, const Shape& s, const std::string& 
   }
 }
 
+// `field` of the shape at `limit` (valid, runs on each transport), then one past it (refused naming `key`)
+void walk_limit(const std::string& name, Shape s, int Shape::*field, int limit, const std::string& key,
+                const std::vector<std::string>& transports) {
+  s.*field = limit;
+  for (const auto& transport : transports) expect_valid_and_runs(name, s, transport);
+  s.*field = limit + 1;
+  expect_refused(name + "-past", s, key);
+}
+
 }  // namespace
 
-TEST(ScenarioLimits, HorizonAtTheLimitRunsInProcessAndOverDds) {
-  Shape s;
-  s.horizon = limits::kMaxHorizon;
-  expect_valid_and_runs("horizon", s, "inproc");
-  expect_valid_and_runs("horizon", s, "dds");  // the ObjectPlan carries N + 1 poses
-  s.horizon += 1;
-  expect_refused("horizon-past", s, "horizon");
+// the ObjectPlan carries N + 1 poses
+TEST(ScenarioLimits, Horizon) { walk_limit("horizon", {}, &Shape::horizon, limits::kMaxHorizon, "horizon", {"inproc", "dds"}); }
+
+// the AgentState carries every joint
+TEST(ScenarioLimits, ArmLinksUnderDnmpc) {
+  walk_limit("links-dnmpc", {}, &Shape::links, limits::kMaxLinksDnmpc, "agents[0].links", {"inproc", "dds"});
 }
 
-TEST(ScenarioLimits, ArmLinksUnderDnmpcAtTheLimitRunInProcessAndOverDds) {
-  Shape s;
-  s.links = limits::kMaxLinksDnmpc;
-  expect_valid_and_runs("links-dnmpc", s, "inproc");
-  expect_valid_and_runs("links-dnmpc", s, "dds");  // the AgentState carries every joint
-  s.links += 1;
-  expect_refused("links-dnmpc-past", s, "agents[0].links");
+TEST(ScenarioLimits, ArmLinksUnderCnmpc) {
+  Shape cnmpc;
+  cnmpc.scheme = "cnmpc";
+  walk_limit("links-cnmpc", cnmpc, &Shape::links, limits::kMaxLinksCnmpc, "agents[0].links", {"inproc"});
 }
 
-TEST(ScenarioLimits, ArmLinksUnderCnmpcAtTheLimitRun) {
-  Shape s;
-  s.scheme = "cnmpc";
-  s.links = limits::kMaxLinksCnmpc;
-  expect_valid_and_runs("links-cnmpc", s, "inproc");
-  s.links += 1;
-  expect_refused("links-cnmpc-past", s, "agents[0].links");
-}
+TEST(ScenarioLimits, Agents) { walk_limit("agents", {}, &Shape::agents, limits::kMaxAgents, "agents", {"inproc"}); }
 
-TEST(ScenarioLimits, AgentsAtTheLimitRun) {
-  Shape s;
-  s.agents = limits::kMaxAgents;
-  expect_valid_and_runs("agents", s, "inproc");
-  s.agents += 1;
-  expect_refused("agents-past", s, "agents");
-}
-
-TEST(ScenarioLimits, ObstaclesAtTheLimitRun) {
-  Shape s;
-  s.obstacles = limits::kMaxObstacles;
-  expect_valid_and_runs("obstacles", s, "inproc");
-  s.obstacles += 1;
-  expect_refused("obstacles-past", s, "obstacles");
-}
+TEST(ScenarioLimits, Obstacles) { walk_limit("obstacles", {}, &Shape::obstacles, limits::kMaxObstacles, "obstacles", {"inproc"}); }

@@ -39,6 +39,15 @@ void expect_task_done(const LoopRun& r) {
   EXPECT_TRUE(s.failures().empty());
 }
 
+// The default solver, the real-time iteration, planned (nearly) every step: the first is Ipopt's, and a few
+// passing the obstacle may be handed to it.
+void expect_mostly_rti(const LoopRun& r) {
+  ASSERT_EQ(r.scenario.controller.solver, ocp::SolverKind::rti) << "the default solver";
+  ASSERT_FALSE(r.summary.solver_steps.empty());
+  for (const auto& [controller, counts] : r.summary.solver_steps)
+    EXPECT_GE(counts.count("rti") ? counts.at("rti") : 0, 180) << controller;
+}
+
 // Largest difference of the object's height between two runs of the same length.
 double max_height_difference(const LoopRun& a, const LoopRun& b) {
   double worst = 0.0;
@@ -52,6 +61,7 @@ double max_height_difference(const LoopRun& a, const LoopRun& b) {
 TEST(ClosedLoop, Thesis521CnmpcReachesTheGoalAroundTheObstacle) {
   const LoopRun r = run_file("thesis-5.2.1-kinematic-cnmpc.yaml");
   expect_task_done(r);
+  expect_mostly_rti(r);
   EXPECT_LT(r.summary.final_error_position_m, 1e-3);  // model.md: the 5-D CNMPC gets to 0.16 mm
   EXPECT_LT(r.summary.min_obstacle_clearance_m, 1e-3) << "the obstacle constraint is active";
   auto free_sc = r.scenario;
@@ -64,6 +74,7 @@ TEST(ClosedLoop, Thesis521CnmpcReachesTheGoalAroundTheObstacle) {
 TEST(ClosedLoop, Thesis522DnmpcReachesTheGoalWithinTheCouplingBound) {
   const LoopRun r = run_file("thesis-5.2.2-kinematic-dnmpc.yaml");
   expect_task_done(r);
+  expect_mostly_rti(r);
   EXPECT_LT(r.summary.min_obstacle_clearance_m, 1e-3) << "the obstacle constraint is active";
   const auto& eps = *r.scenario.coupling_tolerance;
   EXPECT_LE(r.summary.max_grasp_error_position_m, eps.position_m + 1e-9);
@@ -81,6 +92,7 @@ TEST(ClosedLoop, ThreeAndFourAgentTeamsConverge) {
     SCOPED_TRACE(name);
     const LoopRun r = run_file(name);
     expect_task_done(r);
+    expect_mostly_rti(r);
     EXPECT_EQ(r.summary.agents, name[5] - '0');
     if (r.scenario.scheme == scenario::Scheme::dnmpc) {
       // each follower is within eps of the leader, so two followers are within 2 eps of each other
@@ -141,9 +153,10 @@ TEST(ClosedLoop, AStoppedAgentStopsTheWholeTeam) {
 }
 
 TEST(ClosedLoop, EverySolverDoesTheThesisTasks) {
-  // rti is the default; Ipopt and converged SQP do the same tasks, each planning (nearly) every step itself
+  // rti is the default (the thesis and team tests above run it); Ipopt and converged SQP do the same tasks,
+  // each planning (nearly) every step itself
   for (const char* name : {"thesis-5.2.1-kinematic-cnmpc.yaml", "thesis-5.2.2-kinematic-dnmpc.yaml"})
-    for (auto kind : {ocp::SolverKind::ipopt, ocp::SolverKind::sqp, ocp::SolverKind::rti}) {
+    for (auto kind : {ocp::SolverKind::ipopt, ocp::SolverKind::sqp}) {
       SCOPED_TRACE(std::string(name) + " with " + ocp::to_string(kind));
       auto sc = scenario::load_scenario(kScenarios + name);
       sc.controller.solver = kind;
@@ -157,15 +170,3 @@ TEST(ClosedLoop, EverySolverDoesTheThesisTasks) {
     }
 }
 
-TEST(ClosedLoop, RealTimeIterationTeamsOfTwoThreeAndFourConverge) {
-  for (const char* name : {"thesis-5.2.1-kinematic-cnmpc.yaml", "thesis-5.2.2-kinematic-dnmpc.yaml", "team-3-kinematic-dnmpc.yaml",
-                           "team-4-kinematic-dnmpc.yaml", "team-3-kinematic-cnmpc.yaml", "team-4-kinematic-cnmpc.yaml"}) {
-    SCOPED_TRACE(name);
-    auto sc = scenario::load_scenario(kScenarios + name);
-    sc.controller.solver = ocp::SolverKind::rti;
-    const LoopRun r = run_scenario(sc);
-    expect_task_done(r);
-    for (const auto& [controller, counts] : r.summary.solver_steps)
-      EXPECT_GE(counts.count("rti") ? counts.at("rti") : 0, 180) << controller;
-  }
-}

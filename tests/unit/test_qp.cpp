@@ -228,6 +228,7 @@ TEST(RiccatiIpm, ContradictoryHardRowsAreNotReportedSolved) {
   for (int k = 0; k <= 3; ++k) std::fill(qp.soft[k].begin(), qp.soft[k].end(), 0);
   OcpQpSolution sol(qp.dims);
   EXPECT_NE(RiccatiIpm(qp.dims).solve(qp, sol), QpStatus::solved);
+  EXPECT_GT(sol.residuals.inequality + sol.residuals.complementarity, 1e-6) << sol.residuals.to_string();
 }
 
 TEST(RiccatiIpm, ReportsEachResidualOnItsOwn) {
@@ -251,13 +252,4 @@ TEST(RiccatiIpm, ReportsEachResidualOnItsOwn) {
   const std::string text = cut.residuals.to_string();
   for (const char* word : {"stationarity", "equalities", "inequalities", "complementarity"})
     EXPECT_NE(text.find(word), std::string::npos) << text;
-}
-
-TEST(RiccatiIpm, ContradictoryHardRowsLeaveAnInequalityResidual) {
-  std::mt19937 rng(13);
-  OcpQp qp = random_qp(rng, 3, 2, 3, 2, true);
-  for (int k = 0; k <= 3; ++k) std::fill(qp.soft[k].begin(), qp.soft[k].end(), 0);
-  OcpQpSolution sol(qp.dims);
-  ASSERT_NE(RiccatiIpm(qp.dims).solve(qp, sol), QpStatus::solved);
-  EXPECT_GT(sol.residuals.inequality + sol.residuals.complementarity, 1e-6) << sol.residuals.to_string();
 }
