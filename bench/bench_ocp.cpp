@@ -6,7 +6,9 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 
+#include "coop/control/team_controller.hpp"
 #include "coop/run/recorder.hpp"
 #include "coop/sim/inproc_run.hpp"
 
@@ -79,6 +81,87 @@ BENCHMARK(BM_CnmpcTeam4)->Apply(short_horizon)->Iterations(1)->Unit(benchmark::k
 BENCHMARK(BM_DnmpcTeam4)->Apply(short_horizon)->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_CnmpcTeam8)->Apply(short_horizon)->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_DnmpcTeam8)->Apply(short_horizon)->Iterations(1)->Unit(benchmark::kSecond);
+
+// The real-time iteration split into preparation and feedback (as the DDS participants run it): per step, what
+// is left on the chain once the state (and the leader's plan) is in, against the same controllers unsplit, in
+// one run (both plan the same, to the bit). Counters: unsplit_ms / feedback_ms / prepare_ms (medians of the
+// chain: the leader's and the follower's summed; CNMPC: its one solve). Argument: horizon.
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+void report_split(benchmark::State& state, std::vector<double>& unsplit, std::vector<double>& feedback,
+                  std::vector<double>& prepare) {
+  const auto u = coop::run::stats_of(unsplit), f = coop::run::stats_of(feedback), p = coop::run::stats_of(prepare);
+  state.counters["unsplit_ms"] = u.median;
+  state.counters["feedback_ms"] = f.median;
+  state.counters["prepare_ms"] = p.median;
+  state.counters["feedback_share"] = u.median > 0 ? f.median / u.median : 0.0;
+}
+
+void BM_RtiSplitDnmpc522(benchmark::State& state) {
+  auto sc = coop::scenario::load_scenario(std::string(COOP_SOURCE_DIR) + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml");
+  sc.controller.solver = coop::ocp::SolverKind::rti;
+  sc.horizon = static_cast<int>(state.range(0));
+  std::vector<double> unsplit, feedback, prepare;
+  for (auto _ : state) {
+    coop::control::DnmpcAgent leader(sc, 0), follower(sc, 1), leader_u(sc, 0), follower_u(sc, 1);
+    std::vector<Eigen::VectorXd> q = {sc.agents[0].initial, sc.agents[1].initial};
+    for (int k = 0; k < sc.steps(); ++k) {
+      auto t0 = Clock::now();
+      leader_u.step(q[0], nullptr, {});
+      const auto plan_u = leader_u.object_plan();
+      follower_u.step(q[1], &plan_u, {});
+      const double whole = ms_since(t0);
+      t0 = Clock::now();
+      const auto& lp = leader.step(q[0], nullptr, {});
+      const auto plan = leader.object_plan();
+      const auto& fp = follower.step(q[1], &plan, {});
+      const double fed = ms_since(t0);
+      if (k > 0) {  // the first step is Ipopt's cold start
+        unsplit.push_back(whole);
+        feedback.push_back(fed);
+      }
+      q[0] += sc.sampling_time_s * lp.inputs[0];
+      q[1] += sc.sampling_time_s * fp.inputs[0];
+      t0 = Clock::now();
+      leader.prepare();
+      follower.prepare();
+      prepare.push_back(ms_since(t0));
+    }
+  }
+  report_split(state, unsplit, feedback, prepare);
+}
+
+void BM_RtiSplitCnmpc521(benchmark::State& state) {
+  auto sc = coop::scenario::load_scenario(std::string(COOP_SOURCE_DIR) + "/scenarios/thesis-5.2.1-kinematic-cnmpc.yaml");
+  sc.controller.solver = coop::ocp::SolverKind::rti;
+  sc.horizon = static_cast<int>(state.range(0));
+  std::vector<double> unsplit, feedback, prepare;
+  for (auto _ : state) {
+    coop::control::CnmpcTeam team(sc), team_u(sc);
+    std::vector<Eigen::VectorXd> q;
+    for (const auto& a : sc.agents) q.push_back(a.initial);
+    for (int k = 0; k < sc.steps(); ++k) {
+      auto t0 = Clock::now();
+      team_u.step(q);
+      const double whole = ms_since(t0);
+      t0 = Clock::now();
+      const auto rates = team.step(q);
+      const double fed = ms_since(t0);
+      if (k > 0) {
+        unsplit.push_back(whole);
+        feedback.push_back(fed);
+      }
+      for (std::size_t i = 0; i < q.size(); ++i) q[i] += sc.sampling_time_s * rates[i];
+      t0 = Clock::now();
+      team.prepare();
+      prepare.push_back(ms_since(t0));
+    }
+  }
+  report_split(state, unsplit, feedback, prepare);
+}
+BENCHMARK(BM_RtiSplitDnmpc522)->Arg(3)->Arg(10)->Arg(20)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_RtiSplitCnmpc521)->Arg(3)->Arg(10)->Arg(20)->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace
 
