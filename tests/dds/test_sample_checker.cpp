@@ -171,6 +171,15 @@ const std::vector<Rule>& rules() {
       {"PlanNaNPose", plan([](auto&, auto& p, auto&) { p[7] = kNaN; }), false, "non-finite"},
       {"PlanInfSolveTime", plan([](auto& s, auto&, auto&) { s.solve_time_ms = kInf; }), false, "non-finite"},
       {"PlanUnknownSolver", plan([](auto& s, auto&, auto&) { set(s.solver, "acados"); }), false, "unknown solver 'acados'"},
+      {"PlanUnknownStatus", plan([](auto& s, auto&, auto&) { set(s.status, "fine"); }), false, "unknown status 'fine'"},
+      {"PlanUnknownSource", plan([](auto& s, auto&, auto&) { set(s.source, "guessed"); }), false, "unknown source 'guessed'"},
+      {"PlanEveryStatusName", [](dds::SampleChecker& c) {
+         bool all = true;  // each status the solvers report passes (the wire carries to_string's names)
+         for (auto st : {ocp::SolveStatus::solved, ocp::SolveStatus::acceptable, ocp::SolveStatus::iteration_limit,
+                         ocp::SolveStatus::time_limit, ocp::SolveStatus::infeasible, ocp::SolveStatus::failed})
+           all = all && plan([st](auto& s, auto&, auto&) { set(s.status, ocp::to_string(st)); })(c);
+         return all;
+       }, true, ""},
       {"PlanCycleGoingBackwards", plan([](auto&, auto&, auto&) {}, true), false, "cycle 4 after 5"},
       // Stop
       {"StopFromTheSim", stop("sim", "finished"), true, ""},

@@ -23,4 +23,17 @@ std::string to_string(SolverKind s) {
   return "ipopt";
 }
 
+std::optional<SolveStatus> parse_solve_status(const std::string& text) {
+  for (auto s : {SolveStatus::solved, SolveStatus::acceptable, SolveStatus::iteration_limit, SolveStatus::time_limit,
+                 SolveStatus::infeasible, SolveStatus::failed})
+    if (to_string(s) == text) return s;
+  return std::nullopt;
+}
+
+std::optional<SolverKind> parse_solver_kind(const std::string& text) {
+  for (auto s : {SolverKind::ipopt, SolverKind::sqp, SolverKind::rti})
+    if (to_string(s) == text) return s;
+  return std::nullopt;
+}
+
 }  // namespace coop::ocp

@@ -85,4 +85,10 @@ std::string to_string(PlanSource s) {
   return "?";
 }
 
+std::optional<PlanSource> parse_plan_source(const std::string& text) {
+  for (auto s : {PlanSource::solved, PlanSource::fallback, PlanSource::stopped})
+    if (to_string(s) == text) return s;
+  return std::nullopt;
+}
+
 }  // namespace coop::policy

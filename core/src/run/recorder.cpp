@@ -57,8 +57,7 @@ void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vec
                       const std::vector<policy::SolveReport>& reports, double cycle_time_ms) {
   std::vector<SolveSample> solves;
   for (const auto& rep : reports)
-    solves.push_back({rep.name, ocp::to_string(rep.result.status), policy::to_string(rep.source),
-                      ocp::to_string(rep.result.solver), rep.result.iterations,
+    solves.push_back({rep.name, rep.result.status, rep.source, rep.result.solver, rep.result.iterations,
                       rep.result.solve_time_s * 1e3, rep.predicted_object_poses});
   record(t_s, q, rates, std::move(solves), cycle_time_ms);
 }
@@ -137,12 +136,12 @@ Summary Recorder::summary(const std::string& transport, double wall_time_s) cons
       };
       find(times).push_back(solve.solve_time_ms);
       find(iters).push_back(solve.iterations);
-      if (solve.status != "solved" && solve.status != "acceptable") ++s.solver_failures;
-      if (solve.source == "fallback") ++s.fallbacks;
+      if (solve.status != ocp::SolveStatus::solved && solve.status != ocp::SolveStatus::acceptable) ++s.solver_failures;
+      if (solve.source == policy::PlanSource::fallback) ++s.fallbacks;
       auto per = std::find_if(s.solver_steps.begin(), s.solver_steps.end(), [&](const auto& e) { return e.first == solve.name; });
       if (per == s.solver_steps.end()) per = s.solver_steps.insert(s.solver_steps.end(), {solve.name, {}});
-      ++per->second[solve.solver];
-      if (solve.source == "stopped") ++s.stops;
+      ++per->second[ocp::to_string(solve.solver)];
+      if (solve.source == policy::PlanSource::stopped) ++s.stops;
     }
   }
   s.converged = s.converged_at_s >= 0;
@@ -251,7 +250,8 @@ void Recorder::write_csv(std::ostream& out) const {
       if (it == r.solves.end()) {
         out << ",,,,," << std::string(static_cast<std::size_t>(scenario_.horizon * model::kPoseDim), ',');
       } else {
-        out << "," << it->status << "," << it->source << "," << it->solver << "," << it->iterations << "," << it->solve_time_ms;
+        out << "," << ocp::to_string(it->status) << "," << policy::to_string(it->source) << "," << ocp::to_string(it->solver)
+            << "," << it->iterations << "," << it->solve_time_ms;
         for (int k = 1; k <= scenario_.horizon; ++k)
           for (int c = 0; c < model::kPoseDim; ++c)
             out << "," << (k < static_cast<int>(it->predicted_object_poses.size()) ? it->predicted_object_poses[k](c) : NAN);

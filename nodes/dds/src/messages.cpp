@@ -159,12 +159,16 @@ std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
   p.iterations = s.iterations;
   p.shifts = s.shifts;
   p.solve_time_ms = s.solve_time_ms;
-  p.status = text(s.status);
-  p.source = text(s.source);
-  p.solver = text(s.solver);
-  const auto kinds = {ocp::SolverKind::ipopt, ocp::SolverKind::sqp, ocp::SolverKind::rti};
-  if (std::none_of(kinds.begin(), kinds.end(), [&](ocp::SolverKind k) { return ocp::to_string(k) == p.solver; }))
-    return drop("ObjectPlan " + std::to_string(s.agent_id) + ": unknown solver '" + p.solver + "'"), std::nullopt;
+  // the enums' names are the wire's (IDL edge): anything else is dropped
+  const auto status = ocp::parse_solve_status(text(s.status));
+  const auto source = policy::parse_plan_source(text(s.source));
+  const auto solver = ocp::parse_solver_kind(text(s.solver));
+  if (!status) return drop("ObjectPlan " + std::to_string(s.agent_id) + ": unknown status '" + text(s.status) + "'"), std::nullopt;
+  if (!source) return drop("ObjectPlan " + std::to_string(s.agent_id) + ": unknown source '" + text(s.source) + "'"), std::nullopt;
+  if (!solver) return drop("ObjectPlan " + std::to_string(s.agent_id) + ": unknown solver '" + text(s.solver) + "'"), std::nullopt;
+  p.status = *status;
+  p.source = *source;
+  p.solver = *solver;
   for (std::uint32_t k = 0; k < points; ++k) {
     p.object_poses.push_back(Eigen::Map<const model::Pose5>(s.object_poses._buffer + 5 * k));
     p.base_poses.push_back(Eigen::Map<const Eigen::Vector3d>(s.base_poses._buffer + 3 * k));

@@ -2,6 +2,7 @@
 // What the controllers hand on and report, without the solvers: the DNMPC handoff's object plan, where a plan
 // came from, and what one controller did in one period. The DDS layer and the run record use these alone, so
 // a participant that only relays or records them does not link the OCP stack.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@ namespace coop::policy {
 /// fallback), or nothing left to apply (the robot is stopped).
 enum class PlanSource { solved, fallback, stopped };
 std::string to_string(PlanSource s);
+std::optional<PlanSource> parse_plan_source(const std::string& text);
 
 /// A DNMPC agent's plan as the next rank needs it (the ObjectPlan topic's content).
 struct ObjectPlan {

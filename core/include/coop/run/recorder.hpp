@@ -15,10 +15,10 @@ using Eigen::VectorXd;
 
 /// One solve as recorded.
 struct SolveSample {
-  std::string name;
-  std::string status;  ///< ocp::to_string(SolveStatus)
-  std::string source;  ///< control::to_string(PlanSource)
-  std::string solver;  ///< ocp::to_string(SolverKind): whose plan this is
+  std::string name;  ///< participant_name()
+  ocp::SolveStatus status = ocp::SolveStatus::failed;
+  policy::PlanSource source = policy::PlanSource::stopped;
+  ocp::SolverKind solver = ocp::SolverKind::ipopt;  ///< whose plan this is
   int iterations = 0;
   double solve_time_ms = 0.0;
   std::vector<model::Pose5> predicted_object_poses;  ///< k = 0 .. N

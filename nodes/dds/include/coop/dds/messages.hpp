@@ -101,7 +101,9 @@ struct PlanSample {
   std::uint32_t agent_id = 0, cycle = 0, rank = 0, iterations = 0, shifts = 0;
   std::vector<model::Pose5> object_poses;  ///< k = 0 .. N
   std::vector<Eigen::Vector3d> base_poses;
-  std::string status, source, solver;
+  ocp::SolveStatus status = ocp::SolveStatus::failed;
+  policy::PlanSource source = policy::PlanSource::stopped;
+  ocp::SolverKind solver = ocp::SolverKind::ipopt;
   double solve_time_ms = 0.0;
   /// The plan as the next rank uses it.
   policy::ObjectPlan object_plan() const;
