@@ -24,6 +24,6 @@ coop_module(scenario SOURCES src/scenario/scenario.cpp PUBLIC coop::model coop::
 coop_module(policy SOURCES src/policy/command_hold.cpp src/policy/plan_handoff.cpp PUBLIC coop::model coop::ocp)
 coop_module(control SOURCES src/control/constraint_terms.cpp src/control/kinematic_problems.cpp src/control/mpc.cpp src/control/team_controller.cpp
             PUBLIC coop::ocp coop::ipopt coop::scenario coop::policy)
-coop_module(run SOURCES src/run/recorder.cpp PUBLIC coop::scenario coop::policy PRIVATE nlohmann_json::nlohmann_json)
+coop_module(run SOURCES src/run/recorder.cpp src/run/cycle_assembler.cpp PUBLIC coop::scenario coop::policy PRIVATE nlohmann_json::nlohmann_json)
 coop_module(report SOURCES src/report/report.cpp src/report/svg.cpp
             PRIVATE coop::scenario nlohmann_json::nlohmann_json)

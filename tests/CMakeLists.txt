@@ -9,10 +9,11 @@ add_executable(coop_unit_tests
   unit/test_terms.cpp
   unit/test_command_hold.cpp
   unit/test_plan_handoff.cpp
+  unit/test_cycle_assembler.cpp
   unit/terms.cpp
   unit/model_terms.cpp
 )
-target_link_libraries(coop_unit_tests PRIVATE coop::control GTest::gtest_main coop_warnings)
+target_link_libraries(coop_unit_tests PRIVATE coop::control coop::run GTest::gtest_main coop_warnings)
 target_compile_definitions(coop_unit_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
 gtest_discover_tests(coop_unit_tests PROPERTIES LABELS unit)

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "coop/dds/messages.hpp"
+#include "coop/run/cycle_assembler.hpp"
 
 extern char** environ;
 
@@ -99,16 +100,6 @@ void end_children(std::vector<Child>& children, double grace_s) {
     }
 }
 
-// What has arrived for one cycle.
-struct Cycle {
-  std::map<std::uint32_t, Eigen::VectorXd> q;
-  std::map<std::uint32_t, Eigen::VectorXd> applied_before;  // what the sim applied over the previous cycle
-  double states_stamp_s = 0.0;
-  std::map<std::uint32_t, Eigen::VectorXd> rates;
-  double last_command_s = 0.0;
-  std::map<std::string, run::SolveSample> solves;
-};
-
 }  // namespace
 
 std::string loopback_profile() {
@@ -172,13 +163,11 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
   const std::size_t controllers = sc.scheme == scenario::Scheme::dnmpc ? sc.agents.size() : 1;
   const int steps = sc.steps();
-  std::map<std::uint32_t, Cycle> cycles;
-  int next = 0;  // the next cycle to record
+  run::CycleAssembler assembler(static_cast<int>(sc.agents.size()), static_cast<int>(controllers), steps);
   bool finished = false;
   Result result;
   const double overall_deadline = start + 60.0 + steps * o.lockstep_timeout_s;
   bool drained_after_exit = false;  // the readers were taken once more after every participant ended
-  bool all_ended = false;           // every participant has ended (what they wrote is in: they wait for acks)
   bool stalled = false;             // fault injection: the recorder stall happened
 
   auto take_statuses = [&] {  // the participants' counts of dropped samples, the sim's deadline misses
@@ -201,82 +190,47 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
       }
     });
   };
-  while (next <= steps) {
+  while (!assembler.done()) {
     if (dds::stop_requested()) {
       result.exit_code = code(ExitCode::participant_failed);
       result.failure = "interrupted";
       break;
     }
+    // read
     true_reader.take_each([&](const coop_AgentState& raw) {
-      if (const auto s = checker.state(raw)) {
-        Cycle& c = cycles[s->cycle];
-        c.q[s->agent_id] = s->q;
-        if (s->qdot.size() == s->q.size()) c.applied_before[s->agent_id] = s->qdot;
-        c.states_stamp_s = s->stamp_s;
-      }
+      if (const auto s = checker.state(raw)) assembler.state(s->cycle, index.at(s->agent_id), s->q, s->qdot, s->stamp_s);
     });
     command_reader.take_each([&](const coop_AgentCommand& raw) {
-      if (const auto s = checker.command(raw)) {
-        Cycle& c = cycles[s->cycle];
-        c.rates[s->agent_id] = s->values;
-        c.last_command_s = dds::monotonic_s();
-      }
+      if (const auto s = checker.command(raw)) assembler.command(s->cycle, index.at(s->agent_id), dds::monotonic_s());
     });
     plan_reader.take_each([&](const coop_ObjectPlan& raw) {
       if (const auto p = checker.plan(raw)) {
         const std::string name = p->agent_id == dds::kCnmpcPlanId ? kCnmpcName : participant_name(static_cast<int>(p->agent_id));
-        cycles[p->cycle].solves[name] = {name, p->status, p->source, p->solver, static_cast<int>(p->iterations), p->solve_time_ms,
-                                         p->object_poses};
+        assembler.plan(p->cycle, {name, p->status, p->source, p->solver, static_cast<int>(p->iterations), p->solve_time_ms,
+                                  p->object_poses});
       }
     });
     take_statuses();
     take_stops();
-    if (o.inject_recorder_stall_s > 0 && next == 10 && !stalled) {  // fault injection: a starved recorder
+    if (o.inject_recorder_stall_s > 0 && assembler.next_cycle() == 10 && !stalled) {  // fault injection: a starved recorder
       stalled = true;
       std::this_thread::sleep_for(std::chrono::duration<double>(o.inject_recorder_stall_s));
     }
-    // record every complete cycle, in order
-    for (auto it = cycles.find(static_cast<std::uint32_t>(next)); it != cycles.end() && next <= steps;
-         it = cycles.find(static_cast<std::uint32_t>(next))) {
-      Cycle& c = it->second;
-      const bool final_cycle = next == steps;
-      if (c.q.size() < sc.agents.size()) break;
-      // cycle k is recorded once the sim has moved on (the true states of k + 1 carry what it applied over
-      // k, a command that came too late being zero) and the plans of k are in, or the sim is two cycles on
-      std::vector<Eigen::VectorXd> q(sc.agents.size()), rates;
-      for (const auto& [id, state] : c.q) q[index.at(id)] = state;
-      std::vector<run::SolveSample> solves;
-      double cycle_ms = 0.0;
-      if (!final_cycle) {
-        const auto later = cycles.find(static_cast<std::uint32_t>(next + 1));
-        if (later == cycles.end() || later->second.applied_before.size() < sc.agents.size()) break;
-        const auto two_on = cycles.find(static_cast<std::uint32_t>(next + 2));
-        const bool plans_in = c.solves.size() >= controllers;
-        // (the last cycle has no cycle two on: its plans are waited for until every participant has ended; the
-        // sim's "finished" can overtake a controller's last plan)
-        if (!plans_in && !(finished && all_ended) && (two_on == cycles.end() || two_on->second.q.size() < sc.agents.size()))
-          break;
-        rates.resize(sc.agents.size());
-        for (const auto& [id, r] : later->second.applied_before) rates[index.at(id)] = r;
-        for (auto& [name, s] : c.solves) solves.push_back(s);
-        // until the last command, or, when one never came, until the sim gave up and moved on
-        cycle_ms = 1e3 * ((c.rates.size() == sc.agents.size() ? c.last_command_s : later->second.states_stamp_s) -
-                          c.states_stamp_s);
-      }
-      recorder.record(next * sc.sampling_time_s, q, rates, std::move(solves), cycle_ms);
+    // step: record every complete cycle, in order (run::CycleAssembler's rules)
+    while (auto c = assembler.next()) {
+      const bool final_cycle = c->cycle == steps;
+      recorder.record(c->cycle * sc.sampling_time_s, c->q, c->rates, std::move(c->solves), c->cycle_ms);
       if (progress && !final_cycle) {
         sim::Progress p;
-        p.sim_time_s = (next + 1) * sc.sampling_time_s;
+        p.sim_time_s = (c->cycle + 1) * sc.sampling_time_s;
         p.duration_s = steps * sc.sampling_time_s;
         p.object_error_m = recorder.steps().back().object_error_position_m;
         for (const auto& s : recorder.steps().back().solves) p.last_solve_ms = std::max(p.last_solve_ms, s.solve_time_ms);
         p.wall_time_s = dds::monotonic_s() - start;
         progress(p);
       }
-      cycles.erase(it);
-      ++next;
     }
-    if (next > steps) break;
+    if (assembler.done()) break;
     // a participant that ends before the run has is a failure
     bool all_exited = true;
     for (auto& c : children) {
@@ -289,24 +243,25 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
       }
       all_exited = all_exited && c.exited;
     }
-    all_ended = all_exited;
+    if (finished && all_exited) assembler.all_ended();
     // every participant has finished and ended: what they sent is in (they wait for its acknowledgement), so
     // after one more pass over the readers a cycle still missing will never come
     if (finished && all_exited && result.failure.empty()) {
       if (drained_after_exit)
-        result.failure = "the record is missing cycle " + std::to_string(next) + " of " + std::to_string(steps) +
+        result.failure = "the record is missing cycle " + std::to_string(assembler.next_cycle()) + " of " + std::to_string(steps) +
                          ": its samples never reached coop";
       drained_after_exit = true;
     }
     if (!result.failure.empty()) {
       result.exit_code = code(ExitCode::participant_failed);
-      dds::write_stop(stop_writer, kRecorderName, static_cast<std::uint32_t>(next), result.failure);
+      dds::write_stop(stop_writer, kRecorderName, static_cast<std::uint32_t>(assembler.next_cycle()), result.failure);
       break;
     }
     if (dds::monotonic_s() > overall_deadline) {
       result.exit_code = code(ExitCode::participant_failed);
-      result.failure = "the run did not finish in time (cycle " + std::to_string(next) + " of " + std::to_string(steps) + ")";
-      dds::write_stop(stop_writer, kRecorderName, static_cast<std::uint32_t>(next), result.failure);
+      result.failure = "the run did not finish in time (cycle " + std::to_string(assembler.next_cycle()) + " of " +
+                       std::to_string(steps) + ")";
+      dds::write_stop(stop_writer, kRecorderName, static_cast<std::uint32_t>(assembler.next_cycle()), result.failure);
       break;
     }
     waitset.wait(0.05);

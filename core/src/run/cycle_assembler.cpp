@@ -1,0 +1,56 @@
+#include "coop/run/cycle_assembler.hpp"
+
+#include <algorithm>
+
+namespace coop::run {
+
+CycleAssembler::CycleAssembler(int agents, int controllers, int steps)
+    : agents_(static_cast<std::size_t>(agents)), controllers_(static_cast<std::size_t>(controllers)), steps_(steps) {}
+
+void CycleAssembler::state(std::uint32_t cycle, std::size_t agent, const Eigen::VectorXd& q,
+                           const Eigen::VectorXd& applied_before, double stamp_s) {
+  if (static_cast<int>(cycle) < next_) return;  // recorded already
+  Cycle& c = cycles_[cycle];
+  c.q[agent] = q;
+  if (applied_before.size() == q.size()) c.applied_before[agent] = applied_before;
+  c.states_stamp_s = stamp_s;
+}
+
+void CycleAssembler::command(std::uint32_t cycle, std::size_t agent, double t_s) {
+  if (static_cast<int>(cycle) < next_) return;
+  Cycle& c = cycles_[cycle];
+  c.commands[agent] = t_s;
+  c.last_command_s = t_s;
+}
+
+void CycleAssembler::plan(std::uint32_t cycle, const SolveSample& solve) {
+  if (static_cast<int>(cycle) < next_) return;
+  cycles_[cycle].solves[solve.name] = solve;
+}
+
+std::optional<CycleAssembler::Record> CycleAssembler::next() {
+  if (done()) return std::nullopt;
+  const auto it = cycles_.find(static_cast<std::uint32_t>(next_));
+  if (it == cycles_.end() || it->second.q.size() < agents_) return std::nullopt;  // rule 1
+  Cycle& c = it->second;
+  Record r;
+  r.cycle = next_;
+  for (const auto& [agent, q] : c.q) r.q.push_back(q);
+  if (next_ < steps_) {  // rule 2
+    const auto later = cycles_.find(static_cast<std::uint32_t>(next_ + 1));
+    if (later == cycles_.end() || later->second.applied_before.size() < agents_) return std::nullopt;
+    const auto two_on = cycles_.find(static_cast<std::uint32_t>(next_ + 2));
+    const bool plans_in = c.solves.size() >= controllers_;
+    const bool plant_two_on = two_on != cycles_.end() && two_on->second.q.size() >= agents_;
+    if (!plans_in && !all_ended_ && !plant_two_on) return std::nullopt;
+    for (const auto& [agent, rate] : later->second.applied_before) r.rates.push_back(rate);
+    for (auto& [name, s] : c.solves) r.solves.push_back(std::move(s));
+    // rule 4
+    r.cycle_ms = 1e3 * ((c.commands.size() >= agents_ ? c.last_command_s : later->second.states_stamp_s) - c.states_stamp_s);
+  }
+  cycles_.erase(it);
+  ++next_;
+  return r;
+}
+
+}  // namespace coop::run
