@@ -36,6 +36,7 @@ find_package(CycloneDDS 0.10 REQUIRED CONFIG)
 
 add_subdirectory(core)
 add_subdirectory(sim)
+add_subdirectory(drivers)
 add_subdirectory(idl)
 add_subdirectory(nodes)
 

@@ -8,6 +8,12 @@
 #   coop::control   the kinematic problems, MpcController, DNMPC / CNMPC      ocp, ipopt, scenario, policy
 #   coop::run       the run record (summary.json, trajectory.csv)             scenario, policy, nlohmann-json
 #   coop::report    figures and report.html (from a run folder)              scenario, nlohmann-json
+# coop::base: the header-only vocabulary every module shares (coop/core: Error, names and exit codes, limits,
+# checked file writes)
+add_library(coop_base INTERFACE)
+add_library(coop::base ALIAS coop_base)
+target_include_directories(coop_base INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
 function(coop_module name)
   cmake_parse_arguments(M "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
   add_library(coop_${name} STATIC ${M_SOURCES})

@@ -31,6 +31,11 @@ target_link_libraries(coop_loop_tests PRIVATE coop::inproc GTest::gtest_main coo
 target_compile_definitions(coop_loop_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coop_loop_tests PROPERTIES LABELS loop DISCOVERY_TIMEOUT 30)
 
+# The drivers' codecs (golden packets; no device, no I/O)
+add_executable(coop_driver_tests unit/test_drivers.cpp)
+target_link_libraries(coop_driver_tests PRIVATE coop::drivers GTest::gtest_main coop_warnings)
+gtest_discover_tests(coop_driver_tests PROPERTIES LABELS unit)
+
 # The DDS system end to end: participants as processes, each test on its own domain id.
 add_executable(coop_dds_tests dds/test_dds_runs.cpp)
 target_link_libraries(coop_dds_tests PRIVATE coop::report coop_dds GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)

@@ -1,0 +1,275 @@
+// The drivers' codecs against the worked packets of the protocol notes (golden vectors, each re-checked by
+// hand from its fields), byte by byte, in random chunks, with garbage and with every single-bit corruption.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "coop/core/error.hpp"
+#include "coop/drivers/base_board.hpp"
+#include "coop/drivers/dynamixel.hpp"
+#include "coop/drivers/mecanum.hpp"
+
+using coop::drivers::Bytes;
+namespace dxl = coop::drivers::dynamixel;
+namespace board = coop::drivers::base_board;
+namespace mec = coop::drivers::mecanum;
+
+namespace {
+
+// SYNC READ reply for IDs 2, 3, 4 at Present Position, ID 4 absent: 2048, 3100, failed
+const Bytes kSyncReadReply = {0xFF, 0xFF, 0xFE, 0x08, 0x00, 0x00, 0x08, 0x1C, 0x0C, 0xFF, 0xFF, 0xCB};
+// the board's model (300) and version from a READ of ID 253
+const Bytes kBoardProbeReply = {0xFF, 0xFF, 0xFD, 0x06, 0x00, 0x2C, 0x01, 0x00, 0xFD, 0xD2};
+// ID 1 status with overload + overheating (ROBOTIS' example)
+const Bytes kOverloadStatus = {0xFF, 0xFF, 0x01, 0x02, 0x24, 0xD8};
+// ID 3 temperature 70 C with the same bits
+const Bytes kTemperatureStatus = {0xFF, 0xFF, 0x03, 0x03, 0x24, 0x46, 0x8F};
+// SET_WHEEL_VEL (-0.2, 8.2, -0.2, 8.2) rad/s, ttl 250 ms, SEQ 7 (CRC 0xE53D)
+const Bytes kWheelFrame = {0xA5, 0x5A, 0x0A, 0x07, 0x01, 0x38, 0xFF, 0x08, 0x20, 0x38, 0xFF, 0x08, 0x20, 0xFA, 0x00, 0x3D, 0xE5};
+
+std::vector<dxl::StatusPacket> parse_all(dxl::StatusParser& p) {
+  std::vector<dxl::StatusPacket> out;
+  while (auto s = p.next()) out.push_back(*s);
+  return out;
+}
+
+}  // namespace
+
+TEST(Dynamixel, InstructionPacketsAreTheWorkedExamples) {
+  EXPECT_EQ(dxl::sync_write(dxl::reg::kGoalPosition, 4,
+                            {{2, {0x00, 0x08, 0x32, 0x00}}, {3, {0x00, 0x0C, 0x32, 0x00}}, {4, {0x00, 0x04, 0x64, 0x00}}}),
+            (Bytes{0xFF, 0xFF, 0xFE, 0x13, 0x83, 0x1E, 0x04, 0x02, 0x00, 0x08, 0x32, 0x00, 0x03, 0x00, 0x0C, 0x32,
+                   0x00, 0x04, 0x00, 0x04, 0x64, 0x00, 0x60}));
+  EXPECT_EQ(dxl::sync_read(dxl::reg::kPresentPosition, 2, {2, 3, 4}),
+            (Bytes{0xFF, 0xFF, 0xFE, 0x07, 0x84, 0x24, 0x02, 0x02, 0x03, 0x04, 0x47}));
+  EXPECT_EQ(dxl::read(dxl::kBoardId, 0, 4), (Bytes{0xFF, 0xFF, 0xFD, 0x04, 0x02, 0x00, 0x04, 0xF8}));
+  EXPECT_EQ(dxl::write(2, dxl::reg::kTorqueEnable, {1}), (Bytes{0xFF, 0xFF, 0x02, 0x04, 0x03, 0x18, 0x01, 0xDD}));
+  EXPECT_THROW(dxl::sync_write(30, 4, {{2, {0x00, 0x08}}}), coop::Error);  // 2 bytes where 4 are due
+}
+
+TEST(Dynamixel, StatusPacketsOfTheWorkedExamplesParse) {
+  dxl::StatusParser p;
+  p.feed(kSyncReadReply);
+  p.feed(kBoardProbeReply);
+  p.feed(kOverloadStatus);
+  p.feed(kTemperatureStatus);
+  const auto all = parse_all(p);
+  ASSERT_EQ(all.size(), 4u);
+  const auto words = dxl::sync_read_words(all[0], 3, 2);
+  ASSERT_EQ(words.size(), 3u);
+  EXPECT_EQ(words[0], std::optional<std::uint16_t>(2048));
+  EXPECT_EQ(words[1], std::optional<std::uint16_t>(3100));
+  EXPECT_FALSE(words[2]) << "a servo that did not answer";
+  EXPECT_EQ(all[1].id, dxl::kBoardId);
+  EXPECT_EQ(coop::drivers::get_u16(all[1].params.data()), 300);  // the ArbotiX's model number
+  EXPECT_EQ(all[2].error, dxl::kOverload | dxl::kOverheating);
+  EXPECT_EQ(dxl::describe_errors(all[2].error), "overheating, overload");
+  EXPECT_EQ(all[3].params, Bytes{70});
+  EXPECT_EQ(p.counters().ok, 4u);
+  EXPECT_EQ(p.counters().bad_checksum + p.counters().resync_bytes, 0u);
+}
+
+TEST(Dynamixel, TheParserTakesBytesOneByOneAndInRandomChunks) {
+  Bytes stream;
+  for (int i = 0; i < 50; ++i)
+    for (const Bytes* b : {&kSyncReadReply, &kOverloadStatus, &kBoardProbeReply}) stream.insert(stream.end(), b->begin(), b->end());
+  for (int mode = 0; mode < 2; ++mode) {
+    dxl::StatusParser p;
+    std::mt19937 rng(mode);
+    std::size_t at = 0, packets = 0;
+    while (at < stream.size()) {
+      const std::size_t n = mode == 0 ? 1 : std::min<std::size_t>(stream.size() - at, 1 + rng() % 17);
+      p.feed(stream.data() + at, n);
+      at += n;
+      while (p.next()) ++packets;
+    }
+    EXPECT_EQ(packets, 150u) << (mode == 0 ? "byte by byte" : "random chunks");
+    EXPECT_EQ(p.counters().resync_bytes, 0u);
+  }
+}
+
+TEST(Dynamixel, GarbageAndFfRunsBeforeAHeaderAreSkippedAndCounted) {
+  dxl::StatusParser p;
+  p.feed(Bytes{0x12, 0x00, 0xFF, 0x33, 0xFF, 0xFF, 0xFF, 0xFF});  // noise, a lone FF, then a run of FF
+  p.feed(kOverloadStatus);
+  const auto all = parse_all(p);
+  ASSERT_EQ(all.size(), 1u);
+  EXPECT_EQ(all[0].id, 1);
+  EXPECT_EQ(p.counters().resync_bytes, 8u);  // the 8 bytes before the packet's own FF FF
+}
+
+// Protocol 1.0's one-byte checksum cannot catch everything: a length one too long that takes the next
+// packet's first 0xFF as its checksum always sums right. A reply is therefore taken only with the ID and the
+// length its request expects (the driver's transaction does); this test asserts that no corrupted packet
+// passes the parser with the golden's ID and length and other content.
+TEST(Dynamixel, EverySingleBitCorruptionOfAGoldenPacketIsRejected) {
+  for (const Bytes* golden : {&kSyncReadReply, &kBoardProbeReply, &kOverloadStatus, &kTemperatureStatus}) {
+    dxl::StatusParser reference;
+    reference.feed(*golden);
+    const auto expected = reference.next();
+    ASSERT_TRUE(expected);
+    for (std::size_t byte = 2; byte < golden->size(); ++byte)  // the header's corruptions are "no header"
+      for (int bit = 0; bit < 8; ++bit) {
+        Bytes bad = *golden;
+        bad[byte] ^= static_cast<std::uint8_t>(1 << bit);
+        dxl::StatusParser p;
+        p.feed(bad);
+        p.feed(kOverloadStatus);  // what follows still parses (unless the corrupted length swallowed it)
+        for (const auto& s : parse_all(p)) {
+          const bool as_requested = s.id == expected->id && s.params.size() == expected->params.size();
+          if (as_requested) {
+            EXPECT_EQ(s.params, expected->params) << "byte " << byte << " bit " << bit;
+            EXPECT_EQ(s.error, expected->error) << "byte " << byte << " bit " << bit;
+            EXPECT_EQ(golden, &kOverloadStatus) << "byte " << byte << " bit " << bit << ": only the intact packet after it";
+          }
+        }
+      }
+  }
+}
+
+TEST(Dynamixel, ATruncatedReplyIsHeldUntilDiscardedAndCounted) {
+  dxl::StatusParser p;
+  p.feed(kSyncReadReply.data(), 7);
+  EXPECT_FALSE(p.next());
+  EXPECT_EQ(p.buffered(), 7u);
+  p.discard_partial();
+  EXPECT_EQ(p.counters().truncated, 1u);
+  p.feed(kOverloadStatus);
+  EXPECT_TRUE(p.next());
+}
+
+TEST(Dynamixel, UnitsRoundTrip) {
+  dxl::JointCalibration j;
+  j.model = dxl::mx_64();
+  j.zero_tick = 3072;
+  j.sign = -1;
+  EXPECT_NEAR(j.angle(3072), 0.0, 1e-15);
+  EXPECT_NEAR(j.angle(2048), M_PI / 2, 1e-12);  // 1024 ticks the other way: a quarter turn
+  for (int t = 0; t < 4096; t += 7) EXPECT_EQ(j.tick(j.angle(static_cast<std::uint16_t>(t))), t);
+  EXPECT_EQ(j.tick(100.0), 0) << "clamped into the range";
+  EXPECT_NEAR(dxl::mx_64().rad_per_tick, 0.0015340, 1e-7);
+  EXPECT_NEAR(dxl::ax_12a().rad_per_tick, 0.0051133, 1e-7);
+  EXPECT_NEAR(dxl::mx_64().rad_s_per_speed_unit, 0.011938, 1e-6);
+  EXPECT_EQ(dxl::moving_speed_units(dxl::mx_64(), 0.0), 1) << "0 would mean no speed limit";
+  EXPECT_EQ(dxl::moving_speed_units(dxl::mx_64(), -0.7), 59);
+  EXPECT_EQ(dxl::moving_speed_units(dxl::mx_64(), 1e3), 1023);
+  EXPECT_NEAR(dxl::present_speed_rad_s(dxl::mx_64(), 100), 100 * 0.011938, 1e-5);
+  EXPECT_NEAR(dxl::present_speed_rad_s(dxl::mx_64(), 1024 + 100), -100 * 0.011938, 1e-5);
+}
+
+TEST(BaseBoard, CrcIsCcittFalse) {
+  const std::string check = "123456789";
+  EXPECT_EQ(board::crc16(reinterpret_cast<const std::uint8_t*>(check.data()), check.size()), 0x29B1);
+}
+
+TEST(BaseBoard, WheelCommandIsTheWorkedExample) {
+  const auto twist = mec::BodyTwist{0.2, 0.0, 0.7};
+  const auto rates = mec::wheel_rates(mec::Geometry{}, twist);
+  EXPECT_NEAR(rates[0], -0.2, 1e-12);
+  EXPECT_NEAR(rates[1], 8.2, 1e-12);
+  EXPECT_NEAR(rates[2], -0.2, 1e-12);
+  EXPECT_NEAR(rates[3], 8.2, 1e-12);
+  EXPECT_EQ(board::encode(board::set_wheel_velocity(7, rates, 0.25)), kWheelFrame);
+  EXPECT_THROW(board::set_wheel_velocity(1, {40.0, 0, 0, 0}, 0.25), coop::Error);
+  EXPECT_THROW(board::set_wheel_velocity(1, {NAN, 0, 0, 0}, 0.25), coop::Error);
+  EXPECT_THROW(board::set_wheel_velocity(1, {0, 0, 0, 0}, 2.0), coop::Error);
+}
+
+TEST(BaseBoard, FramesRoundTripThroughTheParserInAnyChunking) {
+  board::State s;
+  s.t_ms = 123456;
+  s.encoder = {-5, 70000, -2147483647, 42};
+  s.wheel_rad_s = {-0.2, 8.2, -0.2, 8.2};
+  s.battery_v = 14.8;
+  s.flags = board::State::kBoot | board::State::kEstop;
+  s.rx_errors = 3;
+  Bytes stream;
+  for (int i = 0; i < 40; ++i) {
+    const Bytes state = board::encode(board::encode_state(static_cast<std::uint8_t>(i), s));
+    EXPECT_EQ(state.size(), 39u);
+    stream.insert(stream.end(), state.begin(), state.end());
+    stream.insert(stream.end(), kWheelFrame.begin(), kWheelFrame.end());
+  }
+  std::mt19937 rng(11);
+  board::FrameParser p;
+  std::size_t at = 0, states = 0, commands = 0;
+  while (at < stream.size()) {
+    const std::size_t n = std::min<std::size_t>(stream.size() - at, 1 + rng() % 23);
+    p.feed(stream.data() + at, n);
+    at += n;
+    while (auto f = p.next()) {
+      if (const auto st = board::decode_state(*f)) {
+        EXPECT_EQ(st->t_ms, s.t_ms);
+        EXPECT_EQ(st->encoder, s.encoder);
+        for (int w = 0; w < 4; ++w) EXPECT_NEAR(st->wheel_rad_s[w], s.wheel_rad_s[w], 1e-12);
+        EXPECT_NEAR(st->battery_v, 14.8, 1e-12);
+        EXPECT_EQ(st->flags, s.flags);
+        EXPECT_EQ(f->seq, states);
+        ++states;
+      } else {
+        EXPECT_EQ(f->type, board::Type::set_wheel_velocity);
+        ++commands;
+      }
+    }
+  }
+  EXPECT_EQ(states, 40u);
+  EXPECT_EQ(commands, 40u);
+  EXPECT_EQ(p.counters().resync_bytes, 0u);
+  const board::Hello h{1, 2, 3, 768, 5};
+  board::FrameParser q;
+  q.feed(board::encode(board::encode_hello(h)));
+  const auto f = q.next();
+  ASSERT_TRUE(f);
+  const auto back = board::decode_hello(*f);
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->counts_per_wheel_rev, 768);
+  EXPECT_EQ(f->seq, 0) << "unsolicited";
+}
+
+TEST(BaseBoard, CorruptionsGarbageAndBadLengthsAreDroppedAndCounted) {
+  for (std::size_t byte = 2; byte < kWheelFrame.size(); ++byte)
+    for (int bit = 0; bit < 8; ++bit) {
+      Bytes bad = kWheelFrame;
+      bad[byte] ^= static_cast<std::uint8_t>(1 << bit);
+      board::FrameParser p;
+      p.feed(bad);
+      p.feed(kWheelFrame);
+      std::vector<board::Frame> got;
+      while (auto f = p.next()) got.push_back(*f);
+      ASSERT_EQ(got.size(), 1u) << "byte " << byte << " bit " << bit << ": only the intact frame";
+      EXPECT_EQ(board::encode(got[0]), kWheelFrame);
+      EXPECT_GT(p.counters().resync_bytes, 0u);
+    }
+  board::FrameParser p;
+  p.feed(Bytes{0x00, 0xA5, 0x11, 0xA5, 0x5A, 60, 0, 0x01});  // noise, a false start, a length over 48
+  p.feed(kWheelFrame);
+  ASSERT_TRUE(p.next());
+  EXPECT_EQ(p.counters().bad_length, 1u);
+}
+
+TEST(Mecanum, ForwardKinematicsInvertsTheInverseAndSlipIsTheRest) {
+  const mec::Geometry g{0.05, 0.17, 0.13};
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 100; ++i) {
+    const mec::BodyTwist t{u(rng) * 0.2, u(rng) * 0.2, u(rng) * 0.7};
+    const auto w = mec::wheel_rates(g, t);
+    const auto back = mec::body_twist(g, w);
+    EXPECT_NEAR(back.vx_m_s, t.vx_m_s, 1e-12);
+    EXPECT_NEAR(back.vy_m_s, t.vy_m_s, 1e-12);
+    EXPECT_NEAR(back.wz_rad_s, t.wz_rad_s, 1e-12);
+    EXPECT_NEAR(mec::slip_residual(g, w), 0.0, 1e-12);
+  }
+  // one wheel slipping: a residual
+  auto w = mec::wheel_rates(g, {0.1, 0, 0});
+  w[0] += 1.0;
+  EXPECT_NEAR(mec::slip_residual(g, w), g.wheel_radius_m / 4, 1e-12);
+}
+
+TEST(Mecanum, WorldRatesRotateIntoTheBody) {
+  const auto t = mec::world_to_body(M_PI / 2, 0.2, 0.0, 0.3);  // facing +y, moving +x: to its right
+  EXPECT_NEAR(t.vx_m_s, 0.0, 1e-12);
+  EXPECT_NEAR(t.vy_m_s, -0.2, 1e-12);
+  EXPECT_NEAR(t.wz_rad_s, 0.3, 1e-12);
+}
