@@ -9,6 +9,7 @@
 #include "coop/drivers/base_board.hpp"
 #include "coop/drivers/dynamixel.hpp"
 #include "coop/drivers/mecanum.hpp"
+#include "coop/drivers/qtm.hpp"
 
 using coop::drivers::Bytes;
 namespace dxl = coop::drivers::dynamixel;
@@ -272,4 +273,106 @@ TEST(Mecanum, WorldRatesRotateIntoTheBody) {
   EXPECT_NEAR(t.vx_m_s, 0.0, 1e-12);
   EXPECT_NEAR(t.vy_m_s, -0.2, 1e-12);
   EXPECT_NEAR(t.wz_rad_s, 0.3, 1e-12);
+}
+
+namespace qtm = coop::drivers::qtm;
+
+namespace {
+// a 6D frame: one body at (1250, -480.5, 95) mm, yaw +90 deg; timestamp 123456789 us, frame 4711
+const Bytes kQtmFrame = {
+    0x58, 0x00, 0x00, 0x00, 0x03, 0x00, 0x00, 0x00, 0x15, 0xCD, 0x5B, 0x07, 0x00, 0x00, 0x00, 0x00, 0x67, 0x12, 0x00, 0x00,
+    0x01, 0x00, 0x00, 0x00, 0x40, 0x00, 0x00, 0x00, 0x05, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+    0x00, 0x40, 0x9C, 0x44, 0x00, 0x40, 0xF0, 0xC3, 0x00, 0x00, 0xBE, 0x42, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x80, 0x3F,
+    0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x80, 0xBF, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+    0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x80, 0x3F};
+}  // namespace
+
+TEST(Qtm, TheVersionCommandIsTheWorkedExample) {
+  Bytes expected = {0x15, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00};
+  for (char c : std::string("Version 1.18")) expected.push_back(static_cast<std::uint8_t>(c));
+  expected.push_back(0);
+  EXPECT_EQ(qtm::command("Version 1.18"), expected);
+}
+
+TEST(Qtm, TheWorkedDataFrameParsesInAnyChunkingAndEncodesBack) {
+  ASSERT_EQ(kQtmFrame.size(), 88u);
+  Bytes stream;
+  for (int i = 0; i < 20; ++i) stream.insert(stream.end(), kQtmFrame.begin(), kQtmFrame.end());
+  std::mt19937 rng(5);
+  qtm::PacketParser p;
+  std::size_t at = 0, frames = 0;
+  while (at < stream.size()) {
+    const std::size_t n = std::min<std::size_t>(stream.size() - at, 1 + rng() % 30);
+    p.feed(stream.data() + at, n);
+    at += n;
+    while (auto packet = p.next()) {
+      std::string why;
+      const auto f = qtm::parse_6d(*packet, &why);
+      ASSERT_TRUE(f) << why;
+      EXPECT_EQ(f->timestamp_us, 123456789);
+      EXPECT_EQ(f->frame_number, 4711u);
+      ASSERT_EQ(f->bodies.size(), 1u);
+      const auto& b = f->bodies[0];
+      EXPECT_TRUE(b.tracked);
+      EXPECT_NEAR(b.position_m[0], 1.25, 1e-9);
+      EXPECT_NEAR(b.position_m[1], -0.4805, 1e-9);
+      EXPECT_NEAR(b.position_m[2], 0.095, 1e-9);
+      EXPECT_NEAR(b.yaw_rad(), M_PI / 2, 1e-12);
+      EXPECT_EQ(qtm::data_6d(*f), kQtmFrame);
+      ++frames;
+    }
+  }
+  EXPECT_EQ(frames, 20u);
+}
+
+TEST(Qtm, ABodyQtmDoesNotSeeIsNotTracked) {
+  qtm::Frame f;
+  f.frame_number = 1;
+  f.bodies.resize(2);
+  f.bodies[0].tracked = true;
+  f.bodies[1].tracked = false;  // sent as NaN
+  qtm::PacketParser p;
+  p.feed(qtm::data_6d(f));
+  const auto back = qtm::parse_6d(*p.next());
+  ASSERT_TRUE(back);
+  EXPECT_TRUE(back->bodies[0].tracked);
+  EXPECT_FALSE(back->bodies[1].tracked);
+}
+
+TEST(Qtm, InconsistentSizesAreRefusedWithTheReason) {
+  qtm::PacketParser p;
+  Bytes bad = kQtmFrame;
+  bad[24] = 0x50;  // the 6D component claims 80 bytes: past the packet
+  p.feed(bad);
+  std::string why;
+  EXPECT_FALSE(qtm::parse_6d(*p.next(), &why));
+  EXPECT_NE(why.find("component 0"), std::string::npos) << why;
+  bad = kQtmFrame;
+  bad[32] = 2;  // two bodies in a component sized for one
+  p.feed(bad);
+  EXPECT_FALSE(qtm::parse_6d(*p.next(), &why));
+  EXPECT_NE(why.find("2 bodies"), std::string::npos) << why;
+  qtm::PacketParser lost;
+  lost.feed(Bytes{0x04, 0x00, 0x00, 0x00, 0x03, 0x00, 0x00, 0x00});  // a size below its own header
+  EXPECT_THROW(lost.next(), coop::Error);
+  qtm::PacketParser huge;
+  huge.feed(Bytes{0xFF, 0xFF, 0xFF, 0x7F, 0x03, 0x00, 0x00, 0x00});
+  EXPECT_THROW(huge.next(), coop::Error);
+}
+
+TEST(Qtm, FrameGapsAndStaleFramesAreCounted) {
+  qtm::FrameTracker t;
+  auto frame = [](std::uint32_t n, std::int64_t us) {
+    qtm::Frame f;
+    f.frame_number = n;
+    f.timestamp_us = us;
+    return f;
+  };
+  EXPECT_TRUE(t.take(frame(10, 1000)));
+  EXPECT_TRUE(t.take(frame(11, 11000)));
+  EXPECT_TRUE(t.take(frame(14, 41000)));  // 12 and 13 dropped
+  EXPECT_FALSE(t.take(frame(13, 31000)));  // late
+  EXPECT_FALSE(t.take(frame(15, 41000)));  // timestamp not newer
+  EXPECT_EQ(t.dropped_frames(), 2u);
+  EXPECT_EQ(t.stale_frames(), 2u);
 }
