@@ -1,15 +1,21 @@
 // The drivers' codecs against the worked packets of the protocol notes (golden vectors, each re-checked by
 // hand from its fields), byte by byte, in random chunks, with garbage and with every single-bit corruption.
 #include <gtest/gtest.h>
+#include <pty.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <chrono>
+#include <memory>
 #include <random>
+#include <stdexcept>
 
 #include "coop/core/error.hpp"
 #include "coop/drivers/base_board.hpp"
 #include "coop/drivers/dynamixel.hpp"
 #include "coop/drivers/mecanum.hpp"
 #include "coop/drivers/qtm.hpp"
+#include "coop/drivers/serial_port.hpp"
 
 using coop::drivers::Bytes;
 namespace dxl = coop::drivers::dynamixel;
@@ -375,4 +381,90 @@ TEST(Qtm, FrameGapsAndStaleFramesAreCounted) {
   EXPECT_FALSE(t.take(frame(15, 41000)));  // timestamp not newer
   EXPECT_EQ(t.dropped_frames(), 2u);
   EXPECT_EQ(t.stale_frames(), 2u);
+}
+
+// The serial port against a pty (the simulated devices' transport): bytes both ways, a quiet line, and an
+// unplugged device (the master side closed) told apart from a quiet one.
+namespace {
+struct Pty {
+  int master = -1, slave = -1;
+  std::string path;
+  Pty() {
+    char name[256] = {};
+    if (openpty(&master, &slave, name, nullptr, nullptr) != 0) throw std::runtime_error("openpty failed");
+    path = name;
+    ::close(slave);  // the driver opens the path, as it would /dev/ttyUSB0
+    slave = -1;
+  }
+  ~Pty() {
+    if (master >= 0) ::close(master);
+  }
+  Bytes read_master(std::size_t n, double timeout_s) {
+    Bytes out;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (out.size() < n && std::chrono::steady_clock::now() < deadline) {
+      std::uint8_t buf[256];
+      const ssize_t got = ::read(master, buf, std::min(sizeof buf, n - out.size()));
+      if (got > 0) out.insert(out.end(), buf, buf + got);
+      else usleep(1000);
+    }
+    return out;
+  }
+};
+}  // namespace
+
+TEST(SerialPort, BytesGoBothWaysAndAQuietLineIsNotAnUnpluggedOne) {
+  Pty pty;
+  coop::drivers::SerialPort port(pty.path, 115200);
+  std::string why;
+  ASSERT_TRUE(port.open(&why)) << why;
+  const Bytes sync_read = dxl::sync_read(dxl::reg::kPresentPosition, 2, {2, 3, 4});
+  ASSERT_TRUE(port.write(sync_read, 1.0, &why)) << why;
+  EXPECT_EQ(pty.read_master(sync_read.size(), 2.0), sync_read) << "raw mode: every byte as written";
+  ASSERT_EQ(::write(pty.master, kSyncReadReply.data(), kSyncReadReply.size()), static_cast<ssize_t>(kSyncReadReply.size()));
+  Bytes got;
+  for (int i = 0; i < 50 && got.size() < kSyncReadReply.size(); ++i) {
+    const auto r = port.read(0.1, &why);
+    ASSERT_TRUE(r) << why;
+    got.insert(got.end(), r->begin(), r->end());
+  }
+  EXPECT_EQ(got, kSyncReadReply);
+  const auto quiet = port.read(0.02, &why);
+  ASSERT_TRUE(quiet) << "a quiet line is not a lost device";
+  EXPECT_TRUE(quiet->empty());
+  EXPECT_TRUE(port.is_open());
+}
+
+TEST(SerialPort, AnUnpluggedDeviceIsReportedAndThePortClosed) {
+  auto pty = std::make_unique<Pty>();
+  coop::drivers::SerialPort port(pty->path, 115200);
+  std::string why;
+  ASSERT_TRUE(port.open(&why)) << why;
+  pty.reset();  // the master side closes: the USB adapter pulled out
+  const auto r = port.read(0.5, &why);
+  EXPECT_FALSE(r);
+  EXPECT_NE(why.find("gone"), std::string::npos) << why;
+  EXPECT_FALSE(port.is_open());
+  EXPECT_FALSE(port.write({0x01}, 0.1, &why));
+}
+
+TEST(SerialPort, OpeningAMissingDeviceNamesItAndTheReopenBacksOff) {
+  coop::drivers::SerialPort port("/dev/coop-no-such-device", 115200);
+  std::string why;
+  EXPECT_FALSE(port.open(&why));
+  EXPECT_NE(why.find("/dev/coop-no-such-device"), std::string::npos) << why;
+  coop::drivers::SerialPort odd_baud("/dev/null", 12345);
+  EXPECT_FALSE(odd_baud.open(&why));
+  EXPECT_NE(why.find("12345"), std::string::npos) << why;
+  coop::drivers::ReopenBackoff b(0.1, 1.0);
+  EXPECT_TRUE(b.due(0.0));
+  b.failed(10.0);
+  EXPECT_FALSE(b.due(10.05));
+  EXPECT_TRUE(b.due(10.1));
+  b.failed(10.1);
+  EXPECT_DOUBLE_EQ(b.next_attempt(), 10.3);
+  for (int i = 0; i < 10; ++i) b.failed(20.0);
+  EXPECT_DOUBLE_EQ(b.next_attempt(), 21.0) << "at most the maximum";
+  b.succeeded();
+  EXPECT_TRUE(b.due(20.0));
 }
