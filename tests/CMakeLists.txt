@@ -33,7 +33,7 @@ gtest_discover_tests(coop_loop_tests PROPERTIES LABELS loop DISCOVERY_TIMEOUT 30
 
 # The drivers' codecs (golden packets; no device, no I/O)
 add_executable(coop_driver_tests unit/test_drivers.cpp)
-target_link_libraries(coop_driver_tests PRIVATE coop::drivers GTest::gtest_main coop_warnings)
+target_link_libraries(coop_driver_tests PRIVATE coop::drivers coop::simulated_devices GTest::gtest_main coop_warnings)
 gtest_discover_tests(coop_driver_tests PROPERTIES LABELS unit)
 
 # The DDS system end to end: participants as processes, each test on its own domain id.

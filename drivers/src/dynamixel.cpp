@@ -68,7 +68,7 @@ Bytes sync_read(std::uint8_t address, std::uint8_t length, const Bytes& ids) {
   return instruction_packet(kBroadcastId, Instruction::sync_read, params);
 }
 
-std::vector<std::optional<std::uint16_t>> sync_read_words(const StatusPacket& reply, std::size_t servos,
+std::vector<std::optional<std::uint16_t>> sync_read_words(const Packet& reply, std::size_t servos,
                                                           std::uint8_t length, std::size_t word) {
   if (reply.params.size() != servos * length)
     throw Error("Dynamixel sync read: " + std::to_string(reply.params.size()) + " data bytes, expected " +
@@ -86,18 +86,18 @@ std::vector<std::optional<std::uint16_t>> sync_read_words(const StatusPacket& re
 
 // ----------------------------------------------------------------------------------------------- parser
 
-void StatusParser::feed(const std::uint8_t* data, std::size_t count) { buffer_.insert(buffer_.end(), data, data + count); }
+void PacketParser::feed(const std::uint8_t* data, std::size_t count) { buffer_.insert(buffer_.end(), data, data + count); }
 
-void StatusParser::drop(std::size_t n) {
+void PacketParser::drop(std::size_t n) {
   buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(std::min(n, buffer_.size())));
 }
 
-void StatusParser::discard_partial() {
+void PacketParser::discard_partial() {
   if (!buffer_.empty()) ++counters_.truncated;
   buffer_.clear();
 }
 
-std::optional<StatusPacket> StatusParser::next() {
+std::optional<Packet> PacketParser::next() {
   for (;;) {
     // hunt for FF FF followed by an ID that is not FF (a run of FF: the header is its last two)
     std::size_t start = 0;
@@ -122,18 +122,18 @@ std::optional<StatusPacket> StatusParser::next() {
     }
     const std::size_t total = 4 + static_cast<std::size_t>(length);
     if (buffer_.size() < total) return std::nullopt;  // wait for the rest
-    const std::uint8_t error = buffer_[4];
+    const std::uint8_t code = buffer_[4];
     const std::uint8_t* params = buffer_.data() + 5;
     const std::size_t n = length - 2;
-    if (checksum(id, length, error, params, n) != buffer_[total - 1]) {
+    if (checksum(id, length, code, params, n) != buffer_[total - 1]) {
       ++counters_.bad_checksum;
       ++counters_.resync_bytes;
       drop(1);
       continue;
     }
-    StatusPacket p;
+    Packet p;
     p.id = id;
-    p.error = error;
+    p.code = code;
     p.params.assign(params, params + n);
     drop(total);
     ++counters_.ok;

@@ -11,11 +11,13 @@
 #include <stdexcept>
 
 #include "coop/core/error.hpp"
+#include "coop/drivers/arm.hpp"
 #include "coop/drivers/base_board.hpp"
 #include "coop/drivers/dynamixel.hpp"
 #include "coop/drivers/mecanum.hpp"
 #include "coop/drivers/qtm.hpp"
 #include "coop/drivers/serial_port.hpp"
+#include "coop/drivers/sim_arbotix.hpp"
 
 using coop::drivers::Bytes;
 namespace dxl = coop::drivers::dynamixel;
@@ -35,8 +37,8 @@ const Bytes kTemperatureStatus = {0xFF, 0xFF, 0x03, 0x03, 0x24, 0x46, 0x8F};
 // SET_WHEEL_VEL (-0.2, 8.2, -0.2, 8.2) rad/s, ttl 250 ms, SEQ 7 (CRC 0xE53D)
 const Bytes kWheelFrame = {0xA5, 0x5A, 0x0A, 0x07, 0x01, 0x38, 0xFF, 0x08, 0x20, 0x38, 0xFF, 0x08, 0x20, 0xFA, 0x00, 0x3D, 0xE5};
 
-std::vector<dxl::StatusPacket> parse_all(dxl::StatusParser& p) {
-  std::vector<dxl::StatusPacket> out;
+std::vector<dxl::Packet> parse_all(dxl::PacketParser& p) {
+  std::vector<dxl::Packet> out;
   while (auto s = p.next()) out.push_back(*s);
   return out;
 }
@@ -55,8 +57,8 @@ TEST(Dynamixel, InstructionPacketsAreTheWorkedExamples) {
   EXPECT_THROW(dxl::sync_write(30, 4, {{2, {0x00, 0x08}}}), coop::Error);  // 2 bytes where 4 are due
 }
 
-TEST(Dynamixel, StatusPacketsOfTheWorkedExamplesParse) {
-  dxl::StatusParser p;
+TEST(Dynamixel, PacketsOfTheWorkedExamplesParse) {
+  dxl::PacketParser p;
   p.feed(kSyncReadReply);
   p.feed(kBoardProbeReply);
   p.feed(kOverloadStatus);
@@ -70,8 +72,8 @@ TEST(Dynamixel, StatusPacketsOfTheWorkedExamplesParse) {
   EXPECT_FALSE(words[2]) << "a servo that did not answer";
   EXPECT_EQ(all[1].id, dxl::kBoardId);
   EXPECT_EQ(coop::drivers::get_u16(all[1].params.data()), 300);  // the ArbotiX's model number
-  EXPECT_EQ(all[2].error, dxl::kOverload | dxl::kOverheating);
-  EXPECT_EQ(dxl::describe_errors(all[2].error), "overheating, overload");
+  EXPECT_EQ(all[2].error(), dxl::kOverload | dxl::kOverheating);
+  EXPECT_EQ(dxl::describe_errors(all[2].error()), "overheating, overload");
   EXPECT_EQ(all[3].params, Bytes{70});
   EXPECT_EQ(p.counters().ok, 4u);
   EXPECT_EQ(p.counters().bad_checksum + p.counters().resync_bytes, 0u);
@@ -82,7 +84,7 @@ TEST(Dynamixel, TheParserTakesBytesOneByOneAndInRandomChunks) {
   for (int i = 0; i < 50; ++i)
     for (const Bytes* b : {&kSyncReadReply, &kOverloadStatus, &kBoardProbeReply}) stream.insert(stream.end(), b->begin(), b->end());
   for (int mode = 0; mode < 2; ++mode) {
-    dxl::StatusParser p;
+    dxl::PacketParser p;
     std::mt19937 rng(mode);
     std::size_t at = 0, packets = 0;
     while (at < stream.size()) {
@@ -97,7 +99,7 @@ TEST(Dynamixel, TheParserTakesBytesOneByOneAndInRandomChunks) {
 }
 
 TEST(Dynamixel, GarbageAndFfRunsBeforeAHeaderAreSkippedAndCounted) {
-  dxl::StatusParser p;
+  dxl::PacketParser p;
   p.feed(Bytes{0x12, 0x00, 0xFF, 0x33, 0xFF, 0xFF, 0xFF, 0xFF});  // noise, a lone FF, then a run of FF
   p.feed(kOverloadStatus);
   const auto all = parse_all(p);
@@ -112,7 +114,7 @@ TEST(Dynamixel, GarbageAndFfRunsBeforeAHeaderAreSkippedAndCounted) {
 // passes the parser with the golden's ID and length and other content.
 TEST(Dynamixel, EverySingleBitCorruptionOfAGoldenPacketIsRejected) {
   for (const Bytes* golden : {&kSyncReadReply, &kBoardProbeReply, &kOverloadStatus, &kTemperatureStatus}) {
-    dxl::StatusParser reference;
+    dxl::PacketParser reference;
     reference.feed(*golden);
     const auto expected = reference.next();
     ASSERT_TRUE(expected);
@@ -120,14 +122,14 @@ TEST(Dynamixel, EverySingleBitCorruptionOfAGoldenPacketIsRejected) {
       for (int bit = 0; bit < 8; ++bit) {
         Bytes bad = *golden;
         bad[byte] ^= static_cast<std::uint8_t>(1 << bit);
-        dxl::StatusParser p;
+        dxl::PacketParser p;
         p.feed(bad);
         p.feed(kOverloadStatus);  // what follows still parses (unless the corrupted length swallowed it)
         for (const auto& s : parse_all(p)) {
           const bool as_requested = s.id == expected->id && s.params.size() == expected->params.size();
           if (as_requested) {
             EXPECT_EQ(s.params, expected->params) << "byte " << byte << " bit " << bit;
-            EXPECT_EQ(s.error, expected->error) << "byte " << byte << " bit " << bit;
+            EXPECT_EQ(s.error(), expected->error()) << "byte " << byte << " bit " << bit;
             EXPECT_EQ(golden, &kOverloadStatus) << "byte " << byte << " bit " << bit << ": only the intact packet after it";
           }
         }
@@ -136,7 +138,7 @@ TEST(Dynamixel, EverySingleBitCorruptionOfAGoldenPacketIsRejected) {
 }
 
 TEST(Dynamixel, ATruncatedReplyIsHeldUntilDiscardedAndCounted) {
-  dxl::StatusParser p;
+  dxl::PacketParser p;
   p.feed(kSyncReadReply.data(), 7);
   EXPECT_FALSE(p.next());
   EXPECT_EQ(p.buffered(), 7u);
@@ -467,4 +469,133 @@ TEST(SerialPort, OpeningAMissingDeviceNamesItAndTheReopenBacksOff) {
   EXPECT_DOUBLE_EQ(b.next_attempt(), 21.0) << "at most the maximum";
   b.succeeded();
   EXPECT_TRUE(b.due(20.0));
+}
+
+// The simulated ArbotiX answers as the firmware does, and the arm driver commands rates through it.
+
+namespace {
+
+// the WidowX's joints alpha_1..3 on IDs 2, 3 (MX-64) and 4 (MX-28), zeros 2048, ID 3 inverted
+coop::drivers::SimArbotix widowx() {
+  return coop::drivers::SimArbotix({{1, dxl::mx_28(), 2048}, {2, dxl::mx_64(), 2048}, {3, dxl::mx_64(), 2048},
+                                    {4, dxl::mx_28(), 2048}, {5, dxl::ax_12a(), 512}, {6, dxl::ax_12a(), 512}});
+}
+
+// the link to a simulated board: what the host sends is answered at once
+class SimLink : public coop::drivers::ArmLink {
+ public:
+  explicit SimLink(coop::drivers::SimArbotix& sim) : sim_(sim) {}
+  bool send(const Bytes& b, std::string*) override {
+    const Bytes reply = sim_.receive(b);
+    pending_.insert(pending_.end(), reply.begin(), reply.end());
+    return true;
+  }
+  std::optional<Bytes> receive(double, std::string*) override {
+    Bytes out;
+    out.swap(pending_);
+    return out;
+  }
+
+ private:
+  coop::drivers::SimArbotix& sim_;
+  Bytes pending_;
+};
+
+coop::drivers::ArmSettings arm_settings() {
+  coop::drivers::ArmSettings s;
+  for (std::uint8_t id : {2, 3, 4}) {
+    dxl::JointCalibration j;
+    j.id = id;
+    j.model = id == 4 ? dxl::mx_28() : dxl::mx_64();
+    j.zero_tick = 2048;
+    j.sign = id == 3 ? -1 : 1;
+    s.joints.push_back(j);
+  }
+  s.min_rad = {-M_PI / 2, -M_PI / 2, -M_PI / 2};
+  s.max_rad = {M_PI / 2, M_PI / 2, M_PI / 2};
+  return s;
+}
+
+}  // namespace
+
+TEST(SimArbotix, AnswersTheWorkedExamplesAsTheFirmwareDoes) {
+  auto sim = widowx();
+  EXPECT_EQ(sim.receive(dxl::read(dxl::kBoardId, 0, 4)), kBoardProbeReply);
+  // a sync read of IDs 2, 3, 4 with ID 4 absent: its two bytes are 0xFF
+  sim.set_present(4, false);
+  const Bytes reply = sim.receive(dxl::sync_read(dxl::reg::kPresentPosition, 2, {2, 3, 4}));
+  dxl::PacketParser p;
+  p.feed(reply);
+  const auto packet = p.next();
+  ASSERT_TRUE(packet);
+  EXPECT_EQ(packet->id, dxl::kBroadcastId);
+  EXPECT_EQ(packet->error(), 0);
+  const auto words = dxl::sync_read_words(*packet, 3, 2);
+  EXPECT_EQ(words[0], std::optional<std::uint16_t>(2048));
+  EXPECT_FALSE(words[2]);
+  // a pass-through write is acknowledged without the servo (even an absent one); a read of it gets nothing
+  EXPECT_EQ(sim.receive(dxl::write(4, dxl::reg::kTorqueEnable, {1})), (Bytes{0xFF, 0xFF, 0x04, 0x02, 0x00, 0xF9}));
+  EXPECT_TRUE(sim.receive(dxl::read(4, dxl::reg::kPresentPosition, 2)).empty());
+  // a 4-byte pass-through write is cut to 2 bytes: goal and speed need a sync write
+  sim.receive(dxl::write(2, dxl::reg::kGoalPosition, {0x00, 0x09, 0x20, 0x00}));
+  EXPECT_EQ(sim.word(2, dxl::reg::kGoalPosition), 0x0900);
+  EXPECT_EQ(sim.word(2, dxl::reg::kMovingSpeed), 0) << "the speed bytes were dropped";
+  // a pass-through read forwards the servo's real error bits
+  sim.set_error_bits(3, dxl::kOverload);
+  p.feed(sim.receive(dxl::read(3, dxl::reg::kPresentPosition, 2)));
+  const auto status = p.next();
+  ASSERT_TRUE(status);
+  EXPECT_EQ(status->error(), dxl::kOverload);
+}
+
+TEST(ArmDriver, CommandedRatesMoveTheJointsAndTheReadbackFollows) {
+  auto sim = widowx();
+  SimLink link(sim);
+  coop::drivers::ArmDriver arm(link, arm_settings());
+  std::string why;
+  ASSERT_TRUE(arm.enable(&why)) << why;
+  const double period = 0.02;
+  coop::drivers::JointReading r;
+  for (int k = 0; k < 100; ++k) {  // 2 s: +0.3 rad/s on alpha_2, -2 rad/s (clamped to 0.7) on alpha_3
+    r = arm.cycle({0.0, 0.3, -2.0}, period);
+    sim.advance(period);
+  }
+  r = arm.cycle({0.0, 0.0, 0.0}, period);
+  ASSERT_TRUE(r.angle_rad[0] && r.angle_rad[1] && r.angle_rad[2]);
+  EXPECT_NEAR(*r.angle_rad[0], 0.0, 2 * dxl::mx_64().rad_per_tick) << "held";
+  EXPECT_NEAR(*r.angle_rad[1], 0.3 * 2.0, 0.03) << "0.3 rad/s for 2 s";
+  EXPECT_NEAR(*r.angle_rad[2], -0.7 * 2.0, 0.05) << "clamped to 0.7 rad/s";
+  EXPECT_LT(sim.position_tick(3), 2048) << "ID 3 is inverted: a positive angle is fewer ticks";
+  ASSERT_TRUE(r.rate_rad_s[1]);
+  EXPECT_NEAR(*r.rate_rad_s[1], 0.3, 0.05);
+  EXPECT_EQ(arm.counters().rx_timeout, 0u);
+  // the commands stop: each servo halts at its last goal, at most max rate x T_lead further
+  const double before = *r.angle_rad[2];
+  for (int k = 0; k < 50; ++k) sim.advance(period);
+  r = arm.cycle({0.0, 0.0, 0.0}, period);
+  EXPECT_LE(std::abs(*r.angle_rad[2] - before), 0.7 * 0.1 + 1e-3);
+}
+
+TEST(ArmDriver, AServoThatDoesNotAnswerIsAFailedReadNotAnAngle) {
+  auto sim = widowx();
+  SimLink link(sim);
+  coop::drivers::ArmDriver arm(link, arm_settings());
+  sim.set_present(3, false);
+  const auto r = arm.cycle({0.0, 0.0, 0.0}, 0.02);
+  EXPECT_TRUE(r.angle_rad[0]);
+  EXPECT_FALSE(r.angle_rad[1]);
+  EXPECT_EQ(arm.counters().failed_reads, 1u);
+  std::string why;
+  EXPECT_TRUE(arm.enable(&why)) << "the board acknowledges a write for an absent servo: the ack proves nothing";
+}
+
+TEST(ArmDriver, RefusesSettingsThatDoNotAgree) {
+  auto sim = widowx();
+  SimLink link(sim);
+  auto s = arm_settings();
+  s.max_rad.pop_back();
+  EXPECT_THROW(coop::drivers::ArmDriver(link, s), coop::Error);
+  s = arm_settings();
+  s.joints[0].sign = 2;
+  EXPECT_THROW(coop::drivers::ArmDriver(link, s), coop::Error);
 }

@@ -50,19 +50,23 @@ Bytes sync_write(std::uint8_t address, std::uint8_t length, const std::vector<Sy
 /// The ArbotiX's SYNC READ: `length` bytes from `address` of each of `ids`, in one reply from ID 0xFE.
 Bytes sync_read(std::uint8_t address, std::uint8_t length, const Bytes& ids);
 
-struct StatusPacket {
+/// A packet either way: `code` is the instruction of a host's packet, the error bits of a status packet.
+struct Packet {
   std::uint8_t id = 0;
-  std::uint8_t error = 0;
+  std::uint8_t code = 0;
   Bytes params;
+  std::uint8_t error() const { return code; }
+  Instruction instruction() const { return static_cast<Instruction>(code); }
 };
 
 /// Little-endian words of a sync-read reply, one per servo; a servo that did not answer filled its bytes with
 /// 0xFF: none. `length` 2 (a word per servo) or 4 (two words, the first returned).
-std::vector<std::optional<std::uint16_t>> sync_read_words(const StatusPacket& reply, std::size_t servos,
+std::vector<std::optional<std::uint16_t>> sync_read_words(const Packet& reply, std::size_t servos,
                                                           std::uint8_t length, std::size_t word = 0);
 
-/// Status packets out of a byte stream that may hold garbage, truncated and corrupt packets.
-class StatusParser {
+/// Packets (status packets on the host's side, instruction packets on a device's) out of a byte stream that
+/// may hold garbage, truncated and corrupt packets.
+class PacketParser {
  public:
   struct Counters {
     std::uint64_t ok = 0;
@@ -73,7 +77,7 @@ class StatusParser {
   void feed(const std::uint8_t* data, std::size_t count);
   void feed(const Bytes& data) { feed(data.data(), data.size()); }
   /// The next whole valid packet, if the bytes so far hold one.
-  std::optional<StatusPacket> next();
+  std::optional<Packet> next();
   /// Drops what is buffered (a reply that stopped mid-packet: the transaction timed out); counts it.
   void discard_partial();
   const Counters& counters() const { return counters_; }

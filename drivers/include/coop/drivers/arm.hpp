@@ -1,0 +1,64 @@
+#pragma once
+// The arm's driver: joint rates in, joint angles and rates out, through Dynamixel Protocol 1.0 and the
+// ArbotiX-M. Rates are commanded in joint mode (angle limits and holding under gravity stay with the servos):
+// each period T_d, q_ref += clamp(rate) T_d (re-seeded from the measured angle on the first period and when
+// it is more than `reseed_rad` off), goal = clamp(q_ref + rate T_lead) within the joint limits, Moving Speed
+// = |rate| (at least 1 unit), in one SYNC WRITE of Goal Position + Moving Speed; then one SYNC READ of Present
+// Position + Speed. If the commands stop, each servo halts at its last goal: at most max_rate x T_lead on.
+// No safety policy here (the actuator participant's command hold and watchdog decide what rates to send).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "coop/drivers/dynamixel.hpp"
+
+namespace coop::drivers {
+
+/// Where the arm's bytes go: a serial port, or a simulated board in a test.
+class ArmLink {
+ public:
+  virtual ~ArmLink() = default;
+  virtual bool send(const Bytes& bytes, std::string* why) = 0;
+  /// What arrives within timeout_s (empty: nothing); none when the link is gone.
+  virtual std::optional<Bytes> receive(double timeout_s, std::string* why) = 0;
+};
+
+struct ArmSettings {
+  std::vector<dynamixel::JointCalibration> joints;  ///< the controlled joints, in the state's order
+  std::vector<double> min_rad, max_rad;             ///< joint limits, one per joint
+  double lead_s = 0.1;                              ///< T_lead
+  double reseed_rad = 0.1;
+  double max_rate_rad_s = 0.7;
+  double reply_timeout_s = 0.015;                   ///< per transaction
+};
+
+struct JointReading {
+  std::vector<std::optional<double>> angle_rad, rate_rad_s;  ///< none: the servo did not answer
+};
+
+class ArmDriver {
+ public:
+  struct Counters {
+    std::uint64_t tx = 0, rx_ok = 0, rx_timeout = 0, failed_reads = 0;
+  };
+  /// Throws coop::Error when the settings do not agree (limits per joint, min < max, a sign of +-1).
+  ArmDriver(ArmLink& link, ArmSettings settings);
+
+  /// Torque on for every joint.
+  bool enable(std::string* why);
+  /// One driver period: the read-back, then the rate command (above). `rates` rad/s, one per joint.
+  JointReading cycle(const std::vector<double>& rates_rad_s, double period_s);
+  const Counters& counters() const { return counters_; }
+  const dynamixel::PacketParser::Counters& parser_counters() const { return parser_.counters(); }
+
+ private:
+  std::optional<dynamixel::Packet> transact(const Bytes& request, std::uint8_t id, std::size_t params);
+  JointReading read_back();
+  ArmLink& link_;
+  ArmSettings s_;
+  dynamixel::PacketParser parser_;
+  std::vector<std::optional<double>> q_ref_;
+  Counters counters_;
+};
+
+}  // namespace coop::drivers
