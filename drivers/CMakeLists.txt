@@ -2,14 +2,15 @@
 #   coop::drivers            Dynamixel Protocol 1.0 (through the ArbotiX-M) and the arm driver, the base
 #                            board's framed protocol, mecanum kinematics, the QTM real-time protocol, a serial
 #                            port. Depends on coop::base only (no Eigen, no solver, no DDS).
-#   coop::simulated_devices  the simulated ArbotiX + servo chain (tests, simulated deployments): not linked by
-#                            what runs on a robot.
+#   coop::simulated_devices  the simulated ArbotiX + servo chain and the pty that carries a simulated device's
+#                            bytes (tests, simulated deployments): not linked by what runs on a robot.
 add_library(coop_drivers STATIC src/dynamixel.cpp src/base_board.cpp src/mecanum.cpp src/qtm.cpp src/serial_port.cpp
             src/arm.cpp)
 add_library(coop::drivers ALIAS coop_drivers)
 target_include_directories(coop_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(coop_drivers PUBLIC coop::base PRIVATE coop_warnings)
 
-add_library(coop_simulated_devices STATIC src/sim_arbotix.cpp)
+add_library(coop_simulated_devices STATIC src/sim_arbotix.cpp src/pty_device.cpp)
 add_library(coop::simulated_devices ALIAS coop_simulated_devices)
-target_link_libraries(coop_simulated_devices PUBLIC coop::drivers PRIVATE coop_warnings)
+find_package(Threads REQUIRED)
+target_link_libraries(coop_simulated_devices PUBLIC coop::drivers Threads::Threads PRIVATE coop_warnings)

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "coop/core/error.hpp"
+#include "coop/drivers/serial_port.hpp"
 
 namespace coop::drivers {
 
@@ -26,7 +27,10 @@ ArmDriver::ArmDriver(ArmLink& link, ArmSettings settings) : link_(link), s_(std:
 std::optional<Packet> ArmDriver::transact(const Bytes& request, std::uint8_t id, std::size_t params) {
   std::string why;
   ++counters_.tx;
-  if (!link_.send(request, &why)) return std::nullopt;
+  if (!link_.send(request, &why)) {
+    if (link_lost_.empty()) link_lost_ = why;  // the first reason: what follows says only "not open"
+    return std::nullopt;
+  }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(s_.reply_timeout_s);
   for (;;) {
     while (auto p = parser_.next())
@@ -37,7 +41,10 @@ std::optional<Packet> ArmDriver::transact(const Bytes& request, std::uint8_t id,
     const double left = std::chrono::duration<double>(deadline - std::chrono::steady_clock::now()).count();
     if (left <= 0) break;
     const auto bytes = link_.receive(left, &why);
-    if (!bytes) break;
+    if (!bytes) {
+      if (link_lost_.empty()) link_lost_ = why;
+      break;
+    }
     parser_.feed(*bytes);
   }
   parser_.discard_partial();
@@ -83,6 +90,7 @@ JointReading ArmDriver::read_back() {
 JointReading ArmDriver::cycle(const std::vector<double>& rates, double period_s) {
   if (rates.size() != s_.joints.size())
     throw Error("arm: " + std::to_string(rates.size()) + " rates for " + std::to_string(s_.joints.size()) + " joints");
+  link_lost_.clear();
   const JointReading r = read_back();
   std::vector<SyncWriteEntry> entries;
   for (std::size_t j = 0; j < s_.joints.size(); ++j) {
@@ -99,9 +107,13 @@ JointReading ArmDriver::cycle(const std::vector<double>& rates, double period_s)
   if (!entries.empty()) {
     std::string why;
     ++counters_.tx;
-    link_.send(sync_write(reg::kGoalPosition, 4, entries), &why);
+    if (!link_.send(sync_write(reg::kGoalPosition, 4, entries), &why) && link_lost_.empty()) link_lost_ = why;
   }
   return r;
 }
+
+bool SerialArmLink::send(const Bytes& bytes, std::string* why) { return port_.write(bytes, 0.05, why); }
+
+std::optional<Bytes> SerialArmLink::receive(double timeout_s, std::string* why) { return port_.read(timeout_s, why); }
 
 }  // namespace coop::drivers

@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 #include <stdexcept>
+#include <thread>
 
 #include "coop/core/error.hpp"
 #include "coop/drivers/arm.hpp"
@@ -17,6 +18,7 @@
 #include "coop/drivers/mecanum.hpp"
 #include "coop/drivers/qtm.hpp"
 #include "coop/drivers/serial_port.hpp"
+#include "coop/drivers/pty_device.hpp"
 #include "coop/drivers/sim_arbotix.hpp"
 
 using coop::drivers::Bytes;
@@ -598,4 +600,38 @@ TEST(ArmDriver, RefusesSettingsThatDoNotAgree) {
   s = arm_settings();
   s.joints[0].sign = 2;
   EXPECT_THROW(coop::drivers::ArmDriver(link, s), coop::Error);
+}
+
+// The whole arm path as on a robot, the serial line a pty: the driver on its period, the simulated board
+// answering on its own thread and moving the servos on the wall clock; then the cable pulled out.
+TEST(ArmOverSerial, RatesMoveTheJointsAndAnUnpluggedLineIsReported) {
+  auto sim = widowx();
+  coop::drivers::PtyDevice device([&](const Bytes& b) { return sim.receive(b); }, [&](double dt) { sim.advance(dt); });
+  coop::drivers::SerialPort port(device.path(), 115200);
+  std::string why;
+  ASSERT_TRUE(port.open(&why)) << why;
+  coop::drivers::SerialArmLink link(port);
+  auto settings = arm_settings();
+  settings.reply_timeout_s = 0.2;  // a loaded test machine (the real board answers within 15 ms)
+  coop::drivers::ArmDriver arm(link, settings);
+  ASSERT_TRUE(arm.enable(&why)) << why;
+  const auto t0 = std::chrono::steady_clock::now();
+  coop::drivers::JointReading r;
+  for (int k = 0; k < 50; ++k) {
+    r = arm.cycle({0.0, 0.3, 0.0}, 0.02);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r = arm.cycle({0.0, 0.0, 0.0}, 0.02);
+  ASSERT_TRUE(r.angle_rad[1]) << arm.link_lost();
+  // the reference runs 0.3 rad/s x 0.02 s per period: 0.3 rad after 50 periods, whatever the wall clock did,
+  // and the servo (at 0.3 rad/s) is at most the look-ahead (0.03 rad) ahead of it or a slow host's lag behind
+  EXPECT_NEAR(*r.angle_rad[1], 0.3, 0.04) << "after " << elapsed << " s";
+  EXPECT_NEAR(*r.angle_rad[0], 0.0, 0.01);
+  EXPECT_TRUE(arm.link_lost().empty());
+  device.unplug();
+  arm.cycle({0.0, 0.0, 0.0}, 0.02);
+  EXPECT_FALSE(arm.link_lost().empty());
+  EXPECT_NE(arm.link_lost().find("gone"), std::string::npos) << "link lost: " << arm.link_lost();
+  EXPECT_FALSE(port.is_open());
 }

@@ -50,6 +50,8 @@ class ArmDriver {
   JointReading cycle(const std::vector<double>& rates_rad_s, double period_s);
   const Counters& counters() const { return counters_; }
   const dynamixel::PacketParser::Counters& parser_counters() const { return parser_.counters(); }
+  /// The link was lost in the last period (unplugged): why; empty while it works.
+  const std::string& link_lost() const { return link_lost_; }
 
  private:
   std::optional<dynamixel::Packet> transact(const Bytes& request, std::uint8_t id, std::size_t params);
@@ -59,6 +61,18 @@ class ArmDriver {
   dynamixel::PacketParser parser_;
   std::vector<std::optional<double>> q_ref_;
   Counters counters_;
+  std::string link_lost_;
+};
+
+/// The arm's bytes through a serial port (its write timeout 50 ms).
+class SerialArmLink : public ArmLink {
+ public:
+  explicit SerialArmLink(class SerialPort& port) : port_(port) {}
+  bool send(const Bytes& bytes, std::string* why) override;
+  std::optional<Bytes> receive(double timeout_s, std::string* why) override;
+
+ private:
+  class SerialPort& port_;
 };
 
 }  // namespace coop::drivers
