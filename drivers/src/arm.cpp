@@ -5,13 +5,12 @@
 #include <cmath>
 
 #include "coop/core/error.hpp"
-#include "coop/drivers/serial_port.hpp"
 
 namespace coop::drivers {
 
 using namespace dynamixel;
 
-ArmDriver::ArmDriver(ArmLink& link, ArmSettings settings) : link_(link), s_(std::move(settings)) {
+ArmDriver::ArmDriver(ByteLink& link, ArmSettings settings) : link_(link), s_(std::move(settings)) {
   const std::size_t n = s_.joints.size();
   if (n == 0) throw Error("arm: no joints");
   if (s_.min_rad.size() != n || s_.max_rad.size() != n)
@@ -111,9 +110,5 @@ JointReading ArmDriver::cycle(const std::vector<double>& rates, double period_s)
   }
   return r;
 }
-
-bool SerialArmLink::send(const Bytes& bytes, std::string* why) { return port_.write(bytes, 0.05, why); }
-
-std::optional<Bytes> SerialArmLink::receive(double timeout_s, std::string* why) { return port_.read(timeout_s, why); }
 
 }  // namespace coop::drivers

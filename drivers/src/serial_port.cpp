@@ -1,5 +1,7 @@
 #include "coop/drivers/serial_port.hpp"
 
+#include "coop/drivers/byte_link.hpp"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <termios.h>
@@ -125,6 +127,10 @@ std::optional<Bytes> SerialPort::read(double timeout_s, std::string* why) {
   close();
   return std::nullopt;
 }
+
+bool SerialLink::send(const Bytes& bytes, std::string* why) { return port_.write(bytes, 0.05, why); }
+
+std::optional<Bytes> SerialLink::receive(double timeout_s, std::string* why) { return port_.read(timeout_s, why); }
 
 void ReopenBackoff::failed(double now) {
   delay_s_ = delay_s_ == 0.0 ? first_s_ : std::min(max_s_, 2 * delay_s_);

@@ -114,11 +114,11 @@ void walk_limit(const std::string& name, Shape s, int Shape::*field, int limit, 
 TEST(ScenarioLimits, Horizon) { walk_limit("horizon", {}, &Shape::horizon, limits::kMaxHorizon, "horizon", {"inproc", "dds"}); }
 
 // the AgentState carries every joint
-TEST(ScenarioLimits, ArmLinksUnderDnmpc) {
+TEST(ScenarioLimits, ByteLinksUnderDnmpc) {
   walk_limit("links-dnmpc", {}, &Shape::links, limits::kMaxLinksDnmpc, "agents[0].links", {"inproc", "dds"});
 }
 
-TEST(ScenarioLimits, ArmLinksUnderCnmpc) {
+TEST(ScenarioLimits, ByteLinksUnderCnmpc) {
   Shape cnmpc;
   cnmpc.scheme = "cnmpc";
   walk_limit("links-cnmpc", cnmpc, &Shape::links, limits::kMaxLinksCnmpc, "agents[0].links", {"inproc"});

@@ -13,6 +13,7 @@
 
 #include "coop/core/error.hpp"
 #include "coop/drivers/arm.hpp"
+#include "coop/drivers/base.hpp"
 #include "coop/drivers/base_board.hpp"
 #include "coop/drivers/dynamixel.hpp"
 #include "coop/drivers/mecanum.hpp"
@@ -20,6 +21,7 @@
 #include "coop/drivers/serial_port.hpp"
 #include "coop/drivers/pty_device.hpp"
 #include "coop/drivers/sim_arbotix.hpp"
+#include "coop/drivers/sim_base_board.hpp"
 
 using coop::drivers::Bytes;
 namespace dxl = coop::drivers::dynamixel;
@@ -484,7 +486,7 @@ coop::drivers::SimArbotix widowx() {
 }
 
 // the link to a simulated board: what the host sends is answered at once
-class SimLink : public coop::drivers::ArmLink {
+class SimLink : public coop::drivers::ByteLink {
  public:
   explicit SimLink(coop::drivers::SimArbotix& sim) : sim_(sim) {}
   bool send(const Bytes& b, std::string*) override {
@@ -610,7 +612,7 @@ TEST(ArmOverSerial, RatesMoveTheJointsAndAnUnpluggedLineIsReported) {
   coop::drivers::SerialPort port(device.path(), 115200);
   std::string why;
   ASSERT_TRUE(port.open(&why)) << why;
-  coop::drivers::SerialArmLink link(port);
+  coop::drivers::SerialLink link(port);
   auto settings = arm_settings();
   settings.reply_timeout_s = 0.2;  // a loaded test machine (the real board answers within 15 ms)
   coop::drivers::ArmDriver arm(link, settings);
@@ -634,4 +636,131 @@ TEST(ArmOverSerial, RatesMoveTheJointsAndAnUnpluggedLineIsReported) {
   EXPECT_FALSE(arm.link_lost().empty());
   EXPECT_NE(arm.link_lost().find("gone"), std::string::npos) << "link lost: " << arm.link_lost();
   EXPECT_FALSE(port.is_open());
+}
+
+// The base driver against the simulated base board, in one process (the board answers at once).
+namespace {
+class SimBaseLink : public coop::drivers::ByteLink {
+ public:
+  explicit SimBaseLink(coop::drivers::SimBaseBoard& sim) : sim_(sim) {}
+  bool send(const Bytes& b, std::string*) override {
+    if (mute) return true;
+    const Bytes hello = sim_.take_unsolicited();
+    pending_.insert(pending_.end(), hello.begin(), hello.end());
+    const Bytes reply = sim_.receive(b);
+    pending_.insert(pending_.end(), reply.begin(), reply.end());
+    return true;
+  }
+  std::optional<Bytes> receive(double, std::string*) override {
+    Bytes out;
+    out.swap(pending_);
+    return out;
+  }
+  bool mute = false;  ///< the board stops answering
+
+ private:
+  coop::drivers::SimBaseBoard& sim_;
+  Bytes pending_;
+};
+}  // namespace
+
+TEST(BaseDriver, WorldRatesDriveTheWheelsAndTheReadingFollows) {
+  coop::drivers::SimBaseBoard sim;
+  SimBaseLink link(sim);
+  coop::drivers::BaseDriver base(link, {});
+  std::string why;
+  ASSERT_TRUE(base.hello(&why)) << why;
+  EXPECT_EQ(base.counts_per_wheel_rev(), 768);
+  ASSERT_TRUE(base.arm(&why)) << why;
+  coop::drivers::BaseReading r;
+  for (int k = 0; k < 50; ++k) {  // 1 s at 50 Hz, 0.1 m/s forward
+    r = base.cycle(0.0, 0.1, 0.0, 0.0);
+    sim.advance(0.02);
+  }
+  r = base.cycle(0.0, 0.1, 0.0, 0.0);
+  ASSERT_TRUE(r.valid);
+  EXPECT_NEAR(r.twist.vx_m_s, 0.1, 1e-3);
+  EXPECT_NEAR(r.twist.vy_m_s, 0.0, 1e-3);
+  // 0.1 m/s / 0.05 m = 2 rad/s for 1 s, less the 50 ms lag; counts of 2 pi / 768
+  for (int w = 0; w < 4; ++w) EXPECT_NEAR(r.wheel_angle_rad[w], 2.0 - 0.1, 0.03) << "wheel " << w;
+  EXPECT_EQ(r.flags & coop::drivers::base_board::State::kBoot, 0) << "armed";
+  // facing +y, a world +x rate is the body's -y
+  for (int k = 0; k < 50; ++k) {
+    r = base.cycle(M_PI / 2, 0.1, 0.0, 0.0);
+    sim.advance(0.02);
+  }
+  EXPECT_NEAR(r.twist.vx_m_s, 0.0, 1e-3);
+  EXPECT_NEAR(r.twist.vy_m_s, -0.1, 1e-3);
+}
+
+TEST(BaseDriver, TheBoardsTtlStopsTheWheelsWhenTheCommandsStop) {
+  coop::drivers::SimBaseBoard sim;
+  SimBaseLink link(sim);
+  coop::drivers::BaseDriver base(link, {});
+  std::string why;
+  ASSERT_TRUE(base.hello(&why) && base.arm(&why)) << why;
+  for (int k = 0; k < 10; ++k) {
+    base.cycle(0.0, 0.2, 0.0, 0.0);
+    sim.advance(0.02);
+  }
+  EXPECT_GT(sim.wheel_rad_s()[0], 1.0);
+  for (int k = 0; k < 25; ++k) sim.advance(0.02);  // 0.5 s without a command: past the 0.3 s ttl
+  EXPECT_NEAR(sim.wheel_rad_s()[0], 0.0, 0.05);
+  EXPECT_TRUE(sim.flags() & coop::drivers::base_board::State::kTtlExpired);
+}
+
+TEST(BaseDriver, TheEStopLatchesUntilAnExplicitArm) {
+  coop::drivers::SimBaseBoard sim;
+  SimBaseLink link(sim);
+  coop::drivers::BaseDriver base(link, {});
+  std::string why;
+  ASSERT_TRUE(base.hello(&why) && base.arm(&why)) << why;
+  ASSERT_TRUE(base.stop(1, &why)) << why;
+  for (int k = 0; k < 20; ++k) {
+    const auto r = base.cycle(0.0, 0.2, 0.0, 0.0);
+    EXPECT_TRUE(r.flags & coop::drivers::base_board::State::kEstop);
+    sim.advance(0.02);
+  }
+  EXPECT_NEAR(sim.wheel_rad_s()[1], 0.0, 1e-12) << "commands are ignored while latched";
+  ASSERT_TRUE(base.arm(&why));
+  for (int k = 0; k < 20; ++k) {
+    base.cycle(0.0, 0.2, 0.0, 0.0);
+    sim.advance(0.02);
+  }
+  EXPECT_GT(sim.wheel_rad_s()[1], 1.0);
+}
+
+TEST(BaseDriver, ABoardThatRebootsIsReportedAndItsEncodersReZeroed) {
+  coop::drivers::SimBaseBoard sim;
+  SimBaseLink link(sim);
+  coop::drivers::BaseDriver base(link, {});
+  std::string why;
+  ASSERT_TRUE(base.hello(&why) && base.arm(&why)) << why;
+  for (int k = 0; k < 20; ++k) {
+    base.cycle(0.0, 0.2, 0.0, 0.0);
+    sim.advance(0.02);
+  }
+  sim.reboot();
+  const auto r = base.cycle(0.0, 0.2, 0.0, 0.0);
+  EXPECT_TRUE(r.rebooted);
+  EXPECT_TRUE(r.flags & coop::drivers::base_board::State::kBoot);
+  for (int w = 0; w < 4; ++w) EXPECT_NEAR(r.wheel_angle_rad[w], 0.0, 1e-12);
+  const auto after = base.cycle(0.0, 0.2, 0.0, 0.0);
+  EXPECT_FALSE(after.rebooted) << "reported once";
+}
+
+TEST(BaseDriver, ThreeMissedRepliesAreALinkFault) {
+  coop::drivers::SimBaseBoard sim;
+  SimBaseLink link(sim);
+  coop::drivers::BaseDriver base(link, {});
+  std::string why;
+  ASSERT_TRUE(base.hello(&why)) << why;
+  link.mute = true;
+  for (int k = 0; k < 2; ++k) EXPECT_FALSE(base.cycle(0.0, 0.1, 0.0, 0.0).valid);
+  EXPECT_FALSE(base.link_fault());
+  base.cycle(0.0, 0.1, 0.0, 0.0);
+  EXPECT_TRUE(base.link_fault());
+  link.mute = false;
+  EXPECT_TRUE(base.cycle(0.0, 0.1, 0.0, 0.0).valid);
+  EXPECT_FALSE(base.link_fault());
 }

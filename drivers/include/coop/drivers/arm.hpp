@@ -10,18 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "coop/drivers/byte_link.hpp"
 #include "coop/drivers/dynamixel.hpp"
 
 namespace coop::drivers {
-
-/// Where the arm's bytes go: a serial port, or a simulated board in a test.
-class ArmLink {
- public:
-  virtual ~ArmLink() = default;
-  virtual bool send(const Bytes& bytes, std::string* why) = 0;
-  /// What arrives within timeout_s (empty: nothing); none when the link is gone.
-  virtual std::optional<Bytes> receive(double timeout_s, std::string* why) = 0;
-};
 
 struct ArmSettings {
   std::vector<dynamixel::JointCalibration> joints;  ///< the controlled joints, in the state's order
@@ -42,7 +34,7 @@ class ArmDriver {
     std::uint64_t tx = 0, rx_ok = 0, rx_timeout = 0, failed_reads = 0;
   };
   /// Throws coop::Error when the settings do not agree (limits per joint, min < max, a sign of +-1).
-  ArmDriver(ArmLink& link, ArmSettings settings);
+  ArmDriver(ByteLink& link, ArmSettings settings);
 
   /// Torque on for every joint.
   bool enable(std::string* why);
@@ -56,23 +48,12 @@ class ArmDriver {
  private:
   std::optional<dynamixel::Packet> transact(const Bytes& request, std::uint8_t id, std::size_t params);
   JointReading read_back();
-  ArmLink& link_;
+  ByteLink& link_;
   ArmSettings s_;
   dynamixel::PacketParser parser_;
   std::vector<std::optional<double>> q_ref_;
   Counters counters_;
   std::string link_lost_;
-};
-
-/// The arm's bytes through a serial port (its write timeout 50 ms).
-class SerialArmLink : public ArmLink {
- public:
-  explicit SerialArmLink(class SerialPort& port) : port_(port) {}
-  bool send(const Bytes& bytes, std::string* why) override;
-  std::optional<Bytes> receive(double timeout_s, std::string* why) override;
-
- private:
-  class SerialPort& port_;
 };
 
 }  // namespace coop::drivers
