@@ -5,12 +5,12 @@
 #   coop::simulated_devices  the simulated ArbotiX + servo chain and the pty that carries a simulated device's
 #                            bytes (tests, simulated deployments): not linked by what runs on a robot.
 add_library(coop_drivers STATIC src/dynamixel.cpp src/base_board.cpp src/mecanum.cpp src/qtm.cpp src/serial_port.cpp
-            src/arm.cpp src/base.cpp)
+            src/arm.cpp src/base.cpp src/qtm_client.cpp)
 add_library(coop::drivers ALIAS coop_drivers)
 target_include_directories(coop_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(coop_drivers PUBLIC coop::base PRIVATE coop_warnings)
 
-add_library(coop_simulated_devices STATIC src/sim_arbotix.cpp src/sim_base_board.cpp src/pty_device.cpp)
+add_library(coop_simulated_devices STATIC src/sim_arbotix.cpp src/sim_base_board.cpp src/sim_qtm_server.cpp src/pty_device.cpp)
 add_library(coop::simulated_devices ALIAS coop_simulated_devices)
 find_package(Threads REQUIRED)
 target_link_libraries(coop_simulated_devices PUBLIC coop::drivers Threads::Threads PRIVATE coop_warnings)

@@ -18,10 +18,12 @@
 #include "coop/drivers/dynamixel.hpp"
 #include "coop/drivers/mecanum.hpp"
 #include "coop/drivers/qtm.hpp"
+#include "coop/drivers/qtm_client.hpp"
 #include "coop/drivers/serial_port.hpp"
 #include "coop/drivers/pty_device.hpp"
 #include "coop/drivers/sim_arbotix.hpp"
 #include "coop/drivers/sim_base_board.hpp"
+#include "coop/drivers/sim_qtm_server.hpp"
 
 using coop::drivers::Bytes;
 namespace dxl = coop::drivers::dynamixel;
@@ -763,4 +765,83 @@ TEST(BaseDriver, ThreeMissedRepliesAreALinkFault) {
   link.mute = false;
   EXPECT_TRUE(base.cycle(0.0, 0.1, 0.0, 0.0).valid);
   EXPECT_FALSE(base.link_fault());
+}
+
+// The QTM client against the simulated QTM server on 127.0.0.1 (an ephemeral port).
+namespace {
+qtm::Frame scripted(std::uint32_t n) {  // body 0 moves 1 mm per frame in x; body 1 is never seen
+  qtm::Frame f;
+  f.bodies.resize(2);
+  f.bodies[0].tracked = true;
+  f.bodies[0].position_m[0] = 1e-3 * n;
+  f.bodies[0].rotation[0] = 0;  // yaw +90 deg: R11 = 0, R21 = 1, R12 = -1
+  f.bodies[0].rotation[1] = 1;
+  f.bodies[0].rotation[3] = -1;
+  f.bodies[0].rotation[4] = 0;
+  return f;
+}
+}  // namespace
+
+TEST(QtmClient, NegotiatesTheVersionNamesTheBodiesAndStreamsFrames) {
+  coop::drivers::SimQtmServer server({"robot1", "object"}, scripted, {"1.17"});
+  coop::drivers::QtmSettings s;
+  s.port = server.port();
+  coop::drivers::QtmClient client(s);
+  std::string why;
+  ASSERT_TRUE(client.connect(&why)) << why;
+  EXPECT_EQ(client.version(), "1.17") << "1.18 refused, the next one taken";
+  EXPECT_EQ(client.body_names(), (std::vector<std::string>{"robot1", "object"}));
+  std::uint32_t last = 0;
+  for (int i = 0; i < 20; ++i) {
+    const auto f = client.next_frame(2.0, &why);
+    ASSERT_TRUE(f) << why;
+    ASSERT_EQ(f->bodies.size(), 2u);
+    EXPECT_TRUE(f->bodies[0].tracked);
+    EXPECT_NEAR(f->bodies[0].position_m[0], 1e-3 * f->frame_number, 1e-6);
+    EXPECT_NEAR(f->bodies[0].yaw_rad(), M_PI / 2, 1e-6);
+    EXPECT_FALSE(f->bodies[1].tracked) << "NaN on the wire: not tracked, never a stale pose";
+    if (i > 0) {
+      EXPECT_GT(f->frame_number, last);
+    }
+    last = f->frame_number;
+  }
+  EXPECT_FALSE(client.failed());
+}
+
+TEST(QtmClient, AStallIsATimeoutAndADroppedConnectionAFailure) {
+  coop::drivers::SimQtmServer server({"robot1", "object"}, scripted);
+  coop::drivers::QtmSettings s;
+  s.port = server.port();
+  coop::drivers::QtmClient client(s);
+  std::string why;
+  ASSERT_TRUE(client.connect(&why)) << why;
+  ASSERT_TRUE(client.next_frame(2.0, &why)) << why;
+  server.stall(0.5);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  while (client.next_frame(0.0001, &why)) {}  // what was already on its way
+  EXPECT_FALSE(client.next_frame(0.1, &why));
+  EXPECT_NE(why.find("no frame within"), std::string::npos) << why;
+  EXPECT_FALSE(client.failed()) << "a stall is not a lost server";
+  ASSERT_TRUE(client.next_frame(2.0, &why)) << "the stream resumes: " << why;
+  server.close_client();
+  for (int i = 0; i < 200 && !client.failed(); ++i) client.next_frame(0.05, &why);
+  EXPECT_TRUE(client.failed());
+  EXPECT_NE(why.find("closed"), std::string::npos) << why;
+}
+
+TEST(QtmClient, NoCommonVersionOrNoServerIsAClearError) {
+  coop::drivers::SimQtmServer server({"robot1"}, scripted, {"1.25"});
+  coop::drivers::QtmSettings s;
+  s.port = server.port();
+  coop::drivers::QtmClient client(s);
+  std::string why;
+  EXPECT_FALSE(client.connect(&why));
+  EXPECT_NE(why.find("none of the versions"), std::string::npos) << why;
+  coop::drivers::QtmSettings nobody;
+  nobody.port = 1;  // nothing listens there
+  coop::drivers::QtmClient lonely(nobody);
+  EXPECT_FALSE(lonely.connect(&why));
+  EXPECT_NE(why.find("127.0.0.1:1"), std::string::npos) << why;
+  EXPECT_EQ(coop::drivers::body_names_of("<The_6D><Body><Name>a&amp;b</Name></Body><Body><Name>c</Name></Body></The_6D>"),
+            (std::vector<std::string>{"a&b", "c"}));
 }

@@ -1,0 +1,44 @@
+#pragma once
+// A simulated QTM real-time server on 127.0.0.1 (an ephemeral port, port()): the welcome, Version (a
+// configurable supported set), GetParameters 6D, StreamFrames Frequency:n 6D / Stop, one client at a time,
+// frames from a callback (the plant's bodies, or a script). Faults: stall(s) pauses the stream; a callback's
+// untracked body goes out as NaN; close_client() drops the connection.
+#include <atomic>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "coop/drivers/qtm.hpp"
+
+namespace coop::drivers {
+
+class SimQtmServer {
+ public:
+  /// `frame(number)`: the bodies of frame `number` (its timestamp and number are set by the server).
+  SimQtmServer(std::vector<std::string> body_names, std::function<qtm::Frame(std::uint32_t)> frame,
+               std::vector<std::string> versions = {"1.18"});
+  ~SimQtmServer();
+  SimQtmServer(const SimQtmServer&) = delete;
+  SimQtmServer& operator=(const SimQtmServer&) = delete;
+
+  std::uint16_t port() const { return port_; }
+  void stall(double seconds);
+  void close_client();
+  std::uint32_t frames_sent() const { return sent_; }
+
+ private:
+  void run();
+  void serve(int client);
+  std::vector<std::string> bodies_, versions_;
+  std::function<qtm::Frame(std::uint32_t)> frame_;
+  int listener_ = -1;
+  std::uint16_t port_ = 0;
+  std::atomic<bool> stop_{false}, drop_{false};
+  std::atomic<double> stall_until_{0.0};
+  std::atomic<std::uint32_t> sent_{0};
+  std::thread thread_;
+};
+
+}  // namespace coop::drivers
