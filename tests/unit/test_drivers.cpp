@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <functional>
 #include <chrono>
 #include <memory>
 #include <random>
@@ -487,12 +488,13 @@ coop::drivers::SimArbotix widowx() {
                                     {4, dxl::mx_28(), 2048}, {5, dxl::ax_12a(), 512}, {6, dxl::ax_12a(), 512}});
 }
 
-// the link to a simulated board: what the host sends is answered at once
-class SimLink : public coop::drivers::ByteLink {
+// the link to a simulated device in the same process: what the host sends is answered at once
+class InMemoryLink : public coop::drivers::ByteLink {
  public:
-  explicit SimLink(coop::drivers::SimArbotix& sim) : sim_(sim) {}
+  explicit InMemoryLink(std::function<Bytes(const Bytes&)> answer) : answer_(std::move(answer)) {}
   bool send(const Bytes& b, std::string*) override {
-    const Bytes reply = sim_.receive(b);
+    if (mute) return true;
+    const Bytes reply = answer_(b);
     pending_.insert(pending_.end(), reply.begin(), reply.end());
     return true;
   }
@@ -501,10 +503,15 @@ class SimLink : public coop::drivers::ByteLink {
     out.swap(pending_);
     return out;
   }
+  bool mute = false;  ///< the device stops answering
 
  private:
-  coop::drivers::SimArbotix& sim_;
+  std::function<Bytes(const Bytes&)> answer_;
   Bytes pending_;
+};
+
+struct SimLink : InMemoryLink {
+  explicit SimLink(coop::drivers::SimArbotix& sim) : InMemoryLink([&sim](const Bytes& b) { return sim.receive(b); }) {}
 };
 
 coop::drivers::ArmSettings arm_settings() {
@@ -642,27 +649,35 @@ TEST(ArmOverSerial, RatesMoveTheJointsAndAnUnpluggedLineIsReported) {
 
 // The base driver against the simulated base board, in one process (the board answers at once).
 namespace {
-class SimBaseLink : public coop::drivers::ByteLink {
- public:
-  explicit SimBaseLink(coop::drivers::SimBaseBoard& sim) : sim_(sim) {}
-  bool send(const Bytes& b, std::string*) override {
-    if (mute) return true;
-    const Bytes hello = sim_.take_unsolicited();
-    pending_.insert(pending_.end(), hello.begin(), hello.end());
-    const Bytes reply = sim_.receive(b);
-    pending_.insert(pending_.end(), reply.begin(), reply.end());
-    return true;
-  }
-  std::optional<Bytes> receive(double, std::string*) override {
-    Bytes out;
-    out.swap(pending_);
-    return out;
-  }
-  bool mute = false;  ///< the board stops answering
+// the board's unsolicited frames (HELLO at boot) come before its replies
+struct SimBaseLink : InMemoryLink {
+  explicit SimBaseLink(coop::drivers::SimBaseBoard& sim)
+      : InMemoryLink([&sim](const Bytes& b) {
+          Bytes out = sim.take_unsolicited();
+          const Bytes reply = sim.receive(b);
+          out.insert(out.end(), reply.begin(), reply.end());
+          return out;
+        }) {}
+};
 
- private:
-  coop::drivers::SimBaseBoard& sim_;
-  Bytes pending_;
+// a driver that said HELLO and armed its board
+struct ArmedBase {
+  coop::drivers::SimBaseBoard sim;
+  SimBaseLink link{sim};
+  coop::drivers::BaseDriver base{link, {}};
+  ArmedBase() {
+    std::string why;
+    if (!base.hello(&why) || !base.arm(&why)) throw std::runtime_error(why);
+  }
+  /// `periods` of 20 ms at world x-rate `xdot`, the board's time moving on.
+  coop::drivers::BaseReading drive(int periods, double xdot) {
+    coop::drivers::BaseReading r;
+    for (int k = 0; k < periods; ++k) {
+      r = base.cycle(0.0, xdot, 0.0, 0.0);
+      sim.advance(0.02);
+    }
+    return r;
+  }
 };
 }  // namespace
 
@@ -696,15 +711,9 @@ TEST(BaseDriver, WorldRatesDriveTheWheelsAndTheReadingFollows) {
 }
 
 TEST(BaseDriver, TheBoardsTtlStopsTheWheelsWhenTheCommandsStop) {
-  coop::drivers::SimBaseBoard sim;
-  SimBaseLink link(sim);
-  coop::drivers::BaseDriver base(link, {});
-  std::string why;
-  ASSERT_TRUE(base.hello(&why) && base.arm(&why)) << why;
-  for (int k = 0; k < 10; ++k) {
-    base.cycle(0.0, 0.2, 0.0, 0.0);
-    sim.advance(0.02);
-  }
+  ArmedBase b;
+  auto& sim = b.sim;
+  b.drive(10, 0.2);
   EXPECT_GT(sim.wheel_rad_s()[0], 1.0);
   for (int k = 0; k < 25; ++k) sim.advance(0.02);  // 0.5 s without a command: past the 0.3 s ttl
   EXPECT_NEAR(sim.wheel_rad_s()[0], 0.0, 0.05);
@@ -712,11 +721,10 @@ TEST(BaseDriver, TheBoardsTtlStopsTheWheelsWhenTheCommandsStop) {
 }
 
 TEST(BaseDriver, TheEStopLatchesUntilAnExplicitArm) {
-  coop::drivers::SimBaseBoard sim;
-  SimBaseLink link(sim);
-  coop::drivers::BaseDriver base(link, {});
+  ArmedBase b;
+  auto& sim = b.sim;
+  auto& base = b.base;
   std::string why;
-  ASSERT_TRUE(base.hello(&why) && base.arm(&why)) << why;
   ASSERT_TRUE(base.stop(1, &why)) << why;
   for (int k = 0; k < 20; ++k) {
     const auto r = base.cycle(0.0, 0.2, 0.0, 0.0);
@@ -725,23 +733,15 @@ TEST(BaseDriver, TheEStopLatchesUntilAnExplicitArm) {
   }
   EXPECT_NEAR(sim.wheel_rad_s()[1], 0.0, 1e-12) << "commands are ignored while latched";
   ASSERT_TRUE(base.arm(&why));
-  for (int k = 0; k < 20; ++k) {
-    base.cycle(0.0, 0.2, 0.0, 0.0);
-    sim.advance(0.02);
-  }
+  b.drive(20, 0.2);
   EXPECT_GT(sim.wheel_rad_s()[1], 1.0);
 }
 
 TEST(BaseDriver, ABoardThatRebootsIsReportedAndItsEncodersReZeroed) {
-  coop::drivers::SimBaseBoard sim;
-  SimBaseLink link(sim);
-  coop::drivers::BaseDriver base(link, {});
-  std::string why;
-  ASSERT_TRUE(base.hello(&why) && base.arm(&why)) << why;
-  for (int k = 0; k < 20; ++k) {
-    base.cycle(0.0, 0.2, 0.0, 0.0);
-    sim.advance(0.02);
-  }
+  ArmedBase b;
+  auto& sim = b.sim;
+  auto& base = b.base;
+  b.drive(20, 0.2);
   sim.reboot();
   const auto r = base.cycle(0.0, 0.2, 0.0, 0.0);
   EXPECT_TRUE(r.rebooted);
