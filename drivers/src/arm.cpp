@@ -21,6 +21,9 @@ ArmDriver::ArmDriver(ByteLink& link, ArmSettings settings) : link_(link), s_(std
       throw Error("arm: joint " + std::to_string(j) + ": sign must be +1 or -1");
   }
   q_ref_.assign(n, std::nullopt);
+  if (s_.status_ids.empty())
+    for (const auto& j : s_.joints) s_.status_ids.push_back(j.id);
+  if (s_.status_every < 1) throw Error("arm: status_every must be >= 1");
 }
 
 std::optional<Packet> ArmDriver::transact(const Bytes& request, std::uint8_t id, std::size_t params) {
@@ -90,7 +93,15 @@ JointReading ArmDriver::cycle(const std::vector<double>& rates, double period_s)
   if (rates.size() != s_.joints.size())
     throw Error("arm: " + std::to_string(rates.size()) + " rates for " + std::to_string(s_.joints.size()) + " joints");
   link_lost_.clear();
-  const JointReading r = read_back();
+  JointReading r = read_back();
+  if (period_++ % s_.status_every == 0) {  // one servo's real status: position .. temperature (8 bytes)
+    const std::uint8_t id = s_.status_ids[next_status_++ % s_.status_ids.size()];
+    if (const auto st = transact(read(id, reg::kPresentPosition, 8), id, 8)) {
+      r.status = JointReading::ServoStatus{id, st->error(), static_cast<double>(st->params[7]), st->params[6] * 0.1};
+    } else {
+      ++counters_.failed_status_reads;
+    }
+  }
   std::vector<SyncWriteEntry> entries;
   for (std::size_t j = 0; j < s_.joints.size(); ++j) {
     const double rate = std::isfinite(rates[j]) ? std::clamp(rates[j], -s_.max_rate_rad_s, s_.max_rate_rad_s) : 0.0;

@@ -43,7 +43,8 @@ std::optional<Frame> parse_6d(const Packet& p, std::string* why) {
   const Bytes& d = p.data;
   if (d.size() < 16) return fail("data header of " + std::to_string(d.size()) + " bytes, expected 16");
   Frame f;
-  f.timestamp_us = static_cast<std::int64_t>(get_u32(d.data())) | (static_cast<std::int64_t>(get_u32(d.data() + 4)) << 32);
+  f.timestamp_us = static_cast<std::int64_t>(static_cast<std::uint64_t>(get_u32(d.data())) |
+                                             (static_cast<std::uint64_t>(get_u32(d.data() + 4)) << 32));
   f.frame_number = get_u32(d.data() + 8);
   const std::uint32_t components = get_u32(d.data() + 12);
   std::size_t at = 16;

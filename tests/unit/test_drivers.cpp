@@ -845,3 +845,30 @@ TEST(QtmClient, NoCommonVersionOrNoServerIsAClearError) {
   EXPECT_EQ(coop::drivers::body_names_of("<The_6D><Body><Name>a&amp;b</Name></Body><Body><Name>c</Name></Body></The_6D>"),
             (std::vector<std::string>{"a&b", "c"}));
 }
+
+TEST(ArmDriver, EveryTenthPeriodOneServosRealErrorBitsAreRead) {
+  auto sim = widowx();
+  SimLink link(sim);
+  auto settings = arm_settings();
+  settings.status_ids = {2, 3, 4, 1, 5, 6};  // the held servos too
+  coop::drivers::ArmDriver arm(link, settings);
+  sim.set_error_bits(5, dxl::kOverload | dxl::kOverheating);
+  std::vector<std::uint8_t> seen;
+  std::optional<coop::drivers::JointReading::ServoStatus> overloaded;
+  for (int k = 0; k < 60; ++k) {
+    const auto r = arm.cycle({0.0, 0.0, 0.0}, 0.02);
+    EXPECT_EQ(r.status.has_value(), k % 10 == 0) << k;
+    if (!r.status) continue;
+    seen.push_back(r.status->id);
+    EXPECT_NEAR(r.status->temperature_c, 40.0, 1e-12);
+    EXPECT_NEAR(r.status->voltage_v, 12.0, 1e-12);
+    if (r.status->error) overloaded = r.status;
+  }
+  EXPECT_EQ(seen, (std::vector<std::uint8_t>{2, 3, 4, 1, 5, 6}));
+  ASSERT_TRUE(overloaded);
+  EXPECT_EQ(overloaded->id, 5);
+  EXPECT_EQ(overloaded->error, dxl::kOverload | dxl::kOverheating);
+  sim.set_present(6, false);
+  for (int k = 0; k < 60; ++k) arm.cycle({0.0, 0.0, 0.0}, 0.02);
+  EXPECT_EQ(arm.counters().failed_status_reads, 1u) << "servo 6's turn, once in 60 periods";
+}

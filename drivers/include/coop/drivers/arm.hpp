@@ -22,16 +22,26 @@ struct ArmSettings {
   double reseed_rad = 0.1;
   double max_rate_rad_s = 0.7;
   double reply_timeout_s = 0.015;                   ///< per transaction
+  /// Every this many periods one servo's status is read through the board (its real error bits: the sync
+  /// read's are always 0), round-robin over `status_ids` (the controlled joints and the held servos).
+  int status_every = 10;
+  std::vector<std::uint8_t> status_ids;             ///< empty: the controlled joints
 };
 
 struct JointReading {
   std::vector<std::optional<double>> angle_rad, rate_rad_s;  ///< none: the servo did not answer
+  /// A servo status read this period: its ID and error bits (dynamixel::ErrorBit), temperature and voltage.
+  struct ServoStatus {
+    std::uint8_t id = 0, error = 0;
+    double temperature_c = 0.0, voltage_v = 0.0;
+  };
+  std::optional<ServoStatus> status;
 };
 
 class ArmDriver {
  public:
   struct Counters {
-    std::uint64_t tx = 0, rx_ok = 0, rx_timeout = 0, failed_reads = 0;
+    std::uint64_t tx = 0, rx_ok = 0, rx_timeout = 0, failed_reads = 0, failed_status_reads = 0;
   };
   /// Throws coop::Error when the settings do not agree (limits per joint, min < max, a sign of +-1).
   ArmDriver(ByteLink& link, ArmSettings settings);
@@ -53,6 +63,8 @@ class ArmDriver {
   dynamixel::PacketParser parser_;
   std::vector<std::optional<double>> q_ref_;
   Counters counters_;
+  long period_ = 0;
+  std::size_t next_status_ = 0;
   std::string link_lost_;
 };
 
