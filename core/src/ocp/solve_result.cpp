@@ -1,5 +1,7 @@
 #include "coop/ocp/solve_result.hpp"
 
+#include "coop/core/names.hpp"
+
 namespace coop::ocp {
 
 std::string to_string(SolveStatus s) {
@@ -24,16 +26,12 @@ std::string to_string(SolverKind s) {
 }
 
 std::optional<SolveStatus> parse_solve_status(const std::string& text) {
-  for (auto s : {SolveStatus::solved, SolveStatus::acceptable, SolveStatus::iteration_limit, SolveStatus::time_limit,
-                 SolveStatus::infeasible, SolveStatus::failed})
-    if (to_string(s) == text) return s;
-  return std::nullopt;
+  return parse_name(text, {SolveStatus::solved, SolveStatus::acceptable, SolveStatus::iteration_limit,
+                           SolveStatus::time_limit, SolveStatus::infeasible, SolveStatus::failed});
 }
 
 std::optional<SolverKind> parse_solver_kind(const std::string& text) {
-  for (auto s : {SolverKind::ipopt, SolverKind::sqp, SolverKind::rti})
-    if (to_string(s) == text) return s;
-  return std::nullopt;
+  return parse_name(text, {SolverKind::ipopt, SolverKind::sqp, SolverKind::rti});
 }
 
 }  // namespace coop::ocp

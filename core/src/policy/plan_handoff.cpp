@@ -63,32 +63,4 @@ PlanHandoff::Decision PlanHandoff::decide(double t) {
   return d;
 }
 
-ObjectPlan ObjectPlan::shifted(int by) const {
-  ObjectPlan p;
-  p.agent_id = agent_id;
-  p.priority_rank = priority_rank;
-  const int n = static_cast<int>(object_poses.size());
-  for (int k = 0; k < n; ++k) {
-    const int from = std::min(n - 1, k + by);  // the last pose held past the plan's end
-    p.object_poses.push_back(object_poses[from]);
-    p.base_poses.push_back(base_poses[from]);
-  }
-  return p;
-}
-
-std::string to_string(PlanSource s) {
-  switch (s) {
-    case PlanSource::solved: return "solved";
-    case PlanSource::fallback: return "fallback";
-    case PlanSource::stopped: return "stopped";
-  }
-  return "?";
-}
-
-std::optional<PlanSource> parse_plan_source(const std::string& text) {
-  for (auto s : {PlanSource::solved, PlanSource::fallback, PlanSource::stopped})
-    if (to_string(s) == text) return s;
-  return std::nullopt;
-}
-
 }  // namespace coop::policy

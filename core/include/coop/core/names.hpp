@@ -1,9 +1,19 @@
 #pragma once
 // The names and codes every part of coop shares: the participants' names and the processes' exit codes.
 // Kept as enums and ints inside; turned into text only at the edges (files, IDL strings, logs).
+#include <initializer_list>
+#include <optional>
 #include <string>
 
 namespace coop {
+
+/// The value among `values` whose to_string() is `text` (an enum's name at the file and IDL edge), or none.
+template <class Enum>
+std::optional<Enum> parse_name(const std::string& text, std::initializer_list<Enum> values) {
+  for (Enum v : values)
+    if (to_string(v) == text) return v;
+  return std::nullopt;
+}
 
 /// Exit codes of `coop` and of every participant (docs/architecture.md).
 enum class ExitCode : int {
