@@ -3,7 +3,8 @@
 #   coop::model     agent/object kinematics, geometry                         Eigen
 #   coop::ocp       the OCP transcription, the Riccati QP, the SQP / RTI      model
 #   coop::ipopt     the Ipopt adapter                                         ocp, Ipopt (+ MUMPS)
-#   coop::scenario  scenario files                                            model, ocp (solver names), yaml-cpp
+#   coop::config    validated YAML files: raw checks, problems with key paths  yaml-cpp
+#   coop::scenario  scenario files                                            model, ocp (solver names), config
 #   coop::policy    plan handoff, command hold (with expiry and watchdog)     model, ocp (result types)
 #   coop::control   the kinematic problems, MpcController, DNMPC / CNMPC      ocp, ipopt, scenario, policy
 #   coop::run       the run record (summary.json, trajectory.csv)             scenario, policy, nlohmann-json
@@ -26,7 +27,8 @@ coop_module(model SOURCES src/model/agent.cpp src/model/geometry.cpp)
 coop_module(ocp SOURCES src/ocp/solve_result.cpp src/ocp/ocp_solver.cpp src/ocp/transcription.cpp src/ocp/ocp_qp.cpp src/ocp/sqp_solver.cpp
             PUBLIC coop::model)
 coop_module(ipopt SOURCES src/ocp/ipopt_solver.cpp PUBLIC coop::ocp PRIVATE PkgConfig::IPOPT)
-coop_module(scenario SOURCES src/scenario/scenario.cpp PUBLIC coop::model coop::ocp PRIVATE yaml-cpp)
+coop_module(config SOURCES src/config/yaml_file.cpp PUBLIC yaml-cpp)
+coop_module(scenario SOURCES src/scenario/scenario.cpp PUBLIC coop::model coop::ocp coop::config)
 coop_module(policy SOURCES src/policy/command_hold.cpp src/policy/object_plan.cpp src/policy/plan_handoff.cpp PUBLIC coop::model coop::ocp)
 coop_module(control SOURCES src/control/constraint_terms.cpp src/control/kinematic_problems.cpp src/control/mpc.cpp src/control/team_controller.cpp
             PUBLIC coop::ocp coop::ipopt coop::scenario coop::policy)

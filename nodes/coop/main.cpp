@@ -89,7 +89,7 @@ int run(const RunOptions& options) {
   coop::scenario::Scenario sc;
   try {
     sc = coop::scenario::load_scenario(options.scenario);
-  } catch (const coop::scenario::ScenarioError& e) {
+  } catch (const coop::config::FileError& e) {
     for (const auto& p : e.problems()) std::cerr << p.to_string() << "\n";
     return kExitBadInput;
   }

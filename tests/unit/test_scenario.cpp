@@ -104,7 +104,7 @@ TEST(Scenario, EveryProblemIsReportedNotJustTheFirst) {
   try {
     parse_scenario(text, "two.yaml");
     FAIL() << "accepted";
-  } catch (const ScenarioError& e) {
+  } catch (const coop::config::FileError& e) {
     EXPECT_EQ(e.problems().size(), 2u);
   }
 }
@@ -114,7 +114,7 @@ TEST(Scenario, OversizedTextIsRefusedBeforeParsing) {
   try {
     parse_scenario(text, "big.yaml");
     FAIL() << "accepted";
-  } catch (const ScenarioError& e) {
+  } catch (const coop::config::FileError& e) {
     EXPECT_NE(std::string(e.what()).find("must be under"), std::string::npos);
   }
 }

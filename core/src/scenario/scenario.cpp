@@ -2,7 +2,7 @@
 
 #include "coop/core/limits.hpp"
 
-#include <yaml-cpp/yaml.h>
+#include "coop/config/yaml_file.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -18,9 +18,6 @@
 namespace coop::scenario {
 namespace {
 
-constexpr std::size_t kMaxFileBytes = 1 << 20;  // a scenario is a few kB; anything past 1 MiB is not one
-constexpr int kMaxFlowDepth = 32;
-constexpr int kMaxLineIndent = 256;
 using limits::kMaxAgents;
 using limits::kMaxHorizon;
 using limits::kMaxObstacles;
@@ -28,278 +25,16 @@ static_assert(limits::kMaxJoints == model::Dual2::kMaxInputs && limits::kBaseJoi
               "limits.hpp and the model's derivative storage disagree");
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::string fmt_double(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
+using config::Reader;
+using config::format_number;
+
+std::optional<Tolerance> read_tolerance(Reader& r, const YAML::Node& node, const std::string& path) {
+  if (!r.check_map(node, path, {"position", "angle"}, {"position", "angle"})) return std::nullopt;
+  auto p = r.positive(node["position"], Reader::join(path, "position"));
+  auto a = r.positive(node["angle"], Reader::join(path, "angle"));
+  if (!p || !a) return std::nullopt;
+  return Tolerance{*p, *a};
 }
-
-// Checks done on the raw bytes before the YAML parser sees them: the parser recurses per nesting level
-// and has no depth limit of its own, so absurd nesting must be refused here.
-std::optional<std::string> raw_text_problem(const std::string& text) {
-  if (text.size() > kMaxFileBytes)
-    return "file is " + std::to_string(text.size()) + " bytes; a scenario must be under " + std::to_string(kMaxFileBytes);
-  // UTF-8 and control characters
-  for (std::size_t i = 0; i < text.size();) {
-    const auto c = static_cast<unsigned char>(text[i]);
-    if (c < 0x80) {
-      if (c < 0x20 && c != '\n' && c != '\r' && c != '\t')
-        return "not a text file: control byte 0x" + [&] {
-          std::ostringstream s;
-          s << std::hex << static_cast<int>(c);
-          return s.str();
-        }() + " at offset " + std::to_string(i);
-      if (c == 0x7f) return "not a text file: DEL byte at offset " + std::to_string(i);
-      ++i;
-      continue;
-    }
-    const int extra = (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xe ? 2 : (c >> 3) == 0x1e ? 3 : -1;
-    if (extra < 0 || i + static_cast<std::size_t>(extra) >= text.size())
-      return "not a text file: invalid UTF-8 at offset " + std::to_string(i);
-    for (int k = 1; k <= extra; ++k)
-      if ((static_cast<unsigned char>(text[i + k]) >> 6) != 0x2)
-        return "not a text file: invalid UTF-8 at offset " + std::to_string(i);
-    i += extra + 1;
-  }
-  // flow nesting ([ {) outside quotes and comments, and block nesting (indentation and "- " runs)
-  int depth = 0, line = 1;
-  char quote = 0;
-  bool comment = false, line_start = true;
-  int lead = 0;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (c == '\n') {
-      ++line;
-      comment = false;
-      line_start = true;
-      lead = 0;
-      continue;
-    }
-    if (line_start) {
-      if (c == ' ' || c == '-' || c == '?' || c == '\t') {
-        if (++lead > kMaxLineIndent)
-          return "nesting too deep: line " + std::to_string(line) + " is indented more than " +
-                 std::to_string(kMaxLineIndent) + " columns";
-      } else {
-        line_start = false;
-      }
-    }
-    if (comment) continue;
-    if (quote) {
-      if (c == '\\' && quote == '"') {
-        ++i;
-      } else if (c == quote) {
-        quote = 0;
-      }
-      continue;
-    }
-    if (c == '#' && (i == 0 || text[i - 1] == ' ' || text[i - 1] == '\t' || text[i - 1] == '\n')) {
-      comment = true;
-    } else if (c == '"' || c == '\'') {
-      quote = c;
-    } else if (c == '[' || c == '{') {
-      if (++depth > kMaxFlowDepth)
-        return "nesting too deep: more than " + std::to_string(kMaxFlowDepth) + " levels of [ or { at line " +
-               std::to_string(line);
-    } else if (c == ']' || c == '}') {
-      depth = std::max(0, depth - 1);
-    }
-  }
-  return std::nullopt;
-}
-
-// Reads a YAML tree into a Scenario, recording every problem instead of stopping at the first.
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-
-  void problem(const std::string& path, const std::string& message) { problems_.push_back({file_, path, message}); }
-  std::vector<Problem>& problems() { return problems_; }
-  bool ok() const { return problems_.empty(); }
-
-  static std::string join(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
-  static std::string index(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
-
-  // A map with only the allowed keys; `required` must be present. Returns false when `node` is no map.
-  bool check_map(const YAML::Node& node, const std::string& path, const std::set<std::string>& allowed,
-                 const std::set<std::string>& required) {
-    if (!node.IsMap()) {
-      problem(path, "expected a mapping, got " + kind(node));
-      return false;
-    }
-    std::set<std::string> seen;
-    for (const auto& kv : node) {
-      if (!kv.first.IsScalar()) {
-        problem(path, "keys must be plain names");
-        continue;
-      }
-      const std::string key = kv.first.Scalar();
-      if (!seen.insert(key).second) problem(join(path, key), "duplicate key");
-      if (!allowed.count(key)) problem(join(path, key), "unknown key" + suggestion(key, allowed));
-    }
-    for (const auto& key : required)
-      if (!seen.count(key)) problem(join(path, key), "missing required key");
-    return true;
-  }
-
-  static std::string kind(const YAML::Node& node) {
-    switch (node.Type()) {
-      case YAML::NodeType::Null: return "nothing (null)";
-      case YAML::NodeType::Scalar: return "the scalar '" + node.Scalar() + "'";
-      case YAML::NodeType::Sequence: return "a list";
-      case YAML::NodeType::Map: return "a mapping";
-      default: return "an undefined node";
-    }
-  }
-
-  std::optional<double> number(const YAML::Node& node, const std::string& path, bool allow_infinite = false) {
-    if (!node.IsScalar() || node.Tag() == "!") {
-      problem(path, "expected a number, got " + (node.IsScalar() ? "the quoted string '" + node.Scalar() + "'" : kind(node)));
-      return std::nullopt;
-    }
-    const std::string& s = node.Scalar();
-    double v = 0.0;
-    static const std::set<std::string> pos_inf = {".inf", ".Inf", ".INF", "+.inf", "+.Inf", "+.INF"};
-    static const std::set<std::string> neg_inf = {"-.inf", "-.Inf", "-.INF"};
-    static const std::set<std::string> nan = {".nan", ".NaN", ".NAN"};
-    if (pos_inf.count(s)) {
-      v = kInf;
-    } else if (neg_inf.count(s)) {
-      v = -kInf;
-    } else if (nan.count(s)) {
-      problem(path, "NaN is not a value");
-      return std::nullopt;
-    } else {
-      const bool plain_decimal = !s.empty() && s.find_first_not_of("0123456789+-.eE") == std::string::npos;
-      char* end = nullptr;
-      errno = 0;
-      v = std::strtod(s.c_str(), &end);
-      if (!plain_decimal || end != s.c_str() + s.size()) {
-        problem(path, "expected a number, got '" + s + "'");
-        return std::nullopt;
-      }
-      if (errno == ERANGE && std::isinf(v)) {
-        problem(path, "number '" + s + "' is out of range");
-        return std::nullopt;
-      }
-    }
-    if (std::isinf(v) && !allow_infinite) {
-      problem(path, "must be finite, got " + s);
-      return std::nullopt;
-    }
-    return v;
-  }
-
-  std::optional<double> positive(const YAML::Node& node, const std::string& path) {
-    auto v = number(node, path);
-    if (v && !(*v > 0.0)) {
-      problem(path, "must be > 0, got " + fmt_double(*v));
-      return std::nullopt;
-    }
-    return v;
-  }
-
-  std::optional<double> non_negative(const YAML::Node& node, const std::string& path) {
-    auto v = number(node, path);
-    if (v && *v < 0.0) {
-      problem(path, "must be >= 0, got " + fmt_double(*v));
-      return std::nullopt;
-    }
-    return v;
-  }
-
-  std::optional<long long> integer(const YAML::Node& node, const std::string& path, long long lo, long long hi) {
-    if (!node.IsScalar() || node.Tag() == "!") {
-      problem(path, "expected an integer, got " + kind(node));
-      return std::nullopt;
-    }
-    const std::string& s = node.Scalar();
-    char* end = nullptr;
-    errno = 0;
-    const long long v = std::strtoll(s.c_str(), &end, 10);
-    if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE || s.find_first_not_of("0123456789+-") != std::string::npos) {
-      problem(path, "expected an integer, got '" + s + "'");
-      return std::nullopt;
-    }
-    if (v < lo || v > hi) {
-      problem(path, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + s);
-      return std::nullopt;
-    }
-    return v;
-  }
-
-  std::optional<std::string> text(const YAML::Node& node, const std::string& path) {
-    if (!node.IsScalar() || node.Scalar().empty()) {
-      problem(path, "expected a non-empty string, got " + kind(node));
-      return std::nullopt;
-    }
-    return node.Scalar();
-  }
-
-  template <class Enum>
-  std::optional<Enum> choice(const YAML::Node& node, const std::string& path,
-                             const std::vector<std::pair<std::string, Enum>>& options) {
-    auto s = text(node, path);
-    if (!s) return std::nullopt;
-    std::string names;
-    for (const auto& [name, value] : options) {
-      if (*s == name) return value;
-      names += (names.empty() ? "" : " | ") + name;
-    }
-    problem(path, "must be one of " + names + ", got '" + *s + "'");
-    return std::nullopt;
-  }
-
-  /// A list of numbers, of exactly `length` entries when length >= 0 (else 1 .. max_length).
-  std::optional<Eigen::VectorXd> vector(const YAML::Node& node, const std::string& path, int length,
-                                        bool allow_infinite = false, int max_length = 64) {
-    if (!node.IsSequence()) {
-      problem(path, "expected a list of numbers, got " + kind(node));
-      return std::nullopt;
-    }
-    const int size = static_cast<int>(node.size());
-    if (length >= 0 && size != length) {
-      problem(path, "expected " + std::to_string(length) + " entries, got " + std::to_string(size));
-      return std::nullopt;
-    }
-    if (length < 0 && (size < 1 || size > max_length)) {
-      problem(path, "expected 1 to " + std::to_string(max_length) + " entries, got " + std::to_string(size));
-      return std::nullopt;
-    }
-    Eigen::VectorXd out(size);
-    bool good = true;
-    for (int i = 0; i < size; ++i) {
-      auto v = number(node[i], index(path, i), allow_infinite);
-      if (v) {
-        out(i) = *v;
-      } else {
-        good = false;
-      }
-    }
-    if (!good) return std::nullopt;
-    return out;
-  }
-
-  std::optional<Tolerance> tolerance(const YAML::Node& node, const std::string& path) {
-    if (!check_map(node, path, {"position", "angle"}, {"position", "angle"})) return std::nullopt;
-    auto p = positive(node["position"], join(path, "position"));
-    auto a = positive(node["angle"], join(path, "angle"));
-    if (!p || !a) return std::nullopt;
-    return Tolerance{*p, *a};
-  }
-
- private:
-  static std::string suggestion(const std::string& key, const std::set<std::string>& allowed) {
-    std::string list;
-    for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-    (void)key;
-    return " (allowed here: " + list + ")";
-  }
-
-  std::string file_;
-  std::vector<Problem> problems_;
-};
 
 Eigen::VectorXd constant(int n, double v) { return Eigen::VectorXd::Constant(n, v); }
 
@@ -333,7 +68,7 @@ void read_agent(Reader& r, const YAML::Node& node, const std::string& path, cons
   if (node["links"]) {
     if (auto v = r.vector(node["links"], at("links"), -1, false, limits::kMaxLinksDnmpc)) {
       for (int j = 0; j < v->size(); ++j)
-        if (!((*v)(j) > 0.0)) r.problem(Reader::index(at("links"), j), "link length must be > 0, got " + fmt_double((*v)(j)));
+        if (!((*v)(j) > 0.0)) r.problem(Reader::index(at("links"), j), "link length must be > 0, got " + format_number((*v)(j)));
       agent.links_m.assign(v->data(), v->data() + v->size());
     }
   }
@@ -365,7 +100,7 @@ void read_agent(Reader& r, const YAML::Node& node, const std::string& path, cons
     for (const char* key : {"Q", "P", "R"}) {
       const Eigen::VectorXd& w = key[0] == 'Q' ? agent.Q : key[0] == 'P' ? agent.P : agent.R;
       for (int i = 0; i < w.size(); ++i)
-        if (w(i) < 0.0) r.problem(Reader::index(at(key), i), "weight must be >= 0, got " + fmt_double(w(i)));
+        if (w(i) < 0.0) r.problem(Reader::index(at(key), i), "weight must be >= 0, got " + format_number(w(i)));
     }
   }
   if (node["bound"]) {
@@ -387,7 +122,7 @@ void read_agent(Reader& r, const YAML::Node& node, const std::string& path, cons
       d.link_masses_kg.assign(v->data(), v->data() + v->size());
     }
     if (auto v = r.number(node["load_share"], at("load_share"))) {
-      if (*v < 0.0 || *v > 1.0) r.problem(at("load_share"), "must be in [0, 1], got " + fmt_double(*v));
+      if (*v < 0.0 || *v > 1.0) r.problem(at("load_share"), "must be in [0, 1], got " + format_number(*v));
       d.load_share = *v;
     }
     agent.dynamics = d;
@@ -396,8 +131,8 @@ void read_agent(Reader& r, const YAML::Node& node, const std::string& path, cons
   auto check_bounds = [&](const char* lo_key, const char* hi_key, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
     for (int i = 0; i < lo.size(); ++i)
       if (lo(i) > hi(i))
-        r.problem(Reader::index(at(lo_key), i), fmt_double(lo(i)) + " is above " + hi_key + "[" + std::to_string(i) +
-                                                    "] = " + fmt_double(hi(i)));
+        r.problem(Reader::index(at(lo_key), i), format_number(lo(i)) + " is above " + hi_key + "[" + std::to_string(i) +
+                                                    "] = " + format_number(hi(i)));
   };
   check_bounds("state_min", "state_max", agent.state_min, agent.state_max);
   check_bounds("input_min", "input_max", agent.input_min, agent.input_max);
@@ -405,8 +140,8 @@ void read_agent(Reader& r, const YAML::Node& node, const std::string& path, cons
     const Eigen::VectorXd& q = key[0] == 'i' ? agent.initial : agent.goal;
     for (int i = 0; i < n; ++i)
       if (q(i) < agent.state_min(i) || q(i) > agent.state_max(i))
-        r.problem(Reader::index(at(key), i), fmt_double(q(i)) + " is outside the state bounds [" +
-                                                 fmt_double(agent.state_min(i)) + ", " + fmt_double(agent.state_max(i)) + "]");
+        r.problem(Reader::index(at(key), i), format_number(q(i)) + " is outside the state bounds [" +
+                                                 format_number(agent.state_min(i)) + ", " + format_number(agent.state_max(i)) + "]");
   }
   try {
     (void)agent.model();
@@ -492,7 +227,7 @@ void check_team(Reader& r, const Scenario& sc) {
           if (c < 0.0)
             r.problem(Reader::index("agents", i) + ".initial",
                       "the object's bounding sphere starts inside obstacles[" + std::to_string(o) + "] (clearance " +
-                          fmt_double(c) + " m)");
+                          format_number(c) + " m)");
         }
     }
   }
@@ -537,9 +272,9 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
   if (sc.sampling_time_s > 0.0 && sc.duration_s / sc.sampling_time_s > 1e7)
     r.problem("duration", "more than 10^7 sampling periods");
   if (root["goal_tolerance"])
-    if (auto v = r.tolerance(root["goal_tolerance"], "goal_tolerance")) sc.goal_tolerance = *v;
+    if (auto v = read_tolerance(r, root["goal_tolerance"], "goal_tolerance")) sc.goal_tolerance = *v;
   if (root["coupling_tolerance"])
-    if (auto v = r.tolerance(root["coupling_tolerance"], "coupling_tolerance")) sc.coupling_tolerance = *v;
+    if (auto v = read_tolerance(r, root["coupling_tolerance"], "coupling_tolerance")) sc.coupling_tolerance = *v;
 
   if (root["object"]) {
     const YAML::Node o = root["object"];
@@ -628,8 +363,8 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
         if (r.problems().size() == before) {
           for (int i = 0; i < model::kPoseDim; ++i)
             if (spec.input_min(i) > spec.input_max(i))
-              r.problem(Reader::index("cnmpc.input_min", i), fmt_double(spec.input_min(i)) + " is above cnmpc.input_max[" +
-                                                                 std::to_string(i) + "] = " + fmt_double(spec.input_max(i)));
+              r.problem(Reader::index("cnmpc.input_min", i), format_number(spec.input_min(i)) + " is above cnmpc.input_max[" +
+                                                                 std::to_string(i) + "] = " + format_number(spec.input_max(i)));
           for (const char* key : {"Q", "P", "R"}) {
             const Eigen::VectorXd& w = key[0] == 'Q' ? spec.Q : key[0] == 'P' ? spec.P : spec.R;
             if ((w.array() < 0.0).any()) r.problem(std::string("cnmpc.") + key, "weights must be >= 0");
@@ -642,7 +377,7 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
   if (sc.model == Model::dynamic && agents_good) {
     double share = 0.0;
     for (const auto& a : sc.agents) share += a.dynamics ? a.dynamics->load_share : 0.0;
-    if (std::abs(share - 1.0) > 1e-9) r.problem("agents", "load_share values must sum to 1, they sum to " + fmt_double(share));
+    if (std::abs(share - 1.0) > 1e-9) r.problem("agents", "load_share values must sum to 1, they sum to " + format_number(share));
   }
 
   if (root["controller"]) {
@@ -729,60 +464,26 @@ std::vector<model::AgentModel> Scenario::agent_models() const {
 
 int Scenario::steps() const { return static_cast<int>(std::lround(duration_s / sampling_time_s)); }
 
-std::string Problem::to_string() const {
-  return file + ": " + (key_path.empty() ? "" : key_path + ": ") + message;
-}
-
-namespace {
-std::string join_problems(const std::vector<Problem>& problems) {
-  std::string s;
-  for (const auto& p : problems) s += (s.empty() ? "" : "\n") + p.to_string();
-  return s;
-}
-}  // namespace
-
-ScenarioError::ScenarioError(std::vector<Problem> problems) : Error(join_problems(problems)), problems_(std::move(problems)) {}
-
 Scenario parse_scenario(const std::string& text, const std::string& file) {
+  const YAML::Node doc = config::parse_document(text, file, "a scenario");
   Reader r(file);
-  if (auto bad = raw_text_problem(text)) throw ScenarioError({{file, "", *bad}});
-  std::vector<YAML::Node> docs;
-  try {
-    docs = YAML::LoadAll(text);
-  } catch (const YAML::Exception& e) {
-    throw ScenarioError({{file, "", "malformed YAML at line " + std::to_string(e.mark.line + 1) + ", column " +
-                                        std::to_string(e.mark.column + 1) + ": " + e.msg}});
-  }
-  if (docs.empty() || docs[0].IsNull()) throw ScenarioError({{file, "", "empty file: a scenario is a YAML mapping"}});
-  if (docs.size() > 1) throw ScenarioError({{file, "", "more than one YAML document; a scenario file holds one"}});
   Scenario sc;
   try {
-    sc = read_scenario(r, docs[0]);
+    sc = read_scenario(r, doc);
   } catch (const YAML::Exception& e) {
     r.problem("", std::string("malformed YAML: ") + e.what());
   }
-  if (!r.ok()) throw ScenarioError(std::move(r.problems()));
+  if (!r.ok()) throw config::FileError(std::move(r.problems()));
   return sc;
 }
 
-Scenario load_scenario(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError({{path, "", "cannot open the file"}});
-  std::string text;
-  char buf[65536];
-  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-    text.append(buf, static_cast<std::size_t>(in.gcount()));
-    if (text.size() > kMaxFileBytes) break;  // raw_text_problem names it
-  }
-  if (in.bad()) throw ScenarioError({{path, "", "read error"}});
-  return parse_scenario(text, path);
-}
+Scenario load_scenario(const std::string& path) { return parse_scenario(config::read_text_file(path), path); }
 
-std::vector<Problem> validate_scenario_file(const std::string& path) {
+std::vector<config::Problem> validate_scenario_file(const std::string& path) {
   try {
     (void)load_scenario(path);
     return {};
-  } catch (const ScenarioError& e) {
+  } catch (const config::FileError& e) {
     return e.problems();
   }
 }

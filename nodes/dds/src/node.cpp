@@ -125,7 +125,7 @@ int run_node(const std::string& name, const NodeOptions& options, const std::fun
   std::unique_ptr<NodeContext> ctx;
   try {
     ctx = std::make_unique<NodeContext>(name, options);
-  } catch (const scenario::ScenarioError& e) {
+  } catch (const config::FileError& e) {
     for (const auto& p : e.problems()) spdlog::error("{}: {}", name, p.to_string());
     return code(ExitCode::bad_input);
   } catch (const std::exception& e) {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "coop/ocp/solve_result.hpp"
+#include "coop/config/problem.hpp"
 #include "coop/core/error.hpp"
 #include "coop/model/agent.hpp"
 #include "coop/model/geometry.hpp"
@@ -103,29 +104,12 @@ struct Scenario {
   std::vector<model::AgentModel> agent_models() const;
 };
 
-/// One thing wrong with a scenario file.
-struct Problem {
-  std::string file;
-  std::string key_path;  ///< e.g. agents[1].links; empty for the whole file
-  std::string message;
-  std::string to_string() const;
-};
-
-class ScenarioError : public Error {
- public:
-  explicit ScenarioError(std::vector<Problem> problems);
-  const std::vector<Problem>& problems() const { return problems_; }
-
- private:
-  std::vector<Problem> problems_;
-};
-
-/// Parses and validates scenario text; `file` names it in the problems. Throws ScenarioError.
+/// Parses and validates scenario text; `file` names it in the problems. Throws config::FileError.
 Scenario parse_scenario(const std::string& text, const std::string& file);
-/// Reads and parses a file. Throws ScenarioError (also for an unreadable file).
+/// Reads and parses a file. Throws config::FileError (also for an unreadable file).
 Scenario load_scenario(const std::string& path);
 /// All problems of a file; empty when it is valid.
-std::vector<Problem> validate_scenario_file(const std::string& path);
+std::vector<config::Problem> validate_scenario_file(const std::string& path);
 
 std::string to_string(Model m);
 std::string to_string(Scheme s);
