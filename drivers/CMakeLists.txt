@@ -14,3 +14,8 @@ add_library(coop_simulated_devices STATIC src/sim_arbotix.cpp src/sim_base_board
 add_library(coop::simulated_devices ALIAS coop_simulated_devices)
 find_package(Threads REQUIRED)
 target_link_libraries(coop_simulated_devices PUBLIC coop::drivers Threads::Threads PRIVATE coop_warnings)
+
+# coop::robot_config: a robot's configuration file (the actuator participant and the simulated devices read it)
+add_library(coop_robot_config STATIC src/robot_config.cpp)
+add_library(coop::robot_config ALIAS coop_robot_config)
+target_link_libraries(coop_robot_config PUBLIC coop::drivers coop::policy PRIVATE coop::config coop_warnings)

@@ -33,8 +33,9 @@ target_compile_definitions(coop_loop_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SO
 gtest_discover_tests(coop_loop_tests PROPERTIES LABELS loop DISCOVERY_TIMEOUT 30)
 
 # The drivers' codecs (golden packets; no device, no I/O)
-add_executable(coop_driver_tests unit/test_drivers.cpp)
-target_link_libraries(coop_driver_tests PRIVATE coop::drivers coop::simulated_devices GTest::gtest_main coop_warnings)
+add_executable(coop_driver_tests unit/test_drivers.cpp unit/test_robot_config.cpp)
+target_link_libraries(coop_driver_tests PRIVATE coop::drivers coop::robot_config coop::simulated_devices GTest::gtest_main coop_warnings)
+target_compile_definitions(coop_driver_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coop_driver_tests PROPERTIES LABELS unit)
 
 # The DDS system end to end: participants as processes, each test on its own domain id.
