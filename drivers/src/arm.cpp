@@ -55,10 +55,10 @@ std::optional<Packet> ArmDriver::transact(const Bytes& request, std::uint8_t id,
 }
 
 bool ArmDriver::enable(std::string* why) {
-  for (const auto& j : s_.joints) {
-    const auto ack = transact(write(j.id, reg::kTorqueEnable, {1}), j.id, 0);
+  for (const std::uint8_t id : s_.status_ids) {  // the joints and the held servos
+    const auto ack = transact(write(id, reg::kTorqueEnable, {1}), id, 0);
     if (!ack) {
-      if (why) *why = "arm: servo " + std::to_string(j.id) + " did not acknowledge torque on";
+      if (why) *why = "arm: servo " + std::to_string(id) + " did not acknowledge torque on";
       return false;
     }
   }
@@ -90,18 +90,28 @@ JointReading ArmDriver::read_back() {
 }
 
 JointReading ArmDriver::cycle(const std::vector<double>& rates, double period_s) {
-  if (rates.size() != s_.joints.size())
-    throw Error("arm: " + std::to_string(rates.size()) + " rates for " + std::to_string(s_.joints.size()) + " joints");
+  JointReading r = read();
+  command(r, rates, period_s);
+  return r;
+}
+
+JointReading ArmDriver::read() {
   link_lost_.clear();
   JointReading r = read_back();
   if (period_++ % s_.status_every == 0) {  // one servo's real status: position .. temperature (8 bytes)
     const std::uint8_t id = s_.status_ids[next_status_++ % s_.status_ids.size()];
-    if (const auto st = transact(read(id, reg::kPresentPosition, 8), id, 8)) {
+    if (const auto st = transact(dynamixel::read(id, reg::kPresentPosition, 8), id, 8)) {
       r.status = JointReading::ServoStatus{id, st->error(), static_cast<double>(st->params[7]), st->params[6] * 0.1};
     } else {
       ++counters_.failed_status_reads;
     }
   }
+  return r;
+}
+
+void ArmDriver::command(const JointReading& r, const std::vector<double>& rates, double period_s) {
+  if (rates.size() != s_.joints.size())
+    throw Error("arm: " + std::to_string(rates.size()) + " rates for " + std::to_string(s_.joints.size()) + " joints");
   std::vector<SyncWriteEntry> entries;
   for (std::size_t j = 0; j < s_.joints.size(); ++j) {
     const double rate = std::isfinite(rates[j]) ? std::clamp(rates[j], -s_.max_rate_rad_s, s_.max_rate_rad_s) : 0.0;
@@ -119,7 +129,6 @@ JointReading ArmDriver::cycle(const std::vector<double>& rates, double period_s)
     ++counters_.tx;
     if (!link_.send(sync_write(reg::kGoalPosition, 4, entries), &why) && link_lost_.empty()) link_lost_ = why;
   }
-  return r;
 }
 
 }  // namespace coop::drivers

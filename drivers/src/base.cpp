@@ -17,7 +17,13 @@ BaseDriver::BaseDriver(ByteLink& link, BaseSettings settings) : link_(link), s_(
 }
 
 std::optional<Frame> BaseDriver::transact(const Frame& request, std::string* why) {
-  if (!link_.send(encode(request), why)) return std::nullopt;
+  ++counters_.transactions;
+  std::string lost;
+  if (!link_.send(encode(request), &lost)) {
+    link_lost_ = lost;
+    if (why) *why = lost;
+    return std::nullopt;
+  }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(s_.reply_timeout_s);
   for (;;) {
     while (auto f = parser_.next()) {
@@ -31,8 +37,12 @@ std::optional<Frame> BaseDriver::transact(const Frame& request, std::string* why
     }
     const double left = std::chrono::duration<double>(deadline - std::chrono::steady_clock::now()).count();
     if (left <= 0) break;
-    const auto bytes = link_.receive(left, why);
-    if (!bytes) return std::nullopt;
+    const auto bytes = link_.receive(left, &lost);
+    if (!bytes) {
+      link_lost_ = lost;
+      if (why) *why = lost;
+      return std::nullopt;
+    }
     parser_.feed(*bytes);
   }
   if (why) *why = "base board: no reply to " + to_string(request.type) + " within " + std::to_string(s_.reply_timeout_s) + " s";
@@ -93,9 +103,11 @@ BaseReading BaseDriver::cycle(double psi, double xdot, double ydot, double psido
   } catch (const Error&) {  // not representable: stop the wheels rather than send a clipped command
     request = set_wheel_velocity(seq_, {0, 0, 0, 0}, s_.ttl_s);
   }
+  link_lost_.clear();
   const auto reply = transact(request, &why);
   if (!reply) {
     ++missed_;
+    ++counters_.missed_replies;
     return {};
   }
   missed_ = 0;

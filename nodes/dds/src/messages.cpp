@@ -36,6 +36,10 @@ void status(const Qos& q) {
   // a lost participant is noticed within the lease: 0.2 s, two sampling periods of the thesis' 0.1 s
   dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(200));
 }
+void rearm(const Qos& q) {
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 8);
+}
 Qos record(void (*base)(const Qos&)) {
   Qos q;
   base(q);
@@ -66,7 +70,10 @@ Topics::Topics(const Participant& p)
       plan(p, "coop_ObjectPlan", topic_qos(qos::plan)),
       mission(p, "coop_Mission", topic_qos(qos::latched)),
       status(p, "coop_ParticipantStatus", topic_qos(qos::status)),
-      stop(p, "coop_Stop", topic_qos(qos::stop)) {}
+      stop(p, "coop_Stop", topic_qos(qos::stop)),
+      mocap(p, "coop_MocapFrame", topic_qos(qos::state)),
+      actuator_status(p, "coop_ActuatorStatus", topic_qos(qos::state)),
+      rearm(p, "coop_Rearm", topic_qos(qos::rearm)) {}
 
 policy::ObjectPlan PlanSample::object_plan() const {
   policy::ObjectPlan p;
@@ -177,9 +184,9 @@ std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
 }
 
 bool SampleChecker::known_participant(const std::string& name) const {
-  if (name == kSimName || name == kRecorderName || name == kCnmpcName) return true;
+  if (name == kSimName || name == kRecorderName || name == kCnmpcName || name == kMocapName) return true;
   for (const auto& [id, n] : dof_)
-    if (name == participant_name(static_cast<int>(id))) return true;
+    if (name == participant_name(static_cast<int>(id)) || name == actuator_name(static_cast<int>(id))) return true;
   return false;
 }
 
@@ -209,9 +216,120 @@ dds_sequence_double view(const double* data, std::size_t n) {
 }
 }  // namespace
 
+double BodySample::yaw_rad() const { return std::atan2(rotation(1, 0), rotation(0, 0)); }
+
+const BodySample* MocapSample::body(const std::string& name) const {
+  for (const auto& b : bodies)
+    if (b.name == name) return &b;
+  return nullptr;
+}
+
+std::optional<MocapSample> SampleChecker::mocap(const coop_MocapFrame& s) {
+  if (!std::isfinite(s.stamp_s)) return drop("MocapFrame: non-finite stamp"), std::nullopt;
+  if (s.frame_number < s.first_frame) return drop("MocapFrame: frame " + std::to_string(s.frame_number) + " before its first frame"), std::nullopt;
+  if (s.bodies._length > coop_MAX_BODIES || (s.bodies._length > 0 && s.bodies._buffer == nullptr))
+    return drop("MocapFrame: " + std::to_string(s.bodies._length) + " bodies"), std::nullopt;
+  MocapSample m{s.cycle, s.frame_number, s.first_frame, s.stamp_s, {}};
+  for (std::uint32_t i = 0; i < s.bodies._length; ++i) {
+    const coop_BodyPose& b = s.bodies._buffer[i];
+    BodySample body;
+    body.name = text(b.name);
+    body.tracked = b.tracked;
+    if (body.name.empty()) return drop("MocapFrame: a body without a name"), std::nullopt;
+    if (m.body(body.name)) return drop("MocapFrame: body '" + body.name + "' twice"), std::nullopt;
+    for (int k = 0; k < 3; ++k) body.position_m(k) = b.position[k];
+    for (int k = 0; k < 9; ++k) body.rotation(k / 3, k % 3) = b.rotation[k];
+    if (body.tracked) {
+      if (!body.position_m.allFinite() || !body.rotation.allFinite() || body.position_m.norm() > 1000.0)
+        return drop("MocapFrame: body '" + body.name + "': position or rotation not finite or beyond 1 km"), std::nullopt;
+      if (!(body.rotation.transpose() * body.rotation).isApprox(Eigen::Matrix3d::Identity(), 1e-6) || body.rotation.determinant() < 0)
+        return drop("MocapFrame: body '" + body.name + "': not a rotation matrix"), std::nullopt;
+    }
+    m.bodies.push_back(std::move(body));
+  }
+  if (!cycle_ok("MocapFrame", s.cycle)) return std::nullopt;
+  return m;
+}
+
+std::optional<ActuatorStatusSample> SampleChecker::actuator_status(const coop_ActuatorStatus& s) {
+  if (!dof_.count(s.agent_id)) return drop("ActuatorStatus: unknown agent id " + std::to_string(s.agent_id)), std::nullopt;
+  if (!std::isfinite(s.stamp_s) || !std::isfinite(s.frame_to_state_ms) || !std::isfinite(s.command_to_wire_ms))
+    return drop("ActuatorStatus: non-finite values"), std::nullopt;
+  ActuatorStatusSample a;
+  a.agent_id = s.agent_id;
+  a.state_cycle = s.state_cycle;
+  a.command_cycle = s.command_cycle;
+  a.applied = s.applied;
+  a.stamp_s = s.stamp_s;
+  a.frame_to_state_ms = s.frame_to_state_ms;
+  a.command_to_wire_ms = s.command_to_wire_ms;
+  a.safety = text(s.safety);
+  a.detail = text(s.detail);
+  a.arm_transactions = s.arm_transactions;
+  a.arm_timeouts = s.arm_timeouts;
+  a.arm_failed_reads = s.arm_failed_reads;
+  a.arm_bad_checksums = s.arm_bad_checksums;
+  a.arm_resync_bytes = s.arm_resync_bytes;
+  a.base_transactions = s.base_transactions;
+  a.base_missed_replies = s.base_missed_replies;
+  a.commands_taken = s.commands_taken;
+  a.commands_rejected = s.commands_rejected;
+  return a;
+}
+
+bool SampleChecker::rearm(const coop_Rearm& s) {
+  if (s.agent_id != kEveryRobot && !dof_.count(s.agent_id)) return drop("Rearm: unknown agent id " + std::to_string(s.agent_id));
+  if (text(s.operator_name).empty()) return drop("Rearm: no operator named");
+  return true;
+}
+
+void write_mocap(const Writer<coop_MocapFrame>& w, const MocapSample& m) {
+  std::vector<coop_BodyPose> bodies(m.bodies.size());
+  for (std::size_t i = 0; i < m.bodies.size(); ++i) {
+    const auto& b = m.bodies[i];
+    copy_string(bodies[i].name, b.name);
+    bodies[i].tracked = b.tracked;
+    for (int k = 0; k < 3; ++k) bodies[i].position[k] = b.tracked ? b.position_m(k) : 0.0;
+    for (int k = 0; k < 9; ++k) bodies[i].rotation[k] = b.tracked ? b.rotation(k / 3, k % 3) : 0.0;
+  }
+  coop_MocapFrame f{};
+  f.cycle = m.cycle;
+  f.frame_number = m.frame_number;
+  f.first_frame = m.first_frame;
+  f.stamp_s = m.stamp_s;
+  f.bodies._maximum = f.bodies._length = static_cast<std::uint32_t>(bodies.size());
+  f.bodies._buffer = bodies.data();
+  f.bodies._release = false;
+  w.write(f);
+}
+
+void write_actuator_status(const Writer<coop_ActuatorStatus>& w, const ActuatorStatusSample& a) {
+  coop_ActuatorStatus s{};
+  s.agent_id = a.agent_id;
+  s.state_cycle = a.state_cycle;
+  s.command_cycle = a.command_cycle;
+  s.applied = a.applied;
+  s.stamp_s = a.stamp_s;
+  copy_string(s.safety, a.safety);
+  s.frame_to_state_ms = a.frame_to_state_ms;
+  s.command_to_wire_ms = a.command_to_wire_ms;
+  s.arm_transactions = a.arm_transactions;
+  s.arm_timeouts = a.arm_timeouts;
+  s.arm_failed_reads = a.arm_failed_reads;
+  s.arm_bad_checksums = a.arm_bad_checksums;
+  s.arm_resync_bytes = a.arm_resync_bytes;
+  s.base_transactions = a.base_transactions;
+  s.base_missed_replies = a.base_missed_replies;
+  s.commands_taken = a.commands_taken;
+  s.commands_rejected = a.commands_rejected;
+  copy_string(s.detail, a.detail);
+  w.write(s);
+}
+
 void write_state(const Writer<coop_AgentState>& w, std::uint32_t agent_id, std::uint32_t cycle, const Eigen::VectorXd& q,
-                 const Eigen::VectorXd& qdot) {
+                 const Eigen::VectorXd& qdot, std::uint32_t flags) {
   coop_AgentState s{};
+  s.flags = flags;
   s.agent_id = agent_id;
   s.cycle = cycle;
   s.stamp_s = monotonic_s();

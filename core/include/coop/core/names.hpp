@@ -34,4 +34,9 @@ inline const std::string kRecorderName = "coop";
 /// The name of agent `agent_id`'s participant (its DNMPC controller): "agent-<id>".
 inline std::string participant_name(int agent_id) { return "agent-" + std::to_string(agent_id); }
 
+/// The name of robot `agent_id`'s actuator participant (its drivers, on its Pi): "actuator-<id>".
+inline std::string actuator_name(int agent_id) { return "actuator-" + std::to_string(agent_id); }
+/// The name of the motion-capture participant.
+inline const std::string kMocapName = "mocap";
+
 }  // namespace coop

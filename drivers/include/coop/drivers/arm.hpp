@@ -46,10 +46,14 @@ class ArmDriver {
   /// Throws coop::Error when the settings do not agree (limits per joint, min < max, a sign of +-1).
   ArmDriver(ByteLink& link, ArmSettings settings);
 
-  /// Torque on for every joint.
+  /// Torque on for every joint and held servo (a held servo keeps its position: its goal is where it is).
   bool enable(std::string* why);
-  /// One driver period: the read-back, then the rate command (above). `rates` rad/s, one per joint.
+  /// One driver period: read(), then command() (above). `rates` rad/s, one per joint.
   JointReading cycle(const std::vector<double>& rates_rad_s, double period_s);
+  /// The read-back alone: positions and speeds of the joints, every status_every-th call one servo's status.
+  JointReading read();
+  /// The rate command alone, from the reading `r` of this period.
+  void command(const JointReading& r, const std::vector<double>& rates_rad_s, double period_s);
   const Counters& counters() const { return counters_; }
   const dynamixel::PacketParser::Counters& parser_counters() const { return parser_.counters(); }
   /// The link was lost in the last period (unplugged): why; empty while it works.

@@ -45,6 +45,12 @@ class BaseDriver {
   /// Consecutive periods without a reply reached the configured count.
   bool link_fault() const { return missed_ >= s_.missed_replies_for_fault; }
   std::uint16_t counts_per_wheel_rev() const { return cpr_; }
+  struct Counters {
+    std::uint64_t transactions = 0, missed_replies = 0;
+  };
+  const Counters& counters() const { return counters_; }
+  /// The link was lost in the last period (unplugged): why; empty while it works.
+  const std::string& link_lost() const { return link_lost_; }
 
  private:
   std::optional<base_board::Frame> transact(const base_board::Frame& request, std::string* why);
@@ -55,6 +61,8 @@ class BaseDriver {
   std::uint8_t seq_ = 0;
   std::uint16_t cpr_ = 0;
   int missed_ = 0;
+  Counters counters_;
+  std::string link_lost_;
   bool rebooted_ = false;
   bool last_boot_ = true;  // the board boots with BOOT set: not a reset
   std::optional<std::array<std::int32_t, 4>> encoder_zero_;

@@ -70,6 +70,9 @@ template <> inline const dds_topic_descriptor_t& descriptor<coop_ObjectPlan>() {
 template <> inline const dds_topic_descriptor_t& descriptor<coop_Mission>() { return coop_Mission_desc; }
 template <> inline const dds_topic_descriptor_t& descriptor<coop_ParticipantStatus>() { return coop_ParticipantStatus_desc; }
 template <> inline const dds_topic_descriptor_t& descriptor<coop_Stop>() { return coop_Stop_desc; }
+template <> inline const dds_topic_descriptor_t& descriptor<coop_MocapFrame>() { return coop_MocapFrame_desc; }
+template <> inline const dds_topic_descriptor_t& descriptor<coop_ActuatorStatus>() { return coop_ActuatorStatus_desc; }
+template <> inline const dds_topic_descriptor_t& descriptor<coop_Rearm>() { return coop_Rearm_desc; }
 
 template <class T>
 class Topic : public Entity {

@@ -34,6 +34,7 @@ void latched(const Qos& q);  ///< reliable, transient-local, keep-last 1 (Missio
 void stop(const Qos& q);     ///< `latched` with keep-last kStopDepth: a burst of Stops loses none that matters
 constexpr int kStopDepth = 64;
 void status(const Qos& q);   ///< reliable, transient-local, keep-last 1, automatic liveliness with a 0.2 s lease
+void rearm(const Qos& q);    ///< reliable, volatile, keep-last 8: an operator's re-arm counts when it is sent, not later
 /// A recorder's reader of a topic with QoS `base`: keep-all (it is not in the lock-step loop, and a reader that
 /// falls behind must not lose samples; memory grows only while it is behind).
 Qos record(void (*base)(const Qos&));
@@ -65,7 +66,23 @@ struct Topics {
   Topic<coop_Mission> mission;
   Topic<coop_ParticipantStatus> status;
   Topic<coop_Stop> stop;
+  Topic<coop_MocapFrame> mocap;                ///< coop-mocap's frames: the device path's cycle clock
+  Topic<coop_ActuatorStatus> actuator_status;  ///< each actuator's cycle: what it applied, latencies, counters
+  Topic<coop_Rearm> rearm;
 };
+
+/// AgentState.flags of an actuator's state (bit 0 is the simulated plant's noise flag).
+enum AgentStateFlag : std::uint32_t {
+  kFlagNoise = 1u << 0,
+  kFlagStaleCommand = 1u << 1,
+  kFlagUntracked = 1u << 2,
+  kFlagServoError = 1u << 3,
+  kFlagLinkFault = 1u << 4,
+  kFlagEstop = 1u << 5,
+};
+
+/// Rearm.agent_id for every robot.
+constexpr std::uint32_t kEveryRobot = 0xFFFFFFFFu;
 
 /// A writer and a reader with the topic's QoS.
 template <class T>
@@ -109,6 +126,31 @@ struct PlanSample {
   policy::ObjectPlan object_plan() const;
 };
 
+/// One body of a motion-capture frame.
+struct BodySample {
+  std::string name;
+  bool tracked = false;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  ///< body -> world
+  double yaw_rad() const;                                  ///< atan2(R21, R11)
+};
+
+struct MocapSample {
+  std::uint32_t cycle = 0, frame_number = 0, first_frame = 0;
+  double stamp_s = 0.0;
+  std::vector<BodySample> bodies;
+  const BodySample* body(const std::string& name) const;
+};
+
+struct ActuatorStatusSample {
+  std::uint32_t agent_id = 0, state_cycle = 0, command_cycle = 0;
+  bool applied = false;
+  double stamp_s = 0.0, frame_to_state_ms = 0.0, command_to_wire_ms = 0.0;
+  std::string safety, detail;
+  std::uint64_t arm_transactions = 0, arm_timeouts = 0, arm_failed_reads = 0, arm_bad_checksums = 0, arm_resync_bytes = 0,
+                base_transactions = 0, base_missed_replies = 0, commands_taken = 0, commands_rejected = 0;
+};
+
 class SampleChecker {
  public:
   explicit SampleChecker(const scenario::Scenario& scenario);
@@ -119,6 +161,12 @@ class SampleChecker {
   std::optional<std::string> stop(const coop_Stop& s);
   /// A status from a participant of this run.
   bool status(const coop_ParticipantStatus& s);
+  /// A motion-capture frame: named bodies (each once), finite values, a rotation matrix, a tracked body's
+  /// position within 1 km; its cycle consistent with its frame numbers and not backwards.
+  std::optional<MocapSample> mocap(const coop_MocapFrame& s);
+  std::optional<ActuatorStatusSample> actuator_status(const coop_ActuatorStatus& s);
+  /// A re-arm for a robot of this run (or every robot).
+  bool rearm(const coop_Rearm& s);
   int dropped() const { return dropped_; }
   const std::string& last_reason() const { return last_reason_; }
 
@@ -134,7 +182,7 @@ class SampleChecker {
 };
 
 void write_state(const Writer<coop_AgentState>& w, std::uint32_t agent_id, std::uint32_t cycle, const Eigen::VectorXd& q,
-                 const Eigen::VectorXd& qdot = Eigen::VectorXd());
+                 const Eigen::VectorXd& qdot = Eigen::VectorXd(), std::uint32_t flags = 0);
 void write_command(const Writer<coop_AgentCommand>& w, std::uint32_t agent_id, std::uint32_t cycle,
                    const Eigen::VectorXd& rates, const std::string& sender, double expiry_s, bool stop = false);
 void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::uint32_t cycle, std::uint32_t rank,
@@ -143,6 +191,9 @@ void write_stop(const Writer<coop_Stop>& w, const std::string& source, std::uint
 void write_status(const Writer<coop_ParticipantStatus>& w, const std::string& name, coop_Lifecycle state,
                   std::uint32_t cycle, double last_solve_ms, std::uint32_t fallbacks, std::uint32_t dropped,
                   const std::string& detail, std::uint32_t deadline_misses = 0);
+
+void write_mocap(const Writer<coop_MocapFrame>& w, const MocapSample& frame);
+void write_actuator_status(const Writer<coop_ActuatorStatus>& w, const ActuatorStatusSample& s);
 
 /// FNV-1a of the scenario file's bytes: every participant checks it runs the same mission.
 std::uint64_t scenario_hash(const std::string& path);
