@@ -8,6 +8,7 @@
 
 #include "coop/core/error.hpp"
 #include "coop/policy/actuator_safety.hpp"
+#include "coop/policy/fault_monitor.hpp"
 
 using coop::policy::ActuatorLimits;
 using coop::policy::ActuatorSafety;
@@ -141,4 +142,42 @@ TEST(ActuatorSafety, LimitsThatDisagreeAreRefused) {
   l = limits();
   l.rate_max(0) = 0;
   EXPECT_THROW(ActuatorSafety{l}, coop::Error);
+}
+
+// ------------------------------------------------------------------------------------------ FaultMonitor
+
+using coop::policy::FaultMonitor;
+using coop::policy::FaultSettings;
+using coop::policy::ServoStatusReport;
+
+TEST(FaultMonitor, NamesEachDeviceFault) {
+  FaultMonitor m{FaultSettings{}};
+  EXPECT_EQ(m.arm(true, std::nullopt, ""), std::nullopt);
+  EXPECT_EQ(m.arm(true, ServoStatusReport{3, "", 45.0}, ""), std::nullopt);
+  EXPECT_EQ(m.arm(true, ServoStatusReport{3, "overload", 45.0}, ""), "arm: servo 3: overload");
+  EXPECT_EQ(m.arm(true, ServoStatusReport{2, "", 61.0}, ""), "arm: servo 2: 61 degC (limit 60)");
+  EXPECT_EQ(m.arm(true, std::nullopt, "/dev/pts/3: the device is gone"), "arm: serial link lost: /dev/pts/3: the device is gone");
+  EXPECT_EQ(m.base(true, false, false, ""), std::nullopt);
+  EXPECT_EQ(m.base(true, false, true, ""), "base: the board rebooted");
+  EXPECT_EQ(m.base(false, true, false, ""), "base: the board stopped answering");
+  EXPECT_EQ(m.base(false, false, false, "gone"), "base: serial link lost: gone");
+}
+
+TEST(FaultMonitor, ThreeUnreadPeriodsInARowAreAFault) {
+  FaultMonitor m{FaultSettings{}};
+  EXPECT_EQ(m.arm(false, std::nullopt, ""), std::nullopt);
+  EXPECT_EQ(m.arm(false, std::nullopt, ""), std::nullopt);
+  EXPECT_EQ(m.arm(true, std::nullopt, ""), std::nullopt);  // the count starts again
+  EXPECT_EQ(m.arm(false, std::nullopt, ""), std::nullopt);
+  EXPECT_EQ(m.arm(false, std::nullopt, ""), std::nullopt);
+  EXPECT_EQ(m.arm(false, std::nullopt, ""), "arm: the joints' positions unread for 3 periods");
+}
+
+TEST(FaultMonitor, AnUntrackedOrOldPoseIsAFault) {
+  FaultMonitor m{FaultSettings{}};
+  EXPECT_EQ(m.pose_age(5.0, "base-1"), std::nullopt);  // no pose yet: the start is not a fault
+  EXPECT_EQ(m.pose(1.0, "base-1", true), std::nullopt);
+  EXPECT_EQ(m.pose_age(1.1, "base-1"), std::nullopt);
+  EXPECT_EQ(m.pose_age(1.15, "base-1"), "mocap: no pose of body base-1 for 0.15 s (limit 0.10)");
+  EXPECT_EQ(m.pose(1.2, "base-1", false), "mocap: body base-1 not tracked");
 }
