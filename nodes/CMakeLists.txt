@@ -3,7 +3,7 @@ add_subdirectory(dds)
 # The executables: thin shells around core/ and sim/, each linking only the modules it uses.
 add_executable(coop coop/main.cpp coop/dds_run.cpp)
 target_link_libraries(coop PRIVATE coop::inproc coop::report coop_dds CLI11::CLI11 coop_warnings)
-add_dependencies(coop coop-sim coop-agent coop-cnmpc)
+add_dependencies(coop coop-sim coop-agent coop-cnmpc coop-mocap coop-actuator)
 set_target_properties(coop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 # The DDS participants, each its own process. The simulated plant plans nothing: no solver stack.
@@ -13,6 +13,11 @@ foreach(node agent cnmpc)
   add_executable(coop-${node} ${node}/main.cpp)
   target_link_libraries(coop-${node} PRIVATE coop_dds coop::control coop_warnings)
 endforeach()
-foreach(node sim agent cnmpc)
+# The robot side: the motion capture and one actuator per robot (drivers, no solver stack).
+add_executable(coop-mocap mocap/main.cpp)
+target_link_libraries(coop-mocap PRIVATE coop_dds coop::robot_config coop_warnings)
+add_executable(coop-actuator actuator/main.cpp)
+target_link_libraries(coop-actuator PRIVATE coop_dds coop::robot_config coop_warnings)
+foreach(node sim agent cnmpc mocap actuator)
   set_target_properties(coop-${node} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 endforeach()

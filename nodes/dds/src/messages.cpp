@@ -1,5 +1,7 @@
 #include "coop/dds/messages.hpp"
 
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>

@@ -1,0 +1,301 @@
+// coop-actuator: one robot's drivers as a DDS participant, on its Pi (docs/drivers.md). Read -> step -> write:
+// it reads its AgentCommand, the motion-capture frames and Stop / Rearm; the rules of what reaches the
+// wheels and servos are policy::ActuatorSafety's (fresh commands only, clamps, expiry, watchdog, ramps, the
+// e-stop latch) and which faults stop the robot policy::FaultMonitor's; it writes the measured AgentState
+// (base pose from the motion capture, joints from the servos) once per motion-capture cycle, and an
+// ActuatorStatus (what it applied, latencies, driver counters).
+// Real-time clock: the drivers run every driver_period on the wall clock with the safety's output; a state
+// is published at each frame with the newest joint reading. Lock-step clock (simulated devices that stand
+// still between cycles): at frame k the joints are read and the state of k published; the command of k is
+// put on the wire once, and the ActuatorStatus says so (the simulated world then advances one period).
+// A fault latches the e-stop, stops the base board (its own latch) and holds the arm (torque on), and
+// publishes a Stop naming the cause.
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "coop/core/names.hpp"
+#include "coop/dds/node.hpp"
+#include "coop/drivers/robot_config.hpp"
+#include "coop/drivers/serial_port.hpp"
+#include "coop/policy/actuator_safety.hpp"
+#include "coop/policy/fault_monitor.hpp"
+
+using namespace coop;
+using namespace coop::dds;
+
+namespace {
+
+double wrap(double a) { return std::remainder(a, 2 * M_PI); }
+
+// Opens a serial device, trying again with the back-off until the start timeout passes.
+void open_port(drivers::SerialPort& port, double deadline, const std::string& what) {
+  drivers::ReopenBackoff backoff;
+  std::string why;
+  for (;;) {
+    const double now = monotonic_s();
+    if (backoff.due(now)) {
+      if (port.open(&why)) return;
+      backoff.failed(now);
+    }
+    if (stop_requested() || now > deadline) throw Error("coop-actuator: " + what + ": " + why);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exit_on_stop) {
+  const auto& sc = ctx.scenario;
+  const std::string name = actuator_name(rc.agent_id);
+  int index = -1;
+  for (std::size_t i = 0; i < sc.agents.size(); ++i)
+    if (sc.agents[i].id == rc.agent_id) index = static_cast<int>(i);
+  if (index < 0) {
+    spdlog::error("{}: the robot configuration's robot {} is no agent of scenario {}", name, rc.agent_id, sc.name);
+    return ExitCode::bad_input;
+  }
+  const auto& agent = sc.agents[static_cast<std::size_t>(index)];
+  const int arm_joints = static_cast<int>(rc.arm.joints.size());
+  if (agent.dof() != 3 + arm_joints) {
+    spdlog::error("{}: the robot has {} arm joints, agent {} of the scenario {}", name, arm_joints, agent.id, agent.dof() - 3);
+    return ExitCode::bad_input;
+  }
+  const bool lockstep = sc.simulation.clock == scenario::Clock::lockstep;
+  const double h = sc.sampling_time_s;
+
+  const double deadline = monotonic_s() + ctx.options.start_timeout_s;
+  drivers::SerialPort arm_port(rc.arm_serial.device, rc.arm_serial.baud), base_port(rc.base_serial.device, rc.base_serial.baud);
+  open_port(arm_port, deadline, "arm");
+  open_port(base_port, deadline, "base");
+  drivers::SerialLink arm_link(arm_port), base_link(base_port);
+  drivers::ArmDriver arm(arm_link, rc.arm);
+  drivers::BaseDriver base(base_link, rc.base);
+  std::string why;
+  if (!arm.enable(&why)) throw Error(name + ": " + why);
+  if (!base.hello(&why)) throw Error(name + ": base board: " + why);
+  if (!base.arm(&why)) throw Error(name + ": base board: ARM: " + why);
+
+  auto state_writer = make_writer(ctx.participant, ctx.topics.state, qos::state);
+  auto status_writer = make_writer(ctx.participant, ctx.topics.actuator_status, qos::state);
+  const Reader<coop_AgentCommand> command_reader(ctx.participant, ctx.topics.command, qos::command_for(sc));
+  auto mocap_reader = make_reader(ctx.participant, ctx.topics.mocap, qos::state);
+  auto rearm_reader = make_reader(ctx.participant, ctx.topics.rearm, qos::rearm);
+  WaitSet waitset(ctx.participant);
+  waitset.attach(command_reader);
+  waitset.attach(mocap_reader);
+  waitset.attach(ctx.stop_reader);
+  waitset.attach(rearm_reader);
+  ctx.wait_until_matched(
+      [&] {
+        return matched_publications(command_reader.handle()) >= 1 && matched_publications(mocap_reader.handle()) >= 1 &&
+               matched_subscriptions(state_writer.handle()) >= 1;
+      },
+      "a controller, the motion capture and a reader of the states");
+  spdlog::info("{}: armed ({} joints, base {} counts per wheel turn, {} clock)", name, arm_joints, base.counts_per_wheel_rev(),
+               lockstep ? "lock-step" : "real-time");
+
+  policy::ActuatorSafety safety(rc.limits);
+  policy::FaultMonitor faults({rc.failed_reads_for_fault, rc.fault_temperature_c, rc.mocap_timeout_s});
+  const auto my_id = static_cast<std::uint32_t>(rc.agent_id);
+  Eigen::VectorXd q = agent.initial;  // the measured state: the pose from the capture, the joints from the servos
+  Eigen::VectorXd qdot = Eigen::VectorXd::Zero(agent.dof());
+  bool have_pose = false, joints_known = false;
+  ActuatorStatusSample status;
+  status.agent_id = my_id;
+  std::uint32_t flags = 0;
+  double command_arrival = -1.0;  // of a command not yet on the wire
+  double virtual_t = 0.0;         // lock-step: the time of the simulated world (cycle x h)
+
+  auto stop_robot = [&](const std::string& reason) {
+    std::string ignored;
+    base.stop(1, &ignored);  // the board latches its own e-stop
+    arm.command(drivers::JointReading{std::vector<std::optional<double>>(static_cast<std::size_t>(arm_joints)), {}, {}},
+                std::vector<double>(static_cast<std::size_t>(arm_joints), 0.0), 0.0);  // hold where the servos are
+    status.detail = reason;
+  };
+  auto fault = [&](double t, const std::string& reason) {
+    if (safety.latched()) return;
+    spdlog::error("{}: {}: stopping the robot and the team", name, reason);
+    safety.latch(t, reason);
+    stop_robot(reason);
+    write_stop(ctx.stop_writer, name, status.state_cycle, reason);
+  };
+  auto take_reading = [&](const drivers::JointReading& r, double t) {
+    bool complete = true;
+    for (int j = 0; j < arm_joints; ++j) {
+      if (r.angle_rad[static_cast<std::size_t>(j)]) {
+        q(3 + j) = *r.angle_rad[static_cast<std::size_t>(j)];
+        qdot(3 + j) = r.rate_rad_s[static_cast<std::size_t>(j)].value_or(0.0);
+      } else {
+        complete = false;
+      }
+    }
+    joints_known = joints_known || complete;
+    std::optional<policy::ServoStatusReport> report;
+    if (r.status) report = policy::ServoStatusReport{r.status->id, drivers::dynamixel::describe_errors(r.status->error), r.status->temperature_c};
+    if (const auto f = faults.arm(complete, report, arm.link_lost())) fault(t, *f);
+    if (r.status && r.status->error) flags |= kFlagServoError;
+  };
+  auto drive_base = [&](double t, const Eigen::VectorXd& out) {
+    const auto b = base.cycle(q(2), out(0), out(1), out(2));
+    if (b.valid) {
+      const double c = std::cos(q(2)), s = std::sin(q(2));
+      qdot(0) = c * b.twist.vx_m_s - s * b.twist.vy_m_s;
+      qdot(1) = s * b.twist.vx_m_s + c * b.twist.vy_m_s;
+      qdot(2) = b.twist.wz_rad_s;
+    }
+    if (const auto f = faults.base(b.valid, base.link_fault(), b.rebooted, base.link_lost())) {
+      flags |= kFlagLinkFault;
+      fault(t, *f);
+    }
+  };
+  auto arm_rates = [&](const Eigen::VectorXd& out) { return std::vector<double>(out.data() + 3, out.data() + out.size()); };
+  auto publish_status = [&] {
+    const auto& a = arm.counters();
+    status.stamp_s = monotonic_s();
+    status.safety = policy::to_string(safety.state());
+    status.arm_transactions = a.tx;
+    status.arm_timeouts = a.rx_timeout;
+    status.arm_failed_reads = a.failed_reads;
+    status.arm_bad_checksums = arm.parser_counters().bad_checksum;
+    status.arm_resync_bytes = arm.parser_counters().resync_bytes;
+    status.base_transactions = base.counters().transactions;
+    status.base_missed_replies = base.counters().missed_replies;
+    status.commands_taken = safety.counters().taken;
+    status.commands_rejected = safety.counters().rejected;
+    write_actuator_status(status_writer, status);
+  };
+
+  ctx.report(coop_LIFECYCLE_RUNNING, 0);
+  double next_tick = monotonic_s();
+  for (;;) {
+    const double now = monotonic_s();
+    const double t = lockstep ? virtual_t : now;
+    // read: Stops and re-arms
+    std::string reason;
+    if (ctx.stop_received(&reason)) {
+      if (!safety.latched()) {
+        safety.latch(t, reason);
+        stop_robot(reason);
+      }
+      publish_status();
+      if (reason == "finished" || exit_on_stop) {
+        dds_wait_for_acks(status_writer.handle(), ctx.ack_timeout());
+        return reason == "finished" ? ExitCode::ok : ExitCode::participant_failed;
+      }
+      spdlog::warn("{}: e-stop latched ({}); waiting for an operator's Rearm", name, reason);
+    }
+    if (stop_requested()) {
+      stop_robot("interrupted");
+      return ExitCode::participant_failed;
+    }
+    rearm_reader.take_each([&](const coop_Rearm& r) {
+      if (!ctx.checker.rearm(r) || (r.agent_id != my_id && r.agent_id != kEveryRobot) || !safety.latched()) return;
+      std::string w;
+      if (!base.arm(&w)) {
+        spdlog::error("{}: re-arm by {}: the base board did not arm: {}", name, text(r.operator_name), w);
+        return;
+      }
+      spdlog::warn("{}: re-armed by {}", name, text(r.operator_name));
+      safety.rearm(t);
+      status.detail.clear();
+      flags = 0;
+    });
+    // read: the motion capture's frames; each new cycle's state goes out
+    mocap_reader.take_each([&](const coop_MocapFrame& raw) {
+      const auto m = ctx.checker.mocap(raw);
+      if (!m) return;
+      if (lockstep) virtual_t = m->cycle * h;
+      const double tf = lockstep ? virtual_t : now;
+      const BodySample* body = m->body(rc.base_body);
+      if (!body) {
+        fault(tf, "mocap: the frames carry no body " + rc.base_body);
+        return;
+      }
+      if (const auto f = faults.pose(tf, rc.base_body, body->tracked)) {
+        flags |= kFlagUntracked;
+        fault(tf, *f);
+        return;
+      }
+      q(0) = body->position_m(0);
+      q(1) = body->position_m(1);
+      q(2) = have_pose ? q(2) + wrap(body->yaw_rad() - q(2)) : agent.initial(2) + wrap(body->yaw_rad() - agent.initial(2));
+      have_pose = true;
+      if (m->cycle > 0) safety.end_of_period(m->cycle - 1);
+      if (lockstep) take_reading(arm.read(), tf);
+      if (!joints_known) return;  // nothing to publish yet (faults counts the unread periods)
+      if (safety.state() == policy::ActuatorSafety::State::stale) flags |= kFlagStaleCommand;
+      if (safety.latched()) flags |= kFlagEstop;
+      write_state(state_writer, my_id, m->cycle, q, qdot, flags);
+      flags &= ~(kFlagStaleCommand | kFlagUntracked);
+      status.state_cycle = m->cycle;
+      status.frame_to_state_ms = (monotonic_s() - m->stamp_s) * 1e3;
+      if (!lockstep) publish_status();
+    });
+    // read: this robot's commands
+    command_reader.take_each([&](const coop_AgentCommand& raw) {
+      if (raw.agent_id != my_id) return;
+      const auto c = ctx.checker.command(raw);
+      if (!c) return;
+      const double tc = lockstep ? c->cycle * h : now;
+      const std::string rejected = safety.command(tc, c->cycle, c->values, c->expiry_s);
+      if (!rejected.empty()) {
+        if (safety.counters().rejected == 1 || safety.counters().rejected % 100 == 0)
+          spdlog::warn("{}: command of cycle {} rejected: {} ({} so far)", name, c->cycle, rejected, safety.counters().rejected);
+        return;
+      }
+      status.command_cycle = c->cycle;
+      command_arrival = now;
+      if (!lockstep) return;
+      // lock-step: this command is the period's one driver cycle
+      virtual_t = tc;
+      const Eigen::VectorXd out = safety.output(tc, q);
+      arm.command(drivers::JointReading{std::vector<std::optional<double>>(q.data() + 3, q.data() + q.size()), {}, {}},
+                  arm_rates(out), h);
+      drive_base(tc, out);
+      status.applied = true;
+      status.command_to_wire_ms = (monotonic_s() - command_arrival) * 1e3;
+      command_arrival = -1.0;
+      publish_status();
+    });
+    // step: the real-time drivers' period
+    if (!lockstep && now >= next_tick) {
+      const drivers::JointReading r = arm.read();
+      take_reading(r, now);
+      const Eigen::VectorXd out = safety.output(now, q);
+      arm.command(r, arm_rates(out), rc.driver_period_s);
+      drive_base(now, out);
+      if (have_pose)
+        if (const auto f = faults.pose_age(now, rc.base_body)) fault(now, *f);
+      if (command_arrival >= 0) {
+        status.applied = true;
+        status.command_to_wire_ms = (monotonic_s() - command_arrival) * 1e3;
+        command_arrival = -1.0;
+      }
+      next_tick = std::max(next_tick + rc.driver_period_s, now);
+    }
+    const double wait = lockstep ? 0.05 : std::max(0.0, std::min(0.005, next_tick - monotonic_s()));
+    waitset.wait(wait);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"coop-actuator: one robot's arm and base drivers as a DDS participant, with the Pi-side safety"};
+  NodeOptions options;
+  add_common_options(app, options);
+  std::string robot_path;
+  bool exit_on_stop = false;
+  app.add_option("--robot", robot_path, "the robot's configuration file")->required();
+  app.add_flag("--exit-on-stop", exit_on_stop,
+               "end once a Stop has stopped the robot (a simulated run); on a robot it stays up, latched, until a Rearm");
+  if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
+  drivers::RobotConfig config;
+  try {
+    config = drivers::load_robot_config(robot_path);
+  } catch (const config::FileError& e) {
+    for (const auto& p : e.problems()) spdlog::error("coop-actuator: {}", p.to_string());
+    return code(ExitCode::bad_input);
+  }
+  return run_node(actuator_name(config.agent_id), options, [&](NodeContext& ctx) { return run_actuator(ctx, config, exit_on_stop); });
+}
