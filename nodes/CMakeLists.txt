@@ -7,8 +7,8 @@ add_dependencies(coop coop-sim coop-agent coop-cnmpc coop-mocap coop-actuator)
 set_target_properties(coop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 # The DDS participants, each its own process. The simulated plant plans nothing: no solver stack.
-add_executable(coop-sim sim/main.cpp)
-target_link_libraries(coop-sim PRIVATE coop_dds coop::plant coop_warnings)
+add_executable(coop-sim sim/main.cpp sim/devices.cpp)
+target_link_libraries(coop-sim PRIVATE coop_dds coop::plant coop::simulated_devices nlohmann_json::nlohmann_json coop_warnings)
 foreach(node agent cnmpc)
   add_executable(coop-${node} ${node}/main.cpp)
   target_link_libraries(coop-${node} PRIVATE coop_dds coop::control coop_warnings)

@@ -62,7 +62,9 @@ bool BaseDriver::hello(std::string* why) {
 
 bool BaseDriver::arm(std::string* why) {
   const auto reply = transact(Frame{++seq_ == 0 ? ++seq_ : seq_, Type::arm, {}}, why);
-  return reply && reply->type == Type::state;
+  if (!reply || reply->type != Type::state) return false;
+  rebooted_ = false;  // a boot before the arming (the board's HELLO at power-on) is no reset mid-run
+  return true;
 }
 
 bool BaseDriver::stop(std::uint8_t reason, std::string* why) {

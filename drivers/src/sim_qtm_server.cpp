@@ -64,6 +64,10 @@ SimQtmServer::~SimQtmServer() {
 
 void SimQtmServer::stall(double seconds) { stall_until_ = now_s() + seconds; }
 void SimQtmServer::close_client() { drop_ = true; }
+void SimQtmServer::gate() { released_ = static_cast<long>(sent_); }
+void SimQtmServer::release(int frames) {
+  if (released_ >= 0) released_ += frames;
+}
 
 void SimQtmServer::run() {
   while (!stop_) {
@@ -119,14 +123,26 @@ void SimQtmServer::serve(int client) {
         return;  // a client that sends garbage sizes is dropped
       }
     }
-    if (period > 0 && now_s() >= next_frame && now_s() >= stall_until_) {
+    if (period > 0 && released_ >= 0) {  // gated: each released frame at once, numbered in order
+      while (static_cast<long>(sent_) < released_) {
+        qtm::Frame f = frame_(number);
+        f.frame_number = number++;
+        f.timestamp_us = static_cast<std::int64_t>((now_s() - start) * 1e6);
+        if (!send_all(client, qtm::data_6d(f))) return;
+        ++sent_;
+      }
+    } else if (period > 0 && now_s() >= next_frame) {
+      // a frame per period, numbered by the capture's clock: a stalled stream loses its frames (the numbers
+      // jump), as a real capture's do when the network holds them back past the client's buffer
       qtm::Frame f = frame_(number);
       f.frame_number = number++;
       f.timestamp_us = static_cast<std::int64_t>((now_s() - start) * 1e6);
-      if (!send_all(client, qtm::data_6d(f))) return;
-      ++sent_;
+      if (now_s() >= stall_until_) {
+        if (!send_all(client, qtm::data_6d(f))) return;
+        ++sent_;
+      }
       next_frame += period;
-      if (next_frame < now_s()) next_frame = now_s() + period;  // after a stall: on from now
+      if (next_frame < now_s()) next_frame = now_s() + period;  // a late loop: on from now
     }
   }
 }

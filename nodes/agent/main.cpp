@@ -113,8 +113,9 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
         policy::SolveReport report{name, plan.result, plan.source, object_plan.object_poses};
         if (d.verdict == policy::PlanHandoff::Verdict::solve_late) report.source = policy::PlanSource::fallback;  // flagged
         // write
-        write_command(command_writer, my_id, k, plan.inputs[0], name, kCommandHoldPeriods * sc.sampling_time_s,
-                      plan.source == policy::PlanSource::stopped);
+        if (ctx.options.sends_command(k))
+          write_command(command_writer, my_id, k, plan.inputs[0], name, kCommandHoldPeriods * sc.sampling_time_s,
+                        plan.source == policy::PlanSource::stopped);
         if (ctx.options.inject_plan_delay_s > 0 && k % 10 == 5)
           std::this_thread::sleep_for(std::chrono::duration<double>(ctx.options.inject_plan_delay_s));
         write_plan(plan_writer, my_id, k, static_cast<std::uint32_t>(agent.rank()), sc.sampling_time_s, object_plan, report,

@@ -45,7 +45,7 @@ ExitCode run_cnmpc(NodeContext& ctx) {
       for (const auto& [id, state] : it->second) q[index.at(id)] = state;
       const auto rates = team.step(q);
       const control::Plan& plan = team.plan();
-      for (std::size_t i = 0; i < sc.agents.size(); ++i)
+      for (std::size_t i = 0; i < sc.agents.size() && ctx.options.sends_command(k); ++i)
         write_command(command_writer, static_cast<std::uint32_t>(sc.agents[i].id), k, rates[i], kCnmpcName,
                       kCommandHoldPeriods * sc.sampling_time_s, plan.source == policy::PlanSource::stopped);
       policy::ObjectPlan object_plan;

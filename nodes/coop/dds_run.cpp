@@ -16,7 +16,13 @@
 #include <thread>
 
 #include "coop/dds/messages.hpp"
+#include "coop/core/files.hpp"
+#include "coop/core/names.hpp"
 #include "coop/run/cycle_assembler.hpp"
+
+#include <nlohmann/json.hpp>
+#include <cmath>
+#include <sstream>
 
 extern char** environ;
 
@@ -100,7 +106,46 @@ void end_children(std::vector<Child>& children, double grace_s) {
     }
 }
 
+std::string number(double v) {
+  if (std::isinf(v)) return v > 0 ? "3.14159" : "-3.14159";  // the servo's range around its zero
+  std::ostringstream s;
+  s.precision(12);
+  s << v;
+  return s.str();
+}
+
+// Waits (bounded) for a file a child writes; false when the child ended first or the time ran out.
+bool wait_for_file(const std::string& path, Child& child, double timeout_s) {
+  const double deadline = dds::monotonic_s() + timeout_s;
+  while (!std::filesystem::exists(path)) {
+    if (waitpid(child.pid, &child.status, WNOHANG) == child.pid) {
+      child.exited = true;
+      return false;
+    }
+    if (dds::monotonic_s() > deadline) return false;
+    usleep(20000);
+  }
+  usleep(20000);  // written whole (a few bytes, one write)
+  return true;
+}
+
 }  // namespace
+
+std::string simulated_robot_config(const scenario::AgentSpec& a, const std::string& dir) {
+  std::ostringstream y;
+  const std::string id = std::to_string(a.id);
+  y << "# robot " << id << " of a simulated run (written by coop run --devices simulated)\n"
+    << "robot: " << id << "\ndriver_period: 0.02\narm:\n  device: " << dir << "/robot-" << id << "-arm\n  baud: 1000000\n"
+    << "  lead: 0.1\n  reply_timeout: 0.015\n  status_every: 2\n  joints:\n";
+  for (int j = 0; j < a.dof() - 3; ++j)
+    y << "    - {servo: " << 2 + j << ", model: mx-64, sign: " << (j % 2 ? -1 : 1) << ", zero_tick: 2048, min: "
+      << number(std::max(a.state_min(3 + j), -3.14159)) << ", max: " << number(std::min(a.state_max(3 + j), 3.14159)) << "}\n";
+  y << "  hold:\n    - {servo: 1, model: mx-28}\n"
+    << "base:\n  device: " << dir << "/robot-" << id << "-base\n  baud: 115200\n  wheel_radius: 0.05\n"
+    << "  half_wheelbase: 0.15\n  half_track: 0.15\n  wheel_sign: [1, -1, 1, -1]\n  ttl: 0.3\n"
+    << "mocap:\n  body: base-" << id << "\n  timeout: 0.1\n";
+  return y.str();
+}
 
 std::string loopback_profile() {
   return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
@@ -137,6 +182,18 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   waitset.attach(plan_reader);
   waitset.attach(stop_reader);
   dds::SampleChecker checker(sc);
+  const dds::Reader<coop_ActuatorStatus> actuator_reader(participant, topics.actuator_status, dds::qos::record(dds::qos::state));
+  std::vector<double> frame_to_state_ms, command_to_wire_ms;
+  std::map<std::uint32_t, dds::ActuatorStatusSample> last_actuator;  // agent id -> its newest status
+  auto take_actuators = [&] {
+    actuator_reader.take_each([&](const coop_ActuatorStatus& raw) {
+      const auto a = checker.actuator_status(raw);
+      if (!a) return;
+      if (a->frame_to_state_ms > 0) frame_to_state_ms.push_back(a->frame_to_state_ms);
+      if (a->applied && a->command_to_wire_ms > 0) command_to_wire_ms.push_back(a->command_to_wire_ms);
+      last_actuator[a->agent_id] = *a;
+    });
+  };
 
   const std::vector<std::string> common = {"--scenario", o.scenario_path, "--domain", std::to_string(o.domain),
                                            "--lockstep-timeout", std::to_string(o.lockstep_timeout_s)};
@@ -146,18 +203,54 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     args.insert(args.end(), extra.begin(), extra.end());
     children.push_back({name, spawn(o.bin_dir + "/" + exe, args, o.out_dir + "/logs/" + name + ".log")});
   };
+  if (o.devices) {  // the world first: it makes the devices the actuators open and the QTM server
+    const std::string dir = fs::absolute(o.out_dir + "/devices").string();
+    fs::create_directories(dir);
+    for (const auto& a : sc.agents) write_text_file(dir + "/robot-" + std::to_string(a.id) + ".yaml", simulated_robot_config(a, dir));
+    fs::remove(dir + "/qtm-port");
+    std::vector<std::string> extra = {"--devices-dir", dir};
+    if (!o.inject_device_fault.empty()) extra.insert(extra.end(), {"--inject-device-fault", o.inject_device_fault});
+    start_child(kSimName, "coop-sim", extra);
+    if (!wait_for_file(dir + "/qtm-port", children.back(), 20.0)) {
+      Result r;
+      r.exit_code = code(ExitCode::participant_failed);
+      note_failure(r, children.back(), o.out_dir);
+      r.failure = "the simulated devices did not come up: " + r.failure;
+      end_children(children, 2.0);
+      return r;
+    }
+    std::ifstream port_file(dir + "/qtm-port");
+    int port = 0;
+    port_file >> port;
+    // lock-step: one frame per cycle (the world stands still between them); real time: 100 Hz when it is a
+    // whole multiple of the sampling rate
+    const double rate = 1.0 / sc.sampling_time_s;
+    const long per_period = std::lround(100.0 * sc.sampling_time_s);
+    const long hz = sc.simulation.clock == scenario::Clock::lockstep || std::abs(100.0 * sc.sampling_time_s - per_period) > 1e-9
+                        ? std::lround(rate) : 100;
+    std::string bodies = "object";
+    for (const auto& a : sc.agents) bodies += ", base-" + std::to_string(a.id);
+    write_text_file(dir + "/mocap.yaml", "qtm: {host: 127.0.0.1, port: " + std::to_string(port) + ", frequency: " + std::to_string(hz) +
+                                             "}\nbodies: [" + bodies + "]\n");
+    start_child(kMocapName, "coop-mocap", {"--config", dir + "/mocap.yaml"});
+    for (const auto& a : sc.agents)
+      start_child(actuator_name(a.id), "coop-actuator", {"--robot", dir + "/robot-" + std::to_string(a.id) + ".yaml", "--exit-on-stop"});
+  }
+  std::vector<std::string> silence;
+  if (o.inject_controller_silence >= 0) silence = {"--inject-silence-from", std::to_string(o.inject_controller_silence)};
   if (sc.scheme == scenario::Scheme::dnmpc) {
     for (const auto& a : sc.agents) {
       std::vector<std::string> extra = {"--agent", std::to_string(a.id)};
+      extra.insert(extra.end(), silence.begin(), silence.end());
       if (o.plan_wait_s >= 0) extra.insert(extra.end(), {"--plan-wait", std::to_string(o.plan_wait_s)});
       if (a.priority == 1 && o.inject_leader_plan_delay_s > 0)
         extra.insert(extra.end(), {"--inject-plan-delay", std::to_string(o.inject_leader_plan_delay_s)});
       start_child(participant_name(a.id), "coop-agent", extra);
     }
   } else {
-    start_child(kCnmpcName, "coop-cnmpc", {});
+    start_child(kCnmpcName, "coop-cnmpc", silence);
   }
-  start_child(kSimName, "coop-sim", {});
+  if (!o.devices) start_child(kSimName, "coop-sim", {});
 
   std::map<std::uint32_t, std::size_t> index;
   for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
@@ -212,6 +305,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     });
     take_statuses();
     take_stops();
+    take_actuators();
     if (o.inject_recorder_stall_s > 0 && assembler.next_cycle() == 10 && !stalled) {  // fault injection: a starved recorder
       stalled = true;
       std::this_thread::sleep_for(std::chrono::duration<double>(o.inject_recorder_stall_s));
@@ -287,7 +381,30 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   }
   end_children(children, 2.0);
   take_statuses();  // the final counts
-  result.summary = recorder.summary("dds", dds::monotonic_s() - start);
+  take_actuators();
+  result.summary = recorder.summary(o.devices ? "dds+devices" : "dds", dds::monotonic_s() - start);
+  if (o.devices) {
+    run::DevicePathSummary d;
+    d.frame_to_state_ms = run::stats_of(frame_to_state_ms);
+    d.command_to_wire_ms = run::stats_of(command_to_wire_ms);
+    for (const auto& [id, a] : last_actuator)
+      d.counters.push_back({actuator_name(static_cast<int>(id)),
+                            {{"arm_transactions", a.arm_transactions}, {"arm_timeouts", a.arm_timeouts},
+                             {"arm_failed_reads", a.arm_failed_reads}, {"arm_bad_checksums", a.arm_bad_checksums},
+                             {"arm_resync_bytes", a.arm_resync_bytes}, {"base_transactions", a.base_transactions},
+                             {"base_missed_replies", a.base_missed_replies}, {"commands_taken", a.commands_taken},
+                             {"commands_rejected", a.commands_rejected}}});
+    d.fault = o.inject_device_fault;
+    std::ifstream report(o.out_dir + "/devices/devices.json");
+    if (report) {
+      const auto j = nlohmann::json::parse(report, nullptr, false);
+      if (j.is_object()) {
+        d.fault_to_stop_s = j.value("fault_to_stop_s", -1.0);
+        d.at_rest_after_stop_s = j.value("at_rest_after_stop_s", std::vector<double>{});
+      }
+    }
+    result.summary.device_path = d;
+  }
   result.summary.dropped_samples = checker.dropped();
   if (checker.dropped() > 0)
     std::fprintf(stderr, "coop run: dropped %d invalid samples (last: %s)\n", checker.dropped(), checker.last_reason().c_str());

@@ -19,7 +19,16 @@ struct Options {
   double plan_wait_s = -1.0;           ///< < 0: the agents' default (the lock-step timeout)
   double inject_leader_plan_delay_s = 0.0;  ///< fault injection: the leader's plan late every 10th cycle
   double inject_recorder_stall_s = 0.0;     ///< fault injection: the recorder stops taking samples this long at cycle 10
+  /// Through simulated devices: coop-sim hosts the robots' hardware and a QTM server, each robot has its
+  /// coop-actuator and the capture its coop-mocap (OUT/devices holds their configuration files).
+  bool devices = false;
+  std::string inject_device_fault;          ///< fault injection: KIND@SECONDS (coop-sim --inject-device-fault)
+  int inject_controller_silence = -1;       ///< fault injection: the controllers send no command from this cycle on
 };
+
+/// The configuration file of a simulated robot for `agent` (its servos 2, 3, ... for the joints, servo 1
+/// held, the lab's base), its devices at DIR/robot-<id>-arm and -base.
+std::string simulated_robot_config(const scenario::AgentSpec& agent, const std::string& dir);
 
 struct Result {
   run::Summary summary;

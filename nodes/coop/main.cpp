@@ -48,6 +48,9 @@ struct RunOptions {
   bool quiet = false;
   bool report = true;
   int horizon = 0;  // 0: the scenario's
+  std::string devices;  // empty: the scenario's simulation.devices
+  std::string inject_device_fault;
+  int inject_controller_silence = -1;
 };
 
 std::string default_out_dir(const std::string& name) {
@@ -94,6 +97,12 @@ int run(const RunOptions& options) {
     return kExitBadInput;
   }
   if (options.horizon > 0) sc.horizon = options.horizon;
+  const bool devices = options.devices.empty() ? sc.simulation.devices == coop::scenario::Devices::simulated : options.devices == "simulated";
+  if (devices && options.transport == "inproc") {
+    std::cerr << "coop run: " << options.scenario << ": simulated devices run over DDS only (--transport dds): each robot's "
+              << "coop-actuator and the motion capture are processes\n";
+    return kExitBadInput;
+  }
   if (sc.simulation.clock == coop::scenario::Clock::realtime && options.transport == "inproc") {
     std::cerr << "coop run: " << options.scenario << ": simulation.clock: realtime runs over DDS only "
               << "(--transport dds); the in-process loop is lock-step\n";
@@ -125,6 +134,9 @@ int run(const RunOptions& options) {
       o.lockstep_timeout_s = options.lockstep_timeout_s;
       o.inject_leader_plan_delay_s = options.inject_leader_plan_delay_s;
       o.inject_recorder_stall_s = options.inject_recorder_stall_s;
+      o.devices = options.devices.empty() ? sc.simulation.devices == coop::scenario::Devices::simulated : options.devices == "simulated";
+      o.inject_device_fault = options.inject_device_fault;
+      o.inject_controller_silence = options.inject_controller_silence;
       const auto r = coop::dds_run::run(sc, o, recorder, [&](const coop::sim::Progress& p) { printer(p); });
       result.summary = r.summary;
       participant_failure = r.failure;
@@ -224,6 +236,16 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--inject-recorder-stall", run_options.inject_recorder_stall_s,
                       "dds, fault injection: coop stops taking samples for this many s at cycle 10 (a starved recorder)")
       ->check(CLI::Range(0.0, 60.0));
+  run_cmd->add_option("--devices", run_options.devices,
+                      "simulated: through the robots' real drivers and simulated hardware (coop-actuator per robot over "
+                      "ptys, coop-mocap from a QTM server); none: the plant alone (default: the scenario's simulation.devices)")
+      ->check(CLI::IsMember({"none", "simulated"}));
+  run_cmd->add_option("--inject-device-fault", run_options.inject_device_fault,
+                      "--devices simulated, fault injection: KIND@SECONDS on the first robot (servo-overload, arm-unplug, "
+                      "base-reboot, mocap-stall, untracked)");
+  run_cmd->add_option("--inject-controller-silence", run_options.inject_controller_silence,
+                      "dds, fault injection: the controllers send no command from this cycle on (they stay alive)")
+      ->check(CLI::NonNegativeNumber);
   run_cmd->add_flag("!--no-report", run_options.report, "do not write figures/ and report.html");
   run_cmd->add_option("--horizon", run_options.horizon, "override the scenario's horizon (steps)")->check(CLI::Range(1, coop::limits::kMaxHorizon));
 

@@ -14,6 +14,7 @@
 #include "coop/policy/command_hold.hpp"
 #include "coop/sim/delay_line.hpp"
 #include "coop/sim/kinematic_plant.hpp"
+#include "devices.hpp"
 
 using namespace coop;
 using namespace coop::dds;
@@ -207,6 +208,14 @@ int main(int argc, char** argv) {
   bool without_recorder = false;
   app.add_flag("--without-recorder", without_recorder,
                "start without waiting for a reader of the true states (a deployment without `coop run`)");
+  sim_devices::Options devices;
+  app.add_option("--devices-dir", devices.dir,
+                 "run the world through simulated devices: the robots' configuration files (robot-<id>.yaml) are here, "
+                 "and the QTM server's port and the device report go here");
+  app.add_option("--inject-device-fault", devices.inject, "fault injection (tests): KIND@SECONDS on the first robot");
   if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
-  return run_node(kSimName, options, [&](NodeContext& ctx) { return run_sim(ctx, without_recorder); });
+  devices.without_recorder = without_recorder;
+  return run_node(kSimName, options, [&](NodeContext& ctx) {
+    return devices.dir.empty() ? run_sim(ctx, without_recorder) : sim_devices::run(ctx, devices);
+  });
 }

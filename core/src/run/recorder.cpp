@@ -198,6 +198,19 @@ std::string Summary::to_json() const {
   j["stops"] = stops;
   j["dropped_samples"] = dropped_samples;
   j["peak_memory_mb"] = peak_memory_mb;
+  if (device_path) {
+    const auto& d = *device_path;
+    nlohmann::ordered_json dev;
+    dev["frame_to_state_ms"] = stats_json(d.frame_to_state_ms);
+    dev["command_to_wire_ms"] = stats_json(d.command_to_wire_ms);
+    nlohmann::ordered_json counters = nlohmann::ordered_json::object();
+    for (const auto& [name, c] : d.counters) counters[name] = c;
+    dev["counters"] = counters;
+    dev["fault"] = d.fault;
+    dev["fault_to_stop_s"] = d.fault_to_stop_s;
+    dev["at_rest_after_stop_s"] = d.at_rest_after_stop_s;
+    j["device_path"] = dev;
+  }
   j["failures"] = failures();
   return j.dump(2) + "\n";
 }

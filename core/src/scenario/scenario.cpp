@@ -420,10 +420,13 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
 
   if (root["simulation"]) {
     const YAML::Node s = root["simulation"];
-    if (r.check_map(s, "simulation", {"clock", "noise", "delay", "seed"}, {})) {
+    if (r.check_map(s, "simulation", {"clock", "devices", "noise", "delay", "seed"}, {})) {
       if (s["clock"])
         if (auto v = r.choice<Clock>(s["clock"], "simulation.clock", {{"lockstep", Clock::lockstep}, {"realtime", Clock::realtime}}))
           sc.simulation.clock = *v;
+      if (s["devices"])
+        if (auto v = r.choice<Devices>(s["devices"], "simulation.devices", {{"none", Devices::none}, {"simulated", Devices::simulated}}))
+          sc.simulation.devices = *v;
       if (s["noise"] && r.check_map(s["noise"], "simulation.noise", {"position_std", "angle_std"}, {})) {
         if (s["noise"]["position_std"])
           if (auto v = r.non_negative(s["noise"]["position_std"], "simulation.noise.position_std"))
@@ -491,5 +494,6 @@ std::vector<config::Problem> validate_scenario_file(const std::string& path) {
 std::string to_string(Model m) { return m == Model::kinematic ? "kinematic" : "dynamic"; }
 std::string to_string(Scheme s) { return s == Scheme::dnmpc ? "dnmpc" : "cnmpc"; }
 std::string to_string(Clock c) { return c == Clock::lockstep ? "lockstep" : "realtime"; }
+std::string to_string(Devices d) { return d == Devices::none ? "none" : "simulated"; }
 
 }  // namespace coop::scenario

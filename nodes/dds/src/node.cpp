@@ -12,6 +12,8 @@ void add_common_options(CLI::App& app, NodeOptions& o) {
   app.add_option("--lockstep-timeout", o.lockstep_timeout_s, "s to wait for one cycle's inputs in lock-step");
   app.add_option("--plan-wait", o.plan_wait_s, "agents: s to wait for the higher ranks' plans of a cycle (default: the lock-step timeout)");
   app.add_option("--inject-plan-delay", o.inject_plan_delay_s, "fault injection: delay this agent's plan by this many s every 10th cycle");
+  app.add_option("--inject-silence-from", o.inject_silence_from,
+                 "fault injection: controllers send no command from this cycle on (and stay alive)");
 }
 
 NodeContext::NodeContext(const std::string& n, const NodeOptions& o)

@@ -2,6 +2,7 @@
 // The time series of a run and its summary (docs/run-format.md: summary.json), computed from the plant's true
 // states. Knows nothing of transports: `coop run` feeds it from the in-process loop or from DDS samples.
 #include <map>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -46,6 +47,17 @@ struct Stats {
 };
 Stats stats_of(std::vector<double> values);
 
+/// A run through the simulated devices: the device path's latencies, the drivers' counters, and what the
+/// world did after a Stop.
+struct DevicePathSummary {
+  Stats frame_to_state_ms;    ///< a motion-capture frame's arrival at an actuator -> its AgentState out
+  Stats command_to_wire_ms;   ///< a command's arrival at an actuator -> its bytes on the serial lines
+  std::vector<std::pair<std::string, std::map<std::string, std::uint64_t>>> counters;  ///< per actuator
+  std::string fault;                       ///< the injected fault (empty: none)
+  double fault_to_stop_s = -1.0;           ///< its injection -> the Stop (< 0: no Stop)
+  std::vector<double> at_rest_after_stop_s;  ///< per robot: the Stop -> at rest (< 0: not within 1 s)
+};
+
 struct Summary {
   std::string scenario, model, scheme, transport;
   int agents = 0, steps = 0;
@@ -65,6 +77,7 @@ struct Summary {
   std::vector<std::pair<std::string, std::map<std::string, int>>> solver_steps;  ///< per controller: steps per solver
   int dropped_samples = 0;      ///< invalid DDS samples the participants dropped (dds transport)
   double peak_memory_mb = 0.0;  ///< the running process's peak resident set (0: not measured)
+  std::optional<DevicePathSummary> device_path;
 
   /// Why the task failed (empty when it did not): "not converged", "collision", "bound violation",
   /// "solver failure".

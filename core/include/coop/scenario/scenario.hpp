@@ -18,6 +18,8 @@ namespace coop::scenario {
 enum class Model { kinematic, dynamic };
 enum class Scheme { dnmpc, cnmpc };
 enum class Clock { lockstep, realtime };
+/// What the robots are in a simulated run: the plant alone, or simulated hardware behind the real drivers.
+enum class Devices { none, simulated };
 
 struct Tolerance {
   double position_m = 0.0;
@@ -76,6 +78,7 @@ struct ControllerSpec {
 
 struct SimulationSpec {
   Clock clock = Clock::lockstep;
+  Devices devices = Devices::none;
   double position_noise_std_m = 0.0;
   double angle_noise_std_rad = 0.0;
   double delay_s = 0.0;
@@ -114,5 +117,6 @@ std::vector<config::Problem> validate_scenario_file(const std::string& path);
 std::string to_string(Model m);
 std::string to_string(Scheme s);
 std::string to_string(Clock c);
+std::string to_string(Devices d);
 
 }  // namespace coop::scenario

@@ -1,7 +1,7 @@
 #pragma once
 // A simulated QTM real-time server on 127.0.0.1 (an ephemeral port, port()): the welcome, Version (a
 // configurable supported set), GetParameters 6D, StreamFrames Frequency:n 6D / Stop, one client at a time,
-// frames from a callback (the plant's bodies, or a script). Faults: stall(s) pauses the stream; a callback's
+// frames from a callback (called each period, also while stalled; gated: once per released frame) (the plant's bodies, or a script). Faults: stall(s) pauses the stream; a callback's
 // untracked body goes out as NaN; close_client() drops the connection.
 #include <atomic>
 #include <functional>
@@ -24,6 +24,10 @@ class SimQtmServer {
   SimQtmServer& operator=(const SimQtmServer&) = delete;
 
   std::uint16_t port() const { return port_; }
+  /// The stream sends nothing until a frame is released (a lock-step world), and then each at once.
+  void gate();
+  void release(int frames);
+  /// Pauses the stream (its frames are lost: the numbers jump, as when a network holds them back).
   void stall(double seconds);
   void close_client();
   std::uint32_t frames_sent() const { return sent_; }
@@ -38,6 +42,7 @@ class SimQtmServer {
   std::atomic<bool> stop_{false}, drop_{false};
   std::atomic<double> stall_until_{0.0};
   std::atomic<std::uint32_t> sent_{0};
+  std::atomic<long> released_{-1};  // -1: not gated
   std::thread thread_;
 };
 

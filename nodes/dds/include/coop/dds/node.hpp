@@ -23,6 +23,9 @@ struct NodeOptions {
   double lockstep_timeout_s = 10.0;  ///< how long a lock-step participant waits for its inputs of one cycle
   double plan_wait_s = -1.0;         ///< agents: how long to wait for the plans of a cycle (< 0: lockstep_timeout)
   double inject_plan_delay_s = 0.0;  ///< fault injection (tests): delay this agent's plan every 10th cycle
+  long inject_silence_from = -1;     ///< fault injection (tests): a controller sends no command from this cycle on
+  /// A controller's command of `cycle` goes out (false from the injected silence on).
+  bool sends_command(std::uint32_t cycle) const { return inject_silence_from < 0 || static_cast<long>(cycle) < inject_silence_from; }
 };
 
 /// Adds the options every participant has.

@@ -1,0 +1,53 @@
+#pragma once
+// One robot's simulated hardware for a run through the devices: its ArbotiX + servo chain and its base board
+// (as its robot configuration describes them: servo IDs, models, directions, zeros, wheel geometry and signs),
+// each on a pty linked at the configured device path, and the robot's true pose in the world, moved by what
+// the devices do: the joints are the servos' positions, the base integrates the wheels' speeds (mecanum
+// forward kinematics, rotated to the world at the base's yaw, 1 ms steps). Free-running (real-time clock):
+// each device moves on its pty's thread on the wall clock. Stepped (lock-step clock): nothing moves until
+// advance(dt). Faults: a servo's error bits, an absent servo, the arm's cable pulled, the base board's reboot.
+#include <array>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "coop/drivers/pty_device.hpp"
+#include "coop/drivers/robot_config.hpp"
+#include "coop/drivers/sim_arbotix.hpp"
+#include "coop/drivers/sim_base_board.hpp"
+
+namespace coop::drivers {
+
+class SimulatedRobot {
+ public:
+  /// `q0` = [x_B, y_B, psi_B, alpha_1..] (SI). Creates the ptys and links them at the configured device paths
+  /// (replacing what is there). Throws coop::Error when a path cannot be linked or q0 does not fit the robot.
+  SimulatedRobot(const RobotConfig& config, const std::vector<double>& q0, bool free_running);
+  ~SimulatedRobot();
+  SimulatedRobot(const SimulatedRobot&) = delete;
+  SimulatedRobot& operator=(const SimulatedRobot&) = delete;
+
+  int agent_id() const { return config_.agent_id; }
+  /// The true state [x_B, y_B, psi_B, alpha_1..]: the servos' (continuous) positions as joint angles.
+  std::vector<double> state();
+  /// The world rates now: the base's from its wheels, the joints' from the servos' present speeds.
+  std::vector<double> rates();
+  /// Stepped mode: every device moves dt_s on.
+  void advance(double dt_s);
+
+  void set_servo_error(std::uint8_t id, std::uint8_t bits);
+  void unplug_arm();
+  void reboot_base();
+
+ private:
+  void move_base(double dt_s);  // under the base's lock
+  RobotConfig config_;
+  SimArbotix arbotix_;
+  SimBaseBoard board_;
+  double x_ = 0, y_ = 0, psi_ = 0;
+  std::unique_ptr<PtyDevice> arm_pty_, base_pty_;
+  std::vector<std::string> links_;
+};
+
+}  // namespace coop::drivers

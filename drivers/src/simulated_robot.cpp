@@ -1,0 +1,116 @@
+#include "coop/drivers/simulated_robot.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include "coop/core/error.hpp"
+#include "coop/drivers/mecanum.hpp"
+
+namespace coop::drivers {
+namespace {
+
+std::vector<SimArbotix::ServoSpec> servos(const RobotConfig& c, const std::vector<double>& q0) {
+  if (q0.size() != 3 + c.arm.joints.size())
+    throw Error("SimulatedRobot: robot " + std::to_string(c.agent_id) + " has " + std::to_string(c.arm.joints.size()) +
+                " joints, its initial state " + std::to_string(q0.size()) + " values");
+  std::vector<SimArbotix::ServoSpec> out;
+  for (std::size_t j = 0; j < c.arm.joints.size(); ++j) out.push_back({c.arm.joints[j].id, c.arm.joints[j].model, c.arm.joints[j].tick(q0[3 + j])});
+  for (const auto& h : c.held) out.push_back({h.id, h.model, static_cast<std::uint16_t>(h.model.ticks / 2)});
+  return out;
+}
+
+void link(const std::string& target, const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::remove(path, ec);
+  fs::create_symlink(target, path, ec);
+  if (ec) throw Error("SimulatedRobot: cannot link " + path + " to " + target + ": " + ec.message());
+}
+
+}  // namespace
+
+SimulatedRobot::SimulatedRobot(const RobotConfig& config, const std::vector<double>& q0, bool free_running)
+    : config_(config), arbotix_(servos(config, q0)), x_(q0[0]), y_(q0[1]), psi_(q0[2]) {
+  constexpr double kTick = 0.001;
+  arm_pty_ = std::make_unique<PtyDevice>([this](const Bytes& b) { return arbotix_.receive(b); },
+                                         [this, free_running](double dt) {
+                                           if (free_running) arbotix_.advance(dt);
+                                         },
+                                         kTick);
+  base_pty_ = std::make_unique<PtyDevice>(
+      [this](const Bytes& b) {
+        Bytes out = board_.take_unsolicited();
+        const Bytes reply = board_.receive(b);
+        out.insert(out.end(), reply.begin(), reply.end());
+        return out;
+      },
+      [this, free_running](double dt) {
+        if (free_running) move_base(dt);
+      },
+      kTick);
+  link(arm_pty_->path(), config.arm_serial.device);
+  link(base_pty_->path(), config.base_serial.device);
+  links_ = {config.arm_serial.device, config.base_serial.device};
+}
+
+SimulatedRobot::~SimulatedRobot() {
+  arm_pty_.reset();
+  base_pty_.reset();
+  std::error_code ec;
+  for (const auto& l : links_) std::filesystem::remove(l, ec);
+}
+
+void SimulatedRobot::move_base(double dt) {
+  for (double done = 0; done < dt - 1e-12;) {  // the board's wheels, then the pose, in steps of at most 1 ms
+    const double step = std::min(0.001, dt - done);
+    board_.advance(step);
+    std::array<double, 4> wheel{};
+    for (int w = 0; w < 4; ++w) wheel[w] = config_.base.wheel_sign[w] * board_.wheel_rad_s()[w];  // the physical wheel
+    const auto twist = mecanum::body_twist(config_.base.geometry, wheel);
+    const double c = std::cos(psi_), s = std::sin(psi_);
+    x_ += (c * twist.vx_m_s - s * twist.vy_m_s) * step;
+    y_ += (s * twist.vx_m_s + c * twist.vy_m_s) * step;
+    psi_ += twist.wz_rad_s * step;
+    done += step;
+  }
+}
+
+void SimulatedRobot::advance(double dt) {
+  arm_pty_->with_device([&] { arbotix_.advance(dt); });
+  base_pty_->with_device([&] { move_base(dt); });
+}
+
+std::vector<double> SimulatedRobot::state() {
+  std::vector<double> q;
+  base_pty_->with_device([&] { q = {x_, y_, psi_}; });
+  arm_pty_->with_device([&] {
+    for (const auto& j : config_.arm.joints) q.push_back(j.sign * (arbotix_.position_tick(j.id) - j.zero_tick) * j.model.rad_per_tick);
+  });
+  return q;
+}
+
+std::vector<double> SimulatedRobot::rates() {
+  std::vector<double> r;
+  base_pty_->with_device([&] {
+    std::array<double, 4> wheel{};
+    for (int w = 0; w < 4; ++w) wheel[w] = config_.base.wheel_sign[w] * board_.wheel_rad_s()[w];
+    const auto t = mecanum::body_twist(config_.base.geometry, wheel);
+    const double c = std::cos(psi_), s = std::sin(psi_);
+    r = {c * t.vx_m_s - s * t.vy_m_s, s * t.vx_m_s + c * t.vy_m_s, t.wz_rad_s};
+  });
+  arm_pty_->with_device([&] {
+    for (const auto& j : config_.arm.joints)
+      r.push_back(j.sign * dynamixel::present_speed_rad_s(j.model, arbotix_.word(j.id, dynamixel::reg::kPresentSpeed)));
+  });
+  return r;
+}
+
+void SimulatedRobot::set_servo_error(std::uint8_t id, std::uint8_t bits) {
+  arm_pty_->with_device([&] { arbotix_.set_error_bits(id, bits); });
+}
+void SimulatedRobot::unplug_arm() { arm_pty_->unplug(); }
+void SimulatedRobot::reboot_base() {
+  base_pty_->with_device([&] { board_.reboot(); });
+}
+
+}  // namespace coop::drivers

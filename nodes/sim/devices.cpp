@@ -1,0 +1,298 @@
+#include "devices.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <random>
+
+#include <nlohmann/json.hpp>
+
+#include "coop/core/files.hpp"
+#include "coop/core/names.hpp"
+#include "coop/drivers/sim_qtm_server.hpp"
+#include "coop/drivers/simulated_robot.hpp"
+#include "coop/model/rotation.hpp"
+
+namespace coop::sim_devices {
+namespace {
+
+using namespace coop::dds;
+
+struct Fault {
+  std::string kind;
+  double at_s = -1;
+};
+
+Fault parse_fault(const std::string& text) {
+  if (text.empty()) return {};
+  const auto at = text.find('@');
+  static const std::vector<std::string> kinds = {"servo-overload", "arm-unplug", "base-reboot", "mocap-stall", "untracked"};
+  Fault f{text.substr(0, at), at == std::string::npos ? -1.0 : std::atof(text.c_str() + at + 1)};
+  if (std::find(kinds.begin(), kinds.end(), f.kind) == kinds.end() || !(f.at_s >= 0))
+    throw Error("coop-sim: --inject-device-fault '" + text + "': expected KIND@SECONDS, KIND one of servo-overload, arm-unplug, "
+                "base-reboot, mocap-stall, untracked");
+  return f;
+}
+
+// The world's true states at each QTM frame (the frames of the last few seconds).
+class FrameHistory {
+ public:
+  void put(std::uint32_t frame, std::vector<Eigen::VectorXd> q) {
+    std::lock_guard<std::mutex> lock(m_);
+    states_[frame] = std::move(q);
+    while (states_.size() > 2000) states_.erase(states_.begin());
+  }
+  std::optional<std::vector<Eigen::VectorXd>> at(std::uint32_t frame) {
+    std::lock_guard<std::mutex> lock(m_);
+    const auto it = states_.find(frame);
+    if (it == states_.end()) return std::nullopt;
+    return it->second;
+  }
+
+ private:
+  std::mutex m_;
+  std::map<std::uint32_t, std::vector<Eigen::VectorXd>> states_;
+};
+
+Eigen::VectorXd to_eigen(const std::vector<double>& v) { return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())); }
+
+}  // namespace
+
+ExitCode run(NodeContext& ctx, const Options& o) {
+  const auto& sc = ctx.scenario;
+  const bool realtime = sc.simulation.clock == scenario::Clock::realtime;
+  const double h = sc.sampling_time_s;
+  const Fault fault = parse_fault(o.inject);
+  const auto models = sc.agent_models();
+
+  // the robots' hardware, as their configuration files describe it
+  std::vector<std::unique_ptr<drivers::SimulatedRobot>> robots;
+  std::vector<std::string> bodies = {"object"};
+  std::uint8_t first_servo = 0;  // the first robot's first joint: where a servo fault is injected
+  for (const auto& a : sc.agents) {
+    const std::string path = o.dir + "/robot-" + std::to_string(a.id) + ".yaml";
+    const auto config = drivers::load_robot_config(path);
+    if (config.agent_id != a.id) throw Error("coop-sim: " + path + " is robot " + std::to_string(config.agent_id) + ", not " + std::to_string(a.id));
+    robots.push_back(std::make_unique<drivers::SimulatedRobot>(config, std::vector<double>(a.initial.data(), a.initial.data() + a.initial.size()), realtime));
+    bodies.push_back(config.base_body);
+    if (robots.size() == 1) first_servo = config.arm.joints.at(0).id;
+  }
+  auto true_states = [&] {
+    std::vector<Eigen::VectorXd> q;
+    for (auto& r : robots) q.push_back(to_eigen(r->state()));
+    return q;
+  };
+  // the motion capture: the object (agent 1's grasp) and each base, with the scenario's capture noise
+  FrameHistory history;
+  std::mt19937_64 rng(sc.simulation.seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::atomic<bool> untracked{false};
+  drivers::SimQtmServer qtm(bodies, [&](std::uint32_t number) {
+    auto q = true_states();
+    drivers::qtm::Frame f;
+    const model::Pose5 object = models[0].object_pose(q[0]);
+    auto body = [&](double x, double y, double z, const Eigen::Matrix3d& r) {
+      drivers::qtm::Body b;
+      b.tracked = true;
+      b.position_m[0] = x;
+      b.position_m[1] = y;
+      b.position_m[2] = z;
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < 3; ++k) b.rotation[3 * c + k] = r(k, c);  // column-major, as QTM sends it
+      return b;
+    };
+    f.bodies.push_back(body(object(0), object(1), object(2), model::rot_z(object(4)) * model::rot_x(object(3))));
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      const double px = sc.simulation.position_noise_std_m, pa = sc.simulation.angle_noise_std_rad;
+      auto b = body(q[i](0) + px * unit(rng), q[i](1) + px * unit(rng), 0.0, model::rot_z(q[i](2) + pa * unit(rng)));
+      if (i == 0 && untracked) b.tracked = false;
+      f.bodies.push_back(b);
+    }
+    history.put(number, std::move(q));
+    return f;
+  });
+  if (!realtime) qtm.gate();
+  write_text_file(o.dir + "/qtm-port", std::to_string(qtm.port()) + "\n");
+
+  auto state_writer = make_writer(ctx.participant, ctx.topics.true_state, qos::state);
+  auto mission_writer = make_writer(ctx.participant, ctx.topics.mission, qos::latched);
+  auto mocap_reader = make_reader(ctx.participant, ctx.topics.mocap, qos::state);
+  auto actuator_reader = make_reader(ctx.participant, ctx.topics.actuator_status, qos::state);
+  auto status_reader = make_reader(ctx.participant, ctx.topics.status, qos::status);
+  WaitSet waitset(ctx.participant);
+  waitset.attach(mocap_reader);
+  waitset.attach(actuator_reader);
+  waitset.attach(ctx.stop_reader);
+  coop_Mission mission{};
+  copy_string(mission.scenario_name, sc.name);
+  mission.scenario_hash = ctx.scenario_hash;
+  mission.agents = static_cast<std::uint32_t>(sc.agents.size());
+  mission.steps = static_cast<std::uint32_t>(sc.steps());
+  mission_writer.write(mission);
+
+  std::vector<std::string> awaited = {kMocapName};
+  for (const auto& a : sc.agents) awaited.push_back(actuator_name(a.id));
+  if (sc.scheme == scenario::Scheme::dnmpc) {
+    for (const auto& a : sc.agents) awaited.push_back(participant_name(a.id));
+  } else {
+    awaited.push_back(kCnmpcName);
+  }
+  std::map<std::string, coop_Lifecycle> lifecycle;
+  ctx.wait_until_matched(
+      [&] {
+        status_reader.take_each([&](const coop_ParticipantStatus& s) {
+          if (ctx.checker.status(s)) lifecycle[text(s.name)] = s.state;
+        });
+        for (const auto& a : awaited)
+          if (!lifecycle.count(a) || lifecycle[a] < coop_LIFECYCLE_READY) return false;
+        return o.without_recorder || matched_subscriptions(state_writer.handle()) >= 1;
+      },
+      "the actuators, the motion capture and the controllers");
+  ctx.report(coop_LIFECYCLE_RUNNING, 0);
+  spdlog::info("coop-sim: running {} through the simulated devices ({} robots, {} steps, {} clock)", sc.name, robots.size(), sc.steps(),
+               realtime ? "real-time" : "lock-step");
+
+  const int steps = sc.steps();
+  std::map<std::uint32_t, std::size_t> index;
+  for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
+  std::vector<std::uint32_t> applied_cycle(sc.agents.size(), 0);
+  std::vector<bool> applied_any(sc.agents.size(), false);
+  std::optional<std::vector<Eigen::VectorXd>> previous;  // the true states of the last cycle published
+  int next_cycle = 0;
+  std::optional<std::uint32_t> first_frame;
+  const double start = monotonic_s();
+  bool injected = false;
+  double injected_at = -1;
+  std::string stop_reason;
+  double stop_at = -1;
+
+  auto inject = [&](double run_t) {
+    if (injected || fault.at_s < 0 || run_t < fault.at_s) return;
+    injected = true;
+    injected_at = monotonic_s();
+    spdlog::warn("coop-sim: injecting {} at {:.2f} s", fault.kind, run_t);
+    auto& r = *robots[0];
+    if (fault.kind == "servo-overload") r.set_servo_error(first_servo, drivers::dynamixel::kOverload);
+    if (fault.kind == "arm-unplug") r.unplug_arm();
+    if (fault.kind == "base-reboot") r.reboot_base();
+    if (fault.kind == "mocap-stall") qtm.stall(0.5);
+    if (fault.kind == "untracked") untracked = true;
+  };
+  // publishes the true states of every cycle up to `cycle`, each the world at its frame
+  auto publish_through = [&](std::uint32_t cycle, std::uint32_t frames_per_period) {
+    for (; next_cycle <= static_cast<int>(cycle) && next_cycle <= steps; ++next_cycle) {
+      const auto q = history.at(*first_frame + static_cast<std::uint32_t>(next_cycle) * frames_per_period);
+      if (!q) continue;  // not in the history (long gone): the record shows the gap
+      for (std::size_t i = 0; i < q->size(); ++i) {
+        Eigen::VectorXd rates = previous ? Eigen::VectorXd(((*q)[i] - (*previous)[i]) / h) : Eigen::VectorXd();
+        write_state(state_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(next_cycle), (*q)[i], rates);
+      }
+      previous = q;
+    }
+  };
+  const std::uint32_t frames_per_period = realtime ? 0 : 1;  // real time: from the frames' numbers
+  std::uint32_t fpp = frames_per_period;
+  std::optional<std::uint32_t> last_frame_number;
+  auto take_frames = [&] {
+    mocap_reader.take_each([&](const coop_MocapFrame& raw) {
+      const auto m = ctx.checker.mocap(raw);
+      if (!m) return;
+      if (!first_frame) first_frame = m->first_frame;
+      if (fpp == 0 && m->cycle > 0) fpp = (m->frame_number - m->first_frame) / m->cycle;  // real time: learnt from the first cycles
+      if (fpp == 0) fpp = 1;
+      publish_through(m->cycle, fpp);
+      last_frame_number = m->frame_number;
+    });
+  };
+
+  if (!realtime) {
+    for (int k = 0; k <= steps; ++k) {
+      inject(k * h);
+      qtm.release(1);
+      const double deadline = monotonic_s() + std::max(ctx.options.lockstep_timeout_s, k == 0 ? ctx.options.start_timeout_s : 0.0);
+      while (next_cycle <= k) {  // the frame of k reached coop-mocap and came back
+        if (ctx.stop_received(&stop_reason)) break;
+        if (stop_requested()) return ExitCode::participant_failed;
+        if (monotonic_s() > deadline) throw Error("coop-sim: the motion capture's frame of cycle " + std::to_string(k) + " did not come back");
+        take_frames();
+        if (next_cycle > k) break;
+        waitset.wait(0.05);
+      }
+      if (!stop_reason.empty() || k == steps) break;
+      // every actuator has put its command of k on the wire (or the lock-step timeout passed)
+      const double cmd_deadline = monotonic_s() + (k == 0 ? std::max(ctx.options.start_timeout_s, ctx.options.lockstep_timeout_s) : ctx.options.lockstep_timeout_s);
+      for (;;) {
+        actuator_reader.take_each([&](const coop_ActuatorStatus& raw) {
+          if (const auto a = ctx.checker.actuator_status(raw); a && a->applied && index.count(a->agent_id)) {
+            applied_cycle[index[a->agent_id]] = std::max(applied_cycle[index[a->agent_id]], a->command_cycle);
+            applied_any[index[a->agent_id]] = true;
+          }
+        });
+        bool all = true;
+        for (std::size_t i = 0; i < robots.size(); ++i) all = all && applied_any[i] && applied_cycle[i] >= static_cast<std::uint32_t>(k);
+        if (all) break;
+        if (ctx.stop_received(&stop_reason)) break;
+        if (stop_requested()) return ExitCode::participant_failed;
+        if (monotonic_s() > cmd_deadline) {
+          ++ctx.deadline_misses;
+          spdlog::warn("coop-sim: cycle {}: not every actuator applied its command within the lock-step timeout", k);
+          break;
+        }
+        waitset.wait(0.05);
+      }
+      if (!stop_reason.empty()) break;
+      for (auto& r : robots) r->advance(h);
+    }
+  } else {
+    for (;;) {
+      if (first_frame) inject(monotonic_s() - start);
+      take_frames();
+      if (next_cycle > steps) break;
+      if (ctx.stop_received(&stop_reason)) break;
+      if (stop_requested()) return ExitCode::participant_failed;
+      waitset.wait(0.02);
+    }
+  }
+  if (stop_reason.empty() || stop_reason == "finished") {
+    write_stop(ctx.stop_writer, kSimName, static_cast<std::uint32_t>(steps), "finished");
+    dds_wait_for_acks(ctx.stop_writer.handle(), DDS_SECS(2));
+    dds_wait_for_acks(state_writer.handle(), DDS_SECS(2));
+    return ExitCode::ok;
+  }
+  // a Stop: the world runs on until every robot is at rest (base < 1 mm/s and 0.01 rad/s, joints < 0.01 rad/s)
+  stop_at = monotonic_s();
+  spdlog::warn("coop-sim: Stop: {}; watching the robots come to rest", stop_reason);
+  std::vector<double> at_rest(robots.size(), -1.0);
+  for (double t = 0; t <= 1.0 + 1e-9; t += 0.005) {
+    if (realtime) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    } else {
+      for (auto& r : robots) r->advance(0.005);
+    }
+    const double since = realtime ? monotonic_s() - stop_at : t + 0.005;
+    bool all = true;
+    for (std::size_t i = 0; i < robots.size(); ++i) {
+      const auto v = robots[i]->rates();
+      bool rest = std::hypot(v[0], v[1]) < 1e-3 && std::abs(v[2]) < 0.01;
+      for (std::size_t j = 3; j < v.size(); ++j) rest = rest && std::abs(v[j]) < 0.01;
+      if (rest && at_rest[i] < 0) at_rest[i] = since;
+      if (!rest) at_rest[i] = -1.0;  // moved again: not at rest yet
+      all = all && at_rest[i] >= 0;
+    }
+    if (all && since > 0.3) break;
+  }
+  nlohmann::json out;
+  out["stop_reason"] = stop_reason;
+  out["fault"] = fault.kind;
+  out["fault_to_stop_s"] = injected ? stop_at - injected_at : -1.0;
+  out["at_rest_after_stop_s"] = at_rest;
+  out["sampling_time_s"] = h;
+  write_text_file(o.dir + "/devices.json", out.dump(2) + "\n");
+  for (std::size_t i = 0; i < robots.size(); ++i)
+    spdlog::warn("coop-sim: robot {} at rest {:.3f} s after the Stop", sc.agents[i].id, at_rest[i]);
+  return ExitCode::participant_failed;
+}
+
+}  // namespace coop::sim_devices

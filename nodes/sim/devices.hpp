@@ -1,0 +1,24 @@
+#pragma once
+// coop-sim --devices-dir DIR: the world of a run through the devices. Only the physics is simulated: each
+// robot's ArbotiX + servos and base board on ptys (drivers::SimulatedRobot, from DIR/robot-<id>.yaml), and a
+// QTM server on 127.0.0.1 streaming the bases and the object from the true world (with the scenario's
+// motion-capture noise); its port goes to DIR/qtm-port. The cycle clock is coop-mocap's: the true state of
+// cycle k is the world at the frame of cycle k. Lock-step: the QTM stream is gated, one frame per cycle, and
+// the world moves one period once every actuator has put its command of the cycle on the wire. Real time:
+// the devices move on the wall clock. After a Stop the world runs on until every robot is at rest (at most
+// 1 s) and DIR/devices.json records when each came to rest, with the injected fault.
+#include "coop/dds/node.hpp"
+
+namespace coop::sim_devices {
+
+struct Options {
+  std::string dir;
+  bool without_recorder = false;
+  /// Fault injection: "KIND@SECONDS" with KIND servo-overload, arm-unplug, base-reboot, mocap-stall,
+  /// untracked (each on the first robot); empty: none.
+  std::string inject;
+};
+
+ExitCode run(dds::NodeContext& ctx, const Options& options);
+
+}  // namespace coop::sim_devices
