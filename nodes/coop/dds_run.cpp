@@ -131,7 +131,7 @@ bool wait_for_file(const std::string& path, Child& child, double timeout_s) {
 
 }  // namespace
 
-std::string simulated_robot_config(const scenario::AgentSpec& a, const std::string& dir) {
+std::string simulated_robot_config(const scenario::AgentSpec& a, double sampling_time_s, const std::string& dir) {
   std::ostringstream y;
   const std::string id = std::to_string(a.id);
   y << "# robot " << id << " of a simulated run (written by coop run --devices simulated)\n"
@@ -143,7 +143,7 @@ std::string simulated_robot_config(const scenario::AgentSpec& a, const std::stri
   y << "  hold:\n    - {servo: 1, model: mx-28}\n"
     << "base:\n  device: " << dir << "/robot-" << id << "-base\n  baud: 115200\n  wheel_radius: 0.05\n"
     << "  half_wheelbase: 0.15\n  half_track: 0.15\n  wheel_sign: [1, -1, 1, -1]\n  ttl: 0.3\n"
-    << "mocap:\n  body: base-" << id << "\n  timeout: 0.1\n";
+    << "mocap:\n  body: base-" << id << "\n  timeout: " << number(1.5 * sampling_time_s) << "\n";
   return y.str();
 }
 
@@ -206,7 +206,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   if (o.devices) {  // the world first: it makes the devices the actuators open and the QTM server
     const std::string dir = fs::absolute(o.out_dir + "/devices").string();
     fs::create_directories(dir);
-    for (const auto& a : sc.agents) write_text_file(dir + "/robot-" + std::to_string(a.id) + ".yaml", simulated_robot_config(a, dir));
+    for (const auto& a : sc.agents) write_text_file(dir + "/robot-" + std::to_string(a.id) + ".yaml", simulated_robot_config(a, sc.sampling_time_s, dir));
     fs::remove(dir + "/qtm-port");
     std::vector<std::string> extra = {"--devices-dir", dir};
     if (!o.inject_device_fault.empty()) extra.insert(extra.end(), {"--inject-device-fault", o.inject_device_fault});

@@ -27,8 +27,8 @@ struct Options {
 };
 
 /// The configuration file of a simulated robot for `agent` (its servos 2, 3, ... for the joints, servo 1
-/// held, the lab's base), its devices at DIR/robot-<id>-arm and -base.
-std::string simulated_robot_config(const scenario::AgentSpec& agent, const std::string& dir);
+/// held, the lab's base; its pose stale after 1.5 sampling periods), its devices at DIR/robot-<id>-arm and -base.
+std::string simulated_robot_config(const scenario::AgentSpec& agent, double sampling_time_s, const std::string& dir);
 
 struct Result {
   run::Summary summary;

@@ -115,6 +115,7 @@ ExitCode run_mocap(NodeContext& ctx, const drivers::MocapConfig& config) {
     out.cycle = cycle;
     out.frame_number = frame->frame_number;
     out.first_frame = *first;
+    out.frames_per_cycle = static_cast<std::uint32_t>(frames_per_period);
     out.stamp_s = monotonic_s();
     for (std::size_t b = 0; b < config.bodies.size(); ++b)
       out.bodies.push_back(body_sample(config.bodies[b], frame->bodies[static_cast<std::size_t>(index[b])]));

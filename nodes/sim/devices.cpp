@@ -180,30 +180,28 @@ ExitCode run(NodeContext& ctx, const Options& o) {
     if (fault.kind == "mocap-stall") qtm.stall(0.5);
     if (fault.kind == "untracked") untracked = true;
   };
-  // publishes the true states of every cycle up to `cycle`, each the world at its frame
-  auto publish_through = [&](std::uint32_t cycle, std::uint32_t frames_per_period) {
-    for (; next_cycle <= static_cast<int>(cycle) && next_cycle <= steps; ++next_cycle) {
-      const auto q = history.at(*first_frame + static_cast<std::uint32_t>(next_cycle) * frames_per_period);
-      if (!q) continue;  // not in the history (long gone): the record shows the gap
-      for (std::size_t i = 0; i < q->size(); ++i) {
-        Eigen::VectorXd rates = previous ? Eigen::VectorXd(((*q)[i] - (*previous)[i]) / h) : Eigen::VectorXd();
-        write_state(state_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(next_cycle), (*q)[i], rates);
-      }
-      previous = q;
-    }
-  };
-  const std::uint32_t frames_per_period = realtime ? 0 : 1;  // real time: from the frames' numbers
-  std::uint32_t fpp = frames_per_period;
-  std::optional<std::uint32_t> last_frame_number;
+  // publishes the true states of every cycle up to the frame's: each the world at its frame (a cycle the
+  // capture skipped, at the frame it would have had)
   auto take_frames = [&] {
     mocap_reader.take_each([&](const coop_MocapFrame& raw) {
       const auto m = ctx.checker.mocap(raw);
       if (!m) return;
       if (!first_frame) first_frame = m->first_frame;
-      if (fpp == 0 && m->cycle > 0) fpp = (m->frame_number - m->first_frame) / m->cycle;  // real time: learnt from the first cycles
-      if (fpp == 0) fpp = 1;
-      publish_through(m->cycle, fpp);
-      last_frame_number = m->frame_number;
+      for (; next_cycle <= static_cast<int>(m->cycle) && next_cycle <= steps; ++next_cycle) {
+        const std::uint32_t frame = next_cycle == static_cast<int>(m->cycle)
+                                        ? m->frame_number
+                                        : m->first_frame + static_cast<std::uint32_t>(next_cycle) * m->frames_per_cycle;
+        const auto q = history.at(frame);
+        if (!q) {
+          spdlog::warn("coop-sim: cycle {}: frame {} is not in the history", next_cycle, frame);
+          continue;
+        }
+        for (std::size_t i = 0; i < q->size(); ++i) {
+          const Eigen::VectorXd rates = previous ? Eigen::VectorXd(((*q)[i] - (*previous)[i]) / h) : Eigen::VectorXd();
+          write_state(state_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(next_cycle), (*q)[i], rates);
+        }
+        previous = q;
+      }
     });
   };
 

@@ -177,7 +177,7 @@ TEST(FaultMonitor, AnUntrackedOrOldPoseIsAFault) {
   FaultMonitor m{FaultSettings{}};
   EXPECT_EQ(m.pose_age(5.0, "base-1"), std::nullopt);  // no pose yet: the start is not a fault
   EXPECT_EQ(m.pose(1.0, "base-1", true), std::nullopt);
-  EXPECT_EQ(m.pose_age(1.09, "base-1"), std::nullopt);
-  EXPECT_EQ(m.pose_age(1.15, "base-1"), "mocap: no pose of body base-1 for 0.15 s (limit 0.10)");
+  EXPECT_EQ(m.pose_age(1.14, "base-1"), std::nullopt);
+  EXPECT_EQ(m.pose_age(1.2, "base-1"), "mocap: no pose of body base-1 for 0.20 s (limit 0.15)");
   EXPECT_EQ(m.pose(1.2, "base-1", false), "mocap: body base-1 not tracked");
 }

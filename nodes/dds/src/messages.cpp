@@ -229,9 +229,12 @@ const BodySample* MocapSample::body(const std::string& name) const {
 std::optional<MocapSample> SampleChecker::mocap(const coop_MocapFrame& s) {
   if (!std::isfinite(s.stamp_s)) return drop("MocapFrame: non-finite stamp"), std::nullopt;
   if (s.frame_number < s.first_frame) return drop("MocapFrame: frame " + std::to_string(s.frame_number) + " before its first frame"), std::nullopt;
+  if (s.frames_per_cycle == 0 || (s.frame_number - s.first_frame) / s.frames_per_cycle != s.cycle)
+    return drop("MocapFrame: cycle " + std::to_string(s.cycle) + " is not its frame's (" + std::to_string(s.frame_number) + " from " +
+                std::to_string(s.first_frame) + ", " + std::to_string(s.frames_per_cycle) + " per cycle)"), std::nullopt;
   if (s.bodies._length > coop_MAX_BODIES || (s.bodies._length > 0 && s.bodies._buffer == nullptr))
     return drop("MocapFrame: " + std::to_string(s.bodies._length) + " bodies"), std::nullopt;
-  MocapSample m{s.cycle, s.frame_number, s.first_frame, s.stamp_s, {}};
+  MocapSample m{s.cycle, s.frame_number, s.first_frame, s.frames_per_cycle, s.stamp_s, {}};
   for (std::uint32_t i = 0; i < s.bodies._length; ++i) {
     const coop_BodyPose& b = s.bodies._buffer[i];
     BodySample body;
@@ -298,6 +301,7 @@ void write_mocap(const Writer<coop_MocapFrame>& w, const MocapSample& m) {
   f.cycle = m.cycle;
   f.frame_number = m.frame_number;
   f.first_frame = m.first_frame;
+  f.frames_per_cycle = m.frames_per_cycle;
   f.stamp_s = m.stamp_s;
   f.bodies._maximum = f.bodies._length = static_cast<std::uint32_t>(bodies.size());
   f.bodies._buffer = bodies.data();

@@ -136,7 +136,7 @@ struct BodySample {
 };
 
 struct MocapSample {
-  std::uint32_t cycle = 0, frame_number = 0, first_frame = 0;
+  std::uint32_t cycle = 0, frame_number = 0, first_frame = 0, frames_per_cycle = 1;
   double stamp_s = 0.0;
   std::vector<BodySample> bodies;
   const BodySample* body(const std::string& name) const;
