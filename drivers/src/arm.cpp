@@ -56,7 +56,9 @@ std::optional<Packet> ArmDriver::transact(const Bytes& request, std::uint8_t id,
 
 bool ArmDriver::enable(std::string* why) {
   for (const std::uint8_t id : s_.status_ids) {  // the joints and the held servos
-    const auto ack = transact(write(id, reg::kTorqueEnable, {1}), id, 0);
+    std::optional<Packet> ack;
+    for (int attempt = 0; attempt < 5 && !ack && link_lost_.empty(); ++attempt)  // a board still booting, a busy host
+      ack = transact(write(id, reg::kTorqueEnable, {1}), id, 0);
     if (!ack) {
       if (why) *why = "arm: servo " + std::to_string(id) + " did not acknowledge torque on";
       return false;

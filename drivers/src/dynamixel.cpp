@@ -164,7 +164,9 @@ std::uint16_t JointCalibration::tick(double angle_rad) const {
 }
 
 std::uint16_t moving_speed_units(const ServoModel& model, double rate_rad_s) {
-  const long u = std::lround(std::abs(rate_rad_s) / model.rad_s_per_speed_unit);
+  // rounded down (within a rounding of the unit): the servo never runs faster than commanded, so a rate at the
+  // controller's bound stays within it
+  const long u = static_cast<long>(std::floor(std::abs(rate_rad_s) / model.rad_s_per_speed_unit + 1e-9));
   return static_cast<std::uint16_t>(std::clamp(u, 1L, 1023L));
 }
 

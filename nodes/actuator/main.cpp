@@ -12,6 +12,7 @@
 // publishes a Stop naming the cause.
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <thread>
 
 #include "coop/core/names.hpp"
@@ -71,8 +72,13 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
   drivers::BaseDriver base(base_link, rc.base);
   std::string why;
   if (!arm.enable(&why)) throw Error(name + ": " + why);
-  if (!base.hello(&why)) throw Error(name + ": base board: " + why);
-  if (!base.arm(&why)) throw Error(name + ": base board: ARM: " + why);
+  auto attempts = [](const std::function<bool()>& f) {  // a board still booting, a busy host: a few tries
+    for (int i = 0; i < 5; ++i)
+      if (f()) return true;
+    return false;
+  };
+  if (!attempts([&] { return base.hello(&why); })) throw Error(name + ": base board: " + why);
+  if (!attempts([&] { return base.arm(&why); })) throw Error(name + ": base board: ARM: " + why);
 
   auto state_writer = make_writer(ctx.participant, ctx.topics.state, qos::state);
   auto status_writer = make_writer(ctx.participant, ctx.topics.actuator_status, qos::state);
@@ -104,6 +110,9 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
   std::uint32_t flags = 0;
   double command_arrival = -1.0;  // of a command not yet on the wire
   double virtual_t = 0.0;         // lock-step: the time of the simulated world (cycle x h)
+  // real time: what went on the wire since the last frame (the integral of the rates, and over how long)
+  Eigen::VectorXd wire_integral = Eigen::VectorXd::Zero(agent.dof());
+  double wire_time = 0.0;
 
   auto stop_robot = [&](const std::string& reason) {
     std::string ignored;
@@ -135,8 +144,11 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
     if (const auto f = faults.arm(complete, report, arm.link_lost())) fault(t, *f);
     if (r.status && r.status->error) flags |= kFlagServoError;
   };
-  auto drive_base = [&](double t, const Eigen::VectorXd& out) {
-    const auto b = base.cycle(q(2), out(0), out(1), out(2));
+  // the world-frame rates turned into the body frame at the yaw the base will have halfway through the period
+  // (the thesis' inputs are world rates held over a period; a body-frame command at the start yaw would drift
+  // off them as the base turns: second order this way)
+  auto drive_base = [&](double t, const Eigen::VectorXd& out, double period) {
+    const auto b = base.cycle(q(2) + 0.5 * out(2) * period, out(0), out(1), out(2));
     if (b.valid) {
       const double c = std::cos(q(2)), s = std::sin(q(2));
       qdot(0) = c * b.twist.vx_m_s - s * b.twist.vy_m_s;
@@ -227,8 +239,17 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       if (safety.latched()) flags |= kFlagEstop;
       write_state(state_writer, my_id, m->cycle, q, qdot, flags);
       flags &= ~(kFlagStaleCommand | kFlagUntracked);
-      status.state_cycle = m->cycle;
+      const bool first_state = status.state_cycle == 0 && m->cycle == 0;
       status.frame_to_state_ms = (monotonic_s() - m->stamp_s) * 1e3;
+      if (!lockstep) {  // the mean of the rates on the wire over the cycle that ended
+        if (!first_state && wire_time > 0 && m->cycle > status.state_cycle) {
+          status.rates_cycle = m->cycle - 1;
+          status.applied_rates = wire_integral / wire_time;
+        }
+        wire_integral.setZero();
+        wire_time = 0.0;
+      }
+      status.state_cycle = m->cycle;
       if (!lockstep) publish_status();
     });
     // read: this robot's commands
@@ -251,9 +272,11 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       const Eigen::VectorXd out = safety.output(tc, q);
       arm.command(drivers::JointReading{std::vector<std::optional<double>>(q.data() + 3, q.data() + q.size()), {}, {}},
                   arm_rates(out), h);
-      drive_base(tc, out);
+      drive_base(tc, out, h);
       status.applied = true;
       status.command_to_wire_ms = (monotonic_s() - command_arrival) * 1e3;
+      status.rates_cycle = c->cycle;
+      status.applied_rates = out;  // held over the whole period
       command_arrival = -1.0;
       publish_status();
     });
@@ -263,7 +286,9 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       take_reading(r, now);
       const Eigen::VectorXd out = safety.output(now, q);
       arm.command(r, arm_rates(out), rc.driver_period_s);
-      drive_base(now, out);
+      drive_base(now, out, rc.driver_period_s);
+      wire_integral += out * rc.driver_period_s;
+      wire_time += rc.driver_period_s;
       if (have_pose)
         if (const auto f = faults.pose_age(now, rc.base_body)) fault(now, *f);
       if (command_arrival >= 0) {

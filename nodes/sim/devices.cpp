@@ -147,6 +147,8 @@ ExitCode run(NodeContext& ctx, const Options& o) {
         });
         for (const auto& a : awaited)
           if (!lifecycle.count(a) || lifecycle[a] < coop_LIFECYCLE_READY) return false;
+        // the capture counts cycles from its first frame after it started: a frame released before would be lost
+        if (lifecycle[kMocapName] != coop_LIFECYCLE_RUNNING) return false;
         return o.without_recorder || matched_subscriptions(state_writer.handle()) >= 1;
       },
       "the actuators, the motion capture and the controllers");
@@ -180,29 +182,66 @@ ExitCode run(NodeContext& ctx, const Options& o) {
     if (fault.kind == "mocap-stall") qtm.stall(0.5);
     if (fault.kind == "untracked") untracked = true;
   };
-  // publishes the true states of every cycle up to the frame's: each the world at its frame (a cycle the
-  // capture skipped, at the frame it would have had)
+  // The true state of cycle k is the world at k's frame (a cycle the capture skipped: at the frame it would
+  // have had), published with the rates the actuators put on the wire over k - 1 (their ActuatorStatus; the
+  // world's own rates differ by the wheels' lag and the servos' steps). It waits for those rates until the
+  // frame of k + 1 is in (real time), then goes out with the world's rates over k - 1 and a warning.
+  std::map<int, std::vector<Eigen::VectorXd>> frame_states;          // cycle -> the world at its frame
+  std::map<std::pair<std::size_t, std::uint32_t>, Eigen::VectorXd> wire_rates;  // (robot, cycle) -> applied
+  int newest_frame_cycle = -1;
+  auto take_actuators = [&] {
+    actuator_reader.take_each([&](const coop_ActuatorStatus& raw) {
+      const auto a = ctx.checker.actuator_status(raw);
+      if (!a || !index.count(a->agent_id)) return;
+      const std::size_t i = index[a->agent_id];
+      if (a->applied) {
+        applied_cycle[i] = std::max(applied_cycle[i], a->command_cycle);
+        applied_any[i] = true;
+      }
+      if (a->applied_rates.size() > 0) wire_rates[{i, a->rates_cycle}] = a->applied_rates;
+    });
+  };
+  auto publish_ready = [&](bool final_flush) {
+    while (frame_states.count(next_cycle) && next_cycle <= steps) {
+      const auto& q = frame_states[next_cycle];
+      std::vector<Eigen::VectorXd> rates(q.size());
+      bool all = true;
+      for (std::size_t i = 0; i < q.size() && next_cycle > 0; ++i) {
+        const auto it = wire_rates.find({i, static_cast<std::uint32_t>(next_cycle - 1)});
+        if (it != wire_rates.end()) {
+          rates[i] = it->second;
+        } else {
+          all = false;
+          rates[i] = previous ? Eigen::VectorXd(((q[i] - (*previous)[i]) / h)) : Eigen::VectorXd();
+        }
+      }
+      if (!all && !final_flush && newest_frame_cycle <= next_cycle) return;  // wait for the actuators' rates
+      if (!all) spdlog::warn("coop-sim: cycle {}: not every actuator's rates of cycle {} came; the world's are recorded", next_cycle, next_cycle - 1);
+      for (std::size_t i = 0; i < q.size(); ++i)
+        write_state(state_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(next_cycle), q[i], rates[i]);
+      previous = q;
+      frame_states.erase(next_cycle);
+      ++next_cycle;
+    }
+  };
   auto take_frames = [&] {
+    take_actuators();
     mocap_reader.take_each([&](const coop_MocapFrame& raw) {
       const auto m = ctx.checker.mocap(raw);
       if (!m) return;
       if (!first_frame) first_frame = m->first_frame;
-      for (; next_cycle <= static_cast<int>(m->cycle) && next_cycle <= steps; ++next_cycle) {
-        const std::uint32_t frame = next_cycle == static_cast<int>(m->cycle)
-                                        ? m->frame_number
-                                        : m->first_frame + static_cast<std::uint32_t>(next_cycle) * m->frames_per_cycle;
-        const auto q = history.at(frame);
-        if (!q) {
-          spdlog::warn("coop-sim: cycle {}: frame {} is not in the history", next_cycle, frame);
-          continue;
+      for (int k = std::max(next_cycle, newest_frame_cycle + 1); k <= static_cast<int>(m->cycle) && k <= steps; ++k) {
+        const std::uint32_t frame = k == static_cast<int>(m->cycle) ? m->frame_number
+                                                                    : m->first_frame + static_cast<std::uint32_t>(k) * m->frames_per_cycle;
+        if (const auto q = history.at(frame)) {
+          frame_states[k] = *q;
+        } else {
+          spdlog::warn("coop-sim: cycle {}: frame {} is not in the history", k, frame);
         }
-        for (std::size_t i = 0; i < q->size(); ++i) {
-          const Eigen::VectorXd rates = previous ? Eigen::VectorXd(((*q)[i] - (*previous)[i]) / h) : Eigen::VectorXd();
-          write_state(state_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(next_cycle), (*q)[i], rates);
-        }
-        previous = q;
       }
+      newest_frame_cycle = std::max(newest_frame_cycle, static_cast<int>(m->cycle));
     });
+    publish_ready(false);
   };
 
   if (!realtime) {
@@ -222,12 +261,7 @@ ExitCode run(NodeContext& ctx, const Options& o) {
       // every actuator has put its command of k on the wire (or the lock-step timeout passed)
       const double cmd_deadline = monotonic_s() + (k == 0 ? std::max(ctx.options.start_timeout_s, ctx.options.lockstep_timeout_s) : ctx.options.lockstep_timeout_s);
       for (;;) {
-        actuator_reader.take_each([&](const coop_ActuatorStatus& raw) {
-          if (const auto a = ctx.checker.actuator_status(raw); a && a->applied && index.count(a->agent_id)) {
-            applied_cycle[index[a->agent_id]] = std::max(applied_cycle[index[a->agent_id]], a->command_cycle);
-            applied_any[index[a->agent_id]] = true;
-          }
-        });
+        take_actuators();
         bool all = true;
         for (std::size_t i = 0; i < robots.size(); ++i) all = all && applied_any[i] && applied_cycle[i] >= static_cast<std::uint32_t>(k);
         if (all) break;
@@ -247,13 +281,20 @@ ExitCode run(NodeContext& ctx, const Options& o) {
     for (;;) {
       if (first_frame) inject(monotonic_s() - start);
       take_frames();
-      if (next_cycle > steps) break;
+      if (next_cycle > steps || newest_frame_cycle >= steps) break;
       if (ctx.stop_received(&stop_reason)) break;
       if (stop_requested()) return ExitCode::participant_failed;
       waitset.wait(0.02);
     }
   }
   if (stop_reason.empty() || stop_reason == "finished") {
+    const double flush_deadline = monotonic_s() + std::min(2.0, ctx.options.lockstep_timeout_s);  // the last cycle's rates
+    while (next_cycle <= steps && monotonic_s() < flush_deadline) {
+      take_actuators();
+      publish_ready(false);
+      waitset.wait(0.02);
+    }
+    publish_ready(true);
     write_stop(ctx.stop_writer, kSimName, static_cast<std::uint32_t>(steps), "finished");
     dds_wait_for_acks(ctx.stop_writer.handle(), DDS_SECS(2));
     dds_wait_for_acks(state_writer.handle(), DDS_SECS(2));

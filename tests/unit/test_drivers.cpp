@@ -168,7 +168,8 @@ TEST(Dynamixel, UnitsRoundTrip) {
   EXPECT_NEAR(dxl::ax_12a().rad_per_tick, 0.0051133, 1e-7);
   EXPECT_NEAR(dxl::mx_64().rad_s_per_speed_unit, 0.011938, 1e-6);
   EXPECT_EQ(dxl::moving_speed_units(dxl::mx_64(), 0.0), 1) << "0 would mean no speed limit";
-  EXPECT_EQ(dxl::moving_speed_units(dxl::mx_64(), -0.7), 59);
+  EXPECT_EQ(dxl::moving_speed_units(dxl::mx_64(), -0.7), 58);  // 0.7 / 0.01194 = 58.6: down, never above the rate
+  EXPECT_LE(58 * dxl::mx_64().rad_s_per_speed_unit, 0.7);
   EXPECT_EQ(dxl::moving_speed_units(dxl::mx_64(), 1e3), 1023);
   EXPECT_NEAR(dxl::present_speed_rad_s(dxl::mx_64(), 100), 100 * 0.011938, 1e-5);
   EXPECT_NEAR(dxl::present_speed_rad_s(dxl::mx_64(), 1024 + 100), -100 * 0.011938, 1e-5);

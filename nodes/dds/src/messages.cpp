@@ -258,13 +258,20 @@ std::optional<MocapSample> SampleChecker::mocap(const coop_MocapFrame& s) {
 
 std::optional<ActuatorStatusSample> SampleChecker::actuator_status(const coop_ActuatorStatus& s) {
   if (!dof_.count(s.agent_id)) return drop("ActuatorStatus: unknown agent id " + std::to_string(s.agent_id)), std::nullopt;
-  if (!std::isfinite(s.stamp_s) || !std::isfinite(s.frame_to_state_ms) || !std::isfinite(s.command_to_wire_ms))
+  if (!std::isfinite(s.stamp_s) || !std::isfinite(s.frame_to_state_ms) || !std::isfinite(s.command_to_wire_ms) ||
+      !finite(s.applied_rates))
     return drop("ActuatorStatus: non-finite values"), std::nullopt;
+  if (s.applied_rates._length != 0 &&
+      (s.applied_rates._buffer == nullptr || s.applied_rates._length != static_cast<std::uint32_t>(dof_.at(s.agent_id))))
+    return drop("ActuatorStatus " + std::to_string(s.agent_id) + ": " + std::to_string(s.applied_rates._length) + " applied rates"),
+           std::nullopt;
   ActuatorStatusSample a;
   a.agent_id = s.agent_id;
   a.state_cycle = s.state_cycle;
   a.command_cycle = s.command_cycle;
   a.applied = s.applied;
+  a.rates_cycle = s.rates_cycle;
+  if (s.applied_rates._length) a.applied_rates = to_vector(s.applied_rates);
   a.stamp_s = s.stamp_s;
   a.frame_to_state_ms = s.frame_to_state_ms;
   a.command_to_wire_ms = s.command_to_wire_ms;
@@ -315,6 +322,8 @@ void write_actuator_status(const Writer<coop_ActuatorStatus>& w, const ActuatorS
   s.state_cycle = a.state_cycle;
   s.command_cycle = a.command_cycle;
   s.applied = a.applied;
+  s.rates_cycle = a.rates_cycle;
+  s.applied_rates = view(a.applied_rates.data(), static_cast<std::size_t>(a.applied_rates.size()));
   s.stamp_s = a.stamp_s;
   copy_string(s.safety, a.safety);
   s.frame_to_state_ms = a.frame_to_state_ms;

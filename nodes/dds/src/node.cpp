@@ -124,6 +124,7 @@ int parse_command_line(CLI::App& app, int argc, char** argv) {
 
 int run_node(const std::string& name, const NodeOptions& options, const std::function<ExitCode(NodeContext&)>& body) {
   install_stop_signals();
+  spdlog::flush_on(spdlog::level::info);  // a log to a file is not lost when the process is killed
   std::unique_ptr<NodeContext> ctx;
   try {
     ctx = std::make_unique<NodeContext>(name, options);

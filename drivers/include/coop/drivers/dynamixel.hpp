@@ -125,7 +125,8 @@ struct JointCalibration {
   std::uint16_t tick(double angle_rad) const;
 };
 
-/// Moving Speed for |rate| (rad/s): at least 1, since 0 means "no speed limit"; clamped to 1023.
+/// Moving Speed for |rate| (rad/s), rounded down (never faster than asked): at least 1, since 0 means "no speed
+/// limit"; clamped to 1023.
 std::uint16_t moving_speed_units(const ServoModel& model, double rate_rad_s);
 /// Present Speed (bit 10: direction, CW negative) in rad/s.
 double present_speed_rad_s(const ServoModel& model, std::uint16_t raw);

@@ -143,8 +143,9 @@ struct MocapSample {
 };
 
 struct ActuatorStatusSample {
-  std::uint32_t agent_id = 0, state_cycle = 0, command_cycle = 0;
+  std::uint32_t agent_id = 0, state_cycle = 0, command_cycle = 0, rates_cycle = 0;
   bool applied = false;
+  Eigen::VectorXd applied_rates;  ///< the mean of the rates on the wire over rates_cycle (empty: none yet)
   double stamp_s = 0.0, frame_to_state_ms = 0.0, command_to_wire_ms = 0.0;
   std::string safety, detail;
   std::uint64_t arm_transactions = 0, arm_timeouts = 0, arm_failed_reads = 0, arm_bad_checksums = 0, arm_resync_bytes = 0,
