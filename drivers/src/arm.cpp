@@ -111,6 +111,27 @@ JointReading ArmDriver::read() {
   return r;
 }
 
+bool ArmDriver::hold() {
+  const JointReading r = read_back();
+  std::vector<SyncWriteEntry> entries;
+  for (std::size_t j = 0; j < s_.joints.size(); ++j) {
+    if (!r.angle_rad[j]) continue;
+    q_ref_[j] = r.angle_rad[j];
+    Bytes data;
+    put_u16(data, s_.joints[j].tick(*r.angle_rad[j]));
+    put_u16(data, moving_speed_units(s_.joints[j].model, s_.max_rate_rad_s));
+    entries.push_back({s_.joints[j].id, data});
+  }
+  if (entries.empty()) return false;
+  std::string why;
+  ++counters_.tx;
+  if (!link_.send(sync_write(reg::kGoalPosition, 4, entries), &why)) {
+    if (link_lost_.empty()) link_lost_ = why;
+    return false;
+  }
+  return entries.size() == s_.joints.size();
+}
+
 void ArmDriver::command(const JointReading& r, const std::vector<double>& rates, double period_s) {
   if (rates.size() != s_.joints.size())
     throw Error("arm: " + std::to_string(rates.size()) + " rates for " + std::to_string(s_.joints.size()) + " joints");

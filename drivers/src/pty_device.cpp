@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <thread>
 
 #include "coop/core/error.hpp"
 
@@ -50,14 +51,21 @@ void PtyDevice::run() {
       std::lock_guard<std::mutex> lock(mutex_);
       fd = master_;
     }
-    if (fd < 0) return;
+    if (fd < 0) {  // unplugged: the cable is cut, the device's physics goes on
+      std::this_thread::sleep_for(std::chrono::duration<double>(tick_s_));
+      std::lock_guard<std::mutex> lock(mutex_);
+      const auto now = clock::now();
+      advance_(std::chrono::duration<double>(now - last).count());
+      last = now;
+      continue;
+    }
     pollfd p{fd, POLLIN, 0};
     ::poll(&p, 1, static_cast<int>(tick_s_ * 1e3) + 1);
     std::lock_guard<std::mutex> lock(mutex_);
-    if (master_ < 0) return;
     const auto now = clock::now();
     advance_(std::chrono::duration<double>(now - last).count());
     last = now;
+    if (master_ < 0) continue;
     std::uint8_t buf[512];
     const ssize_t n = ::read(master_, buf, sizeof buf);
     if (n > 0) {

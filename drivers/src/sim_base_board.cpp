@@ -86,7 +86,8 @@ void SimBaseBoard::advance(double dt) {
       flags_ |= State::kTtlExpired;
     }
   }
-  const double a = 1.0 - std::exp(-dt / s_.lag_s);
+  // latched: the motors brake (the windings shorted), faster than the speed loop follows a setpoint
+  const double a = 1.0 - std::exp(-dt / ((flags_ & State::kEstop) ? s_.brake_lag_s : s_.lag_s));
   for (int w = 0; w < 4; ++w) {
     const double before = wheel_[w];
     wheel_[w] += a * (setpoint_[w] - wheel_[w]);

@@ -29,6 +29,9 @@ namespace {
 
 double wrap(double a) { return std::remainder(a, 2 * M_PI); }
 
+// A robot whose commands stay stale this many periods stops the team (its controllers are alive but silent).
+constexpr int kStaleForFaultPeriods = 5;
+
 // Opens a serial device, trying again with the back-off until the start timeout passes.
 void open_port(drivers::SerialPort& port, double deadline, const std::string& what) {
   drivers::ReopenBackoff backoff;
@@ -113,12 +116,12 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
   // real time: what went on the wire since the last frame (the integral of the rates, and over how long)
   Eigen::VectorXd wire_integral = Eigen::VectorXd::Zero(agent.dof());
   double wire_time = 0.0;
+  double stale_since = -1.0;  // real time: since when the commands have been stale
 
   auto stop_robot = [&](const std::string& reason) {
     std::string ignored;
     base.stop(1, &ignored);  // the board latches its own e-stop
-    arm.command(drivers::JointReading{std::vector<std::optional<double>>(static_cast<std::size_t>(arm_joints)), {}, {}},
-                std::vector<double>(static_cast<std::size_t>(arm_joints), 0.0), 0.0);  // hold where the servos are
+    arm.hold();  // goal := present position, torque on (dropping torque would drop the object)
     status.detail = reason;
   };
   auto fault = [&](double t, const std::string& reason) {
@@ -291,6 +294,14 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       wire_time += rc.driver_period_s;
       if (have_pose)
         if (const auto f = faults.pose_age(now, rc.base_body)) fault(now, *f);
+      // stopped for want of commands (the controllers alive but silent): the robot is at rest; the team is told
+      if (safety.state() == policy::ActuatorSafety::State::stale) {
+        if (stale_since < 0) stale_since = now;
+        if (now - stale_since > kStaleForFaultPeriods * h)
+          fault(now, "commands: none fresh for " + std::to_string(kStaleForFaultPeriods) + " periods (" + safety.reason() + ")");
+      } else {
+        stale_since = -1.0;
+      }
       if (command_arrival >= 0) {
         status.applied = true;
         status.command_to_wire_ms = (monotonic_s() - command_arrival) * 1e3;

@@ -99,6 +99,9 @@ ExitCode run_mocap(NodeContext& ctx, const drivers::MocapConfig& config) {
     const auto frame = qtm.next_frame(0.02, &why);
     if (!frame) {
       if (qtm.failed()) {
+        // a run that finished may close the capture first (a simulated one): its Stop says so
+        if (ctx.stop_received(&reason)) return reason == "finished" ? ExitCode::ok : ExitCode::participant_failed;
+        spdlog::error("coop-mocap: {}: stopping the team", why);
         write_stop(ctx.stop_writer, kMocapName, last_cycle.value_or(0), "mocap: " + why);
         dds_wait_for_acks(ctx.stop_writer.handle(), ctx.ack_timeout());
         return ExitCode::participant_failed;

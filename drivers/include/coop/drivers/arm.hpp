@@ -52,6 +52,9 @@ class ArmDriver {
   JointReading cycle(const std::vector<double>& rates_rad_s, double period_s);
   /// The read-back alone: positions and speeds of the joints, every status_every-th call one servo's status.
   JointReading read();
+  /// Holds every joint where it is (goal := present position, torque on): a stop. False when a joint could not
+  /// be read or the link failed (a servo not reached goes on to its last goal: at most max_rate x T_lead on).
+  bool hold();
   /// The rate command alone, from the reading `r` of this period.
   void command(const JointReading& r, const std::vector<double>& rates_rad_s, double period_s);
   const Counters& counters() const { return counters_; }

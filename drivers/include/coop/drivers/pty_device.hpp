@@ -2,7 +2,7 @@
 // A simulated serial device on a pseudo-terminal: the driver opens path() as it would /dev/ttyUSB0, and a
 // thread answers its bytes through `answer` and advances the device's physics on the wall clock every tick.
 // unplug() closes the master side: the driver then reads end of file and its writes fail (EIO), as when a USB
-// adapter is pulled out. with_device() runs code under the device's lock (the thread uses the device too).
+// adapter is pulled out; the device's physics goes on. with_device() runs code under the device's lock (the thread uses the device too).
 #include <atomic>
 #include <functional>
 #include <mutex>

@@ -14,6 +14,7 @@ class SimBaseBoard {
   struct Settings {
     std::uint16_t counts_per_wheel_rev = 768;  ///< 12 CPR x 64:1 (UNVERIFIED on the lab's cars: configuration)
     double lag_s = 0.05;                       ///< the on-board PID's closed loop, first order
+    double brake_lag_s = 0.02;                 ///< the e-stop's braking, first order (UNVERIFIED: configuration)
   };
   explicit SimBaseBoard(Settings settings);
   SimBaseBoard() : SimBaseBoard(Settings{}) {}
