@@ -47,6 +47,13 @@ gtest_discover_tests(coop_dds_tests TEST_FILTER "-*RealTime*:*WithoutCoop*" PROP
 # the wall-clock tests run alone: they measure timing (the real-time clock, a lost peer noticed within its lease),
 # and a test beside them on 2 cores would be what they measure
 gtest_discover_tests(coop_dds_tests TEST_FILTER "*RealTime*:*WithoutCoop*" PROPERTIES LABELS dds TIMEOUT 300 RUN_SERIAL TRUE)
+# The experiment through the simulated devices (actuators, mocap, ptys, a QTM server); the real-time ones alone
+add_executable(coop_device_tests dds/test_device_runs.cpp)
+target_link_libraries(coop_device_tests PRIVATE coop::report GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
+target_compile_definitions(coop_device_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COOP_BINARY="$<TARGET_FILE:coop>")
+add_dependencies(coop_device_tests coop)
+gtest_discover_tests(coop_device_tests TEST_FILTER "-*RealTime*" PROPERTIES LABELS devices TIMEOUT 300)
+gtest_discover_tests(coop_device_tests TEST_FILTER "*RealTime*" PROPERTIES LABELS devices TIMEOUT 300 RUN_SERIAL TRUE)
 add_executable(coop_dds_layer_tests dds/test_dds_layer.cpp)
 target_link_libraries(coop_dds_layer_tests PRIVATE coop_dds GTest::gtest_main coop_warnings)
 target_compile_definitions(coop_dds_layer_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

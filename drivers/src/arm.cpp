@@ -111,6 +111,8 @@ JointReading ArmDriver::read() {
   return r;
 }
 
+bool ArmDriver::ping_board() { return transact(ping(kBoardId), kBoardId, 0).has_value(); }
+
 bool ArmDriver::hold() {
   const JointReading r = read_back();
   std::vector<SyncWriteEntry> entries;
@@ -140,11 +142,16 @@ void ArmDriver::command(const JointReading& r, const std::vector<double>& rates,
     const double rate = std::isfinite(rates[j]) ? std::clamp(rates[j], -s_.max_rate_rad_s, s_.max_rate_rad_s) : 0.0;
     if (r.angle_rad[j] && (!q_ref_[j] || std::abs(*q_ref_[j] - *r.angle_rad[j]) > s_.reseed_rad)) q_ref_[j] = r.angle_rad[j];
     if (!q_ref_[j]) continue;  // never read: nothing to command from
+    // the rate, and what the servo lags behind its reference caught up over T_lead (the speed units' rounding
+    // down loses up to one unit): the servo tracks q_ref, and when the commands stop it is at its last goal
+    // within about period + T_lead
+    const double lag = r.angle_rad[j] ? *q_ref_[j] - *r.angle_rad[j] : 0.0;
+    const double speed = std::min(std::abs(rate + lag / s_.lead_s), s_.max_rate_rad_s);
     q_ref_[j] = std::clamp(*q_ref_[j] + rate * period_s, s_.min_rad[j], s_.max_rad[j]);
     const double goal = std::clamp(*q_ref_[j] + rate * s_.lead_s, s_.min_rad[j], s_.max_rad[j]);
     Bytes data;
     put_u16(data, s_.joints[j].tick(goal));
-    put_u16(data, moving_speed_units(s_.joints[j].model, rate));
+    put_u16(data, moving_speed_units(s_.joints[j].model, speed));
     entries.push_back({s_.joints[j].id, data});
   }
   if (!entries.empty()) {

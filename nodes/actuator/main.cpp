@@ -221,6 +221,14 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       if (!m) return;
       if (lockstep) virtual_t = m->cycle * h;
       const double tf = lockstep ? virtual_t : now;
+      if (!lockstep && m->cycle > status.state_cycle) {  // the mean of the rates on the wire over the cycle that ended
+        if (wire_time > 0) {
+          status.rates_cycle = m->cycle - 1;
+          status.applied_rates = wire_integral / wire_time;
+        }
+        wire_integral.setZero();
+        wire_time = 0.0;
+      }
       const BodySample* body = m->body(rc.base_body);
       if (!body) {
         fault(tf, "mocap: the frames carry no body " + rc.base_body);
@@ -229,6 +237,7 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       if (const auto f = faults.pose(tf, rc.base_body, body->tracked)) {
         flags |= kFlagUntracked;
         fault(tf, *f);
+        if (!lockstep) publish_status();  // the last cycle's rates still reach the record
         return;
       }
       q(0) = body->position_m(0);
@@ -242,16 +251,7 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       if (safety.latched()) flags |= kFlagEstop;
       write_state(state_writer, my_id, m->cycle, q, qdot, flags);
       flags &= ~(kFlagStaleCommand | kFlagUntracked);
-      const bool first_state = status.state_cycle == 0 && m->cycle == 0;
       status.frame_to_state_ms = (monotonic_s() - m->stamp_s) * 1e3;
-      if (!lockstep) {  // the mean of the rates on the wire over the cycle that ended
-        if (!first_state && wire_time > 0 && m->cycle > status.state_cycle) {
-          status.rates_cycle = m->cycle - 1;
-          status.applied_rates = wire_integral / wire_time;
-        }
-        wire_integral.setZero();
-        wire_time = 0.0;
-      }
       status.state_cycle = m->cycle;
       if (!lockstep) publish_status();
     });
@@ -261,13 +261,14 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       const auto c = ctx.checker.command(raw);
       if (!c) return;
       const double tc = lockstep ? c->cycle * h : now;
-      const std::string rejected = safety.command(tc, c->cycle, c->values, c->expiry_s);
-      if (!rejected.empty()) {
+      if (c->mode == coop_COMMAND_STOP) {  // the controller stops this robot: taken whatever its cycle
+        safety.controller_stop(tc, c->cycle);
+      } else if (const std::string rejected = safety.command(tc, c->cycle, c->values, c->expiry_s); !rejected.empty()) {
         if (safety.counters().rejected == 1 || safety.counters().rejected % 100 == 0)
           spdlog::warn("{}: command of cycle {} rejected: {} ({} so far)", name, c->cycle, rejected, safety.counters().rejected);
         return;
       }
-      status.command_cycle = c->cycle;
+      status.command_cycle = std::max(status.command_cycle, c->cycle);
       command_arrival = now;
       if (!lockstep) return;
       // lock-step: this command is the period's one driver cycle
@@ -276,9 +277,10 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       arm.command(drivers::JointReading{std::vector<std::optional<double>>(q.data() + 3, q.data() + q.size()), {}, {}},
                   arm_rates(out), h);
       drive_base(tc, out, h);
+      arm.ping_board();  // the board has taken the sync write before the world is told to move on
       status.applied = true;
       status.command_to_wire_ms = (monotonic_s() - command_arrival) * 1e3;
-      status.rates_cycle = c->cycle;
+      status.rates_cycle = status.command_cycle;
       status.applied_rates = out;  // held over the whole period
       command_arrival = -1.0;
       publish_status();

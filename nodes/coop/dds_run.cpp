@@ -283,13 +283,8 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
       }
     });
   };
-  while (!assembler.done()) {
-    if (dds::stop_requested()) {
-      result.exit_code = code(ExitCode::participant_failed);
-      result.failure = "interrupted";
-      break;
-    }
-    // read
+  // read: the true states, the commands' arrivals and the plans, into the assembler
+  auto take_samples = [&] {
     true_reader.take_each([&](const coop_AgentState& raw) {
       if (const auto s = checker.state(raw)) assembler.state(s->cycle, index.at(s->agent_id), s->q, s->qdot, s->stamp_s);
     });
@@ -303,14 +298,9 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
                                   p->object_poses});
       }
     });
-    take_statuses();
-    take_stops();
-    take_actuators();
-    if (o.inject_recorder_stall_s > 0 && assembler.next_cycle() == 10 && !stalled) {  // fault injection: a starved recorder
-      stalled = true;
-      std::this_thread::sleep_for(std::chrono::duration<double>(o.inject_recorder_stall_s));
-    }
-    // step: record every complete cycle, in order (run::CycleAssembler's rules)
+  };
+  // step: record every complete cycle, in order (run::CycleAssembler's rules)
+  auto record_complete_cycles = [&] {
     while (auto c = assembler.next()) {
       const bool final_cycle = c->cycle == steps;
       recorder.record(c->cycle * sc.sampling_time_s, c->q, c->rates, std::move(c->solves), c->cycle_ms);
@@ -324,6 +314,22 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
         progress(p);
       }
     }
+  };
+  while (!assembler.done()) {
+    if (dds::stop_requested()) {
+      result.exit_code = code(ExitCode::participant_failed);
+      result.failure = "interrupted";
+      break;
+    }
+    take_samples();
+    take_statuses();
+    take_stops();
+    take_actuators();
+    if (o.inject_recorder_stall_s > 0 && assembler.next_cycle() == 10 && !stalled) {  // fault injection: a starved recorder
+      stalled = true;
+      std::this_thread::sleep_for(std::chrono::duration<double>(o.inject_recorder_stall_s));
+    }
+    record_complete_cycles();
     if (assembler.done()) break;
     // a participant that ends before the run has is a failure
     bool all_exited = true;
@@ -360,9 +366,12 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     }
     waitset.wait(0.05);
   }
-  // let the participants end by themselves (they got Stop), then make sure
+  // let the participants end by themselves (they got Stop), then make sure; what they still send (a stopped
+  // run's last cycles) goes into the record
   const double grace_deadline = dds::monotonic_s() + 5.0;
   while (dds::monotonic_s() < grace_deadline) {
+    take_samples();
+    record_complete_cycles();
     bool all = true;
     for (auto& c : children)
       if (!c.exited) {
@@ -380,6 +389,9 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     usleep(20000);
   }
   end_children(children, 2.0);
+  take_samples();  // every participant has ended: what it sent is in
+  assembler.all_ended();
+  record_complete_cycles();
   take_statuses();  // the final counts
   take_actuators();
   result.summary = recorder.summary(o.devices ? "dds+devices" : "dds", dds::monotonic_s() - start);

@@ -300,6 +300,7 @@ ExitCode run(NodeContext& ctx, const Options& o) {
     dds_wait_for_acks(state_writer.handle(), DDS_SECS(2));
     return ExitCode::ok;
   }
+  publish_ready(true);  // the cycles whose frames came before the Stop
   // a Stop: the world runs on until every robot is at rest (base < 1 mm/s and 0.01 rad/s, joints < 0.01 rad/s)
   stop_at = monotonic_s();
   spdlog::warn("coop-sim: Stop: {}; watching the robots come to rest", stop_reason);

@@ -97,6 +97,19 @@ TEST(ActuatorSafety, BackwardsRepeatedAndMalformedCommandsAreRejected) {
   EXPECT_NEAR(run(s, 0.0, 0.14)(0), 0.1, 1e-12);  // the first one still drives
 }
 
+TEST(ActuatorSafety, AControllersStopIsTakenWhateverItsCycle) {
+  ActuatorSafety s(limits());
+  s.command(0.0, 7, v(0.2, 0.7), 10.0);
+  run(s, 0.0, 0.5);
+  s.controller_stop(0.5, 7);  // the same cycle: a controller ending the run
+  EXPECT_EQ(s.state(), ActuatorSafety::State::stale);
+  EXPECT_EQ(s.reason(), "the controller sent a stop");
+  EXPECT_EQ(s.counters().rejected, 0u);
+  EXPECT_EQ(run(s, 0.5, 0.7), kZero);
+  EXPECT_NE(s.command(0.7, 7, v(0.1, 0), 10.0), "");  // moves again only on a newer cycle
+  EXPECT_EQ(s.command(0.7, 8, v(0.1, 0), 10.0), "");
+}
+
 TEST(ActuatorSafety, TheWatchdogStopsACommandHeldTooLong) {
   ActuatorSafety s(limits());
   s.command(0.0, 1, v(0.1, 0), 10.0);  // a long expiry: only the watchdog stops it

@@ -74,6 +74,8 @@ struct BadFile {
   const char* message;  // a regex the refusal must match
 };
 
+void PrintTo(const BadFile& b, std::ostream* os) { *os << b.name; }
+
 class BadRobotFile : public ::testing::TestWithParam<BadFile> {};
 
 TEST_P(BadRobotFile, IsRefusedNamingTheKey) {

@@ -63,6 +63,19 @@ std::string ActuatorSafety::command(double t, std::uint32_t cycle, const Eigen::
   return {};
 }
 
+void ActuatorSafety::controller_stop(double t, std::uint32_t cycle) {
+  if (started_) hold_.advance_to(std::max(t, hold_.now()), kNoPlant);
+  if (!have_cycle_ || cycle > last_cycle_) {
+    have_cycle_ = true;
+    last_cycle_ = cycle;
+  }
+  if (state_ == State::driving || state_ == State::waiting) {
+    state_ = State::stale;
+    reason_ = "the controller sent a stop";
+    ++counters_.stale;
+  }
+}
+
 void ActuatorSafety::latch(double t, const std::string& reason) {
   if (state_ == State::estop) return;
   if (started_) hold_.advance_to(std::max(t, hold_.now()), kNoPlant);

@@ -14,7 +14,9 @@
 //  4. The output changes at most at the acceleration limits (a stop is a ramp: from the rate limits to zero
 //     within the stopping time the defaults give, 2 sampling periods); an arm joint at its position limit
 //     is not driven further out.
-//  5. A Stop or a fault latches the e-stop (the reason kept): the output ramps to zero and every command is
+//  5. A controller's stop (a STOP-mode command) is taken whatever its cycle (it can only stop the robot): the
+//     output goes to zero as for a stale command, until a command newer than any taken.
+//  6. A Stop or a fault latches the e-stop (the reason kept): the output ramps to zero and every command is
 //     rejected until rearm().
 #include <cstdint>
 #include <string>
@@ -38,8 +40,10 @@ class ActuatorSafety {
   /// Throws coop::Error when the limits' sizes disagree or a limit is not positive.
   explicit ActuatorSafety(ActuatorLimits limits);
 
-  /// The command of `cycle` arrived at t (a STOP-mode command is a zero command). Empty: taken; else why not.
+  /// The command of `cycle` arrived at t. Empty: taken; else why not.
   std::string command(double t, std::uint32_t cycle, const Eigen::VectorXd& rates, double expiry_s);
+  /// A controller's STOP-mode command of `cycle` at t (rule 5).
+  void controller_stop(double t, std::uint32_t cycle);
   /// A Stop (or a fault) at t: the e-stop latches with `reason` (the first reason is kept).
   void latch(double t, const std::string& reason);
   /// An explicit re-arm: the latch clears; the output stays zero until a fresh command (rule 1).

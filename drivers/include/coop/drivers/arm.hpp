@@ -3,8 +3,9 @@
 // ArbotiX-M. Rates are commanded in joint mode (angle limits and holding under gravity stay with the servos):
 // each period T_d, q_ref += clamp(rate) T_d (re-seeded from the measured angle on the first period and when
 // it is more than `reseed_rad` off), goal = clamp(q_ref + rate T_lead) within the joint limits, Moving Speed
-// = |rate| (at least 1 unit), in one SYNC WRITE of Goal Position + Moving Speed; then one SYNC READ of Present
-// Position + Speed. If the commands stop, each servo halts at its last goal: at most max_rate x T_lead on.
+// = |rate + (q_ref - present) / T_lead| (the lag caught up over T_lead; at most max_rate, at least 1 unit), in
+// one SYNC WRITE of Goal Position + Moving Speed; then one SYNC READ of Present Position + Speed. If the
+// commands stop, each servo halts at its last goal within about T_d + T_lead.
 // No safety policy here (the actuator participant's command hold and watchdog decide what rates to send).
 #include <optional>
 #include <string>
@@ -52,6 +53,9 @@ class ArmDriver {
   JointReading cycle(const std::vector<double>& rates_rad_s, double period_s);
   /// The read-back alone: positions and speeds of the joints, every status_every-th call one servo's status.
   JointReading read();
+  /// A PING of the ArbotiX board, answered in order: every byte sent before it has been taken (a sync write
+  /// has no reply of its own). True when the board answered.
+  bool ping_board();
   /// Holds every joint where it is (goal := present position, torque on): a stop. False when a joint could not
   /// be read or the link failed (a servo not reached goes on to its last goal: at most max_rate x T_lead on).
   bool hold();

@@ -1,0 +1,172 @@
+// The thesis' experiment the way the lab runs it, with only the physics simulated (`coop run --devices
+// simulated`): controllers -> DDS -> coop-actuator -> serial bytes over ptys -> the simulated ArbotiX and base
+// board, and the world -> a QTM server on 127.0.0.1 -> coop-mocap -> DDS -> the controllers. Each test its own
+// domain id, pinned to loopback, bounded in time.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "../cli/run_coop.hpp"
+#include "coop/report/report.hpp"
+
+namespace {
+
+const std::string kScenarios = std::string(COOP_SOURCE_DIR) + "/scenarios/";
+
+std::string temp_dir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("coop-devices-" + name + "-" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+nlohmann::json summary_of(const std::string& dir) {
+  std::ifstream in(dir + "/summary.json");
+  return nlohmann::json::parse(in);
+}
+
+// A converged run through the devices, its drivers clean: every command taken, no reply lost or corrupt.
+void expect_converged_through_the_devices(const coop_test::CommandResult& r, const std::string& out, int agents) {
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = summary_of(out);
+  EXPECT_TRUE(s["converged"].get<bool>());
+  EXPECT_EQ(s["transport"], "dds+devices");
+  EXPECT_LE(s["max_bound_violation"].get<double>(), 1e-9);
+  EXPECT_GT(s["min_obstacle_clearance"].get<double>(), 0.0);
+  const auto& d = s["device_path"];
+  ASSERT_EQ(d["counters"].size(), static_cast<std::size_t>(agents));
+  for (const auto& [name, c] : d["counters"].items()) {
+    EXPECT_GE(c["commands_taken"].get<int>(), s["steps"].get<int>()) << name;  // real time: also the final cycle's
+    EXPECT_EQ(c["commands_rejected"].get<int>(), 0) << name;
+    // a reply later than its 15 ms timeout happens on a loaded 2-core host: rare, counted, never a fault here
+    EXPECT_LE(c["arm_timeouts"].get<int>() * 100, c["arm_transactions"].get<int>()) << name;
+    EXPECT_LE(c["arm_failed_reads"].get<int>() * 100, c["arm_transactions"].get<int>()) << name;
+    EXPECT_EQ(c["arm_bad_checksums"].get<int>(), 0) << name;
+    EXPECT_EQ(c["base_missed_replies"].get<int>(), 0) << name;
+    EXPECT_GT(c["arm_transactions"].get<int>(), s["steps"].get<int>()) << name;
+  }
+  EXPECT_GT(d["frame_to_state_ms"]["median"].get<double>(), 0.0);
+  EXPECT_GT(d["command_to_wire_ms"]["median"].get<double>(), 0.0);
+}
+
+}  // namespace
+
+TEST(DeviceRun, Experiment631CnmpcConvergesThroughTheDevicesInLockstep) {
+  const std::string out = temp_dir("631-lockstep");
+  const auto r = coop_test::run_coop("run " + kScenarios + "thesis-6.3.1-experiment-cnmpc.yaml --devices simulated --quiet --no-report --domain 130 --out " + out);
+  expect_converged_through_the_devices(r, out, 2);
+}
+
+TEST(DeviceRun, Experiment632DnmpcConvergesThroughTheDevicesInLockstep) {
+  const std::string out = temp_dir("632-lockstep");
+  const auto r = coop_test::run_coop("run " + kScenarios + "thesis-6.3.2-experiment-dnmpc.yaml --devices simulated --quiet --no-report --domain 131 --out " + out);
+  expect_converged_through_the_devices(r, out, 2);
+}
+
+TEST(DeviceRun, TheScenarioKeyRunsThroughTheDevicesToo) {
+  const std::string out = temp_dir("key");
+  coop_test::write_scenario_variant(kScenarios + "thesis-6.3.1-experiment-cnmpc.yaml", "  clock: lockstep", "  clock: lockstep\n  devices: simulated",
+                                    out + "/devices.yaml");
+  coop_test::write_scenario_variant(out + "/devices.yaml", "duration: 40.0", "duration: 2.0", out + "/short.yaml");
+  const auto r = coop_test::run_coop("run " + out + "/short.yaml --quiet --no-report --domain 132 --out " + out + "/run");
+  EXPECT_EQ(r.exit_code, 1) << r.output;  // not converged in 2 s, but through the devices
+  EXPECT_EQ(summary_of(out + "/run")["transport"], "dds+devices");
+  EXPECT_TRUE(std::filesystem::exists(out + "/run/devices/robot-1.yaml"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/run/logs/actuator-2.log"));
+}
+
+TEST(DeviceRun, RealTimeExperiment631CnmpcConvergesThroughTheDevices) {
+  const std::string out = temp_dir("631-realtime");
+  coop_test::write_scenario_variant(kScenarios + "thesis-6.3.1-experiment-cnmpc.yaml", "  clock: lockstep", "  clock: realtime", out + "/rt.yaml");
+  coop_test::write_scenario_variant(out + "/rt.yaml", "duration: 40.0", "duration: 16.0", out + "/short.yaml");  // converges at ~12 s
+  const auto r = coop_test::run_coop("run " + out + "/short.yaml --devices simulated --quiet --no-report --domain 133 --out " + out + "/run");
+  expect_converged_through_the_devices(r, out + "/run", 2);
+}
+
+TEST(DeviceRun, RealTimeExperiment632DnmpcConvergesThroughTheDevices) {
+  const std::string out = temp_dir("632-realtime");
+  coop_test::write_scenario_variant(kScenarios + "thesis-6.3.2-experiment-dnmpc.yaml", "  clock: lockstep", "  clock: realtime", out + "/rt.yaml");
+  const auto r = coop_test::run_coop("run " + out + "/rt.yaml --devices simulated --quiet --no-report --domain 134 --out " + out + "/run");
+  expect_converged_through_the_devices(r, out + "/run", 2);
+}
+
+// ------------------------------------------------------------------------------------------------- faults
+// 6.3.1 on the real-time clock for 6 s, a fault at 2 s on robot 1: the run ends with exit 3 and the Stop's
+// reason; every robot is at rest (the world's own speeds) within 2 sampling periods of the Stop; the record
+// holds every cycle up to the fault.
+
+struct DeviceFault {
+  const char* name;
+  const char* option;   // coop run's fault injection
+  const char* reason;   // what the Stop must say
+  double to_stop_s;     // the fault's injection -> its Stop, at most (detection: status reads, the pose's age)
+};
+
+void PrintTo(const DeviceFault& f, std::ostream* os) { *os << f.name; }
+
+class RealTimeDeviceFault : public ::testing::TestWithParam<DeviceFault> {};
+
+TEST_P(RealTimeDeviceFault, StopsEveryRobotWithinTwoPeriodsNamingTheCause) {
+  const auto& f = GetParam();
+  const std::string out = temp_dir(std::string("fault-") + f.name);
+  coop_test::write_scenario_variant(kScenarios + "thesis-6.3.1-experiment-cnmpc.yaml", "  clock: lockstep", "  clock: realtime", out + "/rt.yaml");
+  coop_test::write_scenario_variant(out + "/rt.yaml", "duration: 40.0", "duration: 6.0", out + "/short.yaml");
+  static int domain = 140;
+  const auto r = coop_test::run_coop("run " + out + "/short.yaml --devices simulated --quiet --no-report --domain " + std::to_string(domain++) +
+                                     " " + f.option + " --out " + out + "/run");
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find(f.reason), std::string::npos) << r.output;
+  const auto s = summary_of(out + "/run");
+  const auto& d = s["device_path"];
+  const double h = 0.1;
+  ASSERT_EQ(d["at_rest_after_stop_s"].size(), 2u) << d.dump();
+  for (const auto& t : d["at_rest_after_stop_s"]) {
+    EXPECT_GE(t.get<double>(), 0.0) << "a robot not at rest 1 s after the Stop";
+    EXPECT_LE(t.get<double>(), 2 * h);
+  }
+  if (std::string(f.option).find("device-fault") != std::string::npos) {
+    EXPECT_GE(d["fault_to_stop_s"].get<double>(), 0.0);
+    EXPECT_LE(d["fault_to_stop_s"].get<double>(), f.to_stop_s);
+  }
+  const auto series = coop::report::Series2D::read_csv(out + "/run/trajectory.csv");
+  EXPECT_GE(series.rows(), 20u) << "the record lost cycles before the fault";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Faults, RealTimeDeviceFault,
+    ::testing::Values(
+        // servo 2's status is read every 2nd driver period, round-robin over 4 servos: within 0.16 s
+        DeviceFault{"ServoOverload", "--inject-device-fault servo-overload@2", "actuator-1 stopped the team: arm: servo 2: overload", 0.5},
+        DeviceFault{"ArmUnplugged", "--inject-device-fault arm-unplug@2", "actuator-1 stopped the team: arm: serial link lost", 0.2},
+        DeviceFault{"BaseBoardReboots", "--inject-device-fault base-reboot@2", "actuator-1 stopped the team: base: the board rebooted", 0.2},
+        // a pose older than 1.5 periods, judged every driver period
+        DeviceFault{"MocapStalls", "--inject-device-fault mocap-stall@2", "stopped the team: mocap: no pose of body base-", 0.3},
+        DeviceFault{"BodyUntracked", "--inject-device-fault untracked@2", "actuator-1 stopped the team: mocap: body base-1 not tracked", 0.3}),
+    [](const ::testing::TestParamInfo<DeviceFault>& info) { return std::string(info.param.name); });
+
+TEST(DeviceRun, RealTimeSilentControllersLeaveEveryRobotAtRestWithinTwoPeriodsOfTheLastCommandsExpiry) {
+  const std::string out = temp_dir("silence");
+  coop_test::write_scenario_variant(kScenarios + "thesis-6.3.1-experiment-cnmpc.yaml", "  clock: lockstep", "  clock: realtime", out + "/rt.yaml");
+  coop_test::write_scenario_variant(out + "/rt.yaml", "duration: 40.0", "duration: 6.0", out + "/short.yaml");
+  const auto r = coop_test::run_coop("run " + out + "/short.yaml --devices simulated --quiet --no-report --domain 139 --inject-controller-silence 20 --out " +
+                                     out + "/run");
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("stopped the team: commands: none fresh for 5 periods"), std::string::npos) << r.output;
+  // the last command (cycle 19, ~1.9 s) expires 1.5 periods after it came (~2.05 s); the ramp from the rate
+  // limits takes 2 periods: nothing on the wire over any cycle from 2.3 s on
+  const auto series = coop::report::Series2D::read_csv(out + "/run/trajectory.csv");
+  const auto& t = series.column("t_s");
+  ASSERT_GE(t.size(), 24u);
+  EXPECT_GT(std::abs(series.column("agent1_u0")[18]), 0.01) << "the robots were moving before the silence";
+  for (const auto& name : series.names()) {
+    const auto u = name.find("_u");
+    if (name.rfind("agent", 0) != 0 || u == std::string::npos || name.find('-') != std::string::npos) continue;
+    const auto& col = series.column(name);
+    for (std::size_t k = 0; k + 1 < col.size(); ++k)
+      if (t[k] >= 2.3 - 1e-9) EXPECT_EQ(col[k], 0.0) << name << " at " << t[k] << " s";
+  }
+}
