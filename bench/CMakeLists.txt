@@ -5,3 +5,6 @@ target_link_libraries(bench_model PRIVATE coop::model benchmark::benchmark coop_
 add_executable(bench_ocp bench_ocp.cpp)
 target_link_libraries(bench_ocp PRIVATE coop::inproc benchmark::benchmark coop_warnings)
 target_compile_definitions(bench_ocp PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(bench_drivers bench_drivers.cpp)
+target_link_libraries(bench_drivers PRIVATE coop::drivers coop::simulated_devices benchmark::benchmark coop_warnings)

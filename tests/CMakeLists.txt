@@ -86,5 +86,12 @@ add_test(NAME LinkDependencies.TheControllersLinkTheSolverAndNoPlant
 add_test(NAME LinkDependencies.TheCentralizedControllerLinksTheSolverAndNoPlant
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/link/check_needed.sh $<TARGET_FILE:coop-cnmpc> --require "libipopt|libddsc"
                  --forbid "libsundials")
+# what runs on a robot: the drivers and DDS, no solver, no plant, and none of the simulated devices' code
+foreach(node actuator mocap)
+  add_test(NAME LinkDependencies.TheRobotSide_${node}_LinksNoSolverAndNoSimulatedDevice
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/link/check_needed.sh $<TARGET_FILE:coop-${node}> --require "libddsc"
+                   --forbid "${solver_libs}|libsundials" --forbid-symbols "SimArbotix|SimBaseBoard|SimQtmServer|PtyDevice|SimulatedRobot")
+  set_tests_properties(LinkDependencies.TheRobotSide_${node}_LinksNoSolverAndNoSimulatedDevice PROPERTIES LABELS unit)
+endforeach()
 set_tests_properties(LinkDependencies.TheSimulatedPlantLinksNoSolver LinkDependencies.TheControllersLinkTheSolverAndNoPlant
                      LinkDependencies.TheCentralizedControllerLinksTheSolverAndNoPlant PROPERTIES LABELS unit)
