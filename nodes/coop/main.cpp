@@ -22,6 +22,7 @@
 #include "coop/core/limits.hpp"
 #include "coop/core/names.hpp"
 #include "coop/report/report.hpp"
+#include "coop/dds/node.hpp"
 #include "dds_run.hpp"
 #include "coop/run/recorder.hpp"
 #include "coop/scenario/scenario.hpp"
@@ -259,6 +260,16 @@ int main(int argc, char** argv) {
   compare_cmd->add_option("RUN_DIR", compare_dirs, "folders written by coop run")->required()->check(CLI::ExistingDirectory);
   compare_cmd->add_option("--out", compare_out, "output folder (default runs/compare-<timestamp>)");
 
+  int rearm_domain = -1;
+  long rearm_robot = -1;
+  std::string rearm_operator;
+  CLI::App* rearm_cmd = app.add_subcommand(
+      "rearm", "clear a latched e-stop: publish an operator's Rearm to one robot's actuator (or every robot's) on a "
+               "domain (the DDS profile from CYCLONEDDS_URI); exit 0 once an actuator has it, 3 if none is there");
+  rearm_cmd->add_option("--domain", rearm_domain, "the run's DDS domain id")->required()->check(CLI::Range(0, 232));
+  rearm_cmd->add_option("--robot", rearm_robot, "the robot's agent id (default: every robot)")->check(CLI::NonNegativeNumber);
+  rearm_cmd->add_option("--operator", rearm_operator, "who re-arms (recorded by the actuators)")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -272,6 +283,25 @@ int main(int argc, char** argv) {
     if (report_cmd->parsed()) {
       const auto r = coop::report::write_report(report_dir);
       std::printf("%s (%zu figures)\n", r.html_path.c_str(), r.figure_paths.size());
+      return kExitOk;
+    }
+    if (rearm_cmd->parsed()) {
+      coop::dds::Participant participant(static_cast<dds_domainid_t>(rearm_domain));
+      const coop::dds::Topics topics(participant);
+      auto writer = coop::dds::make_writer(participant, topics.rearm, coop::dds::qos::rearm);
+      const double deadline = coop::dds::monotonic_s() + 3.0;
+      while (coop::dds::matched_subscriptions(writer.handle()) < 1 && coop::dds::monotonic_s() < deadline) usleep(20000);
+      if (coop::dds::matched_subscriptions(writer.handle()) < 1) {
+        std::cerr << "coop rearm: no actuator on domain " << rearm_domain << " within 3 s\n";
+        return kExitParticipantFailed;
+      }
+      coop_Rearm r{};
+      r.agent_id = rearm_robot < 0 ? coop::dds::kEveryRobot : static_cast<std::uint32_t>(rearm_robot);
+      coop::dds::copy_string(r.operator_name, rearm_operator);
+      writer.write(r);
+      dds_wait_for_acks(writer.handle(), DDS_SECS(2));
+      std::printf("re-arm sent to %s by %s\n", rearm_robot < 0 ? "every robot" : ("robot " + std::to_string(rearm_robot)).c_str(),
+                  rearm_operator.c_str());
       return kExitOk;
     }
     if (compare_cmd->parsed()) {
