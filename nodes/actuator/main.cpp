@@ -270,7 +270,10 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       }
       status.command_cycle = std::max(status.command_cycle, c->cycle);
       command_arrival = now;
-      if (!lockstep) return;
+      if (!lockstep) {
+        next_tick = now;  // a fresh command goes on the wire at once, the drivers' period re-phased to it
+        return;
+      }
       // lock-step: this command is the period's one driver cycle
       virtual_t = tc;
       const Eigen::VectorXd out = safety.output(tc, q);
