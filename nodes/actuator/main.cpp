@@ -331,12 +331,7 @@ int main(int argc, char** argv) {
   app.add_flag("--exit-on-stop", exit_on_stop,
                "end once a Stop has stopped the robot (a simulated run); on a robot it stays up, latched, until a Rearm");
   if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
-  drivers::RobotConfig config;
-  try {
-    config = drivers::load_robot_config(robot_path);
-  } catch (const config::FileError& e) {
-    for (const auto& p : e.problems()) spdlog::error("coop-actuator: {}", p.to_string());
-    return code(ExitCode::bad_input);
-  }
-  return run_node(actuator_name(config.agent_id), options, [&](NodeContext& ctx) { return run_actuator(ctx, config, exit_on_stop); });
+  const auto config = load_configuration("coop-actuator", robot_path, [](const std::string& f) { return drivers::load_robot_config(f); });
+  if (!config) return code(ExitCode::bad_input);
+  return run_node(actuator_name(config->agent_id), options, [&](NodeContext& ctx) { return run_actuator(ctx, *config, exit_on_stop); });
 }

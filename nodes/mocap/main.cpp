@@ -137,12 +137,7 @@ int main(int argc, char** argv) {
   std::string config_path;
   app.add_option("--config", config_path, "the motion-capture configuration file (QTM server, bodies)")->required();
   if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
-  drivers::MocapConfig config;
-  try {
-    config = drivers::load_mocap_config(config_path);
-  } catch (const config::FileError& e) {
-    for (const auto& p : e.problems()) spdlog::error("coop-mocap: {}", p.to_string());
-    return code(ExitCode::bad_input);
-  }
-  return run_node(kMocapName, options, [&](NodeContext& ctx) { return run_mocap(ctx, config); });
+  const auto config = load_configuration("coop-mocap", config_path, [](const std::string& f) { return drivers::load_mocap_config(f); });
+  if (!config) return code(ExitCode::bad_input);
+  return run_node(kMocapName, options, [&](NodeContext& ctx) { return run_mocap(ctx, *config); });
 }

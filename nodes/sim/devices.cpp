@@ -117,7 +117,7 @@ ExitCode run(NodeContext& ctx, const Options& o) {
   write_text_file(o.dir + "/qtm-port", std::to_string(qtm.port()) + "\n");
 
   auto state_writer = make_writer(ctx.participant, ctx.topics.true_state, qos::state);
-  auto mission_writer = make_writer(ctx.participant, ctx.topics.mission, qos::latched);
+  const auto mission_writer = ctx.publish_mission();
   auto mocap_reader = make_reader(ctx.participant, ctx.topics.mocap, qos::state);
   auto actuator_reader = make_reader(ctx.participant, ctx.topics.actuator_status, qos::state);
   auto status_reader = make_reader(ctx.participant, ctx.topics.status, qos::status);
@@ -125,12 +125,6 @@ ExitCode run(NodeContext& ctx, const Options& o) {
   waitset.attach(mocap_reader);
   waitset.attach(actuator_reader);
   waitset.attach(ctx.stop_reader);
-  coop_Mission mission{};
-  copy_string(mission.scenario_name, sc.name);
-  mission.scenario_hash = ctx.scenario_hash;
-  mission.agents = static_cast<std::uint32_t>(sc.agents.size());
-  mission.steps = static_cast<std::uint32_t>(sc.steps());
-  mission_writer.write(mission);
 
   std::vector<std::string> awaited = {kMocapName};
   for (const auto& a : sc.agents) awaited.push_back(actuator_name(a.id));

@@ -29,18 +29,12 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
   auto state_writer = make_writer(ctx.participant, ctx.topics.state, qos::state);
   auto true_writer = make_writer(ctx.participant, ctx.topics.true_state, qos::state);
   auto& stop_writer = ctx.stop_writer;
-  auto mission_writer = make_writer(ctx.participant, ctx.topics.mission, qos::latched);
+  const auto mission_writer = ctx.publish_mission();
   const Reader<coop_AgentCommand> command_reader(ctx.participant, ctx.topics.command, qos::command_for(sc));
   WaitSet waitset(ctx.participant);
   waitset.attach(command_reader);
   waitset.attach(ctx.stop_reader);
 
-  coop_Mission mission{};
-  copy_string(mission.scenario_name, sc.name);
-  mission.scenario_hash = ctx.scenario_hash;
-  mission.agents = static_cast<std::uint32_t>(sc.agents.size());
-  mission.steps = static_cast<std::uint32_t>(sc.steps());
-  mission_writer.write(mission);
 
   // start: every controller reports READY (it sees everything it needs), and the sim sees them and the recorder
   std::vector<std::string> controllers;

@@ -12,46 +12,22 @@
 
 #include <chrono>
 #include <filesystem>
+#include <future>
 #include <fstream>
 #include <sstream>
 #include <thread>
 
 #include "../cli/run_coop.hpp"
+#include "processes.hpp"
 #include "coop/dds/messages.hpp"
 #include "coop/drivers/simulated_robot.hpp"
 #include "coop/model/rotation.hpp"
 
-extern char** environ;
-
 namespace {
 
 using namespace coop::dds;
+using coop_test::read_file;
 constexpr std::uint32_t kDomain = 150;
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-pid_t spawn(const std::string& program, const std::vector<std::string>& args, const std::string& log) {
-  const std::string exe = (std::filesystem::path(COOP_BINARY).parent_path() / program).string();
-  std::vector<std::string> argv_s{exe};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  pid_t pid = -1;
-
-  EXPECT_EQ(posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ), 0) << exe;
-  posix_spawn_file_actions_destroy(&actions);
-  return pid;
-}
 
 double speed(coop::drivers::SimulatedRobot& robot) {
   const auto r = robot.rates();
@@ -63,10 +39,7 @@ double speed(coop::drivers::SimulatedRobot& robot) {
 }  // namespace
 
 TEST(ActuatorProcess, DrivesOnFreshCommandsLatchesOnAStopAndMovesAgainOnlyAfterARearm) {
-  const auto dir = std::filesystem::temp_directory_path() / ("coop-actuator-" + std::to_string(getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  const std::string out = dir.string();
+  const std::string out = coop_test::temp_dir("actuator", "rearm");
   coop_test::write_scenario_variant(std::string(COOP_SOURCE_DIR) + "/scenarios/thesis-6.3.1-experiment-cnmpc.yaml", "  clock: lockstep",
                                     "  clock: realtime", out + "/rt.yaml");
   // the lab's robot 1, its devices here
@@ -83,8 +56,7 @@ TEST(ActuatorProcess, DrivesOnFreshCommandsLatchesOnAStopAndMovesAgainOnlyAfterA
   const Eigen::VectorXd q0 = sc.agents[0].initial;
   coop::drivers::SimulatedRobot world(config, std::vector<double>(q0.data(), q0.data() + q0.size()), true);
 
-  const std::string uri = "file://" + std::string(COOP_SOURCE_DIR) + "/deploy/cyclonedds/loopback.xml";
-  setenv("CYCLONEDDS_URI", uri.c_str(), 1);
+  setenv("CYCLONEDDS_URI", coop_test::loopback_uri().c_str(), 1);
   Participant p(kDomain);
   Topics t(p);
   auto mocap = make_writer(p, t.mocap, qos::state);
@@ -92,7 +64,7 @@ TEST(ActuatorProcess, DrivesOnFreshCommandsLatchesOnAStopAndMovesAgainOnlyAfterA
   auto stop = make_writer(p, t.stop, qos::stop);
   auto states = make_reader(p, t.state, qos::state);
   auto statuses = make_reader(p, t.actuator_status, qos::state);
-  const pid_t actuator = spawn("coop-actuator", {"--scenario", out + "/rt.yaml", "--domain", std::to_string(kDomain), "--robot", out + "/robot.yaml"},
+  const pid_t actuator = coop_test::spawn_participant("coop-actuator", {"--scenario", out + "/rt.yaml", "--domain", std::to_string(kDomain), "--robot", out + "/robot.yaml"},
                                out + "/actuator.log");
   SampleChecker checker(sc);
   ActuatorStatusSample last;
@@ -157,10 +129,15 @@ TEST(ActuatorProcess, DrivesOnFreshCommandsLatchesOnAStopAndMovesAgainOnlyAfterA
   const double x_latched = world.state()[0];
 
   // an operator re-arms: still at rest until a fresh command, then it drives
-  const auto rearm = coop_test::run_coop("rearm --domain " + std::to_string(kDomain) + " --robot 1 --operator tester");
+  // (the capture goes on meanwhile: a pose older than 0.15 s would be a fault of its own)
+  auto rearming = std::async(std::launch::async, [] {
+    return coop_test::run_coop("rearm --domain " + std::to_string(kDomain) + " --robot 1 --operator tester");
+  });
+  while (rearming.wait_for(std::chrono::milliseconds(0)) != std::future_status::ready) period(nullptr);
+  const auto rearm = rearming.get();
   EXPECT_EQ(rearm.exit_code, 0) << rearm.output;
   period(nullptr);
-  EXPECT_EQ(last.safety, "waiting");
+  EXPECT_EQ(last.safety, "waiting") << read_file(out + "/actuator.log");
   EXPECT_LT(std::abs(world.state()[0] - x_latched), 1e-3);
   for (int k = 0; k < 5; ++k) period(&forward);
   EXPECT_EQ(last.safety, "driving");
@@ -170,5 +147,5 @@ TEST(ActuatorProcess, DrivesOnFreshCommandsLatchesOnAStopAndMovesAgainOnlyAfterA
   kill(actuator, SIGTERM);
   int status = 0;
   waitpid(actuator, &status, 0);
-  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(out);
 }

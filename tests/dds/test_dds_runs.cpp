@@ -21,25 +21,19 @@
 #include <thread>
 
 #include "../cli/run_coop.hpp"
+#include "processes.hpp"
 #include "coop/dds/messages.hpp"
 #include "coop/report/report.hpp"
 #include "coop/scenario/scenario.hpp"
 
 namespace {
 
+using coop_test::read_file;
+using coop_test::spawn_participant;
+using coop_test::summary_of;
+std::string temp_dir(const std::string& name) { return coop_test::temp_dir("dds", name); }
+
 const std::string kScenarios = std::string(COOP_SOURCE_DIR) + "/scenarios/";
-
-std::string temp_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("coop-dds-" + name + "-" + std::to_string(getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir.string();
-}
-
-nlohmann::json summary_of(const std::string& dir) {
-  std::ifstream in(dir + "/summary.json");
-  return nlohmann::json::parse(in);
-}
 
 /// `coop run` of the thesis' 5.2.2 DNMPC, quiet, without a report, with `options`, into `out`.
 coop_test::CommandResult run_thesis_522(const std::string& options, const std::string& out) {
@@ -88,26 +82,6 @@ std::vector<pid_t> processes(const std::string& program, const std::vector<std::
   return out;
 }
 
-/// Starts a participant directly (no `coop` parent), its output to `log`, pinned to loopback.
-pid_t spawn_participant(const std::string& program, const std::vector<std::string>& args, const std::string& log) {
-  const std::string exe = (std::filesystem::path(COOP_BINARY).parent_path() / program).string();
-  std::vector<std::string> argv_s{exe};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  std::string uri = "CYCLONEDDS_URI=file://" + std::string(COOP_SOURCE_DIR) + "/deploy/cyclonedds/loopback.xml";
-  std::vector<char*> envp{uri.data(), nullptr};
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  pid_t pid = -1;
-  EXPECT_EQ(posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), envp.data()), 0) << exe;
-  posix_spawn_file_actions_destroy(&actions);
-  return pid;
-}
-
 /// Seconds from `t` to the spdlog time stamp ("[YYYY-MM-DD HH:MM:SS.mmm]", local time) of the first line of
 /// `log` that contains `text` (a large number when there is none).
 double seconds_from_to_log_line(std::chrono::system_clock::time_point t, const std::string& log, const std::string& text) {
@@ -123,13 +97,6 @@ double seconds_from_to_log_line(std::chrono::system_clock::time_point t, const s
     return std::chrono::duration<double>(at - t).count();
   }
   return 1e9;
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 }  // namespace

@@ -11,23 +11,15 @@
 #include <nlohmann/json.hpp>
 
 #include "../cli/run_coop.hpp"
+#include "processes.hpp"
 #include "coop/report/report.hpp"
 
 namespace {
 
+using coop_test::summary_of;
+std::string temp_dir(const std::string& name) { return coop_test::temp_dir("devices", name); }
+
 const std::string kScenarios = std::string(COOP_SOURCE_DIR) + "/scenarios/";
-
-std::string temp_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("coop-devices-" + name + "-" + std::to_string(getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir.string();
-}
-
-nlohmann::json summary_of(const std::string& dir) {
-  std::ifstream in(dir + "/summary.json");
-  return nlohmann::json::parse(in);
-}
 
 // A converged run through the devices, its drivers clean: every command taken, no reply lost or corrupt.
 void expect_converged_through_the_devices(const coop_test::CommandResult& r, const std::string& out, int agents) {

@@ -78,12 +78,16 @@ void PrintTo(const BadFile& b, std::ostream* os) { *os << b.name; }
 
 class BadRobotFile : public ::testing::TestWithParam<BadFile> {};
 
-TEST_P(BadRobotFile, IsRefusedNamingTheKey) {
-  const BadFile& b = GetParam();
-  const std::string text = std::string(b.from).empty() ? std::string(b.to) : replace(kRobot, b.from, b.to);
-  const std::string why = refusal(parse_robot_config, text);
+// The example file with the row's edit (an empty `from`: the row's text is the whole file) is refused with
+// a message matching the row's.
+template <class Parse>
+void expect_refused(Parse parse, const std::string& example, const BadFile& b) {
+  const std::string text = std::string(b.from).empty() ? std::string(b.to) : replace(example, b.from, b.to);
+  const std::string why = refusal(parse, text);
   EXPECT_TRUE(std::regex_search(why, std::regex(b.message))) << "got: " << why;
 }
+
+TEST_P(BadRobotFile, IsRefusedNamingTheKey) { expect_refused(parse_robot_config, kRobot, GetParam()); }
 
 INSTANTIATE_TEST_SUITE_P(
     Table, BadRobotFile,
@@ -119,11 +123,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 class BadMocapFile : public ::testing::TestWithParam<BadFile> {};
 
-TEST_P(BadMocapFile, IsRefusedNamingTheKey) {
-  const BadFile& b = GetParam();
-  const std::string why = refusal(parse_mocap_config, replace(kMocap, b.from, b.to));
-  EXPECT_TRUE(std::regex_search(why, std::regex(b.message))) << "got: " << why;
-}
+TEST_P(BadMocapFile, IsRefusedNamingTheKey) { expect_refused(parse_mocap_config, kMocap, GetParam()); }
 
 INSTANTIATE_TEST_SUITE_P(
     Table, BadMocapFile,

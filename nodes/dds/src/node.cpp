@@ -58,6 +58,17 @@ int matched_publications(dds_entity_t reader) {
   return static_cast<int>(st.current_count);
 }
 
+Writer<coop_Mission> NodeContext::publish_mission() const {
+  auto writer = make_writer(participant, topics.mission, qos::latched);
+  coop_Mission mission{};
+  copy_string(mission.scenario_name, scenario.name);
+  mission.scenario_hash = scenario_hash;
+  mission.agents = static_cast<std::uint32_t>(scenario.agents.size());
+  mission.steps = static_cast<std::uint32_t>(scenario.steps());
+  writer.write(mission);
+  return writer;
+}
+
 void NodeContext::wait_until_matched(const std::function<bool()>& ready, const std::string& what) {
   const double deadline = monotonic_s() + options.start_timeout_s;
   while (!ready()) {

@@ -50,6 +50,9 @@ struct NodeContext {
               std::uint32_t fallbacks = 0);
   std::uint32_t fallbacks = 0;        ///< kept for the final status
   std::uint32_t deadline_misses = 0;  ///< kept for the final status (sim)
+  /// Publishes the run's Mission (the scenario's name and hash, agents, steps) on a latched writer, returned:
+  /// the caller keeps it while the run lasts (a late joiner reads the sample from it).
+  Writer<coop_Mission> publish_mission() const;
   /// Waits (bounded by the start timeout) until `ready()` holds, then reports READY. Throws on timeout.
   void wait_until_matched(const std::function<bool()>& ready, const std::string& what);
   /// A Stop sample has arrived (its reason in *reason), or a participant of the run that was seen alive lost
@@ -86,6 +89,18 @@ int matched_publications(dds_entity_t reader);
 
 /// Parses the command line: -1 to go on, else the exit code (0 for --help, 2 for a bad option).
 int parse_command_line(CLI::App& app, int argc, char** argv);
+
+/// A participant's configuration file read with `load` (which throws config::FileError): on a bad file every
+/// problem is logged and none returned (the participant then exits ExitCode::bad_input).
+template <class Load>
+auto load_configuration(const std::string& who, const std::string& path, Load load) -> std::optional<decltype(load(path))> {
+  try {
+    return load(path);
+  } catch (const config::FileError& e) {
+    for (const auto& p : e.problems()) spdlog::error("{}: {}", who, p.to_string());
+    return std::nullopt;
+  }
+}
 
 /// Runs `body` with the scenario-loading, DDS and signal handling of a participant; returns the exit code.
 int run_node(const std::string& name, const NodeOptions& options, const std::function<ExitCode(NodeContext&)>& body);
