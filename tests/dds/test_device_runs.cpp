@@ -64,9 +64,13 @@ TEST(DeviceRun, TheScenarioKeyRunsThroughTheDevicesToo) {
   coop_test::write_scenario_variant(kScenarios + "thesis-6.3.1-experiment-cnmpc.yaml", "  clock: lockstep", "  clock: lockstep\n  devices: simulated",
                                     out + "/devices.yaml");
   coop_test::write_scenario_variant(out + "/devices.yaml", "duration: 40.0", "duration: 2.0", out + "/short.yaml");
-  const auto r = coop_test::run_coop("run " + out + "/short.yaml --quiet --no-report --domain 132 --out " + out + "/run");
+  const auto r = coop_test::run_coop("run " + out + "/short.yaml --quiet --domain 132 --out " + out + "/run");
   EXPECT_EQ(r.exit_code, 1) << r.output;  // not converged in 2 s, but through the devices
   EXPECT_EQ(summary_of(out + "/run")["transport"], "dds+devices");
+  const std::string report = coop_test::read_file(out + "/run/report.html");  // the device path's own tables
+  EXPECT_NE(report.find("<h2>Device path</h2>"), std::string::npos);
+  EXPECT_NE(report.find("<th>actuator-2</th>"), std::string::npos);
+  EXPECT_NE(report.find("<th>arm_timeouts</th>"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(out + "/run/devices/robot-1.yaml"));
   EXPECT_TRUE(std::filesystem::exists(out + "/run/logs/actuator-2.log"));
 }

@@ -108,10 +108,41 @@ std::string summary_table(const nlohmann::ordered_json& s) {
   std::ostringstream o;
   o << "<table>\n";
   for (const auto& [key, value] : s.items()) {
+    if (key == "device_path") continue;  // its own table
     std::string text = value.is_string() ? value.get<std::string>() : value.dump();
     o << "<tr><th>" << xml_escape(key) << "</th><td>" << xml_escape(text) << "</td></tr>\n";
   }
   o << "</table>\n";
+  return o.str();
+}
+
+// A run through the devices: the device path's latencies, then the drivers' counters, an actuator a column.
+std::string device_path_tables(const nlohmann::ordered_json& s) {
+  const auto it = s.find("device_path");
+  if (it == s.end() || !it->is_object()) return "";
+  const auto& d = *it;
+  std::ostringstream o;
+  o << "<h2>Device path</h2>\n<table>\n<tr><th></th><th>median</th><th>p90</th><th>max</th></tr>\n";
+  for (const char* key : {"frame_to_state_ms", "command_to_wire_ms"})
+    if (d.contains(key) && d[key].is_object())
+      o << "<tr><th>" << key << "</th><td>" << d[key].value("median", 0.0) << "</td><td>" << d[key].value("p90", 0.0) << "</td><td>"
+        << d[key].value("max", 0.0) << "</td></tr>\n";
+  o << "</table>\n";
+  if (d.contains("counters") && d["counters"].is_object() && !d["counters"].empty()) {
+    o << "<table>\n<tr><th>counter</th>";
+    for (const auto& [name, c] : d["counters"].items()) o << "<th>" << xml_escape(name) << "</th>";
+    o << "</tr>\n";
+    for (const auto& [counter, value] : d["counters"].begin().value().items()) {
+      o << "<tr><th>" << xml_escape(counter) << "</th>";
+      for (const auto& [name, c] : d["counters"].items()) o << "<td>" << (c.contains(counter) ? c[counter].dump() : "") << "</td>";
+      o << "</tr>\n";
+      (void)value;
+    }
+    o << "</table>\n";
+  }
+  if (!d.value("fault", std::string()).empty())
+    o << "<p>Injected fault: " << xml_escape(d.value("fault", std::string())) << "; its Stop after " << d.value("fault_to_stop_s", -1.0)
+      << " s; the robots at rest after the Stop: " << xml_escape(d["at_rest_after_stop_s"].dump()) << " s</p>\n";
   return o.str();
 }
 
@@ -281,7 +312,8 @@ ReportResult write_report(const std::string& run_dir) {
     if (std::isfinite(v) && v > 0) cycle.push_back(v);
   fw.add("cycle_time_histogram", "Cycle times (states published -> last command received)", histogram_svg("Cycle time", "ms", cycle));
 
-  const std::string body = "<h2>Summary</h2>\n" + summary_table(r.summary) + "<h2>Figures</h2>\n" + fw.html_body();
+  const std::string body = "<h2>Summary</h2>\n" + summary_table(r.summary) + device_path_tables(r.summary) + "<h2>Figures</h2>\n" +
+                           fw.html_body();
   fw.result.html_path = run_dir + "/report.html";
   write_text_file(fw.result.html_path, html_page("coop run: " + r.scenario.name, body));
   return fw.result;
