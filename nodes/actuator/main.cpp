@@ -117,6 +117,7 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
   Eigen::VectorXd wire_integral = Eigen::VectorXd::Zero(agent.dof());
   double wire_time = 0.0;
   double stale_since = -1.0;  // real time: since when the commands have been stale
+  drivers::ReopenBackoff arm_backoff, base_backoff;
 
   auto stop_robot = [&](const std::string& reason) {
     std::string ignored;
@@ -180,6 +181,19 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
     write_actuator_status(status_writer, status);
   };
 
+  // a lost serial link is reopened with the back-off (the robot stays latched until an operator re-arms)
+  auto reopen = [&](double now, drivers::SerialPort& port, drivers::ReopenBackoff& backoff, const char* what,
+                  const std::function<bool(std::string*)>& greet) {
+    if (port.is_open() || !backoff.due(now)) return;
+    std::string w;
+    if (port.open(&w) && greet(&w)) {
+      backoff.succeeded();
+      spdlog::warn("{}: {} link back on {}{}", name, what, port.path(), safety.latched() ? " (latched until a Rearm)" : "");
+    } else {
+      port.close();
+      backoff.failed(now);
+    }
+  };
   ctx.report(coop_LIFECYCLE_RUNNING, 0);
   double next_tick = monotonic_s();
   for (;;) {
@@ -288,6 +302,10 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       command_arrival = -1.0;
       publish_status();
     });
+    if (!lockstep) {  // a lost serial link is reopened with the back-off (the robot stays latched until a re-arm)
+      reopen(now, arm_port, arm_backoff, "arm", [&](std::string* w) { return arm.enable(w); });
+      reopen(now, base_port, base_backoff, "base", [&](std::string* w) { return base.hello(w); });
+    }
     // step: the real-time drivers' period
     if (!lockstep && now >= next_tick) {
       const drivers::JointReading r = arm.read();
