@@ -7,4 +7,5 @@ qtm:
   versions: ["1.18", "1.17"]  # tried in this order
   frequency: 100              # Hz: a multiple of the controllers' rate (10 frames per 0.1 s cycle)
   timeout: 2.0                # s: each step of the session
+  rotation: column-major      # QTM's 9 rotation floats (UNVERIFIED: commissioning checks it with a known yaw)
 bodies: [object, base-1, base-2]

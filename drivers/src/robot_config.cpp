@@ -188,7 +188,9 @@ MocapConfig parse_mocap_config(const std::string& text, const std::string& file)
   try {
     if (r.check_map(root, "", {"qtm", "bodies"}, {"qtm", "bodies"})) {
       const YAML::Node& q = root["qtm"];
-      if (r.check_map(q, "qtm", {"host", "port", "versions", "frequency", "timeout"}, {"host"})) {
+      if (r.check_map(q, "qtm", {"host", "port", "versions", "frequency", "timeout", "rotation"}, {"host"})) {
+        if (q["rotation"])
+          if (auto v = r.choice<bool>(q["rotation"], "qtm.rotation", {{"column-major", false}, {"row-major", true}})) c.rotation_row_major = *v;
         if (auto v = r.text(q["host"], "qtm.host")) c.qtm.host = *v;
         if (q["port"])
           if (auto v = r.integer(q["port"], "qtm.port", 1, 65535)) c.qtm.port = static_cast<std::uint16_t>(*v);

@@ -20,14 +20,15 @@ using namespace coop::dds;
 
 namespace {
 
-BodySample body_sample(const std::string& name, const drivers::qtm::Body& b) {
+BodySample body_sample(const std::string& name, const drivers::qtm::Body& b, bool row_major) {
   BodySample s;
   s.name = name;
   s.tracked = b.tracked;
   if (!b.tracked) return s;
   for (int k = 0; k < 3; ++k) s.position_m(k) = b.position_m[k];
   for (int c = 0; c < 3; ++c)
-    for (int r = 0; r < 3; ++r) s.rotation(r, c) = b.rotation[3 * c + r];  // QTM sends it column-major
+    for (int r = 0; r < 3; ++r) s.rotation(r, c) = b.rotation[3 * c + r];  // column-major, as QTM is read by default
+  if (row_major) s.rotation.transposeInPlace();  // qtm.rotation: row-major
   return s;
 }
 
@@ -121,7 +122,7 @@ ExitCode run_mocap(NodeContext& ctx, const drivers::MocapConfig& config) {
     out.frames_per_cycle = static_cast<std::uint32_t>(frames_per_period);
     out.stamp_s = monotonic_s();
     for (std::size_t b = 0; b < config.bodies.size(); ++b)
-      out.bodies.push_back(body_sample(config.bodies[b], frame->bodies[static_cast<std::size_t>(index[b])]));
+      out.bodies.push_back(body_sample(config.bodies[b], frame->bodies[static_cast<std::size_t>(index[b])], config.rotation_row_major));
     write_mocap(writer, out);
     last_cycle = cycle;
     if (cycle % 50 == 0) ctx.report(coop_LIFECYCLE_RUNNING, cycle, "dropped frames " + std::to_string(qtm.tracker().dropped_frames()));

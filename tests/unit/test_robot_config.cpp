@@ -65,6 +65,7 @@ TEST(RobotConfig, TheLabRobotsLoadWithTheirNumbers) {
   EXPECT_EQ(m.bodies, (std::vector<std::string>{"object", "base-1", "base-2"}));
   EXPECT_EQ(m.qtm.frequency_hz, 100);
   EXPECT_EQ(m.qtm.versions, (std::vector<std::string>{"1.18", "1.17"}));
+  EXPECT_FALSE(m.rotation_row_major);
 }
 
 struct BadFile {
@@ -132,5 +133,6 @@ INSTANTIATE_TEST_SUITE_P(
                       BadFile{"BodyTwice", "[object, base-1, base-2]", "[object, base-1, base-1]", "bodies\\[2\\]: body 'base-1' is listed twice"},
                       BadFile{"NoBodies", "[object, base-1, base-2]", "[]", "bodies: expected a list of 1 to"},
                       BadFile{"NoHost", "host: 192.168.1.10", "hots: 192.168.1.10", "qtm.hots: unknown key"},
-                      BadFile{"FrequencyZero", "frequency: 100", "frequency: 0", "qtm.frequency: must be in \\[1, 1000\\]"}),
+                      BadFile{"FrequencyZero", "frequency: 100", "frequency: 0", "qtm.frequency: must be in \\[1, 1000\\]"},
+                      BadFile{"RotationOrder", "rotation: column-major", "rotation: euler", "qtm.rotation: must be one of column-major \\| row-major"}),
     [](const ::testing::TestParamInfo<BadFile>& info) { return std::string(info.param.name); });

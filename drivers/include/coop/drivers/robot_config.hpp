@@ -47,6 +47,9 @@ RobotConfig load_robot_config(const std::string& path);
 struct MocapConfig {
   QtmSettings qtm;
   std::vector<std::string> bodies;  ///< each must be a 6DOF body QTM knows
+  /// How QTM's 9 rotation floats are ordered: column-major [R11 R21 R31 R12 ..] as the KTH-SML driver reads
+  /// them (UNVERIFIED against a live QTM: commissioning checks it with a known yaw), or row-major.
+  bool rotation_row_major = false;
 };
 MocapConfig parse_mocap_config(const std::string& text, const std::string& file);
 MocapConfig load_mocap_config(const std::string& path);
