@@ -10,6 +10,7 @@
 // put on the wire once, and the ActuatorStatus says so (the simulated world then advances one period).
 // A fault latches the e-stop, stops the base board (its own latch) and holds the arm (torque on), and
 // publishes a Stop naming the cause.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -29,8 +30,9 @@ namespace {
 
 double wrap(double a) { return std::remainder(a, 2 * M_PI); }
 
-// A robot whose commands stay stale this many periods stops the team (its controllers are alive but silent).
-constexpr int kStaleForFaultPeriods = 5;
+// A robot that has had no command this many periods (after its first) stops the team: its controllers are
+// alive (no peer was lost) but silent.
+constexpr int kSilentForFaultPeriods = 5;
 
 // Opens a serial device, trying again with the back-off until the start timeout passes.
 void open_port(drivers::SerialPort& port, double deadline, const std::string& what) {
@@ -116,7 +118,7 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
   // real time: what went on the wire since the last frame (the integral of the rates, and over how long)
   Eigen::VectorXd wire_integral = Eigen::VectorXd::Zero(agent.dof());
   double wire_time = 0.0;
-  double stale_since = -1.0;  // real time: since when the commands have been stale
+  double last_command_at = -1.0;  // real time: the newest valid command's arrival (none before the first)
   drivers::ReopenBackoff arm_backoff, base_backoff;
 
   auto stop_robot = [&](const std::string& reason) {
@@ -259,7 +261,12 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       q(2) = have_pose ? q(2) + wrap(body->yaw_rad() - q(2)) : agent.initial(2) + wrap(body->yaw_rad() - agent.initial(2));
       have_pose = true;
       if (m->cycle > 0) safety.end_of_period(m->cycle - 1);
-      if (lockstep) take_reading(arm.read(), tf);
+      if (lockstep) {  // the world stands still: a read that timed out (a loaded host) is tried again
+        drivers::JointReading r = arm.read();
+        for (int attempt = 1; attempt < 3 && std::any_of(r.angle_rad.begin(), r.angle_rad.end(), [](const auto& a) { return !a; }); ++attempt)
+          r = arm.read();
+        take_reading(r, tf);
+      }
       if (!joints_known) return;  // nothing to publish yet (faults counts the unread periods)
       if (safety.state() == policy::ActuatorSafety::State::stale) flags |= kFlagStaleCommand;
       if (safety.latched()) flags |= kFlagEstop;
@@ -274,6 +281,7 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       if (raw.agent_id != my_id) return;
       const auto c = ctx.checker.command(raw);
       if (!c) return;
+      last_command_at = now;
       const double tc = lockstep ? c->cycle * h : now;
       if (c->mode == coop_COMMAND_STOP) {  // the controller stops this robot: taken whatever its cycle
         safety.controller_stop(tc, c->cycle);
@@ -317,14 +325,10 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       wire_time += rc.driver_period_s;
       if (have_pose)
         if (const auto f = faults.pose_age(now, rc.base_body)) fault(now, *f);
-      // stopped for want of commands (the controllers alive but silent): the robot is at rest; the team is told
-      if (safety.state() == policy::ActuatorSafety::State::stale) {
-        if (stale_since < 0) stale_since = now;
-        if (now - stale_since > kStaleForFaultPeriods * h)
-          fault(now, "commands: none fresh for " + std::to_string(kStaleForFaultPeriods) + " periods (" + safety.reason() + ")");
-      } else {
-        stale_since = -1.0;
-      }
+      // no command at all for a while (the controllers alive but silent; a controller's STOP is a command): the
+      // robot is at rest by now, and the team is told
+      if (last_command_at >= 0 && now - last_command_at > kSilentForFaultPeriods * h && !safety.latched())
+        fault(now, "commands: none for " + std::to_string(kSilentForFaultPeriods) + " periods (" + safety.reason() + ")");
       if (command_arrival >= 0) {
         status.applied = true;
         status.command_to_wire_ms = (monotonic_s() - command_arrival) * 1e3;

@@ -235,7 +235,9 @@ ExitCode run(NodeContext& ctx, const Options& o) {
       }
       newest_frame_cycle = std::max(newest_frame_cycle, static_cast<int>(m->cycle));
     });
-    publish_ready(false);
+    // lock-step: the world moved only once every actuator applied its command or the lock-step timeout passed,
+    // so the rates that are not in now never come
+    publish_ready(!realtime);
   };
 
   if (!realtime) {

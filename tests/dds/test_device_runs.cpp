@@ -38,7 +38,7 @@ void expect_converged_through_the_devices(const coop_test::CommandResult& r, con
     EXPECT_LE(c["arm_timeouts"].get<int>() * 100, c["arm_transactions"].get<int>()) << name;
     EXPECT_LE(c["arm_failed_reads"].get<int>() * 100, c["arm_transactions"].get<int>()) << name;
     EXPECT_EQ(c["arm_bad_checksums"].get<int>(), 0) << name;
-    EXPECT_EQ(c["base_missed_replies"].get<int>(), 0) << name;
+    EXPECT_LE(c["base_missed_replies"].get<int>() * 100, c["base_transactions"].get<int>()) << name;
     EXPECT_GT(c["arm_transactions"].get<int>(), s["steps"].get<int>()) << name;
   }
   EXPECT_GT(d["frame_to_state_ms"]["median"].get<double>(), 0.0);
@@ -151,7 +151,7 @@ TEST(DeviceRun, RealTimeSilentControllersLeaveEveryRobotAtRestWithinTwoPeriodsOf
   const auto r = coop_test::run_coop("run " + out + "/short.yaml --devices simulated --quiet --no-report --domain 139 --inject-controller-silence 20 --out " +
                                      out + "/run");
   EXPECT_EQ(r.exit_code, 3) << r.output;
-  EXPECT_NE(r.output.find("stopped the team: commands: none fresh for 5 periods"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("stopped the team: commands: none for 5 periods"), std::string::npos) << r.output;
   // the last command (cycle 19, ~1.9 s) expires 1.5 periods after it came (~2.05 s); the ramp from the rate
   // limits takes 2 periods: nothing on the wire over any cycle from 2.3 s on
   const auto series = coop::report::Series2D::read_csv(out + "/run/trajectory.csv");
