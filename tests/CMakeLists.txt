@@ -53,7 +53,15 @@ target_link_libraries(coop_device_tests PRIVATE coop::report GTest::gtest_main n
 target_compile_definitions(coop_device_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COOP_BINARY="$<TARGET_FILE:coop>")
 add_dependencies(coop_device_tests coop)
 gtest_discover_tests(coop_device_tests TEST_FILTER "-*RealTime*" PROPERTIES LABELS devices TIMEOUT 300)
-gtest_discover_tests(coop_device_tests TEST_FILTER "*RealTime*" PROPERTIES LABELS devices TIMEOUT 300 RUN_SERIAL TRUE)
+# the real-time convergence runs measure control on the wall clock: the sanitizers' build solves ~20x slower
+# (6.3.1 CNMPC: 6.3 ms median, 129 ms max per solve against a 0.1 s period, 6 processes on 2 cores) and would
+# measure that; its memory checks of the same code are the lock-step runs and the real-time fault runs
+if(COOP_SANITIZE)
+  set(realtime_device_tests "*RealTime*:-*RealTimeExperiment*")
+else()
+  set(realtime_device_tests "*RealTime*")
+endif()
+gtest_discover_tests(coop_device_tests TEST_FILTER "${realtime_device_tests}" PROPERTIES LABELS devices TIMEOUT 300 RUN_SERIAL TRUE)
 add_executable(coop_actuator_tests dds/test_actuator_process.cpp)
 target_link_libraries(coop_actuator_tests PRIVATE coop_dds coop::simulated_devices GTest::gtest_main coop_warnings)
 target_compile_definitions(coop_actuator_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COOP_BINARY="$<TARGET_FILE:coop>")
