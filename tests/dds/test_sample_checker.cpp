@@ -125,6 +125,57 @@ Feed status(const std::string& name, int state, double solve_ms = 1.0) {
   };
 }
 
+// A motion-capture frame of cycle 3 (frames 100 + 3 x 10 from 100, 10 per cycle) with one tracked body.
+Feed mocap(std::function<void(coop_MocapFrame&, std::vector<coop_BodyPose>&)> edit, bool after_cycle_5 = false) {
+  return [=](dds::SampleChecker& c) {
+    std::vector<coop_BodyPose> bodies(1);
+    set(bodies[0].name, "base-1");
+    bodies[0].tracked = true;
+    bodies[0].position[0] = 0.5;
+    const double identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    std::copy(identity, identity + 9, bodies[0].rotation);
+    coop_MocapFrame f{};
+    f.cycle = 3;
+    f.first_frame = 100;
+    f.frames_per_cycle = 10;
+    f.frame_number = 130;
+    f.stamp_s = 1.0;
+    if (after_cycle_5) {
+      coop_MocapFrame p = f;
+      p.cycle = 5;
+      p.frame_number = 150;
+      p.bodies._length = p.bodies._maximum = 0;
+      c.mocap(p);
+    }
+    edit(f, bodies);
+    f.bodies._buffer = bodies.data();
+    f.bodies._length = f.bodies._maximum = static_cast<std::uint32_t>(bodies.size());
+    return c.mocap(f).has_value();
+  };
+}
+
+Feed actuator_status(std::function<void(coop_ActuatorStatus&, std::vector<double>& rates)> edit) {
+  return [=](dds::SampleChecker& c) {
+    std::vector<double> rates(6, 0.0);
+    coop_ActuatorStatus a{};
+    a.agent_id = 2;
+    a.stamp_s = 1.0;
+    set(a.safety, "driving");
+    edit(a, rates);
+    a.applied_rates = seq(rates);
+    return c.actuator_status(a).has_value();
+  };
+}
+
+Feed rearm(std::uint32_t agent_id, const std::string& who) {
+  return [=](dds::SampleChecker& c) {
+    coop_Rearm r{};
+    r.agent_id = agent_id;
+    set(r.operator_name, who);
+    return c.rearm(r);
+  };
+}
+
 struct Rule {
   std::string name;
   Feed feed;
@@ -195,6 +246,37 @@ const std::vector<Rule>& rules() {
       {"StatusUnknownParticipant", status("agent-5", coop_LIFECYCLE_READY), false, "unknown participant 'agent-5'"},
       {"StatusStateOutOfRange", status("sim", coop_LIFECYCLE_FAILED + 1), false, "invalid values"},
       {"StatusNaNSolveTime", status("cnmpc", coop_LIFECYCLE_RUNNING, kNaN), false, "invalid values"},
+      {"StatusOfAnActuatorAndTheMocap", [](dds::SampleChecker& c) {
+         return status("actuator-2", coop_LIFECYCLE_READY)(c) && status("mocap", coop_LIFECYCLE_RUNNING)(c);
+       }, true, ""},
+      {"StatusOfAnActuatorNotInTheRun", status("actuator-3", coop_LIFECYCLE_READY), false, "unknown participant 'actuator-3'"},
+      // MocapFrame
+      {"MocapValid", mocap([](auto&, auto&) {}), true, ""},
+      {"MocapUntrackedBodyWithNaNs", mocap([](auto&, auto& b) { b[0].tracked = false, b[0].position[0] = kNaN; }), true, ""},
+      {"MocapNoBodies", mocap([](auto&, auto& b) { b.clear(); }), true, ""},
+      {"MocapCycleNotItsFrames", mocap([](auto& f, auto&) { f.cycle = 4; }), false, "cycle 4 is not its frame's"},
+      {"MocapZeroFramesPerCycle", mocap([](auto& f, auto&) { f.frames_per_cycle = 0; }), false, "is not its frame's"},
+      {"MocapFrameBeforeItsFirst", mocap([](auto& f, auto&) { f.frame_number = 99; }), false, "frame 99 before its first frame"},
+      {"MocapBodyTwice", mocap([](auto&, auto& b) { b.push_back(b[0]); }), false, "body 'base-1' twice"},
+      {"MocapBodyWithoutName", mocap([](auto&, auto& b) { set(b[0].name, ""); }), false, "a body without a name"},
+      {"MocapNaNPosition", mocap([](auto&, auto& b) { b[0].position[1] = kNaN; }), false, "not finite or beyond 1 km"},
+      {"MocapPositionBeyondAKilometre", mocap([](auto&, auto& b) { b[0].position[2] = 1500.0; }), false, "beyond 1 km"},
+      {"MocapNotARotation", mocap([](auto&, auto& b) { b[0].rotation[0] = 2.0; }), false, "not a rotation matrix"},
+      {"MocapAReflection", mocap([](auto&, auto& b) { b[0].rotation[8] = -1.0; }), false, "not a rotation matrix"},
+      {"MocapInfStamp", mocap([](auto& f, auto&) { f.stamp_s = kInf; }), false, "non-finite stamp"},
+      {"MocapCycleGoingBackwards", mocap([](auto&, auto&) {}, true), false, "cycle 3 after 5"},
+      // ActuatorStatus
+      {"ActuatorStatusValid", actuator_status([](auto&, auto&) {}), true, ""},
+      {"ActuatorStatusWithoutRatesYet", actuator_status([](auto&, auto& r) { r.clear(); }), true, ""},
+      {"ActuatorStatusUnknownAgent", actuator_status([](auto& a, auto&) { a.agent_id = 4; }), false, "unknown agent id 4"},
+      {"ActuatorStatusRatesOfAnotherLength", actuator_status([](auto&, auto& r) { r.resize(5); }), false, "5 applied rates"},
+      {"ActuatorStatusNaNRate", actuator_status([](auto&, auto& r) { r[3] = kNaN; }), false, "non-finite"},
+      {"ActuatorStatusInfLatency", actuator_status([](auto& a, auto&) { a.command_to_wire_ms = kInf; }), false, "non-finite"},
+      // Rearm
+      {"RearmOneRobot", rearm(1, "operator"), true, ""},
+      {"RearmEveryRobot", rearm(dds::kEveryRobot, "operator"), true, ""},
+      {"RearmUnknownRobot", rearm(3, "operator"), false, "unknown agent id 3"},
+      {"RearmWithoutAnOperator", rearm(1, ""), false, "no operator named"},
   };
   return r;
 }
