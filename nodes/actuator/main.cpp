@@ -95,12 +95,15 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
   waitset.attach(mocap_reader);
   waitset.attach(ctx.stop_reader);
   waitset.attach(rearm_reader);
+  // every controller's command writer and state reader (a DNMPC agent each), not just one: a state of cycle 0
+  // sent before its own controller matched would be lost to it (its topic is volatile)
+  const int controllers = sc.scheme == scenario::Scheme::dnmpc ? static_cast<int>(sc.agents.size()) : 1;
   ctx.wait_until_matched(
       [&] {
-        return matched_publications(command_reader.handle()) >= 1 && matched_publications(mocap_reader.handle()) >= 1 &&
-               matched_subscriptions(state_writer.handle()) >= 1;
+        return matched_publications(command_reader.handle()) >= controllers && matched_publications(mocap_reader.handle()) >= 1 &&
+               matched_subscriptions(state_writer.handle()) >= controllers;
       },
-      "a controller, the motion capture and a reader of the states");
+      "the controllers and the motion capture");
   spdlog::info("{}: armed ({} joints, base {} counts per wheel turn, {} clock)", name, arm_joints, base.counts_per_wheel_rev(),
                lockstep ? "lock-step" : "real-time");
 
