@@ -24,8 +24,10 @@ void set(std::optional<T> v, T& out) {
 }
 
 void read_serial(Reader& r, const YAML::Node& node, const std::string& path, SerialSettings& s) {
-  if (auto v = r.text(node["device"], Reader::join(path, "device"))) s.device = *v;
-  if (auto v = r.integer(node["baud"], Reader::join(path, "baud"), 1200, 4000000)) s.baud = static_cast<int>(*v);
+  if (node["device"])  // a missing key is named by check_map
+    if (auto v = r.text(node["device"], Reader::join(path, "device"))) s.device = *v;
+  if (node["baud"])
+    if (auto v = r.integer(node["baud"], Reader::join(path, "baud"), 1200, 4000000)) s.baud = static_cast<int>(*v);
 }
 
 void read_arm(Reader& r, const YAML::Node& arm, RobotConfig& c, std::set<int>& ids) {
@@ -47,8 +49,10 @@ void read_arm(Reader& r, const YAML::Node& arm, RobotConfig& c, std::set<int>& i
     }
     return static_cast<std::uint8_t>(*v);
   };
-  const YAML::Node& joints = arm["joints"];
-  if (!joints.IsSequence() || joints.size() == 0 || joints.size() > static_cast<std::size_t>(limits::kMaxLinksDnmpc)) {
+  const YAML::Node joints = arm["joints"];
+  if (!joints) {
+    // named by check_map
+  } else if (!joints.IsSequence() || joints.size() == 0 || joints.size() > static_cast<std::size_t>(limits::kMaxLinksDnmpc)) {
     r.problem("arm.joints", "expected a list of 1 to " + std::to_string(limits::kMaxLinksDnmpc) + " joints, got " + Reader::kind(joints));
   } else {
     for (std::size_t j = 0; j < joints.size(); ++j) {
@@ -99,10 +103,11 @@ void read_base(Reader& r, const YAML::Node& base, RobotConfig& c) {
                    {"device", "baud", "wheel_radius", "half_wheelbase", "half_track", "wheel_sign"}))
     return;
   read_serial(r, base, "base", c.base_serial);
-  set(r.positive(base["wheel_radius"], "base.wheel_radius"), c.base.geometry.wheel_radius_m);
-  set(r.positive(base["half_wheelbase"], "base.half_wheelbase"), c.base.geometry.half_wheelbase_m);
-  set(r.positive(base["half_track"], "base.half_track"), c.base.geometry.half_track_m);
-  if (auto v = r.vector(base["wheel_sign"], "base.wheel_sign", 4))
+  if (base["wheel_radius"]) set(r.positive(base["wheel_radius"], "base.wheel_radius"), c.base.geometry.wheel_radius_m);
+  if (base["half_wheelbase"]) set(r.positive(base["half_wheelbase"], "base.half_wheelbase"), c.base.geometry.half_wheelbase_m);
+  if (base["half_track"]) set(r.positive(base["half_track"], "base.half_track"), c.base.geometry.half_track_m);
+  if (base["wheel_sign"])
+    if (auto v = r.vector(base["wheel_sign"], "base.wheel_sign", 4))
     for (int w = 0; w < 4; ++w) {
       if ((*v)(w) != 1 && (*v)(w) != -1) r.problem(Reader::index("base.wheel_sign", w), "must be 1 or -1 (wheels FL, FR, RL, RR)");
       c.base.wheel_sign[w] = static_cast<int>((*v)(w));
@@ -165,7 +170,8 @@ RobotConfig parse_robot_config(const std::string& text, const std::string& file)
       if (root["arm"]) read_arm(r, root["arm"], c, ids);
       if (root["base"]) read_base(r, root["base"], c);
       if (root["mocap"] && r.check_map(root["mocap"], "mocap", {"body", "timeout"}, {"body"})) {
-        if (auto v = r.text(root["mocap"]["body"], "mocap.body")) c.base_body = *v;
+        if (root["mocap"]["body"])
+          if (auto v = r.text(root["mocap"]["body"], "mocap.body")) c.base_body = *v;
         if (root["mocap"]["timeout"]) set(r.positive(root["mocap"]["timeout"], "mocap.timeout"), c.mocap_timeout_s);
       }
       read_limits(r, root["limits"], c);
@@ -187,11 +193,12 @@ MocapConfig parse_mocap_config(const std::string& text, const std::string& file)
   MocapConfig c;
   try {
     if (r.check_map(root, "", {"qtm", "bodies"}, {"qtm", "bodies"})) {
-      const YAML::Node& q = root["qtm"];
-      if (r.check_map(q, "qtm", {"host", "port", "versions", "frequency", "timeout", "rotation"}, {"host"})) {
+      const YAML::Node q = root["qtm"];
+      if (q && r.check_map(q, "qtm", {"host", "port", "versions", "frequency", "timeout", "rotation"}, {"host"})) {
         if (q["rotation"])
           if (auto v = r.choice<bool>(q["rotation"], "qtm.rotation", {{"column-major", false}, {"row-major", true}})) c.rotation_row_major = *v;
-        if (auto v = r.text(q["host"], "qtm.host")) c.qtm.host = *v;
+        if (q["host"])
+          if (auto v = r.text(q["host"], "qtm.host")) c.qtm.host = *v;
         if (q["port"])
           if (auto v = r.integer(q["port"], "qtm.port", 1, 65535)) c.qtm.port = static_cast<std::uint16_t>(*v);
         if (q["frequency"])
@@ -211,8 +218,10 @@ MocapConfig parse_mocap_config(const std::string& text, const std::string& file)
           }
         }
       }
-      const YAML::Node& b = root["bodies"];
-      if (!b.IsSequence() || b.size() == 0 || b.size() > static_cast<std::size_t>(limits::kMaxAgents + 1)) {
+      const YAML::Node b = root["bodies"];
+      if (!b) {
+        // named by check_map
+      } else if (!b.IsSequence() || b.size() == 0 || b.size() > static_cast<std::size_t>(limits::kMaxAgents + 1)) {
         r.problem("bodies", "expected a list of 1 to " + std::to_string(limits::kMaxAgents + 1) + " body names, got " + Reader::kind(b));
       } else {
         std::set<std::string> seen;

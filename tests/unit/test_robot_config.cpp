@@ -95,6 +95,11 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadFile{"Empty", "", "", "robot.yaml: empty file: a robot configuration is a YAML mapping"},
         BadFile{"NotYaml", "", "robot: [1", "robot.yaml: malformed YAML at line"},
+        // every missing key named, and nothing else (no "malformed YAML" for the keys that are not there)
+        BadFile{"SectionsEmpty", "", "robot: 1\narm: {}\nbase: {}\nmocap: {}\n",
+                "^robot.yaml: arm.baud: missing required key\nrobot.yaml: arm.device: missing required key\nrobot.yaml: arm.joints: "
+                "missing required key\nrobot.yaml: base.baud: missing required key\n(robot.yaml: base.[a-z_]+: missing required key\n){5}"
+                "robot.yaml: mocap.body: missing required key$"},
         BadFile{"UnknownKey", "driver_period: 0.02", "driver_perod: 0.02", "robot.yaml: driver_perod: unknown key"},
         BadFile{"MissingBase", "base:", "bass:", "robot.yaml: base: missing required key"},
         BadFile{"RobotNotANumber", "robot: 1 ", "robot: one ", "robot: expected an integer, got 'one'"},
