@@ -1,4 +1,4 @@
-// coop-actuator: one robot's drivers as a DDS participant, on its Pi (docs/drivers.md). Read -> step -> write:
+// coop-actuator: one robot's drivers as a DDS participant, on its Pi (docs/devices.md). Read -> step -> write:
 // it reads its AgentCommand, the motion-capture frames and Stop / Rearm; the rules of what reaches the
 // wheels and servos are policy::ActuatorSafety's (fresh commands only, clamps, expiry, watchdog, ramps, the
 // e-stop latch) and which faults stop the robot policy::FaultMonitor's; it writes the measured AgentState

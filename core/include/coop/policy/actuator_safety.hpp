@@ -1,6 +1,6 @@
 #pragma once
-// The Pi-side safety of one robot (the actuator participant's policy; drivers.md section 4 of the design
-// notes, docs/drivers.md here): what rates reach the drivers, given the commands, the e-stop and the faults.
+// The Pi-side safety of one robot (the actuator participant's policy; docs/devices.md, "Safety on the Pi"):
+// what rates reach the drivers, given the commands, the e-stop and the faults.
 // No transport and no clock of its own: the caller passes the time (s, any monotonic origin).
 //
 // Rules:

@@ -1,5 +1,5 @@
 #pragma once
-// Which device faults stop a robot (the actuator participant's policy, docs/drivers.md "Safety"), from what its
+// Which device faults stop a robot (the actuator participant's policy, docs/devices.md "Safety on the Pi"), from what its
 // drivers saw each period; no driver types and no clock of its own: the caller passes plain facts and the time.
 // A fault is named once, in the words the Stop will carry ("arm: servo 3: overload").
 //
