@@ -142,16 +142,17 @@ void ArmDriver::command(const JointReading& r, const std::vector<double>& rates,
     const double rate = std::isfinite(rates[j]) ? std::clamp(rates[j], -s_.max_rate_rad_s, s_.max_rate_rad_s) : 0.0;
     if (r.angle_rad[j] && (!q_ref_[j] || std::abs(*q_ref_[j] - *r.angle_rad[j]) > s_.reseed_rad)) q_ref_[j] = r.angle_rad[j];
     if (!q_ref_[j]) continue;  // never read: nothing to command from
-    // the rate, and what the servo lags behind its reference caught up over T_lead (the speed units' rounding
-    // down loses up to one unit): the servo tracks q_ref, and when the commands stop it is at its last goal
-    // within about period + T_lead
-    const double lag = r.angle_rad[j] ? *q_ref_[j] - *r.angle_rad[j] : 0.0;
-    const double speed = std::min(std::abs(rate + lag / s_.lead_s), s_.max_rate_rad_s);
+    // the goal: the reference T_lead ahead; the speed: what reaches it in T_lead from where the servo is (the
+    // lag behind the reference caught up over T_lead), so that when the commands stop it halts at its last
+    // goal within T_lead (half a tick added: the reading is rounded to the tick)
+    const auto& joint = s_.joints[j];
+    const std::uint16_t goal_tick = joint.tick(std::clamp(*q_ref_[j] + rate * s_.lead_s, s_.min_rad[j], s_.max_rad[j]));
+    const double present = r.angle_rad[j] ? *r.angle_rad[j] : *q_ref_[j];
+    const double speed = (std::abs(joint.angle(goal_tick) - present) + 0.5 * joint.model.rad_per_tick) / s_.lead_s;
     q_ref_[j] = std::clamp(*q_ref_[j] + rate * period_s, s_.min_rad[j], s_.max_rad[j]);
-    const double goal = std::clamp(*q_ref_[j] + rate * s_.lead_s, s_.min_rad[j], s_.max_rad[j]);
     Bytes data;
-    put_u16(data, s_.joints[j].tick(goal));
-    put_u16(data, moving_speed_units(s_.joints[j].model, speed));
+    put_u16(data, goal_tick);
+    put_u16(data, moving_speed_units_reaching(joint.model, speed, s_.max_rate_rad_s));
     entries.push_back({s_.joints[j].id, data});
   }
   if (!entries.empty()) {

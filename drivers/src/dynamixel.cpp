@@ -170,6 +170,11 @@ std::uint16_t moving_speed_units(const ServoModel& model, double rate_rad_s) {
   return static_cast<std::uint16_t>(std::clamp(u, 1L, 1023L));
 }
 
+std::uint16_t moving_speed_units_reaching(const ServoModel& model, double rate_rad_s, double max_rate_rad_s) {
+  const double up = std::ceil(std::min(std::abs(rate_rad_s) / model.rad_s_per_speed_unit, 1023.0) - 1e-9);
+  return static_cast<std::uint16_t>(std::clamp(static_cast<long>(up), 1L, static_cast<long>(moving_speed_units(model, max_rate_rad_s))));
+}
+
 double present_speed_rad_s(const ServoModel& model, std::uint16_t raw) {
   const double magnitude = (raw & 0x3FF) * model.rad_s_per_speed_unit;
   return (raw & 0x400) ? -magnitude : magnitude;

@@ -122,11 +122,11 @@ TEST_P(RealTimeDeviceFault, StopsEveryRobotWithinTwoPeriodsNamingTheCause) {
   ASSERT_EQ(d["at_rest_after_stop_s"].size(), 2u) << d.dump();
   for (const auto& t : d["at_rest_after_stop_s"]) {
     EXPECT_GE(t.get<double>(), 0.0) << "a robot not at rest 1 s after the Stop";
-    EXPECT_LE(t.get<double>(), 2 * h);
+    EXPECT_LE(t.get<double>(), 2 * h) << d.dump();
   }
   if (std::string(f.option).find("device-fault") != std::string::npos) {
     EXPECT_GE(d["fault_to_stop_s"].get<double>(), 0.0);
-    EXPECT_LE(d["fault_to_stop_s"].get<double>(), f.to_stop_s);
+    EXPECT_LE(d["fault_to_stop_s"].get<double>(), f.to_stop_s) << d.dump();
   }
   const auto series = coop::report::Series2D::read_csv(out + "/run/trajectory.csv");
   // every cycle whose period ended before the fault (cycle 19's ends with it, at 2.0 s)

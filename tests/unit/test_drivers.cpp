@@ -590,6 +590,45 @@ TEST(ArmDriver, CommandedRatesMoveTheJointsAndTheReadbackFollows) {
   EXPECT_LE(std::abs(*r.angle_rad[2] - before), 0.7 * 0.1 + 1e-3);
 }
 
+// When the commands stop (the link cut, the controller gone), every servo is at rest within T_lead of the
+// last write, at any rate and with the driver's periods late or early: its speed is what reaches its goal in
+// T_lead. (Before, the goal was a period further than the speed covered in T_lead: 0.12 s at a steady rate,
+// more when the servo led its reference.)
+TEST(ArmDriver, WhenTheCommandsStopEveryServoIsAtRestWithinTheLead) {
+  for (const double rate : {0.02, 0.05, 0.13, 0.3, 0.69}) {
+    auto sim = widowx();
+    SimLink link(sim);
+    const auto settings = arm_settings();
+    coop::drivers::ArmDriver arm(link, settings);
+    std::string why;
+    ASSERT_TRUE(arm.enable(&why)) << why;
+    for (int k = 0; k < 60; ++k) {  // nominal periods of 20 ms, run 10 ms early or late in turn
+      arm.cycle({rate, -rate, 0.5 * rate}, 0.02);
+      sim.advance(k % 2 ? 0.03 : 0.01);
+    }
+    arm.cycle({rate, -rate, 0.5 * rate}, 0.02);  // the last write
+    double last_move_s = 0.0;
+    std::vector<double> before = {sim.position_tick(2), sim.position_tick(3), sim.position_tick(4)};
+    for (int i = 1; i <= 400; ++i) {  // 0.4 s in steps of 1 ms
+      sim.advance(0.001);
+      const std::vector<double> now = {sim.position_tick(2), sim.position_tick(3), sim.position_tick(4)};
+      if (now != before) last_move_s = i * 0.001;
+      before = now;
+    }
+    EXPECT_GT(last_move_s, 0.01) << rate << " rad/s: it was moving";
+    EXPECT_LE(last_move_s, settings.lead_s + 1e-3) << rate << " rad/s";
+  }
+}
+
+TEST(ArmDriver, MovingSpeedThatReachesItsGoalRoundsUpButNeverAboveTheBound) {
+  const double unit = dxl::mx_64().rad_s_per_speed_unit;
+  EXPECT_EQ(dxl::moving_speed_units_reaching(dxl::mx_64(), 0.0, 0.7), 1) << "0 would mean no speed limit";
+  EXPECT_EQ(dxl::moving_speed_units_reaching(dxl::mx_64(), 1.2 * unit, 0.7), 2);
+  EXPECT_EQ(dxl::moving_speed_units_reaching(dxl::mx_64(), -3.0 * unit, 0.7), 3) << "an exact unit stays";
+  EXPECT_EQ(dxl::moving_speed_units_reaching(dxl::mx_64(), 0.695, 0.7), 58) << "58.2 up is 59, above 0.7's 58";
+  EXPECT_EQ(dxl::moving_speed_units_reaching(dxl::mx_64(), 1e3, 1e3), 1023);
+}
+
 TEST(ArmDriver, AServoThatDoesNotAnswerIsAFailedReadNotAnAngle) {
   auto sim = widowx();
   SimLink link(sim);

@@ -1,11 +1,11 @@
 #pragma once
 // The arm's driver: joint rates in, joint angles and rates out, through Dynamixel Protocol 1.0 and the
 // ArbotiX-M. Rates are commanded in joint mode (angle limits and holding under gravity stay with the servos):
-// each period T_d, q_ref += clamp(rate) T_d (re-seeded from the measured angle on the first period and when
-// it is more than `reseed_rad` off), goal = clamp(q_ref + rate T_lead) within the joint limits, Moving Speed
-// = |rate + (q_ref - present) / T_lead| (the lag caught up over T_lead; at most max_rate, at least 1 unit), in
-// one SYNC WRITE of Goal Position + Moving Speed; then one SYNC READ of Present Position + Speed. If the
-// commands stop, each servo halts at its last goal within about T_d + T_lead.
+// each period T_d, goal = clamp(q_ref + rate T_lead) within the joint limits, Moving Speed = |goal - present|
+// / T_lead (rounded up, at most max_rate: the servo's lag behind q_ref caught up over T_lead), in one SYNC
+// WRITE of Goal Position + Moving Speed; then q_ref += clamp(rate) T_d (re-seeded from the measured angle on
+// the first period and when it is more than `reseed_rad` off); then one SYNC READ of Present Position +
+// Speed. If the commands stop, each servo halts at its last goal within T_lead (unless max_rate limits it).
 // No safety policy here (the actuator participant's command hold and watchdog decide what rates to send).
 #include <optional>
 #include <string>

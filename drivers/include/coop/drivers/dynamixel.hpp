@@ -128,6 +128,9 @@ struct JointCalibration {
 /// Moving Speed for |rate| (rad/s), rounded down (never faster than asked): at least 1, since 0 means "no speed
 /// limit"; clamped to 1023.
 std::uint16_t moving_speed_units(const ServoModel& model, double rate_rad_s);
+/// Moving Speed for |rate| rounded up (a goal commanded to be reached in a time is reached within it), but
+/// never above moving_speed_units(max_rate): at least 1.
+std::uint16_t moving_speed_units_reaching(const ServoModel& model, double rate_rad_s, double max_rate_rad_s);
 /// Present Speed (bit 10: direction, CW negative) in rad/s.
 double present_speed_rad_s(const ServoModel& model, std::uint16_t raw);
 
