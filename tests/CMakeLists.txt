@@ -1,6 +1,7 @@
 # Unit tests of core/ (and later sim/, drivers/) and the command's behaviour on bad input.
 add_executable(coop_unit_tests
   unit/test_agent.cpp
+  unit/test_dynamics.cpp
   unit/test_geometry.cpp
   unit/test_ocp.cpp
   unit/test_qp.cpp

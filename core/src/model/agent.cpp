@@ -150,6 +150,18 @@ void AgentModel::object_pose_hessian(const Eigen::Ref<const Eigen::VectorXd>& q,
   }
 }
 
+Pose5 AgentModel::object_pose_acceleration_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd) const {
+  check_state(qd);
+  const int n = dof();
+  Pose5 out = Pose5::Zero();  // roll and yaw are linear in q
+  Eigen::MatrixXd h(n, n);
+  for (int c = 0; c < 3; ++c) {
+    object_pose_hessian(q, Pose5::Unit(c), h);
+    out(c) = qd.dot(h * qd);
+  }
+  return out;
+}
+
 Eigen::Vector3d AgentModel::end_effector_position(const Eigen::Ref<const Eigen::VectorXd>& q) const {
   check_state(q);
   double y = 0.0, z = 0.0, s = 0.0;

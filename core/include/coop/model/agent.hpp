@@ -49,6 +49,10 @@ class AgentModel {
   void object_pose_hessian(const Eigen::Ref<const Eigen::VectorXd>& q, const Pose5& weights,
                            Eigen::Ref<Eigen::MatrixXd> hessian) const;
 
+  /// J'(q, q') q' = [q'^T (d^2 k_c / dq^2) q']_c: the pose acceleration at q'' = 0 (the grasp's
+  /// acceleration-level constraint J q'' + J' q' = x_o'').
+  Pose5 object_pose_acceleration_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd) const;
+
   Eigen::Vector3d end_effector_position(const Eigen::Ref<const Eigen::VectorXd>& q) const;
   Eigen::Matrix3d end_effector_rotation(const Eigen::Ref<const Eigen::VectorXd>& q) const;
   Eigen::Matrix3d object_rotation(const Eigen::Ref<const Eigen::VectorXd>& q) const;
