@@ -23,7 +23,7 @@ function(coop_module name)
   target_link_libraries(coop_${name} PUBLIC Eigen3::Eigen ${M_PUBLIC} PRIVATE coop_warnings ${M_PRIVATE})
 endfunction()
 
-coop_module(model SOURCES src/model/agent.cpp src/model/dynamics.cpp src/model/geometry.cpp)
+coop_module(model SOURCES src/model/agent.cpp src/model/dynamics.cpp src/model/geometry.cpp src/model/torque_law.cpp)
 coop_module(ocp SOURCES src/ocp/solve_result.cpp src/ocp/ocp_solver.cpp src/ocp/transcription.cpp src/ocp/ocp_qp.cpp src/ocp/sqp_solver.cpp
             PUBLIC coop::model)
 coop_module(ipopt SOURCES src/ocp/ipopt_solver.cpp PUBLIC coop::ocp PRIVATE PkgConfig::IPOPT)

@@ -150,16 +150,23 @@ void AgentModel::object_pose_hessian(const Eigen::Ref<const Eigen::VectorXd>& q,
   }
 }
 
-Pose5 AgentModel::object_pose_acceleration_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd) const {
+void AgentModel::object_pose_jacobian_rate(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                                           Eigen::Ref<Eigen::MatrixXd> rate) const {
   check_state(qd);
   const int n = dof();
-  Pose5 out = Pose5::Zero();  // roll and yaw are linear in q
+  if (rate.rows() != kPoseDim || rate.cols() != n) throw Error("AgentModel::object_pose_jacobian_rate: output must be 5 x n");
+  rate.setZero();  // roll and yaw are linear in q
   Eigen::MatrixXd h(n, n);
   for (int c = 0; c < 3; ++c) {
     object_pose_hessian(q, Pose5::Unit(c), h);
-    out(c) = qd.dot(h * qd);
+    rate.row(c) = (h * qd).transpose();
   }
-  return out;
+}
+
+Pose5 AgentModel::object_pose_acceleration_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd) const {
+  Eigen::MatrixXd rate(kPoseDim, dof());
+  object_pose_jacobian_rate(q, qd, rate);
+  return rate * qd;
 }
 
 Eigen::Vector3d AgentModel::end_effector_position(const Eigen::Ref<const Eigen::VectorXd>& q) const {

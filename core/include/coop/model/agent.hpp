@@ -49,6 +49,9 @@ class AgentModel {
   void object_pose_hessian(const Eigen::Ref<const Eigen::VectorXd>& q, const Pose5& weights,
                            Eigen::Ref<Eigen::MatrixXd> hessian) const;
 
+  /// J' = dJ/dt along q' (5 x n, overwritten): row c is q'^T d^2 k_c / dq^2.
+  void object_pose_jacobian_rate(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                                 Eigen::Ref<Eigen::MatrixXd> rate) const;
   /// J'(q, q') q' = [q'^T (d^2 k_c / dq^2) q']_c: the pose acceleration at q'' = 0 (the grasp's
   /// acceleration-level constraint J q'' + J' q' = x_o'').
   Pose5 object_pose_acceleration_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd) const;
