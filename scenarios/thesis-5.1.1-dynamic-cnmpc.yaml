@@ -26,8 +26,6 @@ agents:
     goal:    [5.0, 0, 0, 0, 0.7853981634, 0.7853981634]
     state_min: [-.inf, -.inf, -6.2831853072, -1.5707963268, 0.05, -1.5707963268]
     state_max: [ .inf,  .inf,  6.2831853072,  1.5707963268, 1.5707963268, 1.5707963268]
-    input_min: [-5, -5, -5, -5, -5, -5]   # N, N, N m x 4
-    input_max: [ 5,  5,  5,  5,  5,  5]
     base_mass: 10.0       # kg
     base_inertia: 0.5     # kg m^2
     link_masses: [0.2, 1.0, 1.0]   # kg
@@ -41,8 +39,6 @@ agents:
     goal:    [5.0, -4.4142, 0, 0, -0.7853981634, -0.7853981634]
     state_min: [-.inf, -.inf, -6.2831853072, -1.5707963268, -1.5707963268, -1.5707963268]
     state_max: [ .inf,  .inf,  6.2831853072,  1.5707963268, -0.05, 1.5707963268]
-    input_min: [-5, -5, -5, -5, -5, -5]
-    input_max: [ 5,  5,  5,  5,  5,  5]
     base_mass: 10.0
     base_inertia: 0.5
     link_masses: [0.2, 1.0, 1.0]
@@ -57,6 +53,10 @@ cnmpc:
   Q: [10, 10, 10, 10, 10,  10, 10, 10, 10, 10,  10, 10, 10, 10, 10, 10,  10, 10, 10, 10, 10, 10]
   P: [10, 10, 10, 10, 10,  10, 10, 10, 10, 10,  10, 10, 10, 10, 10, 10,  10, 10, 10, 10, 10, 10]
   R: [2, 2, 2, 2, 2]
+controller:
+  # the plant is not the prediction: the controller's one RK4 step of q' = J^+ (v_o + t u) per period against
+  # the plant's integration put the implied object 1.2e-7 m into the obstacle without a margin
+  obstacle_margin: 0.001  # m
 simulation:
   clock: lockstep
   noise: {position_std: 0.0, angle_std: 0.0}

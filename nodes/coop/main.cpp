@@ -109,8 +109,9 @@ int run(const RunOptions& options) {
               << "(--transport dds); the in-process loop is lock-step\n";
     return kExitBadInput;
   }
-  if (sc.model != coop::scenario::Model::kinematic) {
-    std::cerr << "coop run: " << options.scenario << ": the dynamic model is not implemented yet (kinematic only)\n";
+  if (sc.model == coop::scenario::Model::dynamic && options.transport != "inproc") {
+    std::cerr << "coop run: " << options.scenario << ": the dynamic model runs in one process only so far (--transport inproc); "
+              << "its participants over DDS are not built yet\n";
     return kExitBadInput;
   }
   const std::string out = options.out_dir.empty() ? default_out_dir(sc.name) : options.out_dir;

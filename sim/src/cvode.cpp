@@ -30,24 +30,31 @@ struct CvodeIntegrator::Impl {
 
   static int f(realtype t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<Impl*>(user);
+    // a failure at a trial point (Newton's iterate, a step too long) is recoverable: CVODE retries with a
+    // shorter step, and reports the last failure if it gives up
     try {
       self->y_view = Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(y), self->size);
       self->rhs(t, self->y_view, self->ydot_view);
     } catch (const std::exception& e) {
       self->callback_error = e.what();
-      return -1;
+      return 1;
     }
-    if (self->ydot_view.size() != self->size || !self->ydot_view.allFinite()) return -1;  // unrecoverable
+    if (self->ydot_view.size() != self->size) return -1;
+    if (!self->ydot_view.allFinite()) {
+      self->callback_error = "the right-hand side is not finite at t = " + std::to_string(t) + " s";
+      return 1;
+    }
     Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(ydot), self->size) = self->ydot_view;
     return 0;
   }
 
-  static int project(realtype t, N_Vector y, N_Vector corr, realtype, N_Vector, void* user) {
+  static int project(realtype t, N_Vector y, N_Vector corr, realtype, N_Vector err, void* user) {
     auto* self = static_cast<Impl*>(user);
     try {
       self->y_view = Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(y), self->size);
       self->correction.setZero(self->size);
-      self->options.projection(t, self->y_view, self->correction);
+      Eigen::Map<Eigen::VectorXd> error(err ? N_VGetArrayPointer(err) : nullptr, err ? self->size : 0);
+      self->options.projection(t, self->y_view, self->correction, error);
     } catch (const std::exception& e) {
       self->callback_error = e.what();
       return -1;
@@ -107,7 +114,6 @@ void CvodeIntegrator::integrate(Eigen::VectorXd& y, double t0, double t1) {
       check_flag(CVodeSetLinearSolver(impl_->mem, impl_->linear, impl_->matrix), "CVodeSetLinearSolver");
       if (impl_->options.projection) {
         check_flag(CVodeSetProjFn(impl_->mem, Impl::project), "CVodeSetProjFn");
-        check_flag(CVodeSetProjErrEst(impl_->mem, SUNFALSE), "CVodeSetProjErrEst");
       }
     }
     check_flag(CVodeSetMaxNumSteps(impl_->mem, 100000), "CVodeSetMaxNumSteps");
@@ -119,7 +125,8 @@ void CvodeIntegrator::integrate(Eigen::VectorXd& y, double t0, double t1) {
   realtype t = t0;
   impl_->callback_error.clear();
   const int flag = CVode(impl_->mem, t1, impl_->y, &t, CV_NORMAL);
-  if (!impl_->callback_error.empty()) throw Error("CVODE: " + impl_->callback_error);
+  if (flag < 0 && !impl_->callback_error.empty())
+    throw Error("CVODE: CVode failed with flag " + std::to_string(flag) + " at t = " + std::to_string(t) + " s: " + impl_->callback_error);
   check_flag(flag, "CVode");
   y = Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(impl_->y), impl_->size);
 }

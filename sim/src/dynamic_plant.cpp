@@ -1,6 +1,7 @@
 #include "coop/sim/dynamic_plant.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -55,7 +56,8 @@ DynamicPlant::DynamicPlant(model::TeamDynamics truth, const model::TeamState& in
   o.method = CvodeIntegrator::Method::bdf;
   o.relative_tolerance = options_.relative_tolerance;
   o.absolute_tolerance = options_.absolute_tolerance;
-  if (options_.projection) o.projection = [this](double, const Eigen::VectorXd& y, Eigen::VectorXd& c) { projection(y, c); };
+  if (options_.projection)
+    o.projection = [this](double, const Eigen::VectorXd& y, Eigen::VectorXd& c, Eigen::Ref<Eigen::VectorXd> e) { projection(y, c, e); };
   integrator_ = std::make_unique<CvodeIntegrator>(
       2 * (n_total_ + kPose) + 1, [this](double t, const Eigen::VectorXd& y, Eigen::VectorXd& ydot) { rhs(t, y, ydot); }, std::move(o));
   sample_.torque.assign(n, Eigen::VectorXd());
@@ -180,13 +182,47 @@ std::pair<double, double> DynamicPlant::residuals(const model::TeamState& s) con
   return {p, v};
 }
 
-void DynamicPlant::projection(const Eigen::VectorXd& y, Eigen::VectorXd& correction) {
+void DynamicPlant::projection(const Eigen::VectorXd& y, Eigen::VectorXd& correction, Eigen::Ref<Eigen::VectorXd> error) {
   model::TeamState s;
   unpack(y, s);
   project(s);
   Eigen::VectorXd projected;
   pack(s, y(y.size() - 1), projected);
   correction = projected - y;
+  if (error.size() == 0) return;
+  // the error's position and velocity parts onto the constraints' tangent space at the projected state:
+  // e -= W^-1 A^T S^-1 A e (the linearized projection, the same map for both parts)
+  model::TeamState e;
+  unpack(error, e);
+  const auto& agents = truth_.agents();
+  const std::size_t n = agents.size();
+  std::vector<Eigen::MatrixXd> jac(n), binv_jt(n);
+  Eigen::MatrixXd schur(kPose * n, kPose * n);
+  const Eigen::Matrix<double, kPose, kPose> m_inv = truth_.object().mass_matrix(s.object_pose).inverse();
+  for (std::size_t i = 0; i < n; ++i) {
+    jac[i].resize(kPose, agents[i].dof());
+    agents[i].kinematics().object_pose_jacobian(s.q[i], jac[i]);
+    binv_jt[i] = agents[i].mass_matrix(s.q[i]).llt().solve(jac[i].transpose());
+    for (std::size_t k = 0; k < n; ++k) schur.block<kPose, kPose>(kPose * i, kPose * k) = m_inv;
+    schur.block<kPose, kPose>(kPose * i, kPose * i) += jac[i] * binv_jt[i];
+  }
+  const auto f = schur.ldlt();
+  auto tangent = [&](std::vector<Eigen::VectorXd>& x, model::Pose5& x_o) {
+    Eigen::VectorXd c(kPose * n);
+    for (std::size_t i = 0; i < n; ++i) c.segment<kPose>(kPose * i) = jac[i] * x[i] - x_o;
+    const Eigen::VectorXd l = f.solve(c);
+    model::Pose5 sum = model::Pose5::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      x[i] -= binv_jt[i] * l.segment<kPose>(kPose * i);
+      sum += l.segment<kPose>(kPose * i);
+    }
+    x_o += m_inv * sum;
+  };
+  tangent(e.q, e.object_pose);
+  tangent(e.qd, e.object_velocity);
+  Eigen::VectorXd projected_error;
+  pack(e, error(error.size() - 1), projected_error);
+  error = projected_error;
 }
 
 const PlantSample& DynamicPlant::advance(double duration_s, const TorqueSource& source) {

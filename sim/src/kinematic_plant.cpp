@@ -4,10 +4,7 @@
 
 namespace coop::sim {
 
-KinematicPlant::KinematicPlant(const scenario::Scenario& sc)
-    : position_std_m_(sc.simulation.position_noise_std_m),
-      angle_std_rad_(sc.simulation.angle_noise_std_rad),
-      rng_(sc.simulation.seed) {
+KinematicPlant::KinematicPlant(const scenario::Scenario& sc) : noise_(sc.simulation) {
   if (sc.model != scenario::Model::kinematic) throw Error("KinematicPlant: the scenario's model is not kinematic");
   int size = 0;
   for (const auto& a : sc.agents) {
@@ -41,13 +38,6 @@ void KinematicPlant::advance(const std::vector<Eigen::VectorXd>& rates, double d
   }
 }
 
-std::vector<Eigen::VectorXd> KinematicPlant::measure() {
-  std::vector<Eigen::VectorXd> out = q_;
-  if (position_std_m_ == 0.0 && angle_std_rad_ == 0.0) return out;
-  std::normal_distribution<double> position(0.0, position_std_m_), angle(0.0, angle_std_rad_);
-  for (auto& q : out)
-    for (int j = 0; j < q.size(); ++j) q(j) += j < 2 ? (position_std_m_ > 0 ? position(rng_) : 0.0) : (angle_std_rad_ > 0 ? angle(rng_) : 0.0);
-  return out;
-}
+std::vector<Eigen::VectorXd> KinematicPlant::measure() { return noise_.measure(q_); }
 
 }  // namespace coop::sim

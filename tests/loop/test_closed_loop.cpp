@@ -143,13 +143,13 @@ TEST(ClosedLoop, AStoppedAgentStopsTheWholeTeam) {
   std::vector<Eigen::VectorXd> q;
   for (const auto& a : sc.agents) q.push_back(a.initial);
   const auto moving = team.step(q);
-  EXPECT_GT(moving.joint_rates[0].norm(), 0.1);
+  EXPECT_GT(moving.inputs[0].norm(), 0.1);
   // an impossible coupling: the follower's measured state is far from the leader's object
   q[1](1) -= 0.2;
   control::TeamCommand cmd;
   for (int k = 0; k < 4; ++k) cmd = team.step(q);
   EXPECT_EQ(cmd.reports[1].source, policy::PlanSource::stopped);
-  for (const auto& w : cmd.joint_rates) EXPECT_EQ(w, Eigen::VectorXd::Zero(6));
+  for (const auto& w : cmd.inputs) EXPECT_EQ(w, Eigen::VectorXd::Zero(6));
 }
 
 TEST(ClosedLoop, EverySolverDoesTheThesisTasks) {

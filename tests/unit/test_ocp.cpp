@@ -74,8 +74,8 @@ control::TeamProblemConfig team_config(control::Integrator integrator) {
   c.Q = VectorXd::Constant(17, 10.0);
   c.P = VectorXd::Constant(17, 20.0);
   c.R = VectorXd::Constant(5, 1.0);
-  c.twist_min = VectorXd::Constant(5, -0.2);
-  c.twist_max = VectorXd::Constant(5, 0.2);
+  c.input_min = VectorXd::Constant(5, -0.2);
+  c.input_max = VectorXd::Constant(5, 0.2);
   c.obstacles = {model::Ellipsoid::sphere({0.3, -0.28126, 0.35}, 0.07071)};
   c.object_radius_m = 0.04;
   c.integrator = integrator;
@@ -240,6 +240,69 @@ TEST(OcpDerivatives, TeamWithEulerAndSingularity) {
   check_derivatives(p, x0, 8);
 }
 
+// The dynamic (order 2) problems: x = [q; q'] with u = q'' (DNMPC), and x = [x_o, v_o, q] with u the object's
+// acceleration (CNMPC), whose flow q' = J^+ (v_o + t u) depends on v_o too; the follower's velocity coupling
+// J(q) q' - v_o1 needs the pose's third derivatives in its Hessian.
+control::AgentProblemConfig dynamic_agent_config(bool follower) {
+  auto c = agent_config(follower);
+  c.order = 2;
+  c.Q = (VectorXd(12) << c.Q, VectorXd::Constant(6, 0.5)).finished();
+  c.P = c.Q;
+  c.velocity_coupling = {0.02, 0.03};
+  return c;
+}
+
+VectorXd moving(const VectorXd& q) { return (VectorXd(12) << q, 0.1, -0.05, 0.02, 0.1, -0.1, 0.05).finished(); }
+
+TEST(OcpDerivatives, DynamicLeaderWithObstaclesAndSingularity) {
+  auto c = dynamic_agent_config(false);
+  c.min_arm_manipulability = c.model.manipulability_for_margin(0.2);
+  control::AgentProblem p(std::move(c));
+  EXPECT_EQ(p.state_dim(), 12);
+  check_derivatives(p, moving(start(false)));
+}
+
+TEST(OcpDerivatives, DynamicFollowerWithPoseAndVelocityCoupling) {
+  control::AgentProblem p(dynamic_agent_config(true));
+  EXPECT_THROW(p.set_leader_plan(leader_plan(thesis_agent(false))), coop::Error) << "an order-2 follower needs the leader's velocities";
+  p.set_leader_plan(leader_plan(thesis_agent(false)), std::vector<model::Pose5>(4, (model::Pose5() << 0.2, 0.0, 0.01, 0.0, 0.0).finished()));
+  EXPECT_EQ(p.constraint_dim(1), 5 + 2 + 5);  // velocity coupling, obstacles, pose coupling
+  check_derivatives(p, moving(start(true)));
+}
+
+TEST(OcpDerivatives, DynamicTeamWithRk4) {
+  auto c = team_config(control::Integrator::rk4);
+  c.order = 2;
+  c.rate_min.clear();
+  c.rate_max.clear();
+  c.Q = VectorXd::Constant(22, 10.0);
+  c.P = VectorXd::Constant(22, 20.0);
+  control::TeamProblem p(std::move(c));
+  VectorXd x0(22);
+  x0 << 0, -0.28126, 0.25256, M_PI / 2, 0, 0.05, 0.01, -0.02, 0.03, 0.0, start(false), start(true);
+  check_derivatives(p, x0, 6);
+}
+
+// x_o'' = u and q' = J^+ (v_o + t u) describe the same motion: after one step the arm's object pose is where
+// the object state went, to RK4 accuracy.
+TEST(OcpDerivatives, DynamicRk4FlowKeepsTheObjectOnItsAcceleratingTwist) {
+  auto c = team_config(control::Integrator::rk4);
+  c.order = 2;
+  c.rate_min.clear();
+  c.rate_max.clear();
+  c.Q = VectorXd::Constant(22, 10.0);
+  c.P = c.Q;
+  control::TeamProblem p(std::move(c));
+  const model::AgentModel a = thesis_agent(false);
+  const VectorXd q = start(false);
+  const VectorXd v = (VectorXd(5) << 0.1, 0.02, -0.02, 0.01, 0.0).finished();
+  const VectorXd u = (VectorXd(5) << 0.5, -0.2, 0.1, 0.2, 0.0).finished();
+  auto data = p.make_data(0);
+  const auto& f = p.flow(*data, 0, q, v, u);
+  const model::Pose5 expected = a.object_pose(q) + 0.1 * v + 0.005 * u;
+  EXPECT_LT((a.object_pose(f.next) - expected).cwiseAbs().maxCoeff(), 1e-6);
+}
+
 TEST(OcpDerivatives, TeamRatesArePseudoInverseRates) {
   control::TeamProblem p(team_config(control::Integrator::rk4));
   const model::AgentModel a = thesis_agent(false);
@@ -260,7 +323,7 @@ TEST(OcpDerivatives, Rk4FlowKeepsTheObjectOnItsTwist) {
   const VectorXd q = start(false);
   const VectorXd u = (VectorXd(5) << 0.2, 0.04, -0.04, 0.02, 0.0).finished();
   auto data = p.make_data(0);
-  const auto& f = p.flow(*data, 0, q, u);
+  const auto& f = p.flow(*data, 0, q, VectorXd(), u);
   const model::Pose5 moved = a.object_pose(f.next);
   const model::Pose5 expected = a.object_pose(q) + 0.1 * u;
   EXPECT_LT((moved - expected).cwiseAbs().maxCoeff(), 1e-6);

@@ -1,7 +1,9 @@
 #include "coop/control/kinematic_problems.hpp"
 
+#include <array>
 #include <limits>
 #include <type_traits>
+#include <utility>
 
 #include "coop/core/error.hpp"
 #include "coop/core/limits.hpp"
@@ -17,8 +19,8 @@ constexpr int kMaxDof = limits::kMaxJoints;
 using DofVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDof, 1>;
 using DofMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDof, kMaxDof>;
 using PoseJacobian = Eigen::Matrix<double, model::kPoseDim, Eigen::Dynamic, 0, model::kPoseDim, kMaxDof>;
-using FlowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDof + model::kPoseDim,
-                                 kMaxDof + model::kPoseDim>;
+using FlowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDof + 2 * model::kPoseDim,
+                                 kMaxDof + 2 * model::kPoseDim>;
 
 void check_size(const VectorXd& v, int n, const char* what) {
   if (v.size() != n) throw Error(std::string("kinematic OCP: ") + what + " has " + std::to_string(v.size()) +
@@ -31,11 +33,13 @@ void check_size(const VectorXd& v, int n, const char* what) {
 
 AgentProblem::AgentProblem(AgentProblemConfig config)
     : config_(std::move(config)), n_(config_.model.dof()), constraints_({{&config_.model, 0}}) {
-  for (const auto& [v, name] : {std::pair<const VectorXd&, const char*>{config_.goal, "goal"}, {config_.Q, "Q"},
-                                {config_.P, "P"}, {config_.R, "R"}, {config_.state_min, "state_min"},
-                                {config_.state_max, "state_max"}, {config_.input_min, "input_min"},
-                                {config_.input_max, "input_max"}})
+  if (config_.order != 1 && config_.order != 2) throw Error("AgentProblem: order must be 1 (q' = u) or 2 (q'' = u)");
+  for (const auto& [v, name] : {std::pair<const VectorXd&, const char*>{config_.goal, "goal"}, {config_.R, "R"},
+                                {config_.state_min, "state_min"}, {config_.state_max, "state_max"},
+                                {config_.input_min, "input_min"}, {config_.input_max, "input_max"}})
     check_size(v, n_, name);
+  check_size(config_.Q, config_.order * n_, "Q");
+  check_size(config_.P, config_.order * n_, "P");
   if (config_.horizon < 1) throw Error("AgentProblem: horizon must be >= 1");
   if (!(config_.sampling_time_s > 0)) throw Error("AgentProblem: sampling time must be > 0");
   if (!config_.obstacles.empty() && !(config_.object_radius_m > 0.0))
@@ -56,21 +60,52 @@ AgentProblem::AgentProblem(AgentProblemConfig config)
 
 AgentProblem::AgentProblem(const AgentProblem& other) : AgentProblem(other.config_) {
   if (coupling_) coupling_->set_leader_plan(other.coupling_->leader_plan());
+  leader_velocities_ = other.leader_velocities_;
   if (agent_agent_) agent_agent_->set_other_bases(other.agent_agent_->other_bases());
 }
 
-void AgentProblem::set_leader_plan(const std::vector<model::Pose5>& poses) {
+void AgentProblem::set_leader_plan(const std::vector<model::Pose5>& poses, const std::vector<model::Pose5>& velocities) {
   if (!coupling_) throw Error("AgentProblem: a leader's plan for an agent that is not a follower");
+  const std::size_t expected = config_.order == 2 ? static_cast<std::size_t>(config_.horizon + 1) : 0;
+  if (velocities.size() != expected)
+    throw Error("AgentProblem: the leader's plan has " + std::to_string(velocities.size()) + " object velocities, expected " + std::to_string(expected));
+  for (const auto& v : velocities)
+    if (!v.allFinite()) throw Error("AgentProblem: the leader's object velocities must be finite");
   try {
     coupling_->set_leader_plan(poses);
   } catch (const Error& e) {
     throw Error(std::string("AgentProblem: ") + e.what());
   }
+  leader_velocities_ = velocities;
   ++plan_version_;
 }
 
+namespace {
+
+// an order-2 follower's velocity coupling J(q) q' - v_o1 (5) and, optionally, its Jacobian in [q; q']
+void velocity_coupling(const model::AgentModel& model, const ocp::ConstVec& x, const model::Pose5& leader, Eigen::Ref<VectorXd> g,
+                       Eigen::Ref<MatrixXd> jacobian, bool with_jacobian) {
+  const int n = model.dof();
+  MatrixXd j(model::kPoseDim, n);
+  model.object_pose_jacobian(x.head(n), j);
+  g = j * x.segment(n, n) - leader;
+  if (!with_jacobian) return;
+  MatrixXd rate(model::kPoseDim, n);  // d(J q')/dq: row c is (H_c q')^T
+  model.object_pose_jacobian_rate(x.head(n), x.segment(n, n), rate);
+  jacobian.leftCols(n) = rate;
+  jacobian.middleCols(n, n) = j;
+}
+
+}  // namespace
+
 void AgentProblem::refresh_parameter_rows(int stage, const ocp::ConstVec& x, ocp::StageData&, ocp::StageValues& out) const {
-  if (stage > 0) constraints_.refresh(stage, x, 0, out.g);
+  if (stage == 0) return;
+  const int v = velocity_coupling_rows();
+  if (v > 0) {
+    MatrixXd unused;
+    velocity_coupling(config_.model, x, leader_velocities_.at(stage), out.g.head(v), unused, false);
+  }
+  constraints_.refresh(stage, x, v, out.g);
 }
 
 void AgentProblem::set_higher_ranked_bases(const std::vector<std::vector<Eigen::Vector3d>>& bases) {
@@ -87,17 +122,27 @@ void AgentProblem::set_higher_ranked_bases(const std::vector<std::vector<Eigen::
   ++bases_version_;
 }
 
-int AgentProblem::constraint_dim(int stage) const { return stage == 0 ? 0 : constraints_.rows(); }
+int AgentProblem::constraint_dim(int stage) const { return stage == 0 ? 0 : velocity_coupling_rows() + constraints_.rows(); }
 
 ocp::ConstraintBounds AgentProblem::constraint_bounds(int stage) const {
   ocp::ConstraintBounds b = ocp::ConstraintBounds::nonnegative(constraint_dim(stage));
-  if (stage > 0) constraints_.bounds(b, 0);
+  if (stage == 0) return b;
+  const int v = velocity_coupling_rows();
+  for (int c = 0; c < v; ++c) {
+    const double eps = c < 3 ? config_.velocity_coupling.position_m : config_.velocity_coupling.angle_rad;
+    b.lo(c) = -eps;
+    b.hi(c) = eps;
+    b.soft[c] = config_.soft.coupling;
+  }
+  constraints_.bounds(b, v);
   return b;
 }
 
 void AgentProblem::state_bounds(int, VectorXd& lo, VectorXd& hi) const {
-  lo = config_.state_min;
-  hi = config_.state_max;
+  lo.setConstant(state_dim(), -kInf);
+  hi.setConstant(state_dim(), kInf);
+  lo.head(n_) = config_.state_min;  // order 2: the rates are unbounded (5.1.2 has no velocity bound)
+  hi.head(n_) = config_.state_max;
 }
 
 void AgentProblem::input_bounds(int, VectorXd& lo, VectorXd& hi) const {
@@ -109,32 +154,69 @@ void AgentProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstV
                             ocp::StageValues& out) const {
   const bool terminal = stage == config_.horizon;
   const double h = config_.sampling_time_s;
-  const auto e = x - config_.goal;
   const VectorXd& w = terminal ? config_.P : config_.Q;
-  out.cost = e.dot(w.cwiseProduct(e));
-  out.cost_grad.head(n_) = 2.0 * w.cwiseProduct(e);
+  // |x - [q_des; 0]|^2_w, without temporaries (a stage evaluation allocates nothing)
+  const auto e = x.head(n_) - config_.goal;
+  out.cost = e.dot(w.head(n_).cwiseProduct(e));
+  out.cost_grad.head(n_) = 2.0 * w.head(n_).cwiseProduct(e);
+  if (config_.order == 2) {
+    const auto rate = x.tail(n_);
+    out.cost += rate.dot(w.tail(n_).cwiseProduct(rate));
+    out.cost_grad.segment(n_, n_) = 2.0 * w.tail(n_).cwiseProduct(rate);
+  }
   if (!terminal) {
-    out.next = x + h * u;
     out.next_x.setIdentity();
-    out.next_u.setIdentity();
-    out.next_u *= h;
+    if (config_.order == 1) {
+      out.next = x + h * u;
+      out.next_u.setIdentity();
+      out.next_u *= h;
+    } else {  // q+ = q + h q' + h^2/2 u, q'+ = q' + h u
+      out.next.head(n_) = x.head(n_) + h * x.tail(n_) + (0.5 * h * h) * u;
+      out.next.tail(n_) = x.tail(n_) + h * u;
+      out.next_x.topRightCorner(n_, n_).diagonal().setConstant(h);
+      out.next_u.setZero();
+      out.next_u.topRows(n_).diagonal().setConstant(0.5 * h * h);
+      out.next_u.bottomRows(n_).diagonal().setConstant(h);
+    }
     out.cost += u.dot(config_.R.cwiseProduct(u));
     out.cost_grad.tail(n_) = 2.0 * config_.R.cwiseProduct(u);
   }
   if (stage == 0) return;
   out.g_jac.setZero();
-  constraints_.evaluate(stage, x, 0, out.g, out.g_jac);
+  const int v = velocity_coupling_rows();
+  if (v > 0) velocity_coupling(config_.model, x, leader_velocities_.at(stage), out.g.head(v), out.g_jac.topRows(v), true);
+  constraints_.evaluate(stage, x, v, out.g, out.g_jac);
 }
 
 void AgentProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec&, double sigma,
                                       const ocp::ConstVec&, const ocp::ConstVec& mu, ocp::StageData&,
                                       MatrixXd& hess) const {
   const bool terminal = stage == config_.horizon;
+  const int nx = state_dim();
   hess.setZero();
-  hess.topLeftCorner(n_, n_).diagonal() = 2.0 * sigma * (terminal ? config_.P : config_.Q);
+  hess.topLeftCorner(nx, nx).diagonal() = 2.0 * sigma * (terminal ? config_.P : config_.Q);
   if (!terminal) hess.bottomRightCorner(n_, n_).diagonal() = 2.0 * sigma * config_.R;
   if (stage == 0) return;
-  constraints_.add_hessian(stage, x, mu, hess.topLeftCorner(n_, n_));
+  const int v = velocity_coupling_rows();
+  if (v > 0 && !mu.head(v).isZero(0.0)) {
+    // sum_c mu_c d^2 (J(q) q')_c: d/dq d/dq' is sum_c mu_c H_c; d^2/dq^2 is sum_c mu_c sum_j q'_j d^2 J_cj / dq^2
+    // (third derivatives of k, by second-order AD of J)
+    const model::Pose5 weights = mu.head(v);
+    MatrixXd cross(n_, n_);
+    config_.model.object_pose_hessian(x.head(n_), weights, cross);
+    hess.block(0, n_, n_, n_) += cross;
+    hess.block(n_, 0, n_, n_) += cross;
+    std::array<model::Dual2, model::Dual2::kMaxInputs> q;
+    std::array<model::Dual2, model::kPoseDim * model::Dual2::kMaxInputs> jac;
+    for (int i = 0; i < n_; ++i) q[i] = model::Dual2::variable(x(i), i, n_);
+    config_.model.object_pose_jacobian_generic(q.data(), jac.data());
+    for (int c = 0; c < v; ++c)
+      for (int j = 0; j < n_; ++j) {
+        const double f = weights(c) * x(n_ + j);
+        if (f != 0.0) hess.topLeftCorner(n_, n_) += f * jac[j * model::kPoseDim + c].hessian();
+      }
+  }
+  constraints_.add_hessian(stage, x, mu.segment(v, constraints_.rows()), hess.topLeftCorner(n_, n_));
 }
 
 // ------------------------------------------------------------------------------------------------- team
@@ -184,35 +266,47 @@ void pseudo_inverse_rate(const model::AgentModel& agent, const S* q, const S* u,
   }
 }
 
-// Phi(q, u) over one step h (RK4 or Euler of q' = J^+(q) u) and the rate J^+(q) u, with exact first (and,
-// kHessian, second) derivatives with respect to [q; u]. J does not depend on the base position (xB, yB), so
-// the AD runs over v = [psiB, a_1..a_m, u] only, N = m + 6 inputs, and xB, yB enter as constants with an
-// identity derivative of Phi. Without the Hessians (evaluate(), Gauss-Newton) first-order duals do it at a
-// fraction of the cost.
-template <int N, bool kHessian>
+// Phi over one step h (RK4 or Euler) of q' = J^+(q) w(t) and the rate J^+(q) w(0), with exact first (and,
+// kHessian, second) derivatives with respect to the flow's inputs. The kinematic CNMPC's twist is the input,
+// w = u (inputs [q; u]); the dynamic CNMPC's grows over the step from the object's velocity, w(t) = v + t u
+// (kAccelerating, inputs [q; v; u]). J does not depend on the base position (xB, yB), so the AD runs over
+// [psiB, a_1..a_m, (v,) u] only, N = m + 6 (+ 5) inputs, and xB, yB enter as constants with an identity
+// derivative of Phi. Without the Hessians (evaluate(), Gauss-Newton) first-order duals do it at a fraction
+// of the cost.
+template <int N, bool kHessian, bool kAccelerating>
 void agent_flow(const model::AgentModel& agent, double h, Integrator integrator, TeamProblem::AgentFlow& f) {
   using D = std::conditional_t<kHessian, model::Dual2T<N>, model::Dual1T<N>>;
   constexpr int m = model::kPoseDim;
-  constexpr int n = N - m + 2;  // the agent's dof
-  // local AD index -> index in [q; u]
+  constexpr int twists = kAccelerating ? 2 : 1;
+  constexpr int n = N - twists * m + 2;  // the agent's dof
+  // local AD index -> index in the flow's inputs [q; (v;) u]
   std::array<int, N> global;
   for (int v = 0; v < N; ++v) global[v] = v < n - 2 ? v + 2 : n + (v - (n - 2));
   std::array<D, n> q, k1, k2, k3, k4, tmp, next;
-  std::array<D, m> u;
+  std::array<D, m> w0, w_half, w_end;  // the twist at t = 0, h/2, h
   q[0] = D(f.q(0), N);
   q[1] = D(f.q(1), N);
   for (int i = 2; i < n; ++i) q[i] = D::variable(f.q(i), i - 2, N);
-  for (int i = 0; i < m; ++i) u[i] = D::variable(f.u(i), n - 2 + i, N);
-  pseudo_inverse_rate(agent, q.data(), u.data(), k1.data());
+  for (int i = 0; i < m; ++i) {
+    if constexpr (kAccelerating) {
+      const D v = D::variable(f.v(i), n - 2 + i, N), u = D::variable(f.u(i), n - 2 + m + i, N);
+      w0[i] = v;
+      w_half[i] = v + (0.5 * h) * u;
+      w_end[i] = v + h * u;
+    } else {
+      w0[i] = w_half[i] = w_end[i] = D::variable(f.u(i), n - 2 + i, N);
+    }
+  }
+  pseudo_inverse_rate(agent, q.data(), w0.data(), k1.data());
   if (integrator == Integrator::euler) {
     for (int i = 0; i < n; ++i) next[i] = q[i] + h * k1[i];
   } else {
     for (int i = 0; i < n; ++i) tmp[i] = q[i] + (0.5 * h) * k1[i];
-    pseudo_inverse_rate(agent, tmp.data(), u.data(), k2.data());
+    pseudo_inverse_rate(agent, tmp.data(), w_half.data(), k2.data());
     for (int i = 0; i < n; ++i) tmp[i] = q[i] + (0.5 * h) * k2[i];
-    pseudo_inverse_rate(agent, tmp.data(), u.data(), k3.data());
+    pseudo_inverse_rate(agent, tmp.data(), w_half.data(), k3.data());
     for (int i = 0; i < n; ++i) tmp[i] = q[i] + h * k3[i];
-    pseudo_inverse_rate(agent, tmp.data(), u.data(), k4.data());
+    pseudo_inverse_rate(agent, tmp.data(), w_end.data(), k4.data());
     for (int i = 0; i < n; ++i) next[i] = q[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
   }
   f.next_jac.setZero();
@@ -238,20 +332,22 @@ void agent_flow(const model::AgentModel& agent, double h, Integrator integrator,
   }
 }
 
+template <bool kHessian, bool kAccelerating, int... kLinks>
+void dispatch_links(int links, const model::AgentModel& agent, double h, Integrator integrator, TeamProblem::AgentFlow& f,
+                    std::integer_sequence<int, kLinks...>) {
+  constexpr int twists = kAccelerating ? 2 : 1;
+  const bool found = ((links == kLinks + 1 ? (agent_flow<kLinks + 1 + 1 + twists * model::kPoseDim, kHessian, kAccelerating>(agent, h, integrator, f), true)
+                                           : false) || ...);
+  if (!found)
+    throw Error("TeamProblem: CNMPC supports arms of 1 to " + std::to_string(limits::kMaxLinksCnmpc) + " links, got " + std::to_string(links));
+}
+
 template <bool kHessian>
-void dispatch_flow(const model::AgentModel& agent, double h, Integrator integrator, TeamProblem::AgentFlow& f) {
-  switch (agent.links() + 6) {
-    case 7: return agent_flow<7, kHessian>(agent, h, integrator, f);
-    case 8: return agent_flow<8, kHessian>(agent, h, integrator, f);
-    case 9: return agent_flow<9, kHessian>(agent, h, integrator, f);
-    case 10: return agent_flow<10, kHessian>(agent, h, integrator, f);
-    case 11: return agent_flow<11, kHessian>(agent, h, integrator, f);
-    case 12: return agent_flow<12, kHessian>(agent, h, integrator, f);
-    default:
-      static_assert(limits::kMaxLinksCnmpc + 6 == 12, "the CNMPC's flow is instantiated for 1 to kMaxLinksCnmpc links");
-      throw Error("TeamProblem: CNMPC supports arms of 1 to " + std::to_string(limits::kMaxLinksCnmpc) + " links, got " +
-                  std::to_string(agent.links()));
-  }
+void dispatch_flow(const model::AgentModel& agent, double h, Integrator integrator, bool accelerating, TeamProblem::AgentFlow& f) {
+  // N = m + 1 (psiB and the joints) + 5 per twist input: instantiated for m = 1 .. kMaxLinksCnmpc
+  const auto links = std::make_integer_sequence<int, limits::kMaxLinksCnmpc>{};
+  if (accelerating) dispatch_links<kHessian, true>(agent.links(), agent, h, integrator, f, links);
+  else dispatch_links<kHessian, false>(agent.links(), agent, h, integrator, f, links);
 }
 
 }  // namespace
@@ -260,7 +356,8 @@ TeamProblem::TeamProblem(TeamProblemConfig config) : config_(std::move(config)) 
   const int agents = static_cast<int>(config_.agents.size());
   if (agents < 1) throw Error("TeamProblem: needs at least one agent");
   if (config_.horizon < 1) throw Error("TeamProblem: horizon must be >= 1");
-  nx_ = model::kPoseDim;
+  if (config_.order != 1 && config_.order != 2) throw Error("TeamProblem: order must be 1 (twist input) or 2 (acceleration input)");
+  nx_ = config_.order * model::kPoseDim;
   for (const auto& a : config_.agents) {
     offsets_.push_back(nx_);
     nx_ += a.dof();
@@ -270,13 +367,15 @@ TeamProblem::TeamProblem(TeamProblemConfig config) : config_(std::move(config)) 
   check_size(config_.Q, nx_, "Q");
   check_size(config_.P, nx_, "P");
   check_size(config_.R, model::kPoseDim, "R");
-  check_size(config_.twist_min, model::kPoseDim, "twist_min");
-  check_size(config_.twist_max, model::kPoseDim, "twist_max");
-  for (auto* list : {&config_.agent_goals, &config_.state_min, &config_.state_max, &config_.rate_min, &config_.rate_max})
+  check_size(config_.input_min, model::kPoseDim, "input_min");
+  check_size(config_.input_max, model::kPoseDim, "input_max");
+  std::vector<std::vector<VectorXd>*> lists = {&config_.agent_goals, &config_.state_min, &config_.state_max};
+  if (config_.order == 1) lists.insert(lists.end(), {&config_.rate_min, &config_.rate_max});
+  else if (!config_.rate_min.empty() || !config_.rate_max.empty()) throw Error("TeamProblem: joint-rate rows are for order 1 only");
+  for (auto* list : lists) {
     if (static_cast<int>(list->size()) != agents) throw Error("TeamProblem: per-agent vectors must have one entry per agent");
-  for (int i = 0; i < agents; ++i)
-    for (auto* v : {&config_.agent_goals[i], &config_.state_min[i], &config_.state_max[i], &config_.rate_min[i], &config_.rate_max[i]})
-      check_size(*v, config_.agents[i].dof(), "an agent vector");
+    for (int i = 0; i < agents; ++i) check_size((*list)[i], config_.agents[i].dof(), "an agent vector");
+  }
   if (!config_.obstacles.empty() && !(config_.object_radius_m > 0.0))
     throw Error("TeamProblem: obstacles need an object radius > 0");
   // the rows of every stage k >= 1 after the joint-rate rows: every agent's implied object against the
@@ -296,9 +395,10 @@ TeamProblem::TeamProblem(TeamProblemConfig config) : config_(std::move(config)) 
 std::unique_ptr<ocp::StageData> TeamProblem::make_data(int) const {
   auto data = std::make_unique<StageData>();
   for (const auto& agent : config_.agents) {
-    const int n = agent.dof(), v = n + model::kPoseDim;
+    const int n = agent.dof(), v = n + config_.order * model::kPoseDim;
     AgentFlow f;
     f.q = VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());  // never equal: first call computes
+    f.v = VectorXd::Zero(config_.order == 2 ? model::kPoseDim : 0);
     f.u = VectorXd::Zero(model::kPoseDim);
     f.next.setZero(n);
     f.rate.setZero(n);
@@ -311,14 +411,16 @@ std::unique_ptr<ocp::StageData> TeamProblem::make_data(int) const {
   return data;
 }
 
-const TeamProblem::AgentFlow& TeamProblem::flow(ocp::StageData& data, int agent, const ocp::ConstVec& q,
+const TeamProblem::AgentFlow& TeamProblem::flow(ocp::StageData& data, int agent, const ocp::ConstVec& q, const ocp::ConstVec& v,
                                                 const ocp::ConstVec& u, bool hessians) const {
   AgentFlow& f = static_cast<StageData&>(data).flows.at(agent);
-  if (f.q == q && f.u == u && (f.has_hessians || !hessians)) return f;
+  if (f.q == q && f.v == v && f.u == u && (f.has_hessians || !hessians)) return f;
   f.q = q;
+  f.v = v;
   f.u = u;
-  if (hessians) dispatch_flow<true>(config_.agents[agent], config_.sampling_time_s, config_.integrator, f);
-  else dispatch_flow<false>(config_.agents[agent], config_.sampling_time_s, config_.integrator, f);
+  const bool accelerating = config_.order == 2;
+  if (hessians) dispatch_flow<true>(config_.agents[agent], config_.sampling_time_s, config_.integrator, accelerating, f);
+  else dispatch_flow<false>(config_.agents[agent], config_.sampling_time_s, config_.integrator, accelerating, f);
   f.has_hessians = hessians;
   return f;
 }
@@ -331,7 +433,7 @@ VectorXd TeamProblem::joint_rates(int agent, const VectorXd& q, const VectorXd& 
 
 int TeamProblem::constraint_dim(int stage) const {
   int rows = 0;
-  if (stage < config_.horizon)
+  if (stage < config_.horizon && config_.order == 1)
     for (const auto& a : config_.agents) rows += a.dof();
   if (stage >= 1) rows += constraints_->rows();
   return rows;
@@ -340,7 +442,7 @@ int TeamProblem::constraint_dim(int stage) const {
 ocp::ConstraintBounds TeamProblem::constraint_bounds(int stage) const {
   ocp::ConstraintBounds b = ocp::ConstraintBounds::nonnegative(constraint_dim(stage));
   int r = 0;
-  if (stage < config_.horizon)
+  if (stage < config_.horizon && config_.order == 1)
     for (std::size_t i = 0; i < config_.agents.size(); ++i) {
       const int n = config_.agents[i].dof();
       b.lo.segment(r, n) = config_.rate_min[i];
@@ -361,14 +463,16 @@ void TeamProblem::state_bounds(int, VectorXd& lo, VectorXd& hi) const {
 }
 
 void TeamProblem::input_bounds(int, VectorXd& lo, VectorXd& hi) const {
-  lo = config_.twist_min;
-  hi = config_.twist_max;
+  lo = config_.input_min;
+  hi = config_.input_max;
 }
 
 void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageData& data,
                            ocp::StageValues& out) const {
   const bool terminal = stage == config_.horizon;
   constexpr int m = model::kPoseDim;
+  const bool accelerating = config_.order == 2;
+  const double h = config_.sampling_time_s;
   const VectorXd& w = terminal ? config_.P : config_.Q;
   out.cost = 0.0;
   auto add_cost = [&](int o, int n, const auto& goal) {  // |x_seg - goal|^2_w over one segment of the state
@@ -377,27 +481,41 @@ void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVe
     out.cost_grad.segment(o, n) = 2.0 * w.segment(o, n).cwiseProduct(e);
   };
   add_cost(0, m, config_.object_goal);
+  if (accelerating) add_cost(m, m, model::Pose5::Zero());  // the object at rest at the goal
   for (std::size_t i = 0; i < config_.agents.size(); ++i) add_cost(offsets_[i], config_.agents[i].dof(), config_.agent_goals[i]);
   out.g_jac.setZero();
   int r = 0;
   if (!terminal) {
     out.cost += u.dot(config_.R.cwiseProduct(u));
     out.cost_grad.tail(m) = 2.0 * config_.R.cwiseProduct(u);
-    out.next.head(m) = x.head(m) + config_.sampling_time_s * u;
     out.next_x.setZero();
     out.next_u.setZero();
     out.next_x.topLeftCorner(m, m).setIdentity();
-    out.next_u.topRows(m).diagonal().setConstant(config_.sampling_time_s);
+    if (accelerating) {  // x_o+ = x_o + h v_o + h^2/2 u, v_o+ = v_o + h u
+      out.next.head(m) = x.head(m) + h * x.segment(m, m) + (0.5 * h * h) * u;
+      out.next.segment(m, m) = x.segment(m, m) + h * u;
+      out.next_x.block(0, m, m, m).diagonal().setConstant(h);
+      out.next_x.block(m, m, m, m).setIdentity();
+      out.next_u.topRows(m).diagonal().setConstant(0.5 * h * h);
+      out.next_u.middleRows(m, m).diagonal().setConstant(h);
+    } else {
+      out.next.head(m) = x.head(m) + h * u;
+      out.next_u.topRows(m).diagonal().setConstant(h);
+    }
+    const auto v = accelerating ? x.segment(m, m) : x.segment(0, 0);
     for (std::size_t i = 0; i < config_.agents.size(); ++i) {
       const int n = config_.agents[i].dof(), o = offsets_[i];
-      const AgentFlow& f = flow(data, static_cast<int>(i), x.segment(o, n), u, false);
+      const AgentFlow& f = flow(data, static_cast<int>(i), x.segment(o, n), v, u, false);
       out.next.segment(o, n) = f.next;
       out.next_x.block(o, o, n, n) = f.next_jac.leftCols(n);
+      if (accelerating) out.next_x.block(o, m, n, m) = f.next_jac.middleCols(n, m);
       out.next_u.middleRows(o, n) = f.next_jac.rightCols(m);
-      out.g.segment(r, n) = f.rate;
-      out.g_jac.block(r, o, n, n) = f.rate_jac.leftCols(n);
-      out.g_jac.block(r, nx_, n, m) = f.rate_jac.rightCols(m);
-      r += n;
+      if (!accelerating) {  // the joint rates within the agent's bounds
+        out.g.segment(r, n) = f.rate;
+        out.g_jac.block(r, o, n, n) = f.rate_jac.leftCols(n);
+        out.g_jac.block(r, nx_, n, m) = f.rate_jac.rightCols(m);
+        r += n;
+      }
     }
   }
   if (stage == 0) return;
@@ -409,25 +527,37 @@ void TeamProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const oc
                                      MatrixXd& hess) const {
   const bool terminal = stage == config_.horizon;
   constexpr int m = model::kPoseDim;
+  const bool accelerating = config_.order == 2;
   hess.setZero();
   hess.topLeftCorner(nx_, nx_).diagonal() = 2.0 * sigma * (terminal ? config_.P : config_.Q);
   int r = 0;
   if (!terminal) {
     hess.bottomRightCorner(m, m).diagonal() = 2.0 * sigma * config_.R;
+    const auto v = accelerating ? x.segment(m, m) : x.segment(0, 0);
     for (std::size_t i = 0; i < config_.agents.size(); ++i) {
       const int n = config_.agents[i].dof(), o = offsets_[i];
+      const int rate_rows = accelerating ? 0 : n;
       // the flow's second derivatives only where a multiplier weighs them (a Gauss-Newton call passes none)
-      const bool weighted = !lambda.segment(o, n).isZero(0.0) || !mu.segment(r, n).isZero(0.0);
+      const bool weighted = !lambda.segment(o, n).isZero(0.0) || !mu.segment(r, rate_rows).isZero(0.0);
       if (weighted) {
-        const AgentFlow& f = flow(data, static_cast<int>(i), x.segment(o, n), u, true);
-        FlowMatrix local = FlowMatrix::Zero(n + m, n + m);  // over [q_i; u]
-        for (int c = 0; c < n; ++c) local += lambda(o + c) * f.next_hess[c] + mu(r + c) * f.rate_hess[c];
-        hess.block(o, o, n, n) += local.topLeftCorner(n, n);
-        hess.block(o, nx_, n, m) += local.topRightCorner(n, m);
-        hess.block(nx_, o, m, n) += local.bottomLeftCorner(m, n);
-        hess.bottomRightCorner(m, m) += local.bottomRightCorner(m, m);
+        const AgentFlow& f = flow(data, static_cast<int>(i), x.segment(o, n), v, u, true);
+        const int inputs = n + config_.order * m;  // the flow's [q_i; (v_o;) u]
+        FlowMatrix local = FlowMatrix::Zero(inputs, inputs);
+        for (int c = 0; c < n; ++c) {
+          local += lambda(o + c) * f.next_hess[c];
+          if (rate_rows > 0) local += mu(r + c) * f.rate_hess[c];
+        }
+        // scatter: the flow's input k is x's index at[k] (u after x)
+        std::array<int, kMaxDof + 2 * model::kPoseDim> at{};
+        for (int k = 0; k < n; ++k) at[k] = o + k;
+        for (int k = 0; k < m; ++k) {
+          if (accelerating) at[n + k] = m + k;
+          at[inputs - m + k] = nx_ + k;
+        }
+        for (int a = 0; a < inputs; ++a)
+          for (int b = 0; b < inputs; ++b) hess(at[a], at[b]) += local(a, b);
       }
-      r += n;
+      r += rate_rows;
     }
   }
   if (stage == 0) return;

@@ -43,6 +43,9 @@ SoftConstraints soft_of(const scenario::Scenario& sc) {
   return {sc.controller.soft_coupling, sc.controller.soft_obstacles, sc.controller.soft_penalty};
 }
 
+// the state bounds the controllers keep: the scenario's, tightened by controller.state_margin where finite
+VectorXd tightened(const VectorXd& bound, double margin) { return (bound.array() + margin).matrix(); }
+
 VectorXd clamp(const VectorXd& v, const VectorXd& lo, const VectorXd& hi) {
   VectorXd out(v.size());
   for (int i = 0; i < v.size(); ++i) out(i) = std::isfinite(v(i)) ? std::clamp(v(i), lo(i), hi(i)) : 0.0;
@@ -54,18 +57,24 @@ VectorXd clamp(const VectorXd& v, const VectorXd& lo, const VectorXd& hi) {
 // ---------------------------------------------------------------------------------------------- DNMPC
 
 DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
-    : id_(sc.agents.at(index).id), rank_(sc.agents.at(index).priority), model_(sc.agent_models().at(index)) {
-  if (sc.model != scenario::Model::kinematic) throw Error("DnmpcAgent: only the kinematic model is implemented");
+    : id_(sc.agents.at(index).id),
+      rank_(sc.agents.at(index).priority),
+      dynamic_(sc.model == scenario::Model::dynamic),
+      sampling_time_s_(sc.sampling_time_s),
+      input_min_(sc.agents.at(index).input_min),
+      input_max_(sc.agents.at(index).input_max),
+      model_(sc.agent_models().at(index)) {
   const scenario::AgentSpec& spec = sc.agents[index];
   AgentProblemConfig c(model_);
+  c.order = dynamic_ ? 2 : 1;
   c.horizon = sc.horizon;
   c.sampling_time_s = sc.sampling_time_s;
   c.goal = spec.goal;
   c.Q = spec.Q;
   c.P = spec.P;
   c.R = spec.R;
-  c.state_min = spec.state_min;
-  c.state_max = spec.state_max;
+  c.state_min = tightened(spec.state_min, sc.controller.state_margin);
+  c.state_max = tightened(spec.state_max, -sc.controller.state_margin);
   c.input_min = spec.input_min;
   c.input_max = spec.input_max;
   c.obstacles = sc.obstacles;
@@ -74,6 +83,10 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
   if (c.follower) {
     if (!sc.coupling_tolerance) throw Error("DnmpcAgent: a follower needs the coupling tolerance");
     c.coupling = {sc.coupling_tolerance->position_m, sc.coupling_tolerance->angle_rad};
+    if (dynamic_) {
+      if (!sc.coupling_velocity_tolerance) throw Error("DnmpcAgent: a dynamic follower needs the velocity coupling tolerance");
+      c.velocity_coupling = {sc.coupling_velocity_tolerance->position_m, sc.coupling_velocity_tolerance->angle_rad};
+    }
   }
   if (sc.controller.singularity_margin > 0) c.min_arm_manipulability = model_.manipulability_for_margin(sc.controller.singularity_margin);
   c.soft = soft_of(sc);
@@ -95,10 +108,10 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
 
 const AgentProblem& DnmpcAgent::problem() const { return *problem_; }
 
-const Plan& DnmpcAgent::step(const VectorXd& q, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher) {
+const Plan& DnmpcAgent::step(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher) {
   if (!is_leader()) {
     if (leader == nullptr) throw Error("DnmpcAgent " + std::to_string(id_) + ": a follower needs the leader's plan");
-    problem_->set_leader_plan(leader->object_poses);
+    problem_->set_leader_plan(leader->object_poses, leader->object_velocities);
   }
   if (higher.size() != avoided_.size())
     throw Error("DnmpcAgent " + std::to_string(id_) + ": expected " + std::to_string(avoided_.size()) +
@@ -108,16 +121,35 @@ const Plan& DnmpcAgent::step(const VectorXd& q, const policy::ObjectPlan* leader
     for (const policy::ObjectPlan* p : higher) bases.push_back(p->base_poses);
     problem_->set_higher_ranked_bases(bases);
   }
-  return mpc_->step(q);
+  return mpc_->step(state);
+}
+
+namespace {
+
+// the dynamic model's stop: decelerate every rate to zero within one period, within the input bounds
+VectorXd braking(const VectorXd& rate, double h, const VectorXd& lo, const VectorXd& hi) { return clamp(-rate / h, lo, hi); }
+
+}  // namespace
+
+VectorXd DnmpcAgent::command(const Plan& plan, const VectorXd& state) const {
+  const int n = model_.dof();
+  if (plan.source != policy::PlanSource::stopped) return plan.inputs[0];
+  return dynamic_ ? braking(state.tail(n), sampling_time_s_, input_min_, input_max_) : VectorXd::Zero(n);
 }
 
 policy::ObjectPlan DnmpcAgent::object_plan() const {
   policy::ObjectPlan p;
   p.agent_id = id_;
   p.priority_rank = rank_;
+  const int n = model_.dof();
+  Eigen::MatrixXd j(model::kPoseDim, n);
   for (const VectorXd& x : mpc_->plan().states) {
-    p.object_poses.push_back(model_.object_pose(x));
+    p.object_poses.push_back(model_.object_pose(x.head(n)));
     p.base_poses.push_back(x.head<3>());
+    if (dynamic_) {
+      model_.object_pose_jacobian(x.head(n), j);
+      p.object_velocities.push_back(j * x.tail(n));
+    }
   }
   return p;
 }
@@ -130,20 +162,35 @@ model::Pose5 CnmpcTeam::mean_object_pose(const std::vector<model::AgentModel>& m
   return sum / static_cast<double>(models.size());
 }
 
-CnmpcTeam::CnmpcTeam(const scenario::Scenario& sc) {
-  if (sc.model != scenario::Model::kinematic) throw Error("CnmpcTeam: only the kinematic model is implemented");
+model::Pose5 CnmpcTeam::mean_object_velocity(const std::vector<model::AgentModel>& models, const std::vector<VectorXd>& q,
+                                             const std::vector<VectorXd>& qd) {
+  model::Pose5 sum = model::Pose5::Zero();
+  for (std::size_t i = 0; i < models.size(); ++i) {
+    Eigen::MatrixXd j(model::kPoseDim, models[i].dof());
+    models[i].object_pose_jacobian(q[i], j);
+    sum += j * qd[i];
+  }
+  return sum / static_cast<double>(models.size());
+}
+
+CnmpcTeam::CnmpcTeam(const scenario::Scenario& sc) : dynamic_(sc.model == scenario::Model::dynamic), sampling_time_s_(sc.sampling_time_s) {
   if (!sc.cnmpc) throw Error("CnmpcTeam: the scenario has no cnmpc section");
   TeamProblemConfig c;
+  c.order = dynamic_ ? 2 : 1;
   models_ = sc.agent_models();
   for (const auto& a : sc.agents) {
     c.agent_goals.push_back(a.goal);
-    c.state_min.push_back(a.state_min);
-    c.state_max.push_back(a.state_max);
-    c.rate_min.push_back(a.input_min);
-    c.rate_max.push_back(a.input_max);
+    c.state_min.push_back(tightened(a.state_min, sc.controller.state_margin));
+    c.state_max.push_back(tightened(a.state_max, -sc.controller.state_margin));
+    if (!dynamic_) {  // the agents' joint rates within their bounds (the dynamic CNMPC has no such rows: 5.1.1)
+      c.rate_min.push_back(a.input_min);
+      c.rate_max.push_back(a.input_max);
+    }
   }
   rate_min_ = c.rate_min;
   rate_max_ = c.rate_max;
+  input_min_ = sc.cnmpc->input_min;
+  input_max_ = sc.cnmpc->input_max;
   c.agents = models_;
   c.horizon = sc.horizon;
   c.sampling_time_s = sc.sampling_time_s;
@@ -151,8 +198,8 @@ CnmpcTeam::CnmpcTeam(const scenario::Scenario& sc) {
   c.Q = sc.cnmpc->Q;
   c.P = sc.cnmpc->P;
   c.R = sc.cnmpc->R;
-  c.twist_min = sc.cnmpc->input_min;
-  c.twist_max = sc.cnmpc->input_max;
+  c.input_min = sc.cnmpc->input_min;
+  c.input_max = sc.cnmpc->input_max;
   c.obstacles = sc.obstacles;
   c.object_radius_m = sc.object.bounding_radius_m + sc.controller.obstacle_margin_m;
   if (sc.controller.singularity_margin > 0)  // the agents share one arm design in the thesis; take the first's scale
@@ -164,12 +211,22 @@ CnmpcTeam::CnmpcTeam(const scenario::Scenario& sc) {
   mpc_ = std::make_unique<MpcController>(std::move(problem), solver_settings(sc));
 }
 
-std::vector<VectorXd> CnmpcTeam::step(const std::vector<VectorXd>& q) {
-  if (q.size() != models_.size()) throw Error("CnmpcTeam: expected " + std::to_string(models_.size()) + " agent states");
+std::vector<VectorXd> CnmpcTeam::step(const std::vector<VectorXd>& q, const std::vector<VectorXd>& qd) {
+  if (q.size() != models_.size() || (dynamic_ && qd.size() != models_.size()))
+    throw Error("CnmpcTeam: expected " + std::to_string(models_.size()) + " agent states" + (dynamic_ ? " and rates" : ""));
   VectorXd x(problem_->state_dim());
   x.head<model::kPoseDim>() = mean_object_pose(models_, q);
+  model::Pose5 v = model::Pose5::Zero();
+  if (dynamic_) {
+    v = mean_object_velocity(models_, q, qd);
+    x.segment<model::kPoseDim>(TeamProblem::object_velocity_offset()) = v;
+  }
   for (std::size_t i = 0; i < q.size(); ++i) x.segment(problem_->agent_offset(static_cast<int>(i)), q[i].size()) = q[i];
   const Plan& plan = mpc_->step(x);
+  if (dynamic_) {  // every agent is commanded the object's acceleration
+    const VectorXd u = plan.source == policy::PlanSource::stopped ? braking(v, sampling_time_s_, input_min_, input_max_) : plan.inputs[0];
+    return std::vector<VectorXd>(q.size(), u);
+  }
   std::vector<VectorXd> rates;
   for (std::size_t i = 0; i < q.size(); ++i) {
     const VectorXd w = plan.source == policy::PlanSource::stopped ? VectorXd::Zero(q[i].size())
@@ -181,7 +238,7 @@ std::vector<VectorXd> CnmpcTeam::step(const std::vector<VectorXd>& q) {
 
 // ------------------------------------------------------------------------------------------ the team
 
-TeamController::TeamController(const scenario::Scenario& sc) : scheme_(sc.scheme) {
+TeamController::TeamController(const scenario::Scenario& sc) : scheme_(sc.scheme), dynamic_(sc.model == scenario::Model::dynamic) {
   for (const auto& a : sc.agents) ids_.push_back(a.id);
   if (scheme_ == scenario::Scheme::cnmpc) {
     cnmpc_ = std::make_unique<CnmpcTeam>(sc);
@@ -192,11 +249,12 @@ TeamController::TeamController(const scenario::Scenario& sc) : scheme_(sc.scheme
   for (int index : order_) agents_.push_back(std::make_unique<DnmpcAgent>(sc, index));
 }
 
-TeamCommand TeamController::step(const std::vector<VectorXd>& q) {
+TeamCommand TeamController::step(const std::vector<VectorXd>& q, const std::vector<VectorXd>& qd) {
+  if (dynamic_ && qd.size() != q.size()) throw Error("TeamController: the dynamic model needs every agent's q and q'");
   TeamCommand cmd;
-  cmd.joint_rates.resize(q.size());
+  cmd.inputs.resize(q.size());
   if (cnmpc_) {
-    cmd.joint_rates = cnmpc_->step(q);
+    cmd.inputs = cnmpc_->step(q, qd);
     const Plan& plan = cnmpc_->plan();
     std::vector<model::Pose5> poses;
     for (const VectorXd& x : plan.states) poses.push_back(x.head<model::kPoseDim>());
@@ -204,16 +262,18 @@ TeamCommand TeamController::step(const std::vector<VectorXd>& q) {
     return cmd;
   }
   std::vector<policy::ObjectPlan> plans(q.size());  // by scenario index, filled in rank order
+  std::vector<VectorXd> states(q.size());
   const policy::ObjectPlan* leader = nullptr;
   for (std::size_t r = 0; r < agents_.size(); ++r) {
     DnmpcAgent& agent = *agents_[r];
     const int index = order_[r];
+    states[index] = dynamic_ ? VectorXd((VectorXd(2 * q[index].size()) << q[index], qd[index]).finished()) : q[index];
     std::vector<const policy::ObjectPlan*> higher;
     for (int j : agent.avoided_agents()) higher.push_back(&plans[j]);
-    const Plan& plan = agent.step(q[index], leader, higher);
+    const Plan& plan = agent.step(states[index], leader, higher);
     plans[index] = agent.object_plan();
     if (agent.is_leader()) leader = &plans[index];
-    cmd.joint_rates[index] = plan.inputs[0];
+    cmd.inputs[index] = agent.command(plan, states[index]);
     cmd.reports.push_back({participant_name(agent.id()), plan.result, plan.source, plans[index].object_poses});
   }
   // one robot that stops holds the object still: the others must not drag it (the DDS agents do the same
@@ -221,7 +281,11 @@ TeamCommand TeamController::step(const std::vector<VectorXd>& q) {
   const bool any_stopped = std::any_of(cmd.reports.begin(), cmd.reports.end(),
                                        [](const policy::SolveReport& r) { return r.source == policy::PlanSource::stopped; });
   if (any_stopped)
-    for (auto& w : cmd.joint_rates) w.setZero();
+    for (std::size_t r = 0; r < agents_.size(); ++r) {
+      const int index = order_[r];
+      Plan stopped;
+      cmd.inputs[index] = agents_[r]->command(stopped, states[index]);
+    }
   return cmd;
 }
 

@@ -15,6 +15,7 @@ ObjectPlan ObjectPlan::shifted(int by) const {
     const int from = std::min(n - 1, k + by);  // the last pose held past the plan's end
     p.object_poses.push_back(object_poses[from]);
     p.base_poses.push_back(base_poses[from]);
+    if (!object_velocities.empty()) p.object_velocities.push_back(object_velocities[from]);
   }
   return p;
 }

@@ -53,23 +53,54 @@ Recorder::Recorder(const scenario::Scenario& sc) : scenario_(sc) {
   }
 }
 
-void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates,
-                      const std::vector<policy::SolveReport>& reports, double cycle_time_ms) {
+namespace {
+
+std::vector<SolveSample> solve_samples(const std::vector<policy::SolveReport>& reports) {
   std::vector<SolveSample> solves;
   for (const auto& rep : reports)
     solves.push_back({rep.name, rep.result.status, rep.source, rep.result.solver, rep.result.iterations,
                       rep.result.solve_time_s * 1e3, rep.predicted_object_poses});
-  record(t_s, q, rates, std::move(solves), cycle_time_ms);
+  return solves;
+}
+
+}  // namespace
+
+void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates,
+                      const std::vector<policy::SolveReport>& reports, double cycle_time_ms) {
+  record(t_s, q, rates, solve_samples(reports), cycle_time_ms, std::nullopt);
 }
 
 void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates,
                       std::vector<SolveSample> solves, double cycle_time_ms) {
+  record(t_s, q, rates, std::move(solves), cycle_time_ms, std::nullopt);
+}
+
+void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& inputs,
+                      const std::vector<policy::SolveReport>& reports, double cycle_time_ms, DynamicSample dynamics) {
+  record(t_s, q, inputs, solve_samples(reports), cycle_time_ms, std::move(dynamics));
+}
+
+int Recorder::input_size(std::size_t agent) const {
+  const bool object_input = scenario_.model == scenario::Model::dynamic && scenario_.scheme == scenario::Scheme::cnmpc;
+  return object_input ? model::kPoseDim : models_.at(agent).dof();
+}
+
+void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates, std::vector<SolveSample> solves,
+                      double cycle_time_ms, std::optional<DynamicSample> dynamics) {
   if (q.size() != models_.size()) throw Error("Recorder: expected " + std::to_string(models_.size()) + " agent states");
+  if (!rates.empty() && rates.size() != models_.size()) throw Error("Recorder: expected " + std::to_string(models_.size()) + " agent inputs");
+  for (std::size_t i = 0; i < rates.size(); ++i)
+    if (rates[i].size() != input_size(i))
+      throw Error("Recorder: agent " + std::to_string(scenario_.agents[i].id) + "'s input has " + std::to_string(rates[i].size()) +
+                  " entries, expected " + std::to_string(input_size(i)));
+  if ((scenario_.model == scenario::Model::dynamic) != dynamics.has_value())
+    throw Error("Recorder: a dynamic run records the plant's dynamic sample, a kinematic one none");
   StepRecord r;
   r.t_s = t_s;
   r.q = q;
   r.rates = rates;
   r.cycle_time_ms = cycle_time_ms;
+  const bool object_input = scenario_.model == scenario::Model::dynamic && scenario_.scheme == scenario::Scheme::cnmpc;
   model::Pose5 sum = model::Pose5::Zero();
   for (std::size_t i = 0; i < q.size(); ++i) {
     r.object_poses.push_back(models_[i].object_pose(q[i]));
@@ -77,9 +108,12 @@ void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vec
     r.singularity_margin.push_back(models_[i].singularity_margin(q[i]));
     const auto& spec = scenario_.agents[i];
     r.bound_violation = std::max(r.bound_violation, excess(q[i], spec.state_min, spec.state_max));
-    if (!rates.empty()) r.bound_violation = std::max(r.bound_violation, excess(rates[i], spec.input_min, spec.input_max));
+    if (!rates.empty())
+      r.bound_violation = std::max(r.bound_violation, object_input ? excess(rates[i], scenario_.cnmpc->input_min, scenario_.cnmpc->input_max)
+                                                                   : excess(rates[i], spec.input_min, spec.input_max));
   }
-  r.object_pose = sum / static_cast<double>(q.size());
+  r.object_pose = dynamics ? dynamics->object_pose : model::Pose5(sum / static_cast<double>(q.size()));
+  r.dynamics = std::move(dynamics);
   r.object_error_position_m = (r.object_pose.head<3>() - object_goal_.head<3>()).norm();
   r.object_error_angle_rad = angle_error(r.object_pose, object_goal_);
   for (const auto& obstacle : scenario_.obstacles) {
@@ -152,6 +186,22 @@ Summary Recorder::summary(const std::string& transport, double wall_time_s) cons
   for (auto& [name, values] : times) s.solve_time_ms.emplace_back(name, stats_of(values));
   for (auto& [name, values] : iters) s.iterations.emplace_back(name, stats_of(values));
   s.cycle_time_ms = stats_of(cycle);
+  if (scenario_.model == scenario::Model::dynamic) {
+    Summary::Dynamics d;
+    d.plant = scenario::to_string(scenario_.simulation.plant);
+    d.max_torque.assign(models_.size(), 0.0);
+    const double e0 = steps_.front().dynamics->energy_j;
+    for (const StepRecord& r : steps_) {
+      const DynamicSample& x = *r.dynamics;
+      d.max_internal_force = std::max(d.max_internal_force, x.max_internal_force);
+      for (std::size_t i = 0; i < x.torque.size(); ++i) d.max_torque[i] = std::max(d.max_torque[i], x.torque[i].cwiseAbs().maxCoeff());
+      if (x.saturated_agents > 0) ++d.saturated_samples;
+      d.max_position_residual = std::max(d.max_position_residual, x.position_residual);
+      d.max_velocity_residual = std::max(d.max_velocity_residual, x.velocity_residual);
+      d.energy_balance_error_j = std::max(d.energy_balance_error_j, std::abs(x.energy_j - e0 - x.work_j));
+    }
+    s.dynamics = d;
+  }
   return s;
 }
 
@@ -211,6 +261,16 @@ std::string Summary::to_json() const {
     dev["at_rest_after_stop_s"] = d.at_rest_after_stop_s;
     j["device_path"] = dev;
   }
+  if (dynamics) {
+    const auto& d = *dynamics;
+    j["dynamics"] = {{"plant", d.plant},
+                     {"max_internal_force", d.max_internal_force},
+                     {"max_torque", d.max_torque},
+                     {"saturated_samples", d.saturated_samples},
+                     {"max_position_residual", d.max_position_residual},
+                     {"max_velocity_residual", d.max_velocity_residual},
+                     {"energy_balance_error_j", d.energy_balance_error_j}};
+  }
   j["failures"] = failures();
   return j.dump(2) + "\n";
 }
@@ -227,14 +287,24 @@ void Recorder::write_csv(std::ostream& out) const {
     const std::string a = "agent" + std::to_string(scenario_.agents[i].id);
     out << "," << a << "_xB_m," << a << "_yB_m," << a << "_psiB_rad";
     for (int j = 0; j < models_[i].links(); ++j) out << "," << a << "_a" << j + 1 << "_rad";
-    for (int j = 0; j < models_[i].dof(); ++j) out << "," << a << "_u" << j << "";
+    for (int j = 0; j < input_size(i); ++j) out << "," << a << "_u" << j << "";
     for (const char* c : {"_obj_x_m", "_obj_y_m", "_obj_z_m", "_obj_roll_rad", "_obj_yaw_rad"}) out << "," << a << c;
     out << "," << a << "_singularity_margin";
+    if (scenario_.model == scenario::Model::dynamic) {
+      out << "," << a << "_vxB_m_s," << a << "_vyB_m_s," << a << "_vpsiB_rad_s";
+      for (int j = 0; j < models_[i].links(); ++j) out << "," << a << "_va" << j + 1 << "_rad_s";
+      out << "," << a << "_fx_n," << a << "_fy_n," << a << "_mz_nm";
+      for (int j = 0; j < models_[i].links(); ++j) out << "," << a << "_tau" << j + 1 << "_nm";
+    }
   }
   for (const char* c : {"obj_x_m", "obj_y_m", "obj_z_m", "obj_roll_rad", "obj_yaw_rad", "obj_error_position_m",
                         "obj_error_angle_rad", "grasp_error_position_m", "grasp_error_angle_rad", "bound_violation"})
     out << "," << c;
   for (std::size_t o = 0; o < scenario_.obstacles.size(); ++o) out << ",obstacle" << o << "_clearance_m";
+  if (scenario_.model == scenario::Model::dynamic)
+    for (const char* c : {"obj_vx_m_s", "obj_vy_m_s", "obj_vz_m_s", "obj_vroll_rad_s", "obj_vyaw_rad_s", "saturated_agents",
+                          "internal_force", "energy_j", "work_j", "grasp_residual_position", "grasp_residual_velocity"})
+      out << "," << c;
   std::vector<std::string> solvers;
   for (const auto& r : steps_)
     for (const auto& s : r.solves)
@@ -250,14 +320,24 @@ void Recorder::write_csv(std::ostream& out) const {
     out << r.t_s;
     for (std::size_t i = 0; i < models_.size(); ++i) {
       for (int j = 0; j < r.q[i].size(); ++j) out << "," << r.q[i](j);
-      for (int j = 0; j < r.q[i].size(); ++j) out << "," << (r.rates.empty() ? 0.0 : r.rates[i](j));
+      for (int j = 0; j < input_size(i); ++j) out << "," << (r.rates.empty() ? 0.0 : r.rates[i](j));
       for (int c = 0; c < model::kPoseDim; ++c) out << "," << r.object_poses[i](c);
       out << "," << r.singularity_margin[i];
+      if (r.dynamics) {
+        for (int j = 0; j < r.q[i].size(); ++j) out << "," << r.dynamics->qd[i](j);
+        for (int j = 0; j < r.q[i].size(); ++j) out << "," << r.dynamics->torque[i](j);
+      }
     }
     for (int c = 0; c < model::kPoseDim; ++c) out << "," << r.object_pose(c);
     out << "," << r.object_error_position_m << "," << r.object_error_angle_rad << "," << r.grasp_error_position_m << ","
         << r.grasp_error_angle_rad << "," << r.bound_violation;
     for (double c : r.obstacle_clearance_m) out << "," << c;
+    if (r.dynamics) {
+      const DynamicSample& d = *r.dynamics;
+      for (int c = 0; c < model::kPoseDim; ++c) out << "," << d.object_velocity(c);
+      out << "," << d.saturated_agents << "," << d.max_internal_force << "," << d.energy_j << "," << d.work_j << "," << d.position_residual
+          << "," << d.velocity_residual;
+    }
     for (const auto& name : solvers) {
       const auto it = std::find_if(r.solves.begin(), r.solves.end(), [&](const SolveSample& s) { return s.name == name; });
       if (it == r.solves.end()) {

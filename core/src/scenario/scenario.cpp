@@ -50,7 +50,7 @@ void read_agent(Reader& r, const YAML::Node& node, const std::string& path, cons
     required.insert({"Q", "P", "R"});
   }
   if (dynamic) {
-    allowed.insert({"base_mass", "base_inertia", "link_masses", "load_share"});
+    allowed.insert({"base_mass", "base_inertia", "link_masses", "link_com", "link_inertia", "damping", "load_share", "torque_min", "torque_max"});
     required.insert({"base_mass", "base_inertia", "link_masses", "load_share"});
   }
   if (!r.check_map(node, path, allowed, required)) {
@@ -113,18 +113,53 @@ void read_agent(Reader& r, const YAML::Node& node, const std::string& path, cons
     }
   }
   if (dynamic) {
-    AgentDynamics d;
-    if (auto v = r.positive(node["base_mass"], at("base_mass"))) d.base_mass_kg = *v;
-    if (auto v = r.positive(node["base_inertia"], at("base_inertia"))) d.base_inertia_kgm2 = *v;
-    if (auto v = r.vector(node["link_masses"], at("link_masses"), static_cast<int>(agent.links_m.size()))) {
-      for (int j = 0; j < v->size(); ++j)
+    AgentDynamicsSpec d;
+    const int m = static_cast<int>(agent.links_m.size());
+    auto& in = d.inertia;
+    if (auto v = r.positive(node["base_mass"], at("base_mass"))) in.base_mass_kg = *v;
+    if (auto v = r.positive(node["base_inertia"], at("base_inertia"))) in.base_inertia_kgm2 = *v;
+    in.links.resize(m);
+    if (auto v = r.vector(node["link_masses"], at("link_masses"), m)) {
+      for (int j = 0; j < m; ++j) {
         if (!((*v)(j) > 0.0)) r.problem(Reader::index(at("link_masses"), j), "mass must be > 0");
-      d.link_masses_kg.assign(v->data(), v->data() + v->size());
+        in.links[j] = model::LinkInertia::uniform((*v)(j), agent.links_m[j]);  // the defaults of link_com, link_inertia
+      }
     }
+    if (node["link_com"])
+      if (auto v = r.vector(node["link_com"], at("link_com"), m))
+        for (int j = 0; j < m; ++j) {
+          if ((*v)(j) < 0.0 || (*v)(j) > agent.links_m[j])
+            r.problem(Reader::index(at("link_com"), j), "the centre of mass must be on the link, in [0, " + format_number(agent.links_m[j]) + "] m");
+          in.links[j].com_m = (*v)(j);
+        }
+    if (node["link_inertia"]) {
+      const YAML::Node li = node["link_inertia"];
+      if (!li.IsSequence() || static_cast<int>(li.size()) != m) {
+        r.problem(at("link_inertia"), "expected " + std::to_string(m) + " triples [Ixx, Iyy, Izz] (kg m^2), one per link");
+      } else {
+        for (int j = 0; j < m; ++j)
+          if (auto v = r.vector(li[j], Reader::index(at("link_inertia"), j), 3)) {
+            if ((v->array() < 0.0).any()) r.problem(Reader::index(at("link_inertia"), j), "moments of inertia must be >= 0");
+            in.links[j].ixx_kgm2 = (*v)(0), in.links[j].iyy_kgm2 = (*v)(1), in.links[j].izz_kgm2 = (*v)(2);
+          }
+      }
+    }
+    if (node["damping"])
+      if (auto v = r.vector(node["damping"], at("damping"), n)) {
+        for (int k = 0; k < n; ++k)
+          if ((*v)(k) < 0.0) r.problem(Reader::index(at("damping"), k), "damping must be >= 0");
+        in.damping.assign(v->data(), v->data() + n);
+      }
     if (auto v = r.number(node["load_share"], at("load_share"))) {
       if (*v < 0.0 || *v > 1.0) r.problem(at("load_share"), "must be in [0, 1], got " + format_number(*v));
       d.load_share = *v;
     }
+    d.torque_min = read_or("torque_min", n, true, constant(n, -kInf));
+    d.torque_max = read_or("torque_max", n, true, constant(n, kInf));
+    for (int k = 0; k < n; ++k)
+      if (!(d.torque_min(k) < d.torque_max(k)))
+        r.problem(Reader::index(at("torque_min"), k), format_number(d.torque_min(k)) + " is not below torque_max[" + std::to_string(k) + "] = " +
+                                                          format_number(d.torque_max(k)));
     agent.dynamics = d;
   }
   // bounds: min <= max, and the initial and goal states inside them
@@ -273,8 +308,23 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
     r.problem("duration", "more than 10^7 sampling periods");
   if (root["goal_tolerance"])
     if (auto v = read_tolerance(r, root["goal_tolerance"], "goal_tolerance")) sc.goal_tolerance = *v;
-  if (root["coupling_tolerance"])
-    if (auto v = read_tolerance(r, root["coupling_tolerance"], "coupling_tolerance")) sc.coupling_tolerance = *v;
+  if (root["coupling_tolerance"]) {
+    const YAML::Node c = root["coupling_tolerance"];
+    const bool rates = sc.model == Model::dynamic && sc.scheme == Scheme::dnmpc;  // the followers couple pose and pose rate
+    if (rates) {
+      if (r.check_map(c, "coupling_tolerance", {"position", "angle", "velocity", "angular_velocity"},
+                      {"position", "angle", "velocity", "angular_velocity"})) {
+        auto p = r.positive(c["position"], "coupling_tolerance.position");
+        auto a = r.positive(c["angle"], "coupling_tolerance.angle");
+        auto v = r.positive(c["velocity"], "coupling_tolerance.velocity");
+        auto w = r.positive(c["angular_velocity"], "coupling_tolerance.angular_velocity");
+        if (p && a) sc.coupling_tolerance = Tolerance{*p, *a};
+        if (v && w) sc.coupling_velocity_tolerance = Tolerance{*v, *w};
+      }
+    } else if (auto v = read_tolerance(r, c, "coupling_tolerance")) {
+      sc.coupling_tolerance = *v;
+    }
+  }
 
   if (root["object"]) {
     const YAML::Node o = root["object"];
@@ -383,11 +433,44 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
   if (root["controller"]) {
     const YAML::Node c = root["controller"];
     ControllerSpec& spec = sc.controller;
-    if (r.check_map(c, "controller", {"integrator", "obstacle_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver"}, {})) {
+    std::set<std::string> keys = {"integrator", "obstacle_margin", "state_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver"};
+    if (sc.model == Model::dynamic) keys.insert({"inner_loop", "null_space_gain", "model_scale", "torque_rows"});
+    if (r.check_map(c, "controller", keys, {})) {
+      if (c["inner_loop"]) {
+        const YAML::Node il = c["inner_loop"];
+        const std::string text = il.IsScalar() ? il.Scalar() : "";
+        if (text == "continuous" || text == "hold") {
+          spec.inner_loop.kind = text == "hold" ? InnerLoop::Kind::hold : InnerLoop::Kind::continuous;
+        } else if (auto v = r.positive(il, "controller.inner_loop")) {
+          if (*v * sc.sampling_time_s < 1.0 - 1e-9)
+            r.problem("controller.inner_loop", "a rate of " + format_number(*v) + " Hz is slower than the sampling rate");
+          spec.inner_loop = {InnerLoop::Kind::rate, *v};
+        }
+      }
+      if (c["null_space_gain"])
+        if (auto v = r.non_negative(c["null_space_gain"], "controller.null_space_gain")) spec.null_space_gain = *v;
+      if (c["model_scale"])
+        if (auto v = r.positive(c["model_scale"], "controller.model_scale")) spec.model_scale = *v;
+      if (c["torque_rows"])
+        if (auto v = r.choice<bool>(c["torque_rows"], "controller.torque_rows", {{"true", true}, {"false", false}})) spec.torque_rows = *v;
       if (c["integrator"])
         if (auto v = r.choice<bool>(c["integrator"], "controller.integrator", {{"rk4", true}, {"euler", false}})) spec.rk4 = *v;
       if (c["obstacle_margin"])
         if (auto v = r.non_negative(c["obstacle_margin"], "controller.obstacle_margin")) spec.obstacle_margin_m = *v;
+      if (c["state_margin"])
+        if (auto v = r.non_negative(c["state_margin"], "controller.state_margin")) {
+          spec.state_margin = *v;
+          for (std::size_t i = 0; i < sc.agents.size(); ++i)  // every bound pair keeps room, and q(0), q_des inside
+            for (int j = 0; j < sc.agents[i].state_min.size(); ++j) {
+              const auto& a = sc.agents[i];
+              const double lo = a.state_min(j) + *v, hi = a.state_max(j) - *v;
+              if (lo > hi || a.initial(j) < lo - 1e-12 || a.initial(j) > hi + 1e-12 || a.goal(j) < lo - 1e-12 || a.goal(j) > hi + 1e-12) {
+                r.problem("controller.state_margin", format_number(*v) + " leaves agents[" + std::to_string(i) + "]'s initial or goal state " +
+                                                         std::to_string(j) + " outside its tightened bounds");
+                break;
+              }
+            }
+        }
       if (c["singularity_margin"])
         if (auto v = r.non_negative(c["singularity_margin"], "controller.singularity_margin")) {
           if (*v >= 1.0) r.problem("controller.singularity_margin", "must be below 1 (1 is a right-angled elbow)");
@@ -420,7 +503,14 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
 
   if (root["simulation"]) {
     const YAML::Node s = root["simulation"];
-    if (r.check_map(s, "simulation", {"clock", "devices", "noise", "delay", "seed"}, {})) {
+    std::set<std::string> keys = {"clock", "devices", "noise", "delay", "seed"};
+    if (sc.model == Model::dynamic) keys.insert({"plant", "gravity"});
+    if (r.check_map(s, "simulation", keys, {})) {
+      if (s["plant"])
+        if (auto v = r.choice<Plant>(s["plant"], "simulation.plant", {{"full", Plant::full}, {"linearized", Plant::linearized}}))
+          sc.simulation.plant = *v;
+      if (s["gravity"])
+        if (auto v = r.non_negative(s["gravity"], "simulation.gravity")) sc.simulation.gravity_m_s2 = *v;
       if (s["clock"])
         if (auto v = r.choice<Clock>(s["clock"], "simulation.clock", {{"lockstep", Clock::lockstep}, {"realtime", Clock::realtime}}))
           sc.simulation.clock = *v;
@@ -465,6 +555,16 @@ std::vector<model::AgentModel> Scenario::agent_models() const {
   return models;
 }
 
+model::TeamDynamics Scenario::team_dynamics(double inertia_scale) const {
+  if (model != Model::dynamic || !object.mass_kg || !object.inertia_kgm2) throw Error("team dynamics: the scenario '" + name + "' has no dynamic model");
+  const auto models = agent_models();
+  std::vector<model::AgentDynamics> team;
+  for (std::size_t i = 0; i < agents.size(); ++i)
+    team.emplace_back(models[i], agents[i].dynamics->inertia.scaled(inertia_scale), simulation.gravity_m_s2);
+  return model::TeamDynamics(std::move(team),
+                             model::ObjectDynamics(model::ObjectInertia{*object.mass_kg, *object.inertia_kgm2}.scaled(inertia_scale), simulation.gravity_m_s2));
+}
+
 int Scenario::steps() const { return static_cast<int>(std::lround(duration_s / sampling_time_s)); }
 
 Scenario parse_scenario(const std::string& text, const std::string& file) {
@@ -495,5 +595,6 @@ std::string to_string(Model m) { return m == Model::kinematic ? "kinematic" : "d
 std::string to_string(Scheme s) { return s == Scheme::dnmpc ? "dnmpc" : "cnmpc"; }
 std::string to_string(Clock c) { return c == Clock::lockstep ? "lockstep" : "realtime"; }
 std::string to_string(Devices d) { return d == Devices::none ? "none" : "simulated"; }
+std::string to_string(Plant p) { return p == Plant::full ? "full" : "linearized"; }
 
 }  // namespace coop::scenario

@@ -39,14 +39,20 @@ struct SoftConstraints {
 struct AgentProblemConfig {
   explicit AgentProblemConfig(model::AgentModel agent) : model(std::move(agent)) {}
   model::AgentModel model;
+  /// 1: x = q, u = q' (the kinematic DNMPC); 2: x = [q; q'], u = q'' (the dynamic DNMPC, thesis 3.2.1, with
+  /// the exact discretization q+ = q + h q' + h^2/2 u, q'+ = q' + h u)
+  int order = 1;
   int horizon = 3;
   double sampling_time_s = 0.1;
-  VectorXd goal, Q, P, R;                       ///< n each
+  VectorXd goal;                                ///< q_des, n (order 2: the goal state is [q_des; 0])
+  VectorXd Q, P;                                ///< order x n
+  VectorXd R;                                   ///< n
   VectorXd state_min, state_max, input_min, input_max;
   std::vector<model::Ellipsoid> obstacles;
   double object_radius_m = 0.0;
   bool follower = false;                        ///< couples to the leader's object plan
   PoseTolerance coupling;
+  PoseTolerance velocity_coupling;              ///< order 2 followers: |J_i(q) q' - v_o1(k)| (m/s, rad/s)
   double min_arm_manipulability = 0.0;          ///< 0: singularity avoided by the state bounds only
   SoftConstraints soft;
   std::optional<model::AgentBound> bound;       ///< this agent's bounding ellipsoid
@@ -61,12 +67,12 @@ class AgentProblem : public ocp::StageProblem {
   AgentProblem& operator=(const AgentProblem&) = delete;
   const AgentProblemConfig& config() const { return config_; }
 
-  /// The leader's predicted object poses k = 0 .. N for this cycle (followers).
-  void set_leader_plan(const std::vector<model::Pose5>& object_poses);
+  /// The leader's predicted object poses k = 0 .. N for this cycle (followers), and for order 2 their rates.
+  void set_leader_plan(const std::vector<model::Pose5>& object_poses, const std::vector<model::Pose5>& object_velocities = {});
   /// Each higher-ranked agent's predicted base [xB, yB, psiB], k = 0 .. N.
   void set_higher_ranked_bases(const std::vector<std::vector<Eigen::Vector3d>>& bases);
 
-  int state_dim() const override { return n_; }
+  int state_dim() const override { return config_.order * n_; }
   int input_dim() const override { return n_; }
   int horizon() const override { return config_.horizon; }
   int constraint_dim(int stage) const override;
@@ -79,8 +85,10 @@ class AgentProblem : public ocp::StageProblem {
   void lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, double cost_weight,
                           const ocp::ConstVec& dyn_mult, const ocp::ConstVec& con_mult, ocp::StageData& data,
                           MatrixXd& hessian) const override;
-  /// The constraint terms of stages k >= 1.
+  /// The constraint terms of stages k >= 1 (after the velocity-coupling rows of an order-2 follower).
   const StageConstraints& constraints() const { return constraints_; }
+  /// Rows of stages k >= 1 before the terms: the velocity coupling J_i(q) q' - v_o1(k) (order-2 followers).
+  int velocity_coupling_rows() const { return config_.order == 2 && config_.follower ? model::kPoseDim : 0; }
   /// The leader's plan moves the coupling rows' values only; the other agents' bases move derivatives.
   unsigned long value_parameter_version() const override { return plan_version_; }
   unsigned long derivative_parameter_version() const override { return bases_version_; }
@@ -93,20 +101,25 @@ class AgentProblem : public ocp::StageProblem {
   CouplingTerm* coupling_ = nullptr;       // in constraints_ (followers)
   AgentAgentTerm* agent_agent_ = nullptr;  // in constraints_ (with a bound and agents to avoid)
   unsigned long plan_version_ = 0, bases_version_ = 0;
+  std::vector<model::Pose5> leader_velocities_;  // order-2 followers: v_o1(k), k = 0 .. N
 };
 
 enum class Integrator { rk4, euler };
 
 struct TeamProblemConfig {
   std::vector<model::AgentModel> agents;
+  /// 1: x = [x_o, q_1..q_N], u = the object's twist (kinematic); 2: x = [x_o, v_o, q_1..q_N], u = the object's
+  /// acceleration (the dynamic CNMPC, thesis 3.1.1): x_o, v_o exact, q_i' = J_i^+(q_i) (v_o + t u) over the step
+  int order = 1;
   int horizon = 3;
   double sampling_time_s = 0.1;
   model::Pose5 object_goal = model::Pose5::Zero();
   std::vector<VectorXd> agent_goals;
-  VectorXd Q, P;                 ///< 5 + sum n_i
+  VectorXd Q, P;                 ///< 5 order + sum n_i
   VectorXd R;                    ///< 5
-  VectorXd twist_min, twist_max; ///< 5
-  std::vector<VectorXd> state_min, state_max, rate_min, rate_max;  ///< per agent, n_i each
+  VectorXd input_min, input_max; ///< 5: the object's twist (order 1) or acceleration (order 2)
+  std::vector<VectorXd> state_min, state_max;  ///< per agent, n_i each
+  std::vector<VectorXd> rate_min, rate_max;    ///< order 1: per agent, n_i each, rows J_i^+ u within them (k < N)
   std::vector<model::Ellipsoid> obstacles;
   double object_radius_m = 0.0;
   double min_arm_manipulability = 0.0;
@@ -136,26 +149,28 @@ class TeamProblem : public ocp::StageProblem {
   void lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, double cost_weight,
                           const ocp::ConstVec& dyn_mult, const ocp::ConstVec& con_mult, ocp::StageData& data,
                           MatrixXd& hessian) const override;
-  /// The constraint terms of stages k >= 1, after the joint-rate rows of stages k < N.
+  /// The constraint terms of stages k >= 1, after the joint-rate rows of stages k < N (order 1).
   const StageConstraints& constraints() const { return *constraints_; }
+  /// Where the object's pose rate starts in x (order 2), and the agents' joints.
+  static constexpr int object_velocity_offset() { return model::kPoseDim; }
 
   /// Agent i's joint rates for the object twist u at q_i (the pseudo-inverse map).
   VectorXd joint_rates(int agent, const VectorXd& q, const VectorXd& twist) const;
 
-  /// One agent's flow over a step and its rate map with exact derivatives w.r.t. [q_i; u] (cached per point in
-  /// the stage's data).
+  /// One agent's flow over a step and its rate map with exact derivatives w.r.t. the flow's inputs [q_i; u]
+  /// (order 1) or [q_i; v_o; u] (order 2), cached per point in the stage's data.
   struct AgentFlow {
-    VectorXd q, u;                  ///< the point
-    VectorXd next, rate;            ///< Phi(q, u), J^+(q) u
-    MatrixXd next_jac, rate_jac;    ///< n_i x (n_i + 5)
-    std::vector<MatrixXd> next_hess, rate_hess;  ///< per output, (n_i + 5) square (when has_hessians)
+    VectorXd q, v, u;               ///< the point (v: order 2)
+    VectorXd next, rate;            ///< Phi, J^+(q) w(0)
+    MatrixXd next_jac, rate_jac;    ///< n_i x (n_i + 5 order)
+    std::vector<MatrixXd> next_hess, rate_hess;  ///< per output, (n_i + 5 order) square (when has_hessians)
     bool has_hessians = false;
   };
   /// The caller's data of one stage: the flows of its point, one per agent.
   struct StageData : ocp::StageData {
     std::vector<AgentFlow> flows;
   };
-  const AgentFlow& flow(ocp::StageData& data, int agent, const ocp::ConstVec& q, const ocp::ConstVec& u,
+  const AgentFlow& flow(ocp::StageData& data, int agent, const ocp::ConstVec& q, const ocp::ConstVec& v, const ocp::ConstVec& u,
                         bool hessians = true) const;
 
  private:

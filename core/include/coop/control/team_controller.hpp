@@ -1,10 +1,14 @@
 #pragma once
-// The kinematic controllers of a scenario, as the participants use them:
+// The controllers of a scenario, as the participants use them, for the kinematic and the dynamic model:
 //  - DnmpcAgent: one robot's DNMPC (leader or follower by its rank); the DDS agent node wraps one.
 //  - CnmpcTeam: the centralized controller for the team; the DDS cnmpc node wraps one.
 //  - TeamController: the in-process team (all DnmpcAgents in priority order with the handoff, or one
 //    CnmpcTeam), used by `coop run --transport inproc`. When one agent has no plan left (stopped), every
-//    agent is commanded zero: the team holds the object still rather than drag a stopped robot.
+//    agent is commanded to stop: the team holds the object still rather than drag a stopped robot.
+// What an agent is commanded (its input): the kinematic model's joint rates q'; the dynamic DNMPC's joint
+// accelerations q''; the dynamic CNMPC's object acceleration x_o'' (5, the same for every agent: each
+// robot's inner loop turns it into its torques, model/torque_law.hpp). The dynamic model's stop input brakes:
+// q'' = -q'/h (DNMPC), x_o'' = -x_o'/h (CNMPC), within the input bounds.
 #include <memory>
 #include <string>
 #include <vector>
@@ -25,9 +29,12 @@ class DnmpcAgent {
   /// Higher-ranked agents whose bases this one avoids (their indices in the scenario), in rank order.
   const std::vector<int>& avoided_agents() const { return avoided_; }
 
-  /// One period: q is this agent's measured state; `leader` the leader's plan of this period (followers);
-  /// `higher` the plans of avoided_agents() (same order). Returns this agent's plan.
-  const Plan& step(const VectorXd& q, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher);
+  /// One period: `state` is this agent's measured state (q, or [q; q'] for the dynamic model); `leader` the
+  /// leader's plan of this period (followers); `higher` the plans of avoided_agents() (same order). Returns
+  /// this agent's plan.
+  const Plan& step(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher);
+  /// The input to apply for `plan` at `state`: its first input, or (stopped) the stop input.
+  VectorXd command(const Plan& plan, const VectorXd& state) const;
   /// The next step's work that needs neither the state nor the plans (MpcController::prepare): call it after
   /// a step's outputs are out, and the next step after the leader's plan comes is the feedback alone.
   void prepare() { mpc_->prepare(); }
@@ -36,6 +43,9 @@ class DnmpcAgent {
 
  private:
   int id_, rank_;
+  bool dynamic_;
+  double sampling_time_s_;
+  VectorXd input_min_, input_max_;
   std::vector<int> avoided_;
   model::AgentModel model_;
   std::unique_ptr<MpcController> mpc_;
@@ -45,16 +55,23 @@ class DnmpcAgent {
 class CnmpcTeam {
  public:
   explicit CnmpcTeam(const scenario::Scenario& scenario);
-  /// One period from the agents' measured states; returns the joint rates for every agent.
-  std::vector<VectorXd> step(const std::vector<VectorXd>& q);
+  /// One period from the agents' measured states (q, and q' for the dynamic model); returns every agent's
+  /// input: its joint rates (kinematic), or the object's acceleration (dynamic).
+  std::vector<VectorXd> step(const std::vector<VectorXd>& q, const std::vector<VectorXd>& qd = {});
   /// The next step's work that needs no state (MpcController::prepare).
   void prepare() { mpc_->prepare(); }
   const Plan& plan() const { return mpc_->plan(); }
   const TeamProblem& problem() const { return *problem_; }
   /// The object pose the team's states imply: the mean of the agents' (the kinematic plant's convention).
   static model::Pose5 mean_object_pose(const std::vector<model::AgentModel>& models, const std::vector<VectorXd>& q);
+  /// The object's pose rate they imply: the mean of J_i q_i'.
+  static model::Pose5 mean_object_velocity(const std::vector<model::AgentModel>& models, const std::vector<VectorXd>& q,
+                                           const std::vector<VectorXd>& qd);
 
  private:
+  bool dynamic_;
+  double sampling_time_s_;
+  VectorXd input_min_, input_max_;
   std::vector<model::AgentModel> models_;
   std::vector<VectorXd> rate_min_, rate_max_;
   std::unique_ptr<MpcController> mpc_;
@@ -63,17 +80,19 @@ class CnmpcTeam {
 
 /// Commands of one period for the whole team, with what each controller did.
 struct TeamCommand {
-  std::vector<VectorXd> joint_rates;          ///< per agent (scenario order)
+  std::vector<VectorXd> inputs;               ///< per agent (scenario order): what it is commanded (see the top)
   std::vector<policy::SolveReport> reports;           ///< per controller, with its predicted object trajectory
 };
 
 class TeamController {
  public:
   explicit TeamController(const scenario::Scenario& scenario);
-  TeamCommand step(const std::vector<VectorXd>& q);
+  /// One period from the agents' measured q (and q' for the dynamic model).
+  TeamCommand step(const std::vector<VectorXd>& q, const std::vector<VectorXd>& qd = {});
 
  private:
   scenario::Scheme scheme_;
+  bool dynamic_;
   std::vector<std::unique_ptr<DnmpcAgent>> agents_;  // in rank order
   std::vector<int> order_;                           // scenario index of rank r
   std::unique_ptr<CnmpcTeam> cnmpc_;

@@ -24,9 +24,12 @@ struct ObjectPlan {
   int agent_id = 0;
   int priority_rank = 0;
   std::vector<model::Pose5> object_poses;   ///< k = 0 .. N, from the agent's predicted states
+  /// k = 0 .. N, J(q) q' of the predicted states (the dynamic DNMPC, whose followers couple to it too);
+  /// empty for the kinematic model
+  std::vector<model::Pose5> object_velocities;
   std::vector<Eigen::Vector3d> base_poses;  ///< k = 0 .. N, [xB, yB, psiB]
   /// The plan moved on by `by` sampling periods (a late plan used `by` periods after it was made); the last
-  /// pose is held past the plan's end.
+  /// pose (and velocity) is held past the plan's end.
   ObjectPlan shifted(int by) const;
 };
 

@@ -25,13 +25,26 @@ struct SolveSample {
   std::vector<model::Pose5> predicted_object_poses;  ///< k = 0 .. N
 };
 
+/// The dynamic model's plant at one instant (docs/dynamics.md 5.1: what it logs per sample).
+struct DynamicSample {
+  std::vector<VectorXd> qd;                  ///< per agent, true
+  model::Pose5 object_pose = model::Pose5::Zero(), object_velocity = model::Pose5::Zero();  ///< the plant's own
+  std::vector<VectorXd> torque;              ///< per agent, applied at t (after saturation)
+  int saturated_agents = 0;                  ///< agents whose torque hit a limit at t
+  double max_internal_force = 0.0;           ///< max_i |F_i - c_i (M_o x_o'' + h_o)| (N and N m mixed: the 5-D wrench's norm)
+  double energy_j = 0.0, work_j = 0.0;       ///< kinetic + potential; the work of the torques and damping since t = 0
+  double position_residual = 0.0, velocity_residual = 0.0;  ///< the grasp constraints' max |k_i - x_o|, |J_i q_i' - x_o'|
+};
+
 /// One sampling instant: the true state at t and what was applied over [t, t + h).
 struct StepRecord {
   double t_s = 0.0;
   std::vector<VectorXd> q;                    ///< per agent, true
-  std::vector<VectorXd> rates;                ///< per agent, applied (empty at the final instant)
+  std::vector<VectorXd> rates;                ///< per agent, the input applied (empty at the final instant): joint rates,
+                                              ///< or (dynamic) joint accelerations (DNMPC) / the object's acceleration (CNMPC)
   std::vector<model::Pose5> object_poses;     ///< per agent: the pose its state implies
-  model::Pose5 object_pose = model::Pose5::Zero();  ///< their mean
+  model::Pose5 object_pose = model::Pose5::Zero();  ///< their mean (kinematic), the plant's own (dynamic)
+  std::optional<DynamicSample> dynamics;      ///< the dynamic model only
   double object_error_position_m = 0.0, object_error_angle_rad = 0.0;
   std::vector<double> obstacle_clearance_m;   ///< per obstacle, smallest over the agents' implied poses
   /// Largest pairwise spread of the agents' implied poses, componentwise (as the coupling bound is).
@@ -78,6 +91,16 @@ struct Summary {
   int dropped_samples = 0;      ///< invalid DDS samples the participants dropped (dds transport)
   double peak_memory_mb = 0.0;  ///< the running process's peak resident set (0: not measured)
   std::optional<DevicePathSummary> device_path;
+  /// The dynamic model's plant over the run.
+  struct Dynamics {
+    std::string plant;                      ///< full | linearized
+    double max_internal_force = 0.0;        ///< the largest internal wrench (norm)
+    std::vector<double> max_torque;         ///< per agent: max |tau| over coordinates and time (N, N m)
+    int saturated_samples = 0;              ///< samples at which some agent's torque was saturated
+    double max_position_residual = 0.0, max_velocity_residual = 0.0;
+    double energy_balance_error_j = 0.0;    ///< max |E(t) - E(0) - W(t)| (the integration's error)
+  };
+  std::optional<Dynamics> dynamics;
 
   /// Why the task failed (empty when it did not): "not converged", "collision", "bound violation",
   /// "solver failure".
@@ -94,6 +117,13 @@ class Recorder {
   /// The same with the solves as they arrive from DDS samples.
   void record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& rates,
               std::vector<SolveSample> solves, double cycle_time_ms);
+  /// Either, for the dynamic model: the plant's sample (its object pose is the record's).
+  void record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& inputs,
+              const std::vector<policy::SolveReport>& reports, double cycle_time_ms, DynamicSample dynamics);
+  void record(double t_s, const std::vector<VectorXd>& q, const std::vector<VectorXd>& inputs, std::vector<SolveSample> solves,
+              double cycle_time_ms, std::optional<DynamicSample> dynamics);
+  /// What agent i's input has: its n joints, or 5 (the dynamic CNMPC's object acceleration).
+  int input_size(std::size_t agent) const;
   const std::vector<StepRecord>& steps() const { return steps_; }
   const model::Pose5& object_goal() const { return object_goal_; }
   Summary summary(const std::string& transport, double wall_time_s) const;

@@ -11,6 +11,7 @@
 #include "coop/config/problem.hpp"
 #include "coop/core/error.hpp"
 #include "coop/model/agent.hpp"
+#include "coop/model/dynamics.hpp"
 #include "coop/model/geometry.hpp"
 
 namespace coop::scenario {
@@ -27,11 +28,12 @@ struct Tolerance {
 };
 
 /// Dynamic model only (the thesis gives no masses; scenario files state them with their source).
-struct AgentDynamics {
-  double base_mass_kg = 0.0;
-  double base_inertia_kgm2 = 0.0;  ///< about the base's z axis
-  std::vector<double> link_masses_kg;
-  double load_share = 0.0;  ///< c_i in [0, 1], sum over agents 1 (2.44)
+struct AgentDynamicsSpec {
+  /// base_mass, base_inertia, link_masses; link_com (default l/2) and link_inertia (default a uniform
+  /// slender link: m l^2 / 12, m l^2 / 12, 0), damping (default none)
+  model::AgentInertia inertia;
+  double load_share = 0.0;                  ///< c_i in [0, 1], sum over agents 1 (2.44)
+  Eigen::VectorXd torque_min, torque_max;   ///< n each (N, N, N m, N m...); default -inf / +inf
 };
 
 struct AgentSpec {
@@ -42,10 +44,11 @@ struct AgentSpec {
   Eigen::Vector3d grasp_rotation_rpy_rad = Eigen::Vector3d::Zero();
   Eigen::VectorXd initial, goal;                           ///< q(0), q_des
   Eigen::VectorXd state_min, state_max;                    ///< default -inf / +inf
-  Eigen::VectorXd input_min, input_max;                    ///< default -inf / +inf (velocities, or torques)
+  /// default -inf / +inf: joint rates (kinematic DNMPC) or joint accelerations (dynamic DNMPC)
+  Eigen::VectorXd input_min, input_max;
   Eigen::VectorXd Q, P, R;                                 ///< DNMPC diagonal weights (empty for CNMPC)
   std::optional<model::AgentBound> bound;                  ///< bounding ellipsoid for agent-agent/obstacle
-  std::optional<AgentDynamics> dynamics;
+  std::optional<AgentDynamicsSpec> dynamics;
 
   int dof() const { return 3 + static_cast<int>(links_m.size()); }
   model::AgentModel model() const;
@@ -63,10 +66,18 @@ struct CnmpcSpec {
   Eigen::VectorXd Q, P, R;
 };
 
+/// Dynamic model: the torque law evaluated continuously (state feedback inside the plant), at a fixed rate
+/// (zero-order held, a digital loop), or once per sample and held (for study: it degrades).
+struct InnerLoop {
+  enum class Kind { continuous, rate, hold } kind = Kind::continuous;
+  double rate_hz = 0.0;  ///< Kind::rate
+};
+
 /// Controller options (optional key `controller`; docs/scenario.md).
 struct ControllerSpec {
   bool rk4 = true;                  ///< CNMPC discretization of q' = J^+ u: rk4 (default) or euler
   double obstacle_margin_m = 0.0;   ///< added to the object's radius in the controllers (noise, delay)
+  double state_margin = 0.0;        ///< the controllers keep the agents' finite state bounds tightened by this (m, rad)
   double singularity_margin = 0.0;  ///< > 0: constrain AgentModel::singularity_margin >= this (else bounds only)
   bool soft_coupling = false;       ///< exact L1 penalty instead of hard coupling rows (DNMPC followers)
   bool soft_obstacles = false;      ///< exact L1 penalty instead of hard obstacle rows
@@ -74,10 +85,21 @@ struct ControllerSpec {
   double time_budget_s = 0.0;       ///< a solve's wall-clock budget (s); 0: none in lock-step, the sampling time on the real-time clock
   int max_iterations = 100;
   ocp::SolverKind solver = ocp::SolverKind::rti;  ///< ipopt | sqp | rti (docs/ocp.md); rti: the fastest that passes every test
+  // dynamic model only
+  InnerLoop inner_loop;             ///< how each robot's torque law runs between samples
+  double null_space_gain = 10.0;    ///< k_N (1/s): damps the self-motion the dynamic CNMPC does not predict
+  double model_scale = 1.0;         ///< the controllers' masses and inertias are the true ones times this (mismatch)
+  bool torque_rows = false;         ///< the torque limits as exact rows of the OCP (tau is affine in the input)
 };
+
+/// Dynamic model: the full closed chain (the default), or the controllers' own prediction model (the thesis'
+/// closed loop, docs/dynamics.md 6).
+enum class Plant { full, linearized };
 
 struct SimulationSpec {
   Clock clock = Clock::lockstep;
+  Plant plant = Plant::full;
+  double gravity_m_s2 = model::kStandardGravity;
   Devices devices = Devices::none;
   double position_noise_std_m = 0.0;
   double angle_noise_std_rad = 0.0;
@@ -96,6 +118,8 @@ struct Scenario {
   ObjectSpec object;
   std::vector<AgentSpec> agents;
   std::optional<Tolerance> coupling_tolerance;
+  /// Dynamic DNMPC: the followers' pose-rate coupling (m/s, rad/s), coupling_tolerance.velocity / .angular_velocity.
+  std::optional<Tolerance> coupling_velocity_tolerance;
   std::vector<model::Ellipsoid> obstacles;
   std::optional<CnmpcSpec> cnmpc;
   ControllerSpec controller;
@@ -105,6 +129,9 @@ struct Scenario {
   /// Every agent's model, with roll and yaw on the branch of agents[0]'s initial object pose, so that the
   /// agents' unwrapped angles of the one object agree (not only modulo 2 pi).
   std::vector<model::AgentModel> agent_models() const;
+  /// Dynamic model: the team's dynamics (agent_models(), the masses and inertias times `inertia_scale`,
+  /// simulation.gravity). Throws coop::Error for a kinematic scenario.
+  model::TeamDynamics team_dynamics(double inertia_scale = 1.0) const;
 };
 
 /// Parses and validates scenario text; `file` names it in the problems. Throws config::FileError.
@@ -118,5 +145,6 @@ std::string to_string(Model m);
 std::string to_string(Scheme s);
 std::string to_string(Clock c);
 std::string to_string(Devices d);
+std::string to_string(Plant p);
 
 }  // namespace coop::scenario

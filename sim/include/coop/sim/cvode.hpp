@@ -13,8 +13,10 @@ namespace coop::sim {
 class CvodeIntegrator {
  public:
   using Rhs = std::function<void(double t, const Eigen::VectorXd& y, Eigen::VectorXd& ydot)>;
-  /// y + correction lies on the invariants (computed for the step's y; the error estimate is not projected).
-  using Projection = std::function<void(double t, const Eigen::VectorXd& y, Eigen::VectorXd& correction)>;
+  /// y + correction lies on the invariants; `error` (the step's local error estimate) is projected in place onto
+  /// their tangent space (CVODE's error projection, which keeps its step control from counting the
+  /// correction as error).
+  using Projection = std::function<void(double t, const Eigen::VectorXd& y, Eigen::VectorXd& correction, Eigen::Ref<Eigen::VectorXd> error)>;
   enum class Method { adams, bdf };
   struct Options {
     Method method = Method::adams;

@@ -67,7 +67,7 @@ class DynamicPlant {
   void unpack(const Eigen::VectorXd& y, model::TeamState& s) const;
   void pack(const model::TeamState& s, double work, Eigen::VectorXd& y) const;
   void rhs(double t, const Eigen::VectorXd& y, Eigen::VectorXd& ydot);
-  void projection(const Eigen::VectorXd& y, Eigen::VectorXd& correction);
+  void projection(const Eigen::VectorXd& y, Eigen::VectorXd& correction, Eigen::Ref<Eigen::VectorXd> error);
   Eigen::VectorXd saturate(std::size_t agent, const Eigen::VectorXd& tau, bool* hit) const;
   void log_sample();
 

@@ -11,6 +11,7 @@
 
 #include "coop/scenario/scenario.hpp"
 #include "coop/sim/cvode.hpp"
+#include "coop/sim/measurement_noise.hpp"
 
 namespace coop::sim {
 
@@ -20,8 +21,7 @@ class KinematicPlant {
   const std::vector<Eigen::VectorXd>& states() const { return q_; }
   /// Applies `rates` (one per agent, n_i each, finite) over `duration_s`. Throws coop::Error otherwise.
   void advance(const std::vector<Eigen::VectorXd>& rates, double duration_s);
-  /// The states as a sensor sees them: Gaussian noise of the scenario's position_std on xB, yB and
-  /// angle_std on the angles.
+  /// The states as a sensor sees them (MeasurementNoise).
   std::vector<Eigen::VectorXd> measure();
 
  private:
@@ -29,8 +29,7 @@ class KinematicPlant {
   std::unique_ptr<CvodeIntegrator> integrator_;
   Eigen::VectorXd held_rates_;  // the zero-order-held input of the current period, all agents stacked
   double t_s_ = 0.0;
-  double position_std_m_, angle_std_rad_;
-  std::mt19937_64 rng_;
+  MeasurementNoise noise_;
 };
 
 }  // namespace coop::sim

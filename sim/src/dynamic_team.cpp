@@ -1,0 +1,160 @@
+#include "coop/sim/dynamic_team.hpp"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <string>
+
+#include "coop/core/error.hpp"
+
+namespace coop::sim {
+namespace {
+
+constexpr int kPose = model::kPoseDim;
+constexpr int kLinearizedSubsteps = 10;  // RK4 steps per period of the CNMPC's J^+ flow (as its prediction, finer)
+
+Eigen::VectorXd pseudo_inverse_times(const model::AgentModel& a, const Eigen::VectorXd& q, const model::Pose5& w) {
+  Eigen::MatrixXd j(kPose, a.dof());
+  a.object_pose_jacobian(q, j);
+  return j.transpose() * (j * j.transpose()).ldlt().solve(w);
+}
+
+}  // namespace
+
+DynamicTeam::DynamicTeam(const scenario::Scenario& sc)
+    : plant_kind_(sc.simulation.plant),
+      inner_loop_(sc.controller.inner_loop),
+      input_(sc.scheme == scenario::Scheme::cnmpc ? model::TorqueInput::object_acceleration : model::TorqueInput::joint_acceleration),
+      h_(sc.sampling_time_s),
+      truth_(sc.team_dynamics(1.0)),
+      noise_(sc.simulation) {
+  const model::TeamDynamics controller = sc.team_dynamics(sc.controller.model_scale);
+  const auto models = sc.agent_models();
+  model::TeamState initial;
+  DynamicPlantOptions options;
+  model::Pose5 pose = model::Pose5::Zero();
+  for (std::size_t i = 0; i < sc.agents.size(); ++i) {
+    const auto& a = sc.agents[i];
+    shares_.push_back(a.dynamics->load_share);
+    laws_.emplace_back(controller.agents()[i], controller.object(), a.dynamics->load_share, sc.controller.null_space_gain);
+    initial.q.push_back(a.initial);
+    initial.qd.push_back(Eigen::VectorXd::Zero(a.dof()));
+    pose += models[i].object_pose(a.initial) / static_cast<double>(sc.agents.size());
+    options.torque_min.push_back(a.dynamics->torque_min);
+    options.torque_max.push_back(a.dynamics->torque_max);
+    inputs_.push_back(Eigen::VectorXd::Zero(input_ == model::TorqueInput::object_acceleration ? kPose : a.dof()));
+  }
+  initial.object_pose = pose;
+  options.load_shares = shares_;
+  if (plant_kind_ == scenario::Plant::full) {
+    plant_ = std::make_unique<DynamicPlant>(truth_, initial, options);
+    sample_ = plant_->last_sample();
+  } else {
+    linearized_ = initial;
+    log_linearized_sample();
+  }
+}
+
+DynamicTeam::~DynamicTeam() = default;
+
+const model::TeamState& DynamicTeam::state() const { return plant_ ? plant_->state() : linearized_; }
+
+Eigen::VectorXd DynamicTeam::law_torque(std::size_t i, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) const {
+  return laws_[i].torque(input_, q, qd, inputs_[i]);
+}
+
+void DynamicTeam::advance(const std::vector<Eigen::VectorXd>& inputs, double duration_s) {
+  if (inputs.size() != inputs_.size()) throw Error("dynamic team: " + std::to_string(inputs.size()) + " inputs for " + std::to_string(inputs_.size()) + " agents");
+  for (std::size_t i = 0; i < inputs.size(); ++i)
+    if (inputs[i].size() != inputs_[i].size() || !inputs[i].allFinite())
+      throw Error("dynamic team: agent " + std::to_string(i + 1) + "'s input must have " + std::to_string(inputs_[i].size()) + " finite entries");
+  inputs_ = inputs;
+  if (!plant_) {
+    advance_linearized(duration_s);
+    return;
+  }
+  if (inner_loop_.kind == scenario::InnerLoop::Kind::continuous) {
+    const DynamicPlant::TorqueSource law = [this](std::size_t i, double, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+      return law_torque(i, q, qd);
+    };
+    sample_ = plant_->advance(duration_s, law);
+    return;
+  }
+  // a digital loop: the torques computed from the state at each tick, held until the next
+  const int ticks = inner_loop_.kind == scenario::InnerLoop::Kind::hold ? 1 : std::max(1, static_cast<int>(std::lround(duration_s * inner_loop_.rate_hz)));
+  for (int t = 0; t < ticks; ++t) {
+    std::vector<Eigen::VectorXd> held;
+    for (std::size_t i = 0; i < laws_.size(); ++i) held.push_back(law_torque(i, plant_->state().q[i], plant_->state().qd[i]));
+    const DynamicPlant::TorqueSource zoh = [&held](std::size_t i, double, const Eigen::VectorXd&, const Eigen::VectorXd&) { return held[i]; };
+    sample_ = plant_->advance(duration_s / ticks, zoh);
+  }
+}
+
+void DynamicTeam::advance_linearized(double h) {
+  auto& s = linearized_;
+  if (input_ == model::TorqueInput::joint_acceleration) {
+    for (std::size_t i = 0; i < s.q.size(); ++i) {  // q'' = u, exactly
+      s.q[i] += h * s.qd[i] + (0.5 * h * h) * inputs_[i];
+      s.qd[i] += h * inputs_[i];
+    }
+    s.object_pose.setZero();
+    s.object_velocity.setZero();
+    for (std::size_t i = 0; i < s.q.size(); ++i) {
+      const auto& a = truth_.agents()[i].kinematics();
+      Eigen::MatrixXd j(kPose, a.dof());
+      a.object_pose_jacobian(s.q[i], j);
+      s.object_pose += a.object_pose(s.q[i]) / static_cast<double>(s.q.size());
+      s.object_velocity += j * s.qd[i] / static_cast<double>(s.q.size());
+    }
+  } else {  // x_o'' = u; q_i' = J_i^+(q_i) (v_o + t u) by RK4
+    const model::Pose5 u = inputs_[0], v0 = s.object_velocity;
+    const double dt = h / kLinearizedSubsteps;
+    for (std::size_t i = 0; i < s.q.size(); ++i) {
+      const auto& a = truth_.agents()[i].kinematics();
+      auto f = [&](const Eigen::VectorXd& q, double t) { return pseudo_inverse_times(a, q, v0 + t * u); };
+      Eigen::VectorXd q = s.q[i];
+      for (int k = 0; k < kLinearizedSubsteps; ++k) {
+        const double t = k * dt;
+        const Eigen::VectorXd k1 = f(q, t), k2 = f(q + 0.5 * dt * k1, t + 0.5 * dt), k3 = f(q + 0.5 * dt * k2, t + 0.5 * dt),
+                              k4 = f(q + dt * k3, t + dt);
+        q += dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
+      }
+      s.q[i] = q;
+    }
+    s.object_pose += h * v0 + (0.5 * h * h) * u;
+    s.object_velocity += h * u;
+    for (std::size_t i = 0; i < s.q.size(); ++i) s.qd[i] = pseudo_inverse_times(truth_.agents()[i].kinematics(), s.q[i], s.object_velocity);
+  }
+  t_s_ += h;
+  log_linearized_sample();
+}
+
+void DynamicTeam::log_linearized_sample() {
+  const auto& s = linearized_;
+  sample_.time_s = t_s_;
+  sample_.energy_j = truth_.energy(s);
+  sample_.work_j = 0.0;  // not integrated: the prediction model is not driven by the torques
+  sample_.saturated_agents = 0;
+  sample_.torque.clear();
+  std::vector<model::AgentTerms> terms(s.q.size());
+  double position = 0.0, velocity = 0.0;
+  for (std::size_t i = 0; i < s.q.size(); ++i) {
+    sample_.torque.push_back(law_torque(i, s.q[i], s.qd[i]));
+    truth_.agents()[i].terms(s.q[i], s.qd[i], terms[i]);
+    model::Pose5 c = truth_.agents()[i].kinematics().object_pose(s.q[i]) - s.object_pose;
+    position = std::max(position, c.cwiseAbs().maxCoeff());
+    velocity = std::max(velocity, (terms[i].jacobian * s.qd[i] - s.object_velocity).cwiseAbs().maxCoeff());
+  }
+  sample_.position_residual = position;
+  sample_.velocity_residual = velocity;
+  model::TeamAccelerations acc;
+  truth_.accelerations(s, terms, sample_.torque, acc);
+  sample_.max_internal_force = 0.0;
+  for (const auto& f : truth_.internal_force(s, acc, shares_)) sample_.max_internal_force = std::max(sample_.max_internal_force, f.norm());
+}
+
+std::pair<std::vector<Eigen::VectorXd>, std::vector<Eigen::VectorXd>> DynamicTeam::measure() {
+  const auto& s = state();
+  return {noise_.measure(s.q), s.qd};
+}
+
+}  // namespace coop::sim
