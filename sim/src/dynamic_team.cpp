@@ -26,6 +26,7 @@ DynamicTeam::DynamicTeam(const scenario::Scenario& sc)
       input_(sc.scheme == scenario::Scheme::cnmpc ? model::TorqueInput::object_acceleration : model::TorqueInput::joint_acceleration),
       h_(sc.sampling_time_s),
       truth_(sc.team_dynamics(1.0)),
+      bandwidth_(sc.controller.tracking_bandwidth_rad_s),
       noise_(sc.simulation) {
   const model::TeamDynamics controller = sc.team_dynamics(sc.controller.model_scale);
   const auto models = sc.agent_models();
@@ -58,8 +59,83 @@ DynamicTeam::~DynamicTeam() = default;
 
 const model::TeamState& DynamicTeam::state() const { return plant_ ? plant_->state() : linearized_; }
 
-Eigen::VectorXd DynamicTeam::law_torque(std::size_t i, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) const {
-  return laws_[i].torque(input_, q, qd, inputs_[i]);
+void DynamicTeam::start_period(double duration_s) {
+  constexpr double kReseed = 0.1;  // m, rad: a reference this far off the measurement starts again from it
+  const auto& s = state();
+  const bool object_space = input_ == model::TorqueInput::object_acceleration;
+  period_start_s_ = plant_ ? plant_->time_s() : t_s_;
+  const bool first = reference_position_.empty();
+  reference_position_.resize(s.q.size());
+  reference_rate_.resize(s.q.size());
+  reference_joints_.resize(s.q.size());
+  for (std::size_t i = 0; i < s.q.size(); ++i) {
+    const auto& a = truth_.agents()[i].kinematics();  // the robot's own kinematics: exact in every parameter set
+    Eigen::VectorXd position = s.q[i], rate = s.qd[i];
+    if (object_space) {
+      Eigen::MatrixXd j(kPose, a.dof());
+      a.object_pose_jacobian(s.q[i], j);
+      position = a.object_pose(s.q[i]);
+      rate = j * s.qd[i];
+    }
+    bool reseed = first;
+    if (!first) {  // the last period's input over its duration
+      const double h = previous_duration_s_;
+      const Eigen::VectorXd& u = previous_inputs_[i];
+      if (object_space) reference_joints_[i] += h * pseudo_inverse_times(a, reference_joints_[i], reference_rate_[i] + 0.5 * h * u);
+      reference_position_[i] += h * reference_rate_[i] + (0.5 * h * h) * u;
+      reference_rate_[i] += h * u;
+      Eigen::VectorXd off = reference_position_[i] - position;
+      if (object_space)
+        for (int c = 3; c < kPose; ++c) off(c) = std::remainder(off(c), 2.0 * M_PI);
+      reseed = off.cwiseAbs().maxCoeff() > kReseed || (object_space && (reference_joints_[i] - s.q[i]).cwiseAbs().maxCoeff() > kReseed);
+    }
+    if (reseed) {
+      reference_position_[i] = position;
+      reference_rate_[i] = rate;
+      reference_joints_[i] = s.q[i];
+    }
+  }
+  period_position_ = s.q;
+  period_rate_ = s.qd;
+  previous_inputs_ = inputs_;
+  previous_duration_s_ = duration_s;
+}
+
+Eigen::VectorXd DynamicTeam::law_torque(std::size_t i, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) const {
+  if (bandwidth_ <= 0.0 || reference_position_.empty()) return laws_[i].torque(input_, q, qd, inputs_[i]);
+  // the input, plus a PD on the deviation from what it predicts since the period's start
+  const double tau = t - period_start_s_, kp = bandwidth_ * bandwidth_, kd = 2.0 * bandwidth_;
+  const Eigen::VectorXd& u = inputs_[i];
+  const Eigen::VectorXd position_ref = reference_position_[i] + tau * reference_rate_[i] + (0.5 * tau * tau) * u;
+  const Eigen::VectorXd rate_ref = reference_rate_[i] + tau * u;
+  Eigen::VectorXd position, rate;
+  if (input_ == model::TorqueInput::joint_acceleration) {
+    position = q;
+    rate = qd;
+  } else {
+    const auto& a = truth_.agents()[i].kinematics();
+    Eigen::MatrixXd j(kPose, a.dof());
+    a.object_pose_jacobian(q, j);
+    position = a.object_pose(q);
+    rate = j * qd;
+  }
+  Eigen::VectorXd error = position_ref - position;
+  if (input_ == model::TorqueInput::joint_acceleration) {
+    // the persistent reference in the self-motion (Pi), this period's in the object's directions (I - Pi)
+    const auto& a = truth_.agents()[i].kinematics();
+    Eigen::MatrixXd j(kPose, a.dof());
+    a.object_pose_jacobian(q, j);
+    const Eigen::MatrixXd pinv = j.transpose() * (j * j.transpose()).ldlt().solve(Eigen::Matrix<double, kPose, kPose>::Identity());
+    const Eigen::VectorXd period_error = period_position_[i] + tau * period_rate_[i] + (0.5 * tau * tau) * u - q;
+    const Eigen::VectorXd period_rate_error = period_rate_[i] + tau * u - qd;
+    const Eigen::VectorXd e = error - pinv * (j * (error - period_error));            // Pi e + (I - Pi) e_period
+    const Eigen::VectorXd rate_error = rate_ref - rate;
+    const Eigen::VectorXd de = rate_error - pinv * (j * (rate_error - period_rate_error));
+    return laws_[i].torque(input_, q, qd, u + kd * de + kp * e);
+  }
+  for (int c = 3; c < kPose; ++c) error(c) = std::remainder(error(c), 2.0 * M_PI);  // roll and yaw wrapped
+  // and the self-motion held at the reference's (its rate damped by the law's k_N)
+  return laws_[i].torque(q, qd, u + kd * (rate_ref - rate) + kp * error, kp * (reference_joints_[i] - q));
 }
 
 void DynamicTeam::advance(const std::vector<Eigen::VectorXd>& inputs, double duration_s) {
@@ -68,13 +144,14 @@ void DynamicTeam::advance(const std::vector<Eigen::VectorXd>& inputs, double dur
     if (inputs[i].size() != inputs_[i].size() || !inputs[i].allFinite())
       throw Error("dynamic team: agent " + std::to_string(i + 1) + "'s input must have " + std::to_string(inputs_[i].size()) + " finite entries");
   inputs_ = inputs;
+  start_period(duration_s);
   if (!plant_) {
     advance_linearized(duration_s);
     return;
   }
   if (inner_loop_.kind == scenario::InnerLoop::Kind::continuous) {
-    const DynamicPlant::TorqueSource law = [this](std::size_t i, double, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
-      return law_torque(i, q, qd);
+    const DynamicPlant::TorqueSource law = [this](std::size_t i, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+      return law_torque(i, t, q, qd);
     };
     sample_ = plant_->advance(duration_s, law);
     return;
@@ -83,7 +160,7 @@ void DynamicTeam::advance(const std::vector<Eigen::VectorXd>& inputs, double dur
   const int ticks = inner_loop_.kind == scenario::InnerLoop::Kind::hold ? 1 : std::max(1, static_cast<int>(std::lround(duration_s * inner_loop_.rate_hz)));
   for (int t = 0; t < ticks; ++t) {
     std::vector<Eigen::VectorXd> held;
-    for (std::size_t i = 0; i < laws_.size(); ++i) held.push_back(law_torque(i, plant_->state().q[i], plant_->state().qd[i]));
+    for (std::size_t i = 0; i < laws_.size(); ++i) held.push_back(law_torque(i, plant_->time_s(), plant_->state().q[i], plant_->state().qd[i]));
     const DynamicPlant::TorqueSource zoh = [&held](std::size_t i, double, const Eigen::VectorXd&, const Eigen::VectorXd&) { return held[i]; };
     sample_ = plant_->advance(duration_s / ticks, zoh);
   }
@@ -138,7 +215,7 @@ void DynamicTeam::log_linearized_sample() {
   std::vector<model::AgentTerms> terms(s.q.size());
   double position = 0.0, velocity = 0.0;
   for (std::size_t i = 0; i < s.q.size(); ++i) {
-    sample_.torque.push_back(law_torque(i, s.q[i], s.qd[i]));
+    sample_.torque.push_back(laws_[i].torque(input_, s.q[i], s.qd[i], inputs_[i]));
     truth_.agents()[i].terms(s.q[i], s.qd[i], terms[i]);
     model::Pose5 c = truth_.agents()[i].kinematics().object_pose(s.q[i]) - s.object_pose;
     position = std::max(position, c.cwiseAbs().maxCoeff());

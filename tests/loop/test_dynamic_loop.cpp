@@ -73,3 +73,15 @@ TEST(DynamicLoop, Thesis512DnmpcConvergesOnTheLinearizedPlant) {
   expect_task_done(run_scenario(load("thesis-5.1.2-dynamic-dnmpc.yaml", scenario::Plant::linearized)));
 }
 
+// The controller's masses and inertias (the NMPC's torque laws) off by 20% either way: the inner loops'
+// tracking PD on their integrated references keeps 5.1.1 on its task (without it, at 0.8 the arms sagged out of
+// their bounds within 2 s). 5.1.2 does not hold yet: docs/dynamics.md says what was tried.
+class DynamicMismatch : public ::testing::TestWithParam<double> {};
+
+TEST_P(DynamicMismatch, Thesis511CnmpcWithControllerMassesAndInertiasOffBy20PercentStillConverges) {
+  const LoopRun r = run_scenario(load("thesis-5.1.1-dynamic-cnmpc.yaml", scenario::Plant::full, GetParam()));
+  expect_task_done(r);
+  EXPECT_GT(r.summary.dynamics->max_internal_force, 1e-3) << "the mismatched laws disagree through the grasp";
+}
+
+INSTANTIATE_TEST_SUITE_P(Scale, DynamicMismatch, ::testing::Values(0.8, 1.2));

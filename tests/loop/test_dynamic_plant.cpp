@@ -1,4 +1,4 @@
-// The dynamic plant's physics (docs/dynamics.md 5.3, items 3-9) on the thesis' 5.1 team: energy, work,
+// The dynamic plant's physics (docs/dynamics.md, "Physics tests") on the thesis' 5.1 team: energy, work,
 // momentum, the grasp constraints, and the inner loops' exact linearization, each against a number that does
 // not come from the plant.
 #include <gtest/gtest.h>
@@ -21,7 +21,7 @@ using coop::model::TeamState;
 using coop::sim::DynamicPlant;
 using coop::sim::DynamicPlantOptions;
 
-// the 5.1 agents (docs/dynamics.md 4): links 0.2, 1, 1 m of 1 kg/m, a 10 kg base of 0.5 kg m^2; agent 2
+// the 5.1 agents (docs/dynamics.md): links 0.2, 1, 1 m of 1 kg/m, a 10 kg base of 0.5 kg m^2; agent 2
 // holds the object through Rx(pi)
 AgentDynamics agent(int id, double gravity, double damping = 0.0) {
   coop::model::Grasp grasp;
@@ -112,7 +112,7 @@ TEST(DynamicPlant, WithoutInputTheEnergyIsConservedAndTheGraspHolds) {
 
 // 4. Gravity, no torque, from rest: the arms fall (joints at 11 rad/s after 0.3 s); energy stays. For 0.3 s
 // only: at 0.32 s the collapsing chain's right-hand side stops being finite (the closed form needs every
-// pose Jacobian of full rank, docs/dynamics.md 1.5).
+// pose Jacobian of full rank, docs/dynamics.md).
 TEST(DynamicPlant, UnderGravityWithoutTorqueTheEnergyIsConserved) {
   const auto t = team(9.8);
   DynamicPlant plant(t, start(), tight());

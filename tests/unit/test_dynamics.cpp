@@ -1,4 +1,4 @@
-// The dynamic model against what does not depend on it (docs/dynamics.md 5.3, items 1 and 2): the 3-D rigid
+// The dynamic model against what does not depend on it (docs/dynamics.md, "Physics tests"): the 3-D rigid
 // bodies' kinetic energy, finite differences of the Lagrangian, the 6-D object, the full KKT system of the
 // closed chain.
 #include <gtest/gtest.h>
@@ -169,7 +169,7 @@ TEST(AgentDynamics, BiasAndGravityAreLagrangesEquationByFiniteDifferences) {
 }
 
 TEST(AgentDynamics, StaticHoldingTorquesOfTheThesisAgentAtItsStartPose) {
-  // docs/dynamics.md 3: 26.1, 26.1, 12.25 N m at q(0) with the 5.1 parameters and half the 1 kg object; the
+  // docs/dynamics.md: 26.1, 26.1, 12.25 N m at q(0) with the 5.1 parameters and half the 1 kg object; the
   // arm alone (uniform links, no grasp load) needs g (m2 r2 + m3 (l2 + r3)) sin(pi/4) ... computed here from
   // the closed form of V: at a1 = 0, a2 = a3 = pi/4
   coop::model::Grasp grasp;

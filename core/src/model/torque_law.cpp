@@ -60,4 +60,15 @@ Eigen::VectorXd TorqueLaw::torque(TorqueInput input, const Eigen::Ref<const Eige
   return a.gain * u + a.offset;
 }
 
+Eigen::VectorXd TorqueLaw::torque(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                                  const Eigen::Ref<const Eigen::VectorXd>& u, const Eigen::Ref<const Eigen::VectorXd>& z) const {
+  const int n = agent_.dof();
+  if (z.size() != n) throw Error("torque law: a self-motion of " + std::to_string(z.size()) + " entries, expected " + std::to_string(n));
+  Eigen::MatrixXd j(kPoseDim, n);
+  agent_.kinematics().object_pose_jacobian(q, j);
+  const Eigen::MatrixXd pinv = j.transpose() * (j * j.transpose()).ldlt().solve(Eigen::Matrix<double, kPoseDim, kPoseDim>::Identity());
+  const Eigen::VectorXd self = z - pinv * (j * z);  // Pi z
+  return torque(TorqueInput::object_acceleration, q, qd, u) + agent_.mass_matrix(q) * self;
+}
+
 }  // namespace coop::model

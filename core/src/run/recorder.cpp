@@ -191,6 +191,8 @@ Summary Recorder::summary(const std::string& transport, double wall_time_s) cons
     d.plant = scenario::to_string(scenario_.simulation.plant);
     d.max_torque.assign(models_.size(), 0.0);
     const double e0 = steps_.front().dynamics->energy_j;
+    const bool balanced = scenario_.simulation.plant == scenario::Plant::full;
+    if (balanced) d.energy_balance_error_j = 0.0;
     for (const StepRecord& r : steps_) {
       const DynamicSample& x = *r.dynamics;
       d.max_internal_force = std::max(d.max_internal_force, x.max_internal_force);
@@ -198,7 +200,7 @@ Summary Recorder::summary(const std::string& transport, double wall_time_s) cons
       if (x.saturated_agents > 0) ++d.saturated_samples;
       d.max_position_residual = std::max(d.max_position_residual, x.position_residual);
       d.max_velocity_residual = std::max(d.max_velocity_residual, x.velocity_residual);
-      d.energy_balance_error_j = std::max(d.energy_balance_error_j, std::abs(x.energy_j - e0 - x.work_j));
+      if (balanced) d.energy_balance_error_j = std::max(d.energy_balance_error_j, std::abs(x.energy_j - e0 - x.work_j));
     }
     s.dynamics = d;
   }
@@ -269,7 +271,7 @@ std::string Summary::to_json() const {
                      {"saturated_samples", d.saturated_samples},
                      {"max_position_residual", d.max_position_residual},
                      {"max_velocity_residual", d.max_velocity_residual},
-                     {"energy_balance_error_j", d.energy_balance_error_j}};
+                     {"energy_balance_error_j", d.energy_balance_error_j >= 0 ? nlohmann::json(d.energy_balance_error_j) : nlohmann::json(nullptr)}};
   }
   j["failures"] = failures();
   return j.dump(2) + "\n";

@@ -434,7 +434,7 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
     const YAML::Node c = root["controller"];
     ControllerSpec& spec = sc.controller;
     std::set<std::string> keys = {"integrator", "obstacle_margin", "state_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver"};
-    if (sc.model == Model::dynamic) keys.insert({"inner_loop", "null_space_gain", "model_scale", "torque_rows"});
+    if (sc.model == Model::dynamic) keys.insert({"inner_loop", "null_space_gain", "model_scale", "tracking_bandwidth"});
     if (r.check_map(c, "controller", keys, {})) {
       if (c["inner_loop"]) {
         const YAML::Node il = c["inner_loop"];
@@ -451,8 +451,8 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
         if (auto v = r.non_negative(c["null_space_gain"], "controller.null_space_gain")) spec.null_space_gain = *v;
       if (c["model_scale"])
         if (auto v = r.positive(c["model_scale"], "controller.model_scale")) spec.model_scale = *v;
-      if (c["torque_rows"])
-        if (auto v = r.choice<bool>(c["torque_rows"], "controller.torque_rows", {{"true", true}, {"false", false}})) spec.torque_rows = *v;
+      if (c["tracking_bandwidth"])
+        if (auto v = r.non_negative(c["tracking_bandwidth"], "controller.tracking_bandwidth")) spec.tracking_bandwidth_rad_s = *v;
       if (c["integrator"])
         if (auto v = r.choice<bool>(c["integrator"], "controller.integrator", {{"rk4", true}, {"euler", false}})) spec.rk4 = *v;
       if (c["obstacle_margin"])

@@ -10,7 +10,7 @@
 // tau_i = [f_x, f_y, mu_z, tau_1 .. tau_m] (N, N, N m, N m...) is conjugate to q_i: the base's force in the
 // world frame, its yaw torque, the joint torques. F_i in R^5 is the generalized force agent i applies to
 // the object (N, N, N, N m about the roll axis a(psi), N m about z). B_i, N_i, g_i are derived in
-// docs/dynamics.md 1.2 (the thesis names them and gives no formula); N_i is the Christoffel form, so that
+// docs/dynamics.md (the thesis names them and gives no formula); N_i is the Christoffel form, so that
 // B_i' - 2 N_i is skew. No friction, no wheel dynamics (the thesis has none); optional viscous damping D_i.
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -28,7 +28,7 @@ struct LinkInertia {
   double mass_kg = 0.0;
   double com_m = 0.0;
   double ixx_kgm2 = 0.0, iyy_kgm2 = 0.0, izz_kgm2 = 0.0;
-  /// A uniform slender link of length l: com l/2, Ixx = Iyy = m l^2 / 12, Izz = 0 (docs/dynamics.md 4).
+  /// A uniform slender link of length l: com l/2, Ixx = Iyy = m l^2 / 12, Izz = 0 (docs/dynamics.md).
   static LinkInertia uniform(double mass_kg, double length_m);
 };
 
@@ -137,14 +137,14 @@ class TeamDynamics {
   const std::vector<AgentDynamics>& agents() const { return agents_; }
   const ObjectDynamics& object() const { return object_; }
 
-  /// The closed form of docs/dynamics.md 1.5 (O(N)): Lambda_i = (J_i B_i^-1 J_i^T)^-1,
+  /// The closed form of docs/dynamics.md (O(N)): Lambda_i = (J_i B_i^-1 J_i^T)^-1,
   /// a_i = J_i B_i^-1 (tau_i - h_i) + J_i' q_i', (M_o + sum Lambda_i) x_o'' = sum Lambda_i a_i - h_o,
   /// F_i = Lambda_i (a_i - x_o''), q_i'' = B_i^-1 (tau_i - h_i - J_i^T F_i). `terms` are each agent's
   /// AgentTerms at the state (computed by the caller, who usually needs them for the torques too).
   void accelerations(const TeamState& state, const std::vector<AgentTerms>& terms, const std::vector<Eigen::VectorXd>& torque,
                      TeamAccelerations& out) const;
 
-  /// The internal wrench: F_i - c_i (M_o x_o'' + h_o), zero-sum over the agents (docs/dynamics.md 1.6).
+  /// The internal wrench: F_i - c_i (M_o x_o'' + h_o), zero-sum over the agents (docs/dynamics.md).
   std::vector<Pose5> internal_force(const TeamState& state, const TeamAccelerations& acc, const std::vector<double>& shares) const;
 
   /// Kinetic + potential energy of the agents and the object.

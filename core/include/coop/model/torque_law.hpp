@@ -1,6 +1,6 @@
 #pragma once
 // One agent's inner loop: the torques that make the closed chain follow the NMPC's input (the feedback
-// linearizations of docs/dynamics.md 2.1 and 2.2, as corrected there), from local data only: the agent's own
+// linearizations of docs/dynamics.md, as corrected there), from local data only: the agent's own
 // q and q', its load share c, the object's parameters, and the input. Run continuously (inside the plant's
 // right-hand side in simulation, the actuator's loop on hardware) with the controller's parameter set.
 //
@@ -39,6 +39,10 @@ class TorqueLaw {
   /// gain u + offset. Throws coop::Error for an input of the wrong size.
   Eigen::VectorXd torque(TorqueInput input, const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
                          const Eigen::Ref<const Eigen::VectorXd>& u) const;
+  /// CNMPC: the same with a self-motion acceleration Pi z added to q'' (n; it does not move the object):
+  /// tau + B Pi z.
+  Eigen::VectorXd torque(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                         const Eigen::Ref<const Eigen::VectorXd>& object_acceleration, const Eigen::Ref<const Eigen::VectorXd>& self_motion) const;
 
  private:
   AgentDynamics agent_;

@@ -25,7 +25,7 @@ struct SolveSample {
   std::vector<model::Pose5> predicted_object_poses;  ///< k = 0 .. N
 };
 
-/// The dynamic model's plant at one instant (docs/dynamics.md 5.1: what it logs per sample).
+/// The dynamic model's plant at one instant (docs/dynamics.md: what it logs per sample).
 struct DynamicSample {
   std::vector<VectorXd> qd;                  ///< per agent, true
   model::Pose5 object_pose = model::Pose5::Zero(), object_velocity = model::Pose5::Zero();  ///< the plant's own
@@ -98,7 +98,8 @@ struct Summary {
     std::vector<double> max_torque;         ///< per agent: max |tau| over coordinates and time (N, N m)
     int saturated_samples = 0;              ///< samples at which some agent's torque was saturated
     double max_position_residual = 0.0, max_velocity_residual = 0.0;
-    double energy_balance_error_j = 0.0;    ///< max |E(t) - E(0) - W(t)| (the integration's error)
+    double energy_balance_error_j = -1.0;   ///< full plant: max |E(t) - E(0) - W(t)| (the integration's error); < 0: not
+                                            ///< measured (the linearized plant is not driven by the torques)
   };
   std::optional<Dynamics> dynamics;
 

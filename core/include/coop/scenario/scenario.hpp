@@ -89,11 +89,12 @@ struct ControllerSpec {
   InnerLoop inner_loop;             ///< how each robot's torque law runs between samples
   double null_space_gain = 10.0;    ///< k_N (1/s): damps the self-motion the dynamic CNMPC does not predict
   double model_scale = 1.0;         ///< the controllers' masses and inertias are the true ones times this (mismatch)
-  bool torque_rows = false;         ///< the torque limits as exact rows of the OCP (tau is affine in the input)
+  /// w (rad/s): the inner loop's PD (w^2, 2 w) on the deviation from the period's predicted trajectory; 0: none
+  double tracking_bandwidth_rad_s = 20.0;
 };
 
 /// Dynamic model: the full closed chain (the default), or the controllers' own prediction model (the thesis'
-/// closed loop, docs/dynamics.md 6).
+/// closed loop, docs/dynamics.md).
 enum class Plant { full, linearized };
 
 struct SimulationSpec {

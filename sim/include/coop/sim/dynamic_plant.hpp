@@ -1,6 +1,6 @@
 #pragma once
 // The dynamic team plant: the full closed chain (every agent's base and arm, the object, the rigid grasps) in
-// maximal coordinates, docs/dynamics.md 5.1 (formulation A). State y = [q_1..q_N, x_o, q_1'..q_N', x_o', W]
+// maximal coordinates (docs/dynamics.md, "The plants"). State y = [q_1..q_N, x_o, q_1'..q_N', x_o', W]
 // (W: the work the torques and the damping did, for the work-energy check); the right-hand side is the
 // closed form of TeamDynamics with the torques of each agent's inner loop evaluated inside it (continuous
 // state feedback on the agent's own q_i, q_i'), saturated to the agent's torque limits. Integrated by CVODE

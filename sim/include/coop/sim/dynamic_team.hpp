@@ -1,8 +1,16 @@
 #pragma once
-// The dynamic team as a simulation runs it (docs/dynamics.md 2.3): the plant and every robot's inner loop,
+// The dynamic team as a simulation runs it (docs/dynamics.md): the plant and every robot's inner loop,
 // driven by the NMPC's inputs held over each sampling period.
 //  - The inner loop of robot i is its torque law (model/torque_law.hpp) with the controller's parameter set
-//    (the true masses and inertias times controller.model_scale), on its own q_i, q_i' only; evaluated
+//    (the true masses and inertias times controller.model_scale), on its own q_i, q_i' only, its input
+//    corrected by a critically damped PD (controller.tracking_bandwidth w: w^2, 2 w) on the deviation from its
+//    reference: the trajectory its inputs predict, integrated from its first measured state (for CNMPC its
+//    implied object pose k_i(q_i), and its joints along q' = J^+ v in the self-motion; for DNMPC its q_i in
+//    the self-motion, and in the object's directions the trajectory from this period's measured state, since
+//    two agents' own integrated references disagree there and would fight through the grasp), re-seeded from
+//    the measurement when more than 0.1 (m, rad) off. Zero when the plant follows the prediction, the cure
+//    when the masses are off (a reference reset every period lets gravity's error sag the arms period after
+//    period); evaluated
 //    continuously inside the plant (controller.inner_loop: continuous), at a fixed rate with the torques
 //    zero-order held (a digital loop), or once per sample and held (hold).
 //  - simulation.plant: full integrates the closed chain (DynamicPlant: CVODE BDF with projection) with the
@@ -39,7 +47,8 @@ class DynamicTeam {
   model::TorqueInput input_kind() const { return input_; }
 
  private:
-  Eigen::VectorXd law_torque(std::size_t agent, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) const;
+  Eigen::VectorXd law_torque(std::size_t agent, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) const;
+  void start_period(double duration_s);  // the references brought to the period's start
   void advance_linearized(double duration_s);
   void log_linearized_sample();
 
@@ -53,6 +62,13 @@ class DynamicTeam {
   model::TeamState linearized_;           // linearized
   double t_s_ = 0.0;
   std::vector<Eigen::VectorXd> inputs_;
+  double bandwidth_;
+  double period_start_s_ = 0.0;
+  // per agent at the period's start: q_i, q_i' (DNMPC) or k_i, J_i q_i' and the joints (CNMPC)
+  std::vector<Eigen::VectorXd> reference_position_, reference_rate_, reference_joints_;
+  std::vector<Eigen::VectorXd> period_position_, period_rate_;  // DNMPC: the measured q_i, q_i' at the period's start
+  std::vector<Eigen::VectorXd> previous_inputs_;
+  double previous_duration_s_ = 0.0;
   PlantSample sample_;
   std::vector<double> shares_;
   MeasurementNoise noise_;
