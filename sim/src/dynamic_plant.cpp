@@ -125,49 +125,62 @@ void DynamicPlant::rhs(double t, const Eigen::VectorXd& y, Eigen::VectorXd& ydot
   ydot(ydot.size() - 1) = power;
 }
 
-void DynamicPlant::project(model::TeamState& s) const {
-  const auto& agents = truth_.agents();
-  const std::size_t n = agents.size();
-  using Mat5 = Eigen::Matrix<double, kPose, kPose>;
-  std::vector<Eigen::MatrixXd> binv_jt(n);  // B_i^-1 J_i^T
-  Eigen::MatrixXd schur(kPose * n, kPose * n);
-  Mat5 m_inv;
-  // S = A W^-1 A^T with A = [blkdiag(J_i), -I~], W = blkdiag(B_i, M_o): S_ii = J_i B_i^-1 J_i^T + M_o^-1, S_ij = M_o^-1
-  auto factor = [&]() {
-    m_inv = truth_.object().mass_matrix(s.object_pose).inverse();
+// The grasp constraints' metric at a state: A = [blkdiag(J_i), -I~], W = blkdiag(B_i, M_o), and the factor of
+// S = A W^-1 A^T (S_ii = J_i B_i^-1 J_i^T + M_o^-1, S_ij = M_o^-1). remove() takes out of (x_i, x_o) the
+// W-orthogonal part that violates J_i x_i - x_o = c: x -= W^-1 A^T S^-1 c, i.e. x_i -= B_i^-1 J_i^T l_i,
+// x_o += M_o^-1 sum l_i.
+struct DynamicPlant::GraspMetric {
+  std::vector<Eigen::MatrixXd> jacobian, binv_jt;  // J_i, B_i^-1 J_i^T
+  Eigen::Matrix<double, kPose, kPose> m_inv;
+  Eigen::LDLT<Eigen::MatrixXd> schur;
+
+  GraspMetric(const model::TeamDynamics& truth, const model::TeamState& s) {
+    const auto& agents = truth.agents();
+    const std::size_t n = agents.size();
+    Eigen::MatrixXd m(kPose * n, kPose * n);
+    m_inv = truth.object().mass_matrix(s.object_pose).inverse();
+    jacobian.resize(n);
+    binv_jt.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-      Eigen::MatrixXd j(kPose, agents[i].dof());
-      agents[i].kinematics().object_pose_jacobian(s.q[i], j);
-      binv_jt[i] = agents[i].mass_matrix(s.q[i]).llt().solve(j.transpose());
-      for (std::size_t k = 0; k < n; ++k) schur.block<kPose, kPose>(kPose * i, kPose * k) = m_inv;
-      schur.block<kPose, kPose>(kPose * i, kPose * i) += j * binv_jt[i];
+      jacobian[i].resize(kPose, agents[i].dof());
+      agents[i].kinematics().object_pose_jacobian(s.q[i], jacobian[i]);
+      binv_jt[i] = agents[i].mass_matrix(s.q[i]).llt().solve(jacobian[i].transpose());
+      for (std::size_t k = 0; k < n; ++k) m.block<kPose, kPose>(kPose * i, kPose * k) = m_inv;
+      m.block<kPose, kPose>(kPose * i, kPose * i) += jacobian[i] * binv_jt[i];
     }
-    return schur.ldlt();
-  };
-  // one correction step: y -= W^-1 A^T S^-1 c, i.e. dq_i = -B_i^-1 J_i^T l_i, dx_o = M_o^-1 sum l_i
-  auto correct = [&](const Eigen::LDLT<Eigen::MatrixXd>& f, const Eigen::VectorXd& c, std::vector<Eigen::VectorXd>& x, model::Pose5& x_o) {
-    const Eigen::VectorXd l = f.solve(c);
+    schur.compute(m);
+  }
+  /// J_i x_i - x_o, stacked (the linearized constraint of a velocity or an error)
+  Eigen::VectorXd linear_residual(const std::vector<Eigen::VectorXd>& x, const model::Pose5& x_o) const {
+    Eigen::VectorXd c(kPose * jacobian.size());
+    for (std::size_t i = 0; i < jacobian.size(); ++i) c.segment<kPose>(kPose * i) = jacobian[i] * x[i] - x_o;
+    return c;
+  }
+  void remove(const Eigen::VectorXd& c, std::vector<Eigen::VectorXd>& x, model::Pose5& x_o) const {
+    const Eigen::VectorXd l = schur.solve(c);
     model::Pose5 sum = model::Pose5::Zero();
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < x.size(); ++i) {
       x[i] -= binv_jt[i] * l.segment<kPose>(kPose * i);
       sum += l.segment<kPose>(kPose * i);
     }
     x_o += m_inv * sum;
-  };
+  }
+};
+
+void DynamicPlant::project(model::TeamState& s) const { project_state(s); }
+
+DynamicPlant::GraspMetric DynamicPlant::project_state(model::TeamState& s) const {
+  const auto& agents = truth_.agents();
+  const std::size_t n = agents.size();
   Eigen::VectorXd c(kPose * n);
-  for (int it = 0; it < kMaxPositionIterations; ++it) {
+  for (int it = 0; it < kMaxPositionIterations; ++it) {  // positions by Gauss-Newton
     for (std::size_t i = 0; i < n; ++i) c.segment<kPose>(kPose * i) = pose_residual(agents[i].kinematics(), s.q[i], s.object_pose);
     if (c.cwiseAbs().maxCoeff() < kPositionTolerance) break;
-    const auto f = factor();
-    correct(f, c, s.q, s.object_pose);
+    GraspMetric(truth_, s).remove(c, s.q, s.object_pose);
   }
-  const auto f = factor();
-  for (std::size_t i = 0; i < n; ++i) {
-    Eigen::MatrixXd j(kPose, agents[i].dof());
-    agents[i].kinematics().object_pose_jacobian(s.q[i], j);
-    c.segment<kPose>(kPose * i) = j * s.qd[i] - s.object_velocity;
-  }
-  correct(f, c, s.qd, s.object_velocity);
+  GraspMetric metric(truth_, s);  // at the projected positions: the velocities, once
+  metric.remove(metric.linear_residual(s.qd, s.object_velocity), s.qd, s.object_velocity);
+  return metric;
 }
 
 std::pair<double, double> DynamicPlant::residuals(const model::TeamState& s) const {
@@ -185,41 +198,17 @@ std::pair<double, double> DynamicPlant::residuals(const model::TeamState& s) con
 void DynamicPlant::projection(const Eigen::VectorXd& y, Eigen::VectorXd& correction, Eigen::Ref<Eigen::VectorXd> error) {
   model::TeamState s;
   unpack(y, s);
-  project(s);
+  const GraspMetric metric = project_state(s);
   Eigen::VectorXd projected;
   pack(s, y(y.size() - 1), projected);
   correction = projected - y;
   if (error.size() == 0) return;
-  // the error's position and velocity parts onto the constraints' tangent space at the projected state:
-  // e -= W^-1 A^T S^-1 A e (the linearized projection, the same map for both parts)
+  // the error's position and velocity parts onto the constraints' tangent space at the projected state (the
+  // linearized projection, the same map for both parts)
   model::TeamState e;
   unpack(error, e);
-  const auto& agents = truth_.agents();
-  const std::size_t n = agents.size();
-  std::vector<Eigen::MatrixXd> jac(n), binv_jt(n);
-  Eigen::MatrixXd schur(kPose * n, kPose * n);
-  const Eigen::Matrix<double, kPose, kPose> m_inv = truth_.object().mass_matrix(s.object_pose).inverse();
-  for (std::size_t i = 0; i < n; ++i) {
-    jac[i].resize(kPose, agents[i].dof());
-    agents[i].kinematics().object_pose_jacobian(s.q[i], jac[i]);
-    binv_jt[i] = agents[i].mass_matrix(s.q[i]).llt().solve(jac[i].transpose());
-    for (std::size_t k = 0; k < n; ++k) schur.block<kPose, kPose>(kPose * i, kPose * k) = m_inv;
-    schur.block<kPose, kPose>(kPose * i, kPose * i) += jac[i] * binv_jt[i];
-  }
-  const auto f = schur.ldlt();
-  auto tangent = [&](std::vector<Eigen::VectorXd>& x, model::Pose5& x_o) {
-    Eigen::VectorXd c(kPose * n);
-    for (std::size_t i = 0; i < n; ++i) c.segment<kPose>(kPose * i) = jac[i] * x[i] - x_o;
-    const Eigen::VectorXd l = f.solve(c);
-    model::Pose5 sum = model::Pose5::Zero();
-    for (std::size_t i = 0; i < n; ++i) {
-      x[i] -= binv_jt[i] * l.segment<kPose>(kPose * i);
-      sum += l.segment<kPose>(kPose * i);
-    }
-    x_o += m_inv * sum;
-  };
-  tangent(e.q, e.object_pose);
-  tangent(e.qd, e.object_velocity);
+  metric.remove(metric.linear_residual(e.q, e.object_pose), e.q, e.object_pose);
+  metric.remove(metric.linear_residual(e.qd, e.object_velocity), e.qd, e.object_velocity);
   Eigen::VectorXd projected_error;
   pack(e, error(error.size() - 1), projected_error);
   error = projected_error;

@@ -64,6 +64,8 @@ class DynamicPlant {
   long integrator_steps() const;
 
  private:
+  struct GraspMetric;
+  GraspMetric project_state(model::TeamState& state) const;  // project(), returning the metric at the result
   void unpack(const Eigen::VectorXd& y, model::TeamState& s) const;
   void pack(const model::TeamState& s, double work, Eigen::VectorXd& y) const;
   void rhs(double t, const Eigen::VectorXd& y, Eigen::VectorXd& ydot);
