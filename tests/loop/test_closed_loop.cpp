@@ -5,26 +5,15 @@
 #include "coop/control/team_controller.hpp"
 #include "coop/run/recorder.hpp"
 #include "coop/sim/inproc_run.hpp"
+#include "loop_run.hpp"
 
 using namespace coop;
 
 namespace {
 
-const std::string kScenarios = std::string(COOP_SOURCE_DIR) + "/scenarios/";
-
-struct LoopRun {
-  scenario::Scenario scenario;
-  std::unique_ptr<run::Recorder> recorder;
-  run::Summary summary;
-};
-
-LoopRun run_scenario(scenario::Scenario sc) {
-  LoopRun r;
-  r.scenario = std::move(sc);
-  r.recorder = std::make_unique<run::Recorder>(r.scenario);
-  r.summary = sim::run_inproc(r.scenario, *r.recorder).summary;
-  return r;
-}
+using coop_test::kScenarios;
+using coop_test::LoopRun;
+using coop_test::run_scenario;
 
 LoopRun run_file(const std::string& name) { return run_scenario(scenario::load_scenario(kScenarios + name)); }
 
