@@ -231,6 +231,7 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       }
       spdlog::warn("{}: re-armed by {}", name, text(r.operator_name));
       safety.rearm(t);
+      last_command_at = -1.0;  // the silence that counts is the one after the next fresh command, not the latched time
       status.detail.clear();
       flags = 0;
     });
