@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -53,16 +54,24 @@ bool well_formed(const std::string& html, std::string& why) {
   return stack.empty();
 }
 
-std::string make_run(const std::string& name, const std::string& scenario) {
+std::string make_run(const std::string& name, const std::string& scenario, const std::string& duration = "duration: 20.0",
+                     const std::string& shorter = "duration: 3.0", int expected_exit = 1) {
   const auto dir = std::filesystem::temp_directory_path() / ("coop-report-" + name + "-" + std::to_string(getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  coop_test::write_scenario_variant(std::string(COOP_SOURCE_DIR) + "/scenarios/" + scenario, "duration: 20.0",
-                                    "duration: 3.0", (dir / "short.yaml").string());  // short: past the obstacle
+  coop_test::write_scenario_variant(std::string(COOP_SOURCE_DIR) + "/scenarios/" + scenario, duration, shorter,
+                                    (dir / "short.yaml").string());  // short: past the obstacle
   std::string out;
   const int code = run("run " + (dir / "short.yaml").string() + " --transport inproc --quiet --out " + (dir / "run").string(), &out);
-  EXPECT_EQ(code, 1) << out;  // 3 s is too short to arrive: exit 1, but the run is recorded
+  EXPECT_EQ(code, expected_exit) << out;  // 3 s is too short to arrive: exit 1, but the run is recorded
   return (dir / "run").string();
+}
+
+// The summary a person reads: a verdict line first, then numbers with their units, no raw JSON.
+std::string verdict_of(const std::string& html) {
+  const auto at = html.find("<p class=\"verdict");
+  if (at == std::string::npos) return "";
+  return html.substr(at, html.find("</p>", at) - at);
 }
 
 }  // namespace
@@ -91,11 +100,65 @@ TEST(Report, CoopRunWritesAReportWhoseFiguresExist) {
     EXPECT_NE(html.find("<figure id=\"" + (*it)[1].str() + "\""), std::string::npos) << "inline in the page";
     ++figures;
   }
-  for (const char* f : {"object_position_error", "object_orientation_error", "agent1_states", "agent2_inputs",
+  EXPECT_NE(verdict_of(html).find("class=\"verdict fail\">Not converged: the object "), std::string::npos) << verdict_of(html);
+  for (const char* f : {"top_view", "object_position_error", "object_orientation_error", "agent1_states", "agent2_inputs",
                         "obstacle_function", "object_path_3d", "object_path_side", "object_pose_by_agent_position",
                         "solve_time_histogram", "cycle_time_histogram", "grasp_error"})
     EXPECT_NE(html.find(std::string("(figures/") + f + ".svg)"), std::string::npos) << f;
   EXPECT_GE(figures, 15);
+  std::filesystem::remove_all(std::filesystem::path(dir).parent_path());
+}
+
+TEST(Report, DynamicRunHasTheVerdictTheDynamicFiguresAndAnAnimatedTopView) {
+  // 5.1.1 (dynamic CNMPC) converges at 6.2 s: 8 s of it is a converged run
+  const std::string dir = make_run("dynamic", "thesis-5.1.1-dynamic-cnmpc.yaml", "duration: 40.0", "duration: 8.0", 0);
+  const std::string html = read(dir + "/report.html");
+  std::string why;
+  EXPECT_TRUE(well_formed(html, why)) << why;
+  const std::string verdict = verdict_of(html);
+  EXPECT_NE(verdict.find("class=\"verdict ok\">Converged at 6.2 s"), std::string::npos) << verdict;
+  EXPECT_LT(verdict.find("verdict"), html.find("<h2>Summary")) << "the verdict comes first";
+  const std::string table = html.substr(html.find("<h2>Summary"), html.find("<h2>Figures") - html.find("<h2>Summary"));
+  EXPECT_EQ(table.find('{'), std::string::npos) << "no raw JSON in the summary";
+  EXPECT_NE(table.find("<th>smallest obstacle clearance</th><td>1 mm</td>"), std::string::npos) << table;  // 0.99989 mm
+  EXPECT_NE(table.find("<th>plant</th><td>full</td>"), std::string::npos);
+  EXPECT_NE(table.find("<th>samples with a saturated torque</th><td>0</td>"), std::string::npos);
+  for (const char* f : {"top_view", "object_acceleration_input", "object_velocity", "internal_force", "energy", "grasp_residual",
+                        "agent1_torques", "agent2_velocities", "obstacle_function"})
+    EXPECT_NE(html.find(std::string("(figures/") + f + ".svg)"), std::string::npos) << f;
+  EXPECT_EQ(html.find("(figures/agent1_inputs.svg)"), std::string::npos) << "the CNMPC's input is the object's acceleration";
+
+  // the top view plays by itself: every moving shape has as many frames as the clock has key times, and
+  // agent 1's arm starts at its base (the scenario's initial state) and ends at its end effector
+  const std::string svg = read(dir + "/figures/top_view.svg");
+  EXPECT_EQ(svg.find("<script"), std::string::npos);
+  // (parsed by hand: std::regex recurses per character and overflows the stack on the long value lists)
+  auto attribute = [](const std::string& element, const std::string& name) {
+    const auto at = element.find(" " + name + "=\"");
+    if (at == std::string::npos) return std::string();
+    const auto from = at + name.size() + 3;
+    return element.substr(from, element.find('"', from) - from);
+  };
+  int animations = 0;
+  std::vector<std::string> first_values;
+  for (auto at = svg.find("<animate "); at != std::string::npos; at = svg.find("<animate ", at + 1)) {
+    const std::string element = svg.substr(at, svg.find("/>", at) - at);
+    const std::string keys = attribute(element, "keyTimes"), values = attribute(element, "values");
+    EXPECT_EQ(attribute(element, "repeatCount"), "indefinite");
+    EXPECT_EQ(std::count(keys.begin(), keys.end(), ';'), std::count(values.begin(), values.end(), ';'));
+    EXPECT_EQ(std::count(keys.begin(), keys.end(), ';'), 80) << "8 s at 0.1 s: 81 frames";
+    EXPECT_EQ(attribute(element, "dur"), "8s") << "the loop lasts as long as the run, between 5 and 20 s";
+    first_values.push_back(values.substr(0, values.find(';')));
+    ++animations;
+  }
+  EXPECT_EQ(animations, 2 + 2 + 1 + 1 + 1) << "2 bases, 2 arms, the object, its circle, the clock";
+  // agent 1's arm (the third animation): from the base at (0, 0) to the end effector at y = -(sin(pi/4) + sin(pi/2)) m
+  // (links 1 m, a2 = a3 = pi/4), x = 0: the same two SVG points as agent 1's base centre and grasp
+  ASSERT_GE(first_values.size(), 3u);
+  double ux0, vy0, ux1, vy1;
+  ASSERT_EQ(std::sscanf(first_values[2].c_str(), "%lf,%lf %lf,%lf", &ux0, &vy0, &ux1, &vy1), 4) << first_values[2];
+  EXPECT_NEAR(ux0, ux1, 1e-3) << "the arm points along the base's y: straight down the picture";
+  EXPECT_GT(vy1, vy0) << "towards -y: down in the picture";
   std::filesystem::remove_all(std::filesystem::path(dir).parent_path());
 }
 

@@ -287,4 +287,83 @@ std::string path3d_svg(const std::string& title, const std::vector<Path3>& paths
   return o.str();
 }
 
+std::string top_view_svg(const TopView& view, double duration_s, int width, int height) {
+  Range xr, yr;
+  for (const auto& shape : view.shapes)
+    for (const auto& f : shape.frames)
+      for (const auto& p : f) xr.add(p[0]), yr.add(p[1]);
+  for (const auto& c : view.circles) {
+    xr.add(c.x - c.radius), xr.add(c.x + c.radius);
+    yr.add(c.y - c.radius), yr.add(c.y + c.radius);
+  }
+  for (const auto& p : view.trail) xr.add(p[0]), yr.add(p[1]);
+  xr.finish();
+  yr.finish();
+  const int margin = 30, top = 30, legend_w = 230, bar_h = 34;
+  const double scale = std::min((width - 2 * margin - legend_w) / (xr.hi - xr.lo), (height - top - margin - bar_h) / (yr.hi - yr.lo));
+  // centred in the drawing area
+  const double x_off = margin + 0.5 * ((width - 2 * margin - legend_w) - (xr.hi - xr.lo) * scale);
+  const double y_off = top + 0.5 * ((height - top - margin - bar_h) - (yr.hi - yr.lo) * scale);
+  auto X = [&](double x) { return x_off + (x - xr.lo) * scale; };
+  auto Y = [&](double y) { return y_off + (yr.hi - y) * scale; };
+  auto points = [&](const std::vector<std::array<double, 2>>& f) {
+    std::string out;
+    for (const auto& p : f) out += num(X(p[0])) + "," + num(Y(p[1])) + " ";
+    return out;
+  };
+  const double t0 = view.times.empty() ? 0.0 : view.times.front();
+  const double span = view.times.empty() ? 1.0 : std::max(1e-9, view.times.back() - t0);
+  std::string key_times;
+  for (std::size_t k = 0; k < view.times.size(); ++k) key_times += (k ? ";" : "") + num(std::clamp((view.times[k] - t0) / span, 0.0, 1.0));
+  const std::string timing = "dur=\"" + num(duration_s) + "s\" repeatCount=\"indefinite\" calcMode=\"linear\" keyTimes=\"" + key_times + "\"";
+
+  std::ostringstream o;
+  o << open_figure(width, height, view.title);
+  // a 1 m scale bar and the axes' directions
+  const double bar_m = std::pow(10.0, std::floor(std::log10(std::max(1e-6, (xr.hi - xr.lo) / 3))));
+  o << "<line x1=\"" << margin << "\" y1=\"" << height - margin << "\" x2=\"" << num(margin + bar_m * scale) << "\" y2=\""
+    << height - margin << "\" stroke=\"#333\" stroke-width=\"2\"/>\n<text x=\"" << margin << "\" y=\"" << height - margin + 13
+    << "\">" << num(bar_m) << " m (x right, y up)</text>\n";
+  for (const auto& c : view.circles)
+    o << "<circle cx=\"" << num(X(c.x)) << "\" cy=\"" << num(Y(c.y)) << "\" r=\"" << num(c.radius * scale) << "\" fill=\"" << c.fill
+      << "\" fill-opacity=\"0.3\" stroke=\"" << c.stroke << "\"" << (c.dashed ? " stroke-dasharray=\"5,3\"" : "") << "/>\n";
+  if (view.trail.size() > 1) o << "<polyline fill=\"none\" stroke=\"#bbb\" stroke-width=\"1\" points=\"" << points(view.trail) << "\"/>\n";
+  int legend = 0;
+  for (const auto& shape : view.shapes) {
+    if (shape.frames.empty()) continue;
+    const bool line = shape.frames.front().size() == 2;
+    o << "<" << (line ? "polyline" : "polygon") << " fill=\"" << shape.fill << "\" fill-opacity=\"0.5\" stroke=\"" << shape.stroke
+      << "\" stroke-width=\"" << num(shape.stroke_width_px) << "\" stroke-linecap=\"round\" stroke-linejoin=\"round\" points=\""
+      << points(shape.frames.front()) << "\">\n";
+    if (shape.frames.size() == view.times.size() && view.times.size() > 1) {
+      o << "<animate attributeName=\"points\" " << timing << " values=\"";
+      for (std::size_t k = 0; k < shape.frames.size(); ++k) o << (k ? ";" : "") << points(shape.frames[k]);
+      o << "\"/>\n";
+    }
+    o << "</" << (line ? "polyline" : "polygon") << ">\n";
+    if (!shape.label.empty()) {
+      o << "<line x1=\"" << width - legend_w + 5 << "\" y1=\"" << 40 + 16 * legend << "\" x2=\"" << width - legend_w + 25 << "\" y2=\""
+        << 40 + 16 * legend << "\" stroke=\"" << shape.stroke << "\" stroke-width=\"3\"/>\n<text x=\"" << width - legend_w + 30
+        << "\" y=\"" << 44 + 16 * legend << "\">" << xml_escape(shape.label) << "</text>\n";
+      ++legend;
+    }
+  }
+  for (const auto& note : view.notes)
+    o << "<text x=\"" << width - legend_w + 5 << "\" y=\"" << 44 + 16 * legend++ << "\" fill=\"#555\">" << xml_escape(note) << "</text>\n";
+  // the clock: a bar that fills over the run, its ends labelled with the run's times
+  const int bar_x = width / 2 - 100, bar_y = height - margin - 4;
+  o << "<rect x=\"" << bar_x << "\" y=\"" << bar_y << "\" width=\"200\" height=\"8\" fill=\"none\" stroke=\"#444\"/>\n<rect x=\""
+    << bar_x << "\" y=\"" << bar_y << "\" width=\"0\" height=\"8\" fill=\"#444\">\n";
+  if (view.times.size() > 1) {
+    o << "<animate attributeName=\"width\" " << timing << " values=\"";
+    for (std::size_t k = 0; k < view.times.size(); ++k) o << (k ? ";" : "") << num(200.0 * (view.times[k] - t0) / span);
+    o << "\"/>\n";
+  }
+  o << "</rect>\n<text x=\"" << bar_x - 5 << "\" y=\"" << bar_y + 8 << "\" text-anchor=\"end\">t = " << num(t0)
+    << " s</text>\n<text x=\"" << bar_x + 205 << "\" y=\"" << bar_y + 8 << "\">" << num(t0 + span) << " s (loop of " << num(duration_s)
+    << " s)</text>\n";
+  o << "</svg>\n";
+  return o.str();
+}
+
 }  // namespace coop::report

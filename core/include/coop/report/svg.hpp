@@ -2,6 +2,7 @@
 // Plain SVG figures written by hand (no plotting dependency): line plots with axes, ticks, legends and
 // reference lines; histograms; a 3-D path view in an isometric projection with spheres. Every figure is a
 // self-contained <svg> element that a browser shows inline or from a file.
+#include <array>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,31 @@ struct Sphere3 {
 /// bound) drawn as their outlines, and markers at each path's start and end.
 std::string path3d_svg(const std::string& title, const std::vector<Path3>& paths, const std::vector<Sphere3>& spheres,
                        int width = 640, int height = 480);
+
+/// A top view (x right, y up, metres, one metre as long on both axes) that plays by itself: SMIL
+/// animation, no script, loops. Shapes move frame by frame (frame k at times[k]); circles and the trail
+/// stand still.
+struct MovingPolygon {
+  std::string label;                                       ///< in the legend ("" for none)
+  std::vector<std::vector<std::array<double, 2>>> frames;  ///< the corners per frame (2 corners: a line)
+  std::string stroke = "#1f77b4", fill = "none";
+  double stroke_width_px = 2.0;
+};
+struct StillCircle {
+  double x, y, radius;
+  std::string stroke = "#555", fill = "#999";
+  bool dashed = false;
+};
+struct TopView {
+  std::string title;
+  std::vector<double> times;  ///< s, one per frame, increasing
+  std::vector<MovingPolygon> shapes;
+  std::vector<StillCircle> circles;
+  std::vector<std::array<double, 2>> trail;  ///< drawn faint under the shapes (e.g. the object's path)
+  std::vector<std::string> notes;            ///< lines of text under the legend
+};
+/// The animation lasts `duration_s` of wall time per loop, whatever the run's length.
+std::string top_view_svg(const TopView& view, double duration_s, int width = 760, int height = 520);
 
 /// "Nice" tick positions covering [lo, hi].
 std::vector<double> nice_ticks(double lo, double hi, int target = 6);
