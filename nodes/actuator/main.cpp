@@ -52,6 +52,10 @@ void open_port(drivers::SerialPort& port, double deadline, const std::string& wh
 ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exit_on_stop) {
   const auto& sc = ctx.scenario;
   const std::string name = actuator_name(rc.agent_id);
+  if (sc.model != scenario::Model::kinematic) {
+    spdlog::error("{}: the scenario's model is dynamic: the robot's torque loop is not built (the actuator drives joint rates)", name);
+    return ExitCode::bad_input;
+  }
   int index = -1;
   for (std::size_t i = 0; i < sc.agents.size(); ++i)
     if (sc.agents[i].id == rc.agent_id) index = static_cast<int>(i);

@@ -60,14 +60,18 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
   const std::string name = participant_name(agent_id);
   const auto my_id = static_cast<std::uint32_t>(agent_id);
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(sc.agents[index].dof());
-  Eigen::VectorXd pending_q;  // this agent's newest state not yet answered (handoff.pending() its cycle)
+  const bool dynamic = sc.model == scenario::Model::dynamic;
+  // this agent's newest state not yet answered (handoff.pending() its cycle): q, or [q; q'] for the dynamic model
+  Eigen::VectorXd pending_state;
   std::uint32_t last_cycle = 0;
   for (;;) {
     // read
     std::string reason;
     if (ctx.stop_received(&reason)) {
       // the stop belongs to the newest cycle (an older one would read as a stream going backwards)
-      write_command(command_writer, my_id, handoff.pending().value_or(last_cycle), zero, name, 0.0, true);
+      // (no values: the dynamic plant brakes a STOP without any by its own rule)
+      write_command(command_writer, my_id, handoff.pending().value_or(last_cycle), dynamic ? Eigen::VectorXd() : zero, name, 0.0,
+                    coop_COMMAND_STOP);
       dds_wait_for_acks(command_writer.handle(), ctx.ack_timeout());
       return reason == "finished" ? ExitCode::ok : ExitCode::participant_failed;
     }
@@ -75,7 +79,8 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
     state_reader.take_each([&](const coop_AgentState& raw) {
       if (raw.agent_id != my_id) return;
       const auto s = ctx.checker.state(raw);
-      if (s && handoff.state_arrived(s->cycle, monotonic_s())) pending_q = s->q;
+      if (s && handoff.state_arrived(s->cycle, monotonic_s()))
+        pending_state = dynamic ? Eigen::VectorXd((Eigen::VectorXd(2 * s->q.size()) << s->q, s->qdot).finished()) : s->q;
     });
     plan_reader.take_each([&](const coop_ObjectPlan& raw) {
       const auto& from = handoff.awaited();
@@ -92,13 +97,13 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
         continue;
       case policy::PlanHandoff::Verdict::hold_still:
         spdlog::warn("{}: {}: holding still", name, d.why);
-        write_command(command_writer, my_id, k, zero, name, 0.0, false);
+        write_command(command_writer, my_id, k, agent.stop_input(pending_state), name, 0.0, command_mode(sc, false));
         ctx.report(coop_LIFECYCLE_RUNNING, k, "", 0.0, late);
         break;
       case policy::PlanHandoff::Verdict::stop: {
         const std::string why = name + ": " + d.why;
         spdlog::error("{}", why);
-        write_command(command_writer, my_id, k, zero, name, 0.0, true);
+        write_command(command_writer, my_id, k, agent.stop_input(pending_state), name, 0.0, coop_COMMAND_STOP);
         write_stop(stop_writer, name, k, why);
         dds_wait_for_acks(stop_writer.handle(), DDS_SECS(1));
         return ExitCode::participant_failed;
@@ -108,14 +113,14 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
         const policy::ObjectPlan* leader = agent.is_leader() ? nullptr : &d.plans.at(leader_id);
         std::vector<const policy::ObjectPlan*> higher;
         for (int j : agent.avoided_agents()) higher.push_back(&d.plans.at(sc.agents[j].id));
-        const control::Plan& plan = agent.step(pending_q, leader, higher);
+        const control::Plan& plan = agent.step(pending_state, leader, higher);
         const policy::ObjectPlan object_plan = agent.object_plan();
         policy::SolveReport report{name, plan.result, plan.source, object_plan.object_poses};
         if (d.verdict == policy::PlanHandoff::Verdict::solve_late) report.source = policy::PlanSource::fallback;  // flagged
         // write
         if (ctx.options.sends_command(k))
-          write_command(command_writer, my_id, k, plan.inputs[0], name, kCommandHoldPeriods * sc.sampling_time_s,
-                        plan.source == policy::PlanSource::stopped);
+          write_command(command_writer, my_id, k, agent.command(plan, pending_state), name, kCommandHoldPeriods * sc.sampling_time_s,
+                        command_mode(sc, plan.source == policy::PlanSource::stopped));
         if (ctx.options.inject_plan_delay_s > 0 && k % 10 == 5)
           std::this_thread::sleep_for(std::chrono::duration<double>(ctx.options.inject_plan_delay_s));
         write_plan(plan_writer, my_id, k, static_cast<std::uint32_t>(agent.rank()), sc.sampling_time_s, object_plan, report,

@@ -21,38 +21,39 @@ ExitCode run_cnmpc(NodeContext& ctx) {
       "the sim");
   std::map<std::uint32_t, std::size_t> index;
   for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
-  std::map<std::uint32_t, std::map<std::uint32_t, Eigen::VectorXd>> by_cycle;  // cycle -> agent -> q
+  const bool dynamic = sc.model == scenario::Model::dynamic;
+  std::map<std::uint32_t, std::map<std::uint32_t, dds::StateSample>> by_cycle;  // cycle -> agent -> state
   long last_done = -1;
   for (;;) {
     std::string reason;
     if (ctx.stop_received(&reason)) {
       for (const auto& a : sc.agents)
         write_command(command_writer, static_cast<std::uint32_t>(a.id), static_cast<std::uint32_t>(std::max(last_done, 0L)),
-                      Eigen::VectorXd::Zero(a.dof()), kCnmpcName, 0.0, true);  // the newest cycle's: not a stream going back
+                      dynamic ? Eigen::VectorXd() : Eigen::VectorXd::Zero(a.dof()), kCnmpcName, 0.0,
+                      coop_COMMAND_STOP);  // the newest cycle's: not a stream going back; the dynamic plant brakes
       dds_wait_for_acks(command_writer.handle(), ctx.ack_timeout());
       return reason == "finished" ? ExitCode::ok : ExitCode::participant_failed;
     }
     if (stop_requested()) return ExitCode::participant_failed;
     state_reader.take_each([&](const coop_AgentState& raw) {
       const auto s = ctx.checker.state(raw);
-      if (s && static_cast<long>(s->cycle) > last_done) by_cycle[s->cycle][s->agent_id] = s->q;
+      if (s && static_cast<long>(s->cycle) > last_done) by_cycle[s->cycle][s->agent_id] = *s;
     });
     bool solved = false;
     for (auto it = by_cycle.begin(); it != by_cycle.end() && !solved;) {
       if (it->second.size() < sc.agents.size()) break;
       const std::uint32_t k = it->first;
-      std::vector<Eigen::VectorXd> q(sc.agents.size());
-      for (const auto& [id, state] : it->second) q[index.at(id)] = state;
-      const auto rates = team.step(q);
+      std::vector<Eigen::VectorXd> q(sc.agents.size()), qd(dynamic ? sc.agents.size() : 0);
+      for (const auto& [id, state] : it->second) {
+        q[index.at(id)] = state.q;
+        if (dynamic) qd[index.at(id)] = state.qdot;
+      }
+      const auto inputs = team.step(q, qd);
       const control::Plan& plan = team.plan();
       for (std::size_t i = 0; i < sc.agents.size() && ctx.options.sends_command(k); ++i)
-        write_command(command_writer, static_cast<std::uint32_t>(sc.agents[i].id), k, rates[i], kCnmpcName,
-                      kCommandHoldPeriods * sc.sampling_time_s, plan.source == policy::PlanSource::stopped);
-      policy::ObjectPlan object_plan;
-      for (const auto& x : plan.states) {
-        object_plan.object_poses.push_back(x.head<model::kPoseDim>());
-        object_plan.base_poses.push_back(Eigen::Vector3d::Zero());
-      }
+        write_command(command_writer, static_cast<std::uint32_t>(sc.agents[i].id), k, inputs[i], kCnmpcName,
+                      kCommandHoldPeriods * sc.sampling_time_s, command_mode(sc, plan.source == policy::PlanSource::stopped));
+      const policy::ObjectPlan object_plan = team.object_plan();
       write_plan(plan_writer, kCnmpcPlanId, k, 0, sc.sampling_time_s, object_plan,
                  {kCnmpcName, plan.result, plan.source, object_plan.object_poses}, plan.shifts);
       ctx.report(coop_LIFECYCLE_RUNNING, k, "", plan.result.solve_time_s * 1e3);

@@ -173,6 +173,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   const dds::Reader<coop_AgentState> true_reader(participant, topics.true_state, dds::qos::record(dds::qos::state));
   const dds::Reader<coop_AgentCommand> command_reader(participant, topics.command, dds::qos::record(dds::qos::command));
   const dds::Reader<coop_ObjectPlan> plan_reader(participant, topics.plan, dds::qos::record(dds::qos::plan));
+  const dds::Reader<coop_PlantSample> plant_reader(participant, topics.plant, dds::qos::record(dds::qos::state));
   auto stop_reader = dds::make_reader(participant, topics.stop, dds::qos::stop);
   auto stop_writer = dds::make_writer(participant, topics.stop, dds::qos::stop);
   auto status_reader = dds::make_reader(participant, topics.status, dds::qos::status);
@@ -182,6 +183,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   waitset.attach(true_reader);
   waitset.attach(command_reader);
   waitset.attach(plan_reader);
+  waitset.attach(plant_reader);
   waitset.attach(stop_reader);
   dds::SampleChecker checker(sc);
   const dds::Reader<coop_ActuatorStatus> actuator_reader(participant, topics.actuator_status, dds::qos::record(dds::qos::state));
@@ -262,7 +264,8 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
   const std::size_t controllers = sc.scheme == scenario::Scheme::dnmpc ? sc.agents.size() : 1;
   const int steps = sc.steps();
-  run::CycleAssembler assembler(static_cast<int>(sc.agents.size()), static_cast<int>(controllers), steps);
+  const bool dynamic = sc.model == scenario::Model::dynamic;
+  run::CycleAssembler assembler(static_cast<int>(sc.agents.size()), static_cast<int>(controllers), steps, dynamic);
   bool finished = false;
   Result result;
   const double overall_deadline = start + 60.0 + steps * o.lockstep_timeout_s;
@@ -292,8 +295,27 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   // read: the true states, the commands' arrivals and the plans, into the assembler
   auto take_samples = [&] {
     true_reader.take_each([&](const coop_AgentState& raw) {
-      if (const auto s = checker.state(raw)) assembler.state(s->cycle, index.at(s->agent_id), s->q, s->qdot, s->stamp_s);
+      // (the dynamic model's qdot is the joint velocities; what was applied comes with the plant's sample)
+      if (const auto s = checker.state(raw))
+        assembler.state(s->cycle, index.at(s->agent_id), s->q, dynamic ? Eigen::VectorXd() : s->qdot, s->stamp_s);
     });
+    if (dynamic)
+      plant_reader.take_each([&](const coop_PlantSample& raw) {
+        const auto p = checker.plant(raw);
+        if (!p) return;
+        run::DynamicSample d;
+        d.qd = p->joint_velocities;
+        d.object_pose = p->object_pose;
+        d.object_velocity = p->object_velocity;
+        d.torque = p->torques;
+        d.saturated_agents = static_cast<int>(p->saturated_agents);
+        d.max_internal_force = p->max_internal_force;
+        d.energy_j = p->energy_j;
+        d.work_j = p->work_j;
+        d.position_residual = p->position_residual;
+        d.velocity_residual = p->velocity_residual;
+        assembler.plant(p->cycle, p->applied, std::move(d));
+      });
     command_reader.take_each([&](const coop_AgentCommand& raw) {
       if (const auto s = checker.command(raw)) assembler.command(s->cycle, index.at(s->agent_id), dds::monotonic_s());
     });
@@ -309,7 +331,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   auto record_complete_cycles = [&] {
     while (auto c = assembler.next()) {
       const bool final_cycle = c->cycle == steps;
-      recorder.record(c->cycle * sc.sampling_time_s, c->q, c->rates, std::move(c->solves), c->cycle_ms);
+      recorder.record(c->cycle * sc.sampling_time_s, c->q, c->rates, std::move(c->solves), c->cycle_ms, std::move(c->dynamics));
       if (progress && !final_cycle) {
         sim::Progress p;
         p.sim_time_s = (c->cycle + 1) * sc.sampling_time_s;

@@ -13,6 +13,7 @@
 #include "coop/dds/node.hpp"
 #include "coop/policy/command_hold.hpp"
 #include "coop/sim/delay_line.hpp"
+#include "coop/sim/dynamic_team.hpp"
 #include "coop/sim/kinematic_plant.hpp"
 #include "devices.hpp"
 
@@ -21,13 +22,141 @@ using namespace coop::dds;
 
 namespace {
 
+// The commands of one cycle k, each agent's first (an older cycle's are stale: ignored).
+class CycleCommands {
+ public:
+  CycleCommands(NodeContext& ctx, const Reader<coop_AgentCommand>& reader, const std::map<std::uint32_t, std::size_t>& index, int k)
+      : ctx_(ctx), reader_(reader), index_(index), k_(static_cast<std::uint32_t>(k)), have_(index.size(), false) {}
+  /// Takes what has arrived; on_command(i, sample) for each agent's first of cycle k.
+  template <class F>
+  void take(F&& on_command) {
+    reader_.take_each([&](const coop_AgentCommand& raw) {
+      const auto c = ctx_.checker.command(raw);
+      if (!c || c->cycle != k_) return;
+      const std::size_t i = index_.at(c->agent_id);
+      if (have_[i]) return;
+      have_[i] = true;
+      ++received_;
+      on_command(i, *c);
+    });
+  }
+  bool have(std::size_t i) const { return have_[i]; }
+  std::size_t received() const { return received_; }
+  bool all() const { return received_ == have_.size(); }
+
+ private:
+  NodeContext& ctx_;
+  const Reader<coop_AgentCommand>& reader_;
+  const std::map<std::uint32_t, std::size_t>& index_;
+  std::uint32_t k_;
+  std::vector<bool> have_;
+  std::size_t received_ = 0;
+};
+
+// A Stop came (logged) or the process was asked to end.
+bool stopped(NodeContext& ctx, int k) {
+  std::string reason;
+  if (ctx.stop_received(&reason)) {
+    spdlog::warn("coop-sim: stop at cycle {}: {}", k, reason);
+    return true;
+  }
+  return stop_requested();
+}
+
+// Lock-step: waits for every command of cycle k, at most `wait_s` (a miss is counted and logged). False: stopped.
+template <class F>
+bool wait_for_commands(NodeContext& ctx, WaitSet& waitset, CycleCommands& commands, int k, double wait_s, F&& on_command) {
+  const double deadline = monotonic_s() + wait_s;
+  while (!commands.all()) {
+    if (stopped(ctx, k)) return false;
+    commands.take(on_command);
+    if (commands.all()) break;
+    if (monotonic_s() > deadline) {
+      ++ctx.deadline_misses;
+      spdlog::warn("coop-sim: cycle {}: {} of {} commands within {} s; the rest {}", k, commands.received(), ctx.scenario.agents.size(),
+                   wait_s, ctx.scenario.model == scenario::Model::dynamic ? "brake" : "hold still");
+      break;
+    }
+    waitset.wait(0.05);
+  }
+  return true;
+}
+
+double cycle_wait_s(const NodeContext& ctx, int k) {
+  // the controllers' first solve is cold (solver set-up, no warm start): the deadline applies from their first
+  // commands on, and cycle 0 gets the start-up timeout (a robot does not move before then anyway)
+  return k == 0 ? std::max(ctx.options.start_timeout_s, ctx.options.lockstep_timeout_s) : ctx.options.lockstep_timeout_s;
+}
+
+// The dynamic model, lock-step: the plant (sim::DynamicTeam: the closed chain and every robot's inner loop)
+// advanced one period per cycle on the NMPC inputs of the cycle; a robot without one (or with a STOP that
+// carries none) brakes. Each cycle's states go out with their joint velocities, the plant's own sample to the
+// record.
+ExitCode run_dynamic(NodeContext& ctx, const Writer<coop_AgentState>& state_writer, const Writer<coop_AgentState>& true_writer,
+                     const Writer<coop_PlantSample>& plant_writer, const Reader<coop_AgentCommand>& command_reader, WaitSet& waitset,
+                     const std::map<std::uint32_t, std::size_t>& index) {
+  const auto& sc = ctx.scenario;
+  sim::DynamicTeam team(sc);
+  sim::DelayLine delay(sc.simulation.delay_s, sc.sampling_time_s);
+  std::vector<Eigen::VectorXd> applied;  // over the previous cycle (none before cycle 1)
+  const int steps = sc.steps();
+  for (int k = 0; k <= steps; ++k) {
+    auto [q, qd] = team.measure();
+    std::vector<Eigen::VectorXd> stacked;
+    for (std::size_t i = 0; i < q.size(); ++i) stacked.push_back((Eigen::VectorXd(2 * q[i].size()) << q[i], qd[i]).finished());
+    const auto& seen = delay.push(stacked);
+    const auto& truth = team.state();
+    for (std::size_t i = 0; i < sc.agents.size(); ++i) {
+      const auto id = static_cast<std::uint32_t>(sc.agents[i].id);
+      const auto n = seen[i].size() / 2;
+      write_state(true_writer, id, static_cast<std::uint32_t>(k), truth.q[i], truth.qd[i]);
+      write_state(state_writer, id, static_cast<std::uint32_t>(k), seen[i].head(n), seen[i].tail(n));
+    }
+    const sim::PlantSample& p = team.sample();
+    PlantSampleView v;
+    v.cycle = static_cast<std::uint32_t>(k);
+    v.object_pose = truth.object_pose;
+    v.object_velocity = truth.object_velocity;
+    v.joint_velocities = truth.qd;
+    v.applied = applied;
+    v.torques = p.torque;
+    v.saturated_agents = static_cast<std::uint32_t>(p.saturated_agents);
+    v.max_internal_force = p.max_internal_force;
+    v.energy_j = p.energy_j;
+    v.work_j = p.work_j;
+    v.position_residual = p.position_residual;
+    v.velocity_residual = p.velocity_residual;
+    write_plant_sample(plant_writer, v);
+    if (k == steps) break;
+    std::vector<Eigen::VectorXd> inputs(sc.agents.size());
+    CycleCommands commands(ctx, command_reader, index, k);
+    if (!wait_for_commands(ctx, waitset, commands, k, cycle_wait_s(ctx, k), [&](std::size_t i, const CommandSample& c) {
+          if (c.carries_values) inputs[i] = c.values;
+        }))
+      return ExitCode::participant_failed;
+    for (std::size_t i = 0; i < inputs.size(); ++i)
+      if (inputs[i].size() == 0) inputs[i] = team.braking_input(i);
+    team.advance(inputs, sc.sampling_time_s);
+    applied = inputs;
+  }
+  write_stop(ctx.stop_writer, kSimName, static_cast<std::uint32_t>(steps), "finished");
+  dds_wait_for_acks(ctx.stop_writer.handle(), DDS_SECS(2));
+  dds_wait_for_acks(plant_writer.handle(), DDS_SECS(2));
+  dds_wait_for_acks(true_writer.handle(), DDS_SECS(2));
+  return ExitCode::ok;
+}
+
 ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
   const auto& sc = ctx.scenario;
-  if (sc.model != scenario::Model::kinematic) throw Error("coop-sim: only the kinematic plant is implemented");
   const bool realtime = sc.simulation.clock == scenario::Clock::realtime;
-  sim::KinematicPlant plant(sc);
+  const bool dynamic = sc.model == scenario::Model::dynamic;
+  if (dynamic && realtime)
+    throw Error("coop-sim: the dynamic model runs on the lock-step clock over DDS (holding an acceleration past its period "
+                "is not a stop; the real-time hold of the dynamic inputs is not built)");
   auto state_writer = make_writer(ctx.participant, ctx.topics.state, qos::state);
   auto true_writer = make_writer(ctx.participant, ctx.topics.true_state, qos::state);
+  std::optional<Writer<coop_PlantSample>> plant_writer;  // the dynamic model's record
+  if (dynamic) plant_writer.emplace(make_writer(ctx.participant, ctx.topics.plant, qos::state));
   auto& stop_writer = ctx.stop_writer;
   const auto mission_writer = ctx.publish_mission();
   const Reader<coop_AgentCommand> command_reader(ctx.participant, ctx.topics.command, qos::command_for(sc));
@@ -54,16 +183,19 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
           if (!lifecycle.count(c) || lifecycle[c] != coop_LIFECYCLE_READY) return false;
         return matched_publications(command_reader.handle()) >= static_cast<int>(controllers.size()) &&
                matched_subscriptions(state_writer.handle()) >= static_cast<int>(controllers.size()) &&
-               (without_recorder || matched_subscriptions(true_writer.handle()) >= 1);
+               (without_recorder || (matched_subscriptions(true_writer.handle()) >= 1 &&
+                                     (!plant_writer || matched_subscriptions(plant_writer->handle()) >= 1)));
       },
       without_recorder ? "every controller" : "every controller and the recorder");
   ctx.report(coop_LIFECYCLE_RUNNING, 0);
   spdlog::info("coop-sim: running {} ({} agents, {} steps, {} clock)", sc.name, sc.agents.size(), sc.steps(),
                realtime ? "real-time" : "lock-step");
 
-  const int steps = sc.steps();
   std::map<std::uint32_t, std::size_t> index;
   for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
+  if (dynamic) return run_dynamic(ctx, state_writer, true_writer, *plant_writer, command_reader, waitset, index);
+  const int steps = sc.steps();
+  sim::KinematicPlant plant(sc);
   sim::DelayLine delay(sc.simulation.delay_s, sc.sampling_time_s);  // the controllers see the past measurement
   std::vector<Eigen::VectorXd> applied;  // the rates applied over the previous period (on the true state;
                                          // real time: those in effect at its end)
@@ -92,53 +224,18 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
       write_state(state_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(k), measured[i]);
     }
     if (k == steps) break;
-    std::vector<bool> have(sc.agents.size(), false);
-    std::size_t received = 0;
-    // reads the commands of cycle k; on_command(i, rates, expiry_s) for each agent's first
-    auto take_commands = [&](auto&& on_command) {
-      command_reader.take_each([&](const coop_AgentCommand& raw) {
-        const auto c = ctx.checker.command(raw);
-        if (!c || c->cycle != static_cast<std::uint32_t>(k)) return;  // stale (an older cycle's): ignored
-        const std::size_t i = index.at(c->agent_id);
-        if (have[i]) return;
-        have[i] = true;
-        ++received;
-        on_command(i, c->mode == coop_COMMAND_STOP ? Eigen::VectorXd::Zero(sc.agents[i].dof()) : c->values, c->expiry_s);
-      });
-    };
-    std::string reason;
-    auto stopped = [&] {
-      if (ctx.stop_received(&reason)) {
-        spdlog::warn("coop-sim: stop at cycle {}: {}", k, reason);
-        return true;
-      }
-      return stop_requested();
-    };
+    CycleCommands commands(ctx, command_reader, index, k);
     if (!realtime || k == 0) {
-      // lock-step (and the real-time clock's cycle 0): wait for every command of cycle k, bounded. The
-      // controllers' first solve is cold (solver set-up, no warm start): the deadline applies from their
-      // first commands on, and cycle 0 gets the start-up timeout (a robot does not move before then anyway)
+      // lock-step (and the real-time clock's cycle 0): wait for every command of cycle k, bounded; a missing
+      // command is zero
       std::vector<Eigen::VectorXd> rates = applied;
-      for (auto& r : rates) r.setZero();  // a missing command is zero
+      for (auto& r : rates) r.setZero();
       std::vector<double> expiry_s(sc.agents.size(), 0.0);
-      const double wait_s = k == 0 ? std::max(ctx.options.start_timeout_s, ctx.options.lockstep_timeout_s)
-                                   : ctx.options.lockstep_timeout_s;
-      const double deadline = monotonic_s() + wait_s;
-      while (received < sc.agents.size()) {
-        if (stopped()) return ExitCode::participant_failed;
-        take_commands([&](std::size_t i, const Eigen::VectorXd& r, double e) {
-          rates[i] = r;
-          expiry_s[i] = e;
-        });
-        if (received == sc.agents.size()) break;
-        if (monotonic_s() > deadline) {
-          ++ctx.deadline_misses;
-          spdlog::warn("coop-sim: cycle {}: {} of {} commands within {} s; the rest hold still", k, received,
-                       sc.agents.size(), wait_s);
-          break;
-        }
-        waitset.wait(0.05);
-      }
+      if (!wait_for_commands(ctx, waitset, commands, k, cycle_wait_s(ctx, k), [&](std::size_t i, const CommandSample& c) {
+            rates[i] = c.values;  // a STOP's are zero
+            expiry_s[i] = c.expiry_s;
+          }))
+        return ExitCode::participant_failed;
       if (!realtime) {
         plant.advance(rates, sc.sampling_time_s);
         applied = rates;
@@ -148,22 +245,22 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
       period_start = monotonic_s();
       hold.start(period_start);
       for (std::size_t i = 0; i < rates.size(); ++i)
-        if (have[i]) hold.accept(i, rates[i], 0, period_start, expiry_s[i], drive);
+        if (commands.have(i)) hold.accept(i, rates[i], 0, period_start, expiry_s[i], drive);
     }
     // real time: the period runs over [period_start, period_start + h) on the wall clock; each command of
     // cycle k takes effect when it arrives, the plant driven piecewise between arrivals and expiries
     const double period_end = period_start + sc.sampling_time_s;
     for (;;) {
-      if (stopped()) return ExitCode::participant_failed;
-      take_commands([&](std::size_t i, const Eigen::VectorXd& r, double e) {
-        hold.accept(i, r, static_cast<std::uint32_t>(k), std::min(monotonic_s(), period_end), e, drive);
+      if (stopped(ctx, k)) return ExitCode::participant_failed;
+      commands.take([&](std::size_t i, const CommandSample& c) {
+        hold.accept(i, c.values, static_cast<std::uint32_t>(k), std::min(monotonic_s(), period_end), c.expiry_s, drive);
       });
       const double now = monotonic_s();
       if (now >= period_end) break;
       waitset.wait(std::min(0.05, period_end - now));
     }
     hold.advance_to(period_end, drive);
-    if (received < sc.agents.size() && k > 0) ++ctx.deadline_misses;
+    if (!commands.all() && k > 0) ++ctx.deadline_misses;
     // the watchdog, behind the commands' expiry (a controller may send long ones). Its trigger is the commands'
     // DDS deadline QoS (3 periods, offered by the controllers, requested here); the notification names only the
     // last instance that missed, and robots miss together when a host stalls: the hold checks every robot by

@@ -43,6 +43,8 @@ DynamicTeam::DynamicTeam(const scenario::Scenario& sc)
     options.torque_min.push_back(a.dynamics->torque_min);
     options.torque_max.push_back(a.dynamics->torque_max);
     inputs_.push_back(Eigen::VectorXd::Zero(input_ == model::TorqueInput::object_acceleration ? kPose : a.dof()));
+    input_min_.push_back(sc.cnmpc ? sc.cnmpc->input_min : a.input_min);
+    input_max_.push_back(sc.cnmpc ? sc.cnmpc->input_max : a.input_max);
   }
   initial.object_pose = pose;
   options.load_shares = shares_;
@@ -227,6 +229,11 @@ void DynamicTeam::log_linearized_sample() {
   truth_.accelerations(s, terms, sample_.torque, acc);
   sample_.max_internal_force = 0.0;
   for (const auto& f : truth_.internal_force(s, acc, shares_)) sample_.max_internal_force = std::max(sample_.max_internal_force, f.norm());
+}
+
+Eigen::VectorXd DynamicTeam::braking_input(std::size_t agent) const {
+  const Eigen::VectorXd rate = input_ == model::TorqueInput::object_acceleration ? Eigen::VectorXd(state().object_velocity) : state().qd.at(agent);
+  return (-rate / h_).cwiseMax(input_min_.at(agent)).cwiseMin(input_max_.at(agent));
 }
 
 std::pair<std::vector<Eigen::VectorXd>, std::vector<Eigen::VectorXd>> DynamicTeam::measure() {

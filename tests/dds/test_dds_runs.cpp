@@ -118,6 +118,44 @@ TEST(DdsRun, Thesis522DnmpcConvergesAndEqualsTheInprocRun) {
   std::filesystem::remove_all(out);
 }
 
+// The dynamic model over DDS, lock-step: the sim's plant of the closed chain with each robot's inner loop,
+// the NMPC's inputs in the commands, the leader's object velocities in its plans, the plant's own sample in the
+// record: the same trajectory, torques and plant sample as the run in one process.
+void expect_dynamic_run_equals_inproc(const std::string& scenario, const std::string& duration, const std::string& shorter, int domain,
+                                      bool converges) {
+  const std::string out = temp_dir("dynamic-" + std::to_string(domain));
+  coop_test::write_scenario_variant(kScenarios + scenario, duration, shorter, out + "/short.yaml");
+  const auto dds = coop_test::run_coop("run " + out + "/short.yaml --quiet --no-report --domain " + std::to_string(domain) + " --out " + out + "/dds");
+  const auto inproc = coop_test::run_coop("run " + out + "/short.yaml --quiet --no-report --transport inproc --out " + out + "/inproc");
+  ASSERT_EQ(dds.exit_code, converges ? 0 : 1) << dds.output << read_file(out + "/dds/logs/coop-sim.log");
+  EXPECT_EQ(inproc.exit_code, dds.exit_code) << inproc.output;
+  EXPECT_LE(max_series_difference(out + "/dds", out + "/inproc"), 1e-9) << "lock-step over DDS = in process";
+  const auto a = coop::report::Series2D::read_csv(out + "/dds/trajectory.csv");
+  const auto b = coop::report::Series2D::read_csv(out + "/inproc/trajectory.csv");
+  for (const char* c : {"obj_x_m", "obj_vx_m_s", "agent1_tau2_nm", "agent2_fx_n", "internal_force", "energy_j", "work_j", "grasp_residual_position"}) {
+    double worst = 0.0;
+    for (std::size_t k = 0; k < std::min(a.rows(), b.rows()); ++k) worst = std::max(worst, std::abs(a.column(c)[k] - b.column(c)[k]));
+    EXPECT_LE(worst, 1e-9) << c << ": the plant's sample over DDS is the plant's own";
+  }
+  const auto s = summary_of(out + "/dds");
+  EXPECT_EQ(s["model"], "dynamic");
+  EXPECT_EQ(s["dropped_samples"].get<int>(), 0);
+  EXPECT_GE(s["min_obstacle_clearance"].get<double>(), 0.0);
+  EXPECT_EQ(s["dynamics"]["plant"], "full");
+  EXPECT_EQ(s["dynamics"]["max_torque"].size(), 2u);
+  std::filesystem::remove_all(out);
+}
+
+TEST(DdsRun, DynamicCnmpcThesis511ConvergesAndEqualsTheInprocRun) {
+  // converged at 6.2 s in one process: 8 s of it
+  expect_dynamic_run_equals_inproc("thesis-5.1.1-dynamic-cnmpc.yaml", "duration: 40.0", "duration: 8.0", 160, true);
+}
+
+TEST(DdsRun, DynamicDnmpcThesis512EqualsTheInprocRun) {
+  // past the obstacle (it converges at 21 s; 12 s keeps the test short)
+  expect_dynamic_run_equals_inproc("thesis-5.1.2-dynamic-dnmpc.yaml", "duration: 40.0", "duration: 12.0", 161, false);
+}
+
 TEST(DdsRun, Thesis521CnmpcConverges) {
   const std::string out = temp_dir("521");
   const auto r = coop_test::run_coop("run " + kScenarios + "thesis-5.2.1-kinematic-cnmpc.yaml --quiet --no-report --domain 102 --out " + out);

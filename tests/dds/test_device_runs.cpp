@@ -100,6 +100,7 @@ struct DeviceFault {
   const char* option;   // coop run's fault injection
   const char* reason;   // what the Stop must say
   double to_stop_s;     // the fault's injection -> its Stop, at most (detection: status reads, the pose's age)
+  int domain;           // each case its own (ctest runs each case as a process of its own, some at once)
 };
 
 void PrintTo(const DeviceFault& f, std::ostream* os) { *os << f.name; }
@@ -111,8 +112,7 @@ TEST_P(RealTimeDeviceFault, StopsEveryRobotWithinTwoPeriodsNamingTheCause) {
   const std::string out = temp_dir(std::string("fault-") + f.name);
   coop_test::write_scenario_variant(kScenarios + "thesis-6.3.1-experiment-cnmpc.yaml", "  clock: lockstep", "  clock: realtime", out + "/rt.yaml");
   coop_test::write_scenario_variant(out + "/rt.yaml", "duration: 40.0", "duration: 6.0", out + "/short.yaml");
-  static int domain = 140;
-  const auto r = coop_test::run_coop("run " + out + "/short.yaml --devices simulated --quiet --no-report --domain " + std::to_string(domain++) +
+  const auto r = coop_test::run_coop("run " + out + "/short.yaml --devices simulated --quiet --no-report --domain " + std::to_string(f.domain) +
                                      " " + f.option + " --out " + out + "/run");
   EXPECT_EQ(r.exit_code, 3) << r.output;
   EXPECT_NE(r.output.find(f.reason), std::string::npos) << r.output;
@@ -137,12 +137,12 @@ INSTANTIATE_TEST_SUITE_P(
     Faults, RealTimeDeviceFault,
     ::testing::Values(
         // servo 2's status is read every 2nd driver period, round-robin over 4 servos: within 0.16 s
-        DeviceFault{"ServoOverload", "--inject-device-fault servo-overload@2", "actuator-1 stopped the team: arm: servo 2: overload", 0.5},
-        DeviceFault{"ArmUnplugged", "--inject-device-fault arm-unplug@2", "actuator-1 stopped the team: arm: serial link lost", 0.2},
-        DeviceFault{"BaseBoardReboots", "--inject-device-fault base-reboot@2", "actuator-1 stopped the team: base: the board rebooted", 0.2},
+        DeviceFault{"ServoOverload", "--inject-device-fault servo-overload@2", "actuator-1 stopped the team: arm: servo 2: overload", 0.5, 140},
+        DeviceFault{"ArmUnplugged", "--inject-device-fault arm-unplug@2", "actuator-1 stopped the team: arm: serial link lost", 0.2, 141},
+        DeviceFault{"BaseBoardReboots", "--inject-device-fault base-reboot@2", "actuator-1 stopped the team: base: the board rebooted", 0.2, 142},
         // a pose older than 1.5 periods, judged every driver period
-        DeviceFault{"MocapStalls", "--inject-device-fault mocap-stall@2", "stopped the team: mocap: no pose of body base-", 0.3},
-        DeviceFault{"BodyUntracked", "--inject-device-fault untracked@2", "actuator-1 stopped the team: mocap: body base-1 not tracked", 0.3}),
+        DeviceFault{"MocapStalls", "--inject-device-fault mocap-stall@2", "stopped the team: mocap: no pose of body base-", 0.3, 143},
+        DeviceFault{"BodyUntracked", "--inject-device-fault untracked@2", "actuator-1 stopped the team: mocap: body base-1 not tracked", 0.3, 144}),
     [](const ::testing::TestParamInfo<DeviceFault>& info) { return std::string(info.param.name); });
 
 TEST(DeviceRun, RealTimeSilentControllersLeaveEveryRobotAtRestWithinTwoPeriodsOfTheLastCommandsExpiry) {
@@ -163,7 +163,10 @@ TEST(DeviceRun, RealTimeSilentControllersLeaveEveryRobotAtRestWithinTwoPeriodsOf
     const auto u = name.find("_u");
     if (name.rfind("agent", 0) != 0 || u == std::string::npos || name.find('-') != std::string::npos) continue;
     const auto& col = series.column(name);
-    for (std::size_t k = 0; k + 1 < col.size(); ++k)
-      if (t[k] >= 2.3 - 1e-9) EXPECT_EQ(col[k], 0.0) << name << " at " << t[k] << " s";
+    for (std::size_t k = 0; k + 1 < col.size(); ++k) {
+      if (t[k] >= 2.3 - 1e-9) {
+        EXPECT_EQ(col[k], 0.0) << name << " at " << t[k] << " s";
+      }
+    }
   }
 }

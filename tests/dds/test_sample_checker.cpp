@@ -1,6 +1,7 @@
 // SampleChecker, rule by rule: one row per rule, each a sample that breaks it (dropped, counted, the reason
 // named) or a sample at its edge that must pass. The scenario is the thesis' 5.2.2: agents 1 and 2 with six
-// joints each, horizon 3. No DDS traffic: the samples are built in memory.
+// joints each, horizon 3; the dynamic model's rows use 5.1.2 (DNMPC) and 5.1.1 (CNMPC) with the same agents
+// and the horizon set to 3. No DDS traffic: the samples are built in memory.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -31,6 +32,20 @@ void set(char (&field)[N], const std::string& text) {
 
 const scenario::Scenario& thesis() {
   static const scenario::Scenario sc = scenario::load_scenario(std::string(COOP_SOURCE_DIR) + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml");
+  return sc;
+}
+
+scenario::Scenario with_horizon_3(const std::string& file) {
+  scenario::Scenario sc = scenario::load_scenario(std::string(COOP_SOURCE_DIR) + "/scenarios/" + file);
+  sc.horizon = 3;
+  return sc;
+}
+const scenario::Scenario& dynamic_dnmpc() {
+  static const scenario::Scenario sc = with_horizon_3("thesis-5.1.2-dynamic-dnmpc.yaml");
+  return sc;
+}
+const scenario::Scenario& dynamic_cnmpc() {
+  static const scenario::Scenario sc = with_horizon_3("thesis-5.1.1-dynamic-cnmpc.yaml");
   return sc;
 }
 
@@ -103,6 +118,53 @@ Feed plan(std::function<void(coop_ObjectPlan&, std::vector<double>& poses, std::
     s.object_poses = seq(poses);
     s.base_poses = seq(bases);
     return c.plan(s).has_value();
+  };
+}
+
+// A dynamic plan: plan()'s with 5 (N + 1) object velocities, edited.
+Feed plan_with_velocities(std::function<void(std::vector<double>& velocities)> edit) {
+  return [=](dds::SampleChecker& c) {
+    std::vector<double> poses(5 * 4, 0.2), bases(3 * 4, 0.0), velocities(5 * 4, 0.01);
+    coop_ObjectPlan s{};
+    s.agent_id = 1;
+    s.cycle = 4;
+    s.priority_rank = 1;
+    s.sampling_time_s = 0.1;
+    s.steps = 3;
+    set(s.status, "solved");
+    set(s.source, "solved");
+    set(s.solver, "rti");
+    edit(velocities);
+    s.object_poses = seq(poses);
+    s.base_poses = seq(bases);
+    s.object_velocities = seq(velocities);
+    return c.plan(s).has_value();
+  };
+}
+
+// The dynamic plant's sample of cycle 3 for two 6-joint agents, each commanded `input` values.
+Feed plant(int input, std::function<void(coop_PlantSample&, std::vector<double>& qd, std::vector<double>& applied, std::vector<double>& tau)> edit,
+           bool after_cycle_5 = false) {
+  return [=](dds::SampleChecker& c) {
+    std::vector<double> qd(12, 0.1), applied(2 * input, 0.5), tau(12, 2.0);
+    coop_PlantSample s{};
+    s.cycle = 3;
+    s.stamp_s = 1.0;
+    s.energy_j = 20.0;
+    s.max_internal_force = 0.1;
+    if (after_cycle_5) {
+      coop_PlantSample p = s;
+      p.cycle = 5;
+      p.joint_velocities = seq(qd);
+      p.applied = seq(applied);
+      p.torques = seq(tau);
+      c.plant(p);
+    }
+    edit(s, qd, applied, tau);
+    s.joint_velocities = seq(qd);
+    s.applied = seq(applied);
+    s.torques = seq(tau);
+    return c.plant(s).has_value();
   };
 }
 
@@ -181,6 +243,7 @@ struct Rule {
   Feed feed;
   bool accepted;
   std::string reason;  ///< in last_reason() when dropped
+  const scenario::Scenario& (*scenario)() = thesis;
 };
 
 std::ostream& operator<<(std::ostream& o, const Rule& r) { return o << r.name; }
@@ -204,8 +267,8 @@ const std::vector<Rule>& rules() {
       {"CommandStopWithoutValues", command([](auto& s, auto& v) { s.mode = coop_COMMAND_STOP, v.clear(); }), true, ""},
       {"CommandUnknownAgent", command([](auto& s, auto&) { s.agent_id = 9; }), false, "unknown agent id 9"},
       {"CommandTorqueMode", command([](auto& s, auto&) { s.mode = coop_COMMAND_TORQUE; }), false, "is not velocity or stop"},
-      // 3: no enumerator, still a value of the type (a larger one would be undefined behaviour in C++ before the check)
-      {"CommandModeOutOfRange", command([](auto& s, auto&) { s.mode = static_cast<coop_CommandMode>(3); }), false, "mode 3"},
+      {"CommandAccelerationToAKinematicRobot", command([](auto& s, auto&) { s.mode = coop_COMMAND_ACCELERATION; }), false,
+       "mode 3 is not velocity or stop (the scenario's model is kinematic)"},
       {"CommandWrongLength", command([](auto&, auto& v) { v.resize(4); }), false, "4 values, expected 6"},
       {"CommandNaNValue", command([](auto&, auto& v) { v[5] = kNaN; }), false, "non-finite"},
       {"CommandInfExpiry", command([](auto& s, auto&) { s.expiry_s = kInf; }), false, "non-finite"},
@@ -232,6 +295,45 @@ const std::vector<Rule>& rules() {
          return all;
        }, true, ""},
       {"PlanCycleGoingBackwards", plan([](auto&, auto&, auto&) {}, true), false, "cycle 4 after 5"},
+      // the dynamic model: states carry q', commands the NMPC's input, plans the object's velocities
+      {"DynamicStateWithVelocities", state([](auto&, auto&, auto& qdot) { qdot.assign(6, 0.0); }), true, "", dynamic_dnmpc},
+      {"DynamicStateWithoutVelocities", state([](auto&, auto&, auto&) {}), false, "qdot has 0 entries, expected 6", dynamic_dnmpc},
+      {"DynamicCommandJointAccelerations", command([](auto& s, auto&) { s.mode = coop_COMMAND_ACCELERATION; }), true, "", dynamic_dnmpc},
+      {"DynamicCommandOfRates", command([](auto&, auto&) {}), false, "is not acceleration or stop (the scenario's model is dynamic)",
+       dynamic_dnmpc},
+      {"DynamicStopWithItsBrakingInput", command([](auto& s, auto&) { s.mode = coop_COMMAND_STOP; }), true, "", dynamic_dnmpc},
+      {"DynamicStopWithoutValues", command([](auto& s, auto& v) { s.mode = coop_COMMAND_STOP, v.clear(); }), true, "", dynamic_dnmpc},
+      {"DynamicStopOfAnotherLength", command([](auto& s, auto& v) { s.mode = coop_COMMAND_STOP, v.resize(4); }), false,
+       "4 values, expected 6", dynamic_dnmpc},
+      {"DynamicCnmpcObjectAcceleration", command([](auto& s, auto& v) { s.mode = coop_COMMAND_ACCELERATION, v.resize(5); }), true, "",
+       dynamic_cnmpc},
+      {"DynamicCnmpcCommandOfJointLength", command([](auto& s, auto&) { s.mode = coop_COMMAND_ACCELERATION; }), false,
+       "6 values, expected 5", dynamic_cnmpc},
+      {"DynamicPlanWithVelocities", plan_with_velocities([](auto&) {}), true, "", dynamic_dnmpc},
+      {"DynamicPlanWithoutVelocities", plan([](auto&, auto&, auto&) {}), false, "0 object velocity entries, expected 20", dynamic_dnmpc},
+      {"DynamicPlanVelocitiesShort", plan_with_velocities([](auto& v) { v.resize(15); }), false, "15 object velocity entries", dynamic_dnmpc},
+      {"DynamicPlanNaNVelocity", plan_with_velocities([](auto& v) { v[3] = kNaN; }), false, "non-finite", dynamic_dnmpc},
+      {"KinematicPlanWithVelocities", plan_with_velocities([](auto&) {}), false, "the kinematic model has none"},
+      // PlantSample (the dynamic plant's record)
+      {"PlantValid", plant(6, [](auto&, auto&, auto&, auto&) {}), true, "", dynamic_dnmpc},
+      {"PlantCnmpcAppliesTheObjectsAcceleration", plant(5, [](auto&, auto&, auto&, auto&) {}), true, "", dynamic_cnmpc},
+      {"PlantCnmpcWithJointLengthInputs", plant(6, [](auto&, auto&, auto&, auto&) {}), false, "12 applied inputs at cycle 3, expected 10",
+       dynamic_cnmpc},
+      {"PlantCycleZeroAppliedNothing", plant(6, [](auto& s, auto&, auto& u, auto&) { s.cycle = 0, u.clear(); }), true, "", dynamic_dnmpc},
+      {"PlantCycleZeroWithInputs", plant(6, [](auto& s, auto&, auto&, auto&) { s.cycle = 0; }), false, "12 applied inputs at cycle 0, expected 0",
+       dynamic_dnmpc},
+      {"PlantWithoutInputsLater", plant(6, [](auto&, auto&, auto& u, auto&) { u.clear(); }), false, "0 applied inputs at cycle 3, expected 12",
+       dynamic_dnmpc},
+      {"PlantTorquesShort", plant(6, [](auto&, auto&, auto&, auto& t) { t.resize(11); }), false, "11 torques, expected 12 each", dynamic_dnmpc},
+      {"PlantVelocitiesLong", plant(6, [](auto&, auto& qd, auto&, auto&) { qd.resize(13, 0.0); }), false, "13 joint velocities", dynamic_dnmpc},
+      {"PlantNaNEnergy", plant(6, [](auto& s, auto&, auto&, auto&) { s.energy_j = kNaN; }), false, "non-finite", dynamic_dnmpc},
+      {"PlantInfTorque", plant(6, [](auto&, auto&, auto&, auto& t) { t[4] = kInf; }), false, "non-finite", dynamic_dnmpc},
+      {"PlantNegativeResidual", plant(6, [](auto& s, auto&, auto&, auto&) { s.velocity_residual = -1e-3; }), false, "negative norm",
+       dynamic_dnmpc},
+      {"PlantMoreSaturatedThanAgents", plant(6, [](auto& s, auto&, auto&, auto&) { s.saturated_agents = 3; }), false,
+       "more saturated agents than agents", dynamic_dnmpc},
+      {"PlantCycleGoingBackwards", plant(6, [](auto&, auto&, auto&, auto&) {}, true), false, "cycle 3 after 5", dynamic_dnmpc},
+      {"PlantOfAKinematicRun", plant(6, [](auto&, auto&, auto&, auto&) {}), false, "the scenario's model is kinematic"},
       // Stop
       {"StopFromTheSim", stop("sim", "finished"), true, ""},
       {"StopFromTheRecorder", stop("coop", "interrupted"), true, ""},
@@ -287,7 +389,7 @@ class SampleCheckerRule : public ::testing::TestWithParam<Rule> {};
 
 TEST_P(SampleCheckerRule, AcceptsOrDropsCountsAndNamesTheReason) {
   const Rule& rule = GetParam();
-  dds::SampleChecker checker(thesis());
+  dds::SampleChecker checker(rule.scenario());
   const bool accepted = rule.feed(checker);
   EXPECT_EQ(accepted, rule.accepted) << checker.last_reason();
   if (rule.accepted) {

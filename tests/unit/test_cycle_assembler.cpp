@@ -133,3 +133,38 @@ TEST(CycleAssembler, SamplesOfARecordedCycleAreIgnored) {
   ASSERT_TRUE(r);
   EXPECT_EQ(r->cycle, 1);
 }
+
+TEST(CycleAssembler, DynamicCyclesWaitForThePlantsSampleAndTakeTheAppliedInputsFromTheNext) {
+  CycleAssembler a(2, 1, 2, true);
+  auto plant = [&](std::uint32_t cycle, double applied, double energy) {
+    coop::run::DynamicSample d;
+    d.energy_j = energy;
+    a.plant(cycle, cycle == 0 ? std::vector<VectorXd>() : std::vector<VectorXd>{v(applied), v(-applied)}, d);
+  };
+  // the true states carry the joint velocities (not what was applied): the assembler is given none
+  for (std::uint32_t k = 0; k < 2; ++k)
+    for (std::size_t i = 0; i < 2; ++i) a.state(k, i, v(k + 0.1 * i), VectorXd(), 10.0 + 0.1 * k);
+  a.plan(0, solve("cnmpc"));
+  EXPECT_FALSE(a.next()) << "cycle 0's plant sample is not in";
+  plant(0, 0.0, 5.0);
+  EXPECT_FALSE(a.next()) << "what was applied over 0 comes with cycle 1's plant sample";
+  plant(1, 0.7, 6.0);
+  const auto r = a.next();
+  ASSERT_TRUE(r);
+  ASSERT_TRUE(r->dynamics);
+  EXPECT_EQ(r->dynamics->energy_j, 5.0);
+  ASSERT_EQ(r->rates.size(), 2u);
+  EXPECT_EQ(r->rates[0], v(0.7));
+  EXPECT_EQ(r->rates[1], v(-0.7));
+  // the final cycle: its states and its plant sample
+  for (std::size_t i = 0; i < 2; ++i) a.state(2, i, v(2.0), VectorXd(), 10.2);
+  a.plan(1, solve("cnmpc"));
+  plant(2, 0.1, 7.0);
+  ASSERT_TRUE(a.next());
+  const auto last = a.next();
+  ASSERT_TRUE(last);
+  EXPECT_EQ(last->cycle, 2);
+  EXPECT_TRUE(last->rates.empty());
+  EXPECT_EQ(last->dynamics->energy_j, 7.0);
+  EXPECT_TRUE(a.done());
+}

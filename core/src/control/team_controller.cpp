@@ -132,8 +132,11 @@ VectorXd braking(const VectorXd& rate, double h, const VectorXd& lo, const Vecto
 }  // namespace
 
 VectorXd DnmpcAgent::command(const Plan& plan, const VectorXd& state) const {
+  return plan.source != policy::PlanSource::stopped ? plan.inputs[0] : stop_input(state);
+}
+
+VectorXd DnmpcAgent::stop_input(const VectorXd& state) const {
   const int n = model_.dof();
-  if (plan.source != policy::PlanSource::stopped) return plan.inputs[0];
   return dynamic_ ? braking(state.tail(n), sampling_time_s_, input_min_, input_max_) : VectorXd::Zero(n);
 }
 
@@ -155,6 +158,16 @@ policy::ObjectPlan DnmpcAgent::object_plan() const {
 }
 
 // ---------------------------------------------------------------------------------------------- CNMPC
+
+policy::ObjectPlan CnmpcTeam::object_plan() const {
+  policy::ObjectPlan p;
+  for (const VectorXd& x : mpc_->plan().states) {
+    p.object_poses.push_back(x.head<model::kPoseDim>());
+    p.base_poses.push_back(Eigen::Vector3d::Zero());  // the team's plan has every base; the handoff needs none
+    if (dynamic_) p.object_velocities.push_back(x.segment<model::kPoseDim>(TeamProblem::object_velocity_offset()));
+  }
+  return p;
+}
 
 model::Pose5 CnmpcTeam::mean_object_pose(const std::vector<model::AgentModel>& models, const std::vector<VectorXd>& q) {
   model::Pose5 sum = model::Pose5::Zero();
@@ -256,9 +269,7 @@ TeamCommand TeamController::step(const std::vector<VectorXd>& q, const std::vect
   if (cnmpc_) {
     cmd.inputs = cnmpc_->step(q, qd);
     const Plan& plan = cnmpc_->plan();
-    std::vector<model::Pose5> poses;
-    for (const VectorXd& x : plan.states) poses.push_back(x.head<model::kPoseDim>());
-    cmd.reports.push_back({kCnmpcName, plan.result, plan.source, poses});
+    cmd.reports.push_back({kCnmpcName, plan.result, plan.source, cnmpc_->object_plan().object_poses});
     return cmd;
   }
   std::vector<policy::ObjectPlan> plans(q.size());  // by scenario index, filled in rank order
@@ -281,11 +292,7 @@ TeamCommand TeamController::step(const std::vector<VectorXd>& q, const std::vect
   const bool any_stopped = std::any_of(cmd.reports.begin(), cmd.reports.end(),
                                        [](const policy::SolveReport& r) { return r.source == policy::PlanSource::stopped; });
   if (any_stopped)
-    for (std::size_t r = 0; r < agents_.size(); ++r) {
-      const int index = order_[r];
-      Plan stopped;
-      cmd.inputs[index] = agents_[r]->command(stopped, states[index]);
-    }
+    for (std::size_t r = 0; r < agents_.size(); ++r) cmd.inputs[order_[r]] = agents_[r]->stop_input(states[order_[r]]);
   return cmd;
 }
 

@@ -68,6 +68,7 @@ Qos topic_qos(void (*set)(const Qos&)) {
 Topics::Topics(const Participant& p)
     : state(p, "coop_AgentState", topic_qos(qos::state)),
       true_state(p, "coop_TrueState", topic_qos(qos::state)),
+      plant(p, "coop_PlantSample", topic_qos(qos::state)),
       command(p, "coop_AgentCommand", topic_qos(qos::command)),
       plan(p, "coop_ObjectPlan", topic_qos(qos::plan)),
       mission(p, "coop_Mission", topic_qos(qos::latched)),
@@ -82,12 +83,24 @@ policy::ObjectPlan PlanSample::object_plan() const {
   p.agent_id = static_cast<int>(agent_id);
   p.priority_rank = static_cast<int>(rank);
   p.object_poses = object_poses;
+  p.object_velocities = object_velocities;
   p.base_poses = base_poses;
   return p;
 }
 
-SampleChecker::SampleChecker(const scenario::Scenario& sc) : horizon_(sc.horizon) {
-  for (const auto& a : sc.agents) dof_[static_cast<std::uint32_t>(a.id)] = a.dof();
+coop_CommandMode command_mode(const scenario::Scenario& sc, bool stop) {
+  if (stop) return coop_COMMAND_STOP;
+  return sc.model == scenario::Model::dynamic ? coop_COMMAND_ACCELERATION : coop_COMMAND_VELOCITY;
+}
+
+SampleChecker::SampleChecker(const scenario::Scenario& sc) : dynamic_(sc.model == scenario::Model::dynamic), horizon_(sc.horizon) {
+  const bool object_input = dynamic_ && sc.scheme == scenario::Scheme::cnmpc;  // the object's acceleration
+  for (const auto& a : sc.agents) {
+    dof_[static_cast<std::uint32_t>(a.id)] = a.dof();
+    input_[static_cast<std::uint32_t>(a.id)] = object_input ? model::kPoseDim : a.dof();
+    dofs_.push_back(a.dof());
+    inputs_.push_back(object_input ? model::kPoseDim : a.dof());
+  }
 }
 
 bool SampleChecker::drop(const std::string& why) {
@@ -122,8 +135,9 @@ std::optional<StateSample> SampleChecker::state(const coop_AgentState& s) {
     return drop("AgentState " + std::to_string(s.agent_id) + ": q has " + std::to_string(s.q._length) + " entries, expected " +
                 std::to_string(dof->second)),
            std::nullopt;
-  if (s.qdot._length != 0 && (s.qdot._length != s.q._length || s.qdot._buffer == nullptr))
-    return drop("AgentState " + std::to_string(s.agent_id) + ": qdot has " + std::to_string(s.qdot._length) + " entries"),
+  if ((s.qdot._length != 0 || dynamic_) && (s.qdot._length != s.q._length || s.qdot._buffer == nullptr))
+    return drop("AgentState " + std::to_string(s.agent_id) + ": qdot has " + std::to_string(s.qdot._length) + " entries, expected " +
+                (dynamic_ ? "" : "0 or ") + std::to_string(dof->second)),
            std::nullopt;
   if (!finite(s.q) || !finite(s.qdot) || !std::isfinite(s.stamp_s)) return drop("AgentState: non-finite values"), std::nullopt;
   if (!cycle_ok("AgentState " + std::to_string(s.agent_id), s.cycle)) return std::nullopt;
@@ -133,19 +147,25 @@ std::optional<StateSample> SampleChecker::state(const coop_AgentState& s) {
 std::optional<CommandSample> SampleChecker::command(const coop_AgentCommand& s) {
   const auto dof = dof_.find(s.agent_id);
   if (dof == dof_.end()) return drop("AgentCommand: unknown agent id " + std::to_string(s.agent_id)), std::nullopt;
-  if (s.mode != coop_COMMAND_VELOCITY && s.mode != coop_COMMAND_STOP)
-    return drop("AgentCommand: mode " + std::to_string(static_cast<int>(s.mode)) + " is not velocity or stop"), std::nullopt;
-  if (s.mode == coop_COMMAND_VELOCITY && (s.values._length != static_cast<std::uint32_t>(dof->second) || s.values._buffer == nullptr))
+  // the scenario's model says which input a controller commands: a kinematic robot takes no accelerations, a
+  // dynamic one no rates
+  const coop_CommandMode drive = dynamic_ ? coop_COMMAND_ACCELERATION : coop_COMMAND_VELOCITY;
+  if (s.mode != drive && s.mode != coop_COMMAND_STOP)
+    return drop("AgentCommand: mode " + std::to_string(static_cast<int>(s.mode)) + " is not " + (dynamic_ ? "acceleration" : "velocity") +
+                " or stop (the scenario's model is " + (dynamic_ ? "dynamic" : "kinematic") + ")"),
+           std::nullopt;
+  const int expected = input_.at(s.agent_id);
+  const bool carries_values = s.mode == drive || (dynamic_ && s.values._length != 0);  // a dynamic STOP may carry its braking
+  if (carries_values && (s.values._length != static_cast<std::uint32_t>(expected) || s.values._buffer == nullptr))
     return drop("AgentCommand " + std::to_string(s.agent_id) + ": " + std::to_string(s.values._length) + " values, expected " +
-                std::to_string(dof->second)),
+                std::to_string(expected)),
            std::nullopt;
   if (!finite(s.values) || !std::isfinite(s.stamp_s) || !std::isfinite(s.expiry_s))
     return drop("AgentCommand: non-finite values"), std::nullopt;
   if (s.expiry_s < 0.0) return drop("AgentCommand " + std::to_string(s.agent_id) + ": negative expiry"), std::nullopt;
   if (!cycle_ok("AgentCommand " + std::to_string(s.agent_id), s.cycle)) return std::nullopt;
-  CommandSample c{s.agent_id, s.cycle, s.stamp_s, s.mode, Eigen::VectorXd::Zero(dof->second), s.expiry_s,
-                  text(s.sender)};
-  if (s.mode == coop_COMMAND_VELOCITY) c.values = to_vector(s.values);
+  CommandSample c{s.agent_id, s.cycle, s.stamp_s, s.mode, Eigen::VectorXd::Zero(expected), carries_values, s.expiry_s, text(s.sender)};
+  if (carries_values) c.values = to_vector(s.values);
   return c;
 }
 
@@ -158,7 +178,12 @@ std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
   if (s.object_poses._length != points * 5 || s.base_poses._length != points * 3 || !s.object_poses._buffer ||
       !s.base_poses._buffer)
     return drop("ObjectPlan: trajectory lengths do not match " + std::to_string(s.steps) + " steps"), std::nullopt;
-  if (!finite(s.object_poses) || !finite(s.base_poses) || !std::isfinite(s.solve_time_ms))
+  const std::uint32_t velocities = dynamic_ ? points * 5 : 0;
+  if (s.object_velocities._length != velocities || (velocities && !s.object_velocities._buffer))
+    return drop("ObjectPlan: " + std::to_string(s.object_velocities._length) + " object velocity entries, expected " + std::to_string(velocities) +
+                (dynamic_ ? " (the dynamic model hands the velocities down)" : " (the kinematic model has none)")),
+           std::nullopt;
+  if (!finite(s.object_poses) || !finite(s.base_poses) || !finite(s.object_velocities) || !std::isfinite(s.solve_time_ms))
     return drop("ObjectPlan: non-finite values"), std::nullopt;
   if (!cycle_ok("ObjectPlan " + std::to_string(s.agent_id), s.cycle)) return std::nullopt;
   PlanSample p;
@@ -181,8 +206,54 @@ std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
   for (std::uint32_t k = 0; k < points; ++k) {
     p.object_poses.push_back(Eigen::Map<const model::Pose5>(s.object_poses._buffer + 5 * k));
     p.base_poses.push_back(Eigen::Map<const Eigen::Vector3d>(s.base_poses._buffer + 3 * k));
+    if (velocities) p.object_velocities.push_back(Eigen::Map<const model::Pose5>(s.object_velocities._buffer + 5 * k));
   }
   return p;
+}
+
+std::optional<PlantSampleView> SampleChecker::plant(const coop_PlantSample& s) {
+  if (!dynamic_) return drop("PlantSample: the scenario's model is kinematic"), std::nullopt;
+  std::uint32_t joints = 0, inputs = 0;
+  for (std::size_t i = 0; i < dofs_.size(); ++i) {
+    joints += static_cast<std::uint32_t>(dofs_[i]);
+    inputs += static_cast<std::uint32_t>(inputs_[i]);
+  }
+  auto sized = [](const dds_sequence_double& q, std::uint32_t n) { return q._length == n && (n == 0 || q._buffer != nullptr); };
+  if (!sized(s.joint_velocities, joints) || !sized(s.torques, joints))
+    return drop("PlantSample: " + std::to_string(s.joint_velocities._length) + " joint velocities and " + std::to_string(s.torques._length) +
+                " torques, expected " + std::to_string(joints) + " each"),
+           std::nullopt;
+  if (!sized(s.applied, s.cycle == 0 ? 0 : inputs))
+    return drop("PlantSample: " + std::to_string(s.applied._length) + " applied inputs at cycle " + std::to_string(s.cycle) + ", expected " +
+                std::to_string(s.cycle == 0 ? 0 : inputs)),
+           std::nullopt;
+  PlantSampleView v;
+  v.cycle = s.cycle;
+  v.stamp_s = s.stamp_s;
+  v.object_pose = Eigen::Map<const model::Pose5>(s.object_pose);
+  v.object_velocity = Eigen::Map<const model::Pose5>(s.object_velocity);
+  v.saturated_agents = s.saturated_agents;
+  v.max_internal_force = s.max_internal_force;
+  v.energy_j = s.energy_j;
+  v.work_j = s.work_j;
+  v.position_residual = s.position_residual;
+  v.velocity_residual = s.velocity_residual;
+  if (!finite(s.joint_velocities) || !finite(s.applied) || !finite(s.torques) || !v.object_pose.allFinite() || !v.object_velocity.allFinite() ||
+      !std::isfinite(s.stamp_s) || !std::isfinite(v.max_internal_force) || !std::isfinite(v.energy_j) || !std::isfinite(v.work_j) ||
+      !std::isfinite(v.position_residual) || !std::isfinite(v.velocity_residual))
+    return drop("PlantSample: non-finite values"), std::nullopt;
+  if (v.max_internal_force < 0 || v.position_residual < 0 || v.velocity_residual < 0 || s.saturated_agents > dofs_.size())
+    return drop("PlantSample: a negative norm or more saturated agents than agents"), std::nullopt;
+  if (!cycle_ok("PlantSample", s.cycle)) return std::nullopt;
+  std::uint32_t at = 0, at_input = 0;
+  for (std::size_t i = 0; i < dofs_.size(); ++i) {
+    v.joint_velocities.push_back(Eigen::Map<const Eigen::VectorXd>(s.joint_velocities._buffer + at, dofs_[i]));
+    v.torques.push_back(Eigen::Map<const Eigen::VectorXd>(s.torques._buffer + at, dofs_[i]));
+    if (s.applied._length) v.applied.push_back(Eigen::Map<const Eigen::VectorXd>(s.applied._buffer + at_input, inputs_[i]));
+    at += static_cast<std::uint32_t>(dofs_[i]);
+    at_input += static_cast<std::uint32_t>(inputs_[i]);
+  }
+  return v;
 }
 
 bool SampleChecker::known_participant(const std::string& name) const {
@@ -354,13 +425,13 @@ void write_state(const Writer<coop_AgentState>& w, std::uint32_t agent_id, std::
 }
 
 void write_command(const Writer<coop_AgentCommand>& w, std::uint32_t agent_id, std::uint32_t cycle,
-                   const Eigen::VectorXd& rates, const std::string& sender, double expiry_s, bool stop) {
+                   const Eigen::VectorXd& values, const std::string& sender, double expiry_s, coop_CommandMode mode) {
   coop_AgentCommand c{};
   c.agent_id = agent_id;
   c.cycle = cycle;
   c.stamp_s = monotonic_s();
-  c.mode = stop ? coop_COMMAND_STOP : coop_COMMAND_VELOCITY;
-  c.values = view(rates.data(), static_cast<std::size_t>(rates.size()));
+  c.mode = mode;
+  c.values = view(values.data(), static_cast<std::size_t>(values.size()));
   c.expiry_s = expiry_s;
   copy_string(c.sender, sender);
   w.write(c);
@@ -368,8 +439,9 @@ void write_command(const Writer<coop_AgentCommand>& w, std::uint32_t agent_id, s
 
 void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::uint32_t cycle, std::uint32_t rank,
                 double sampling_time_s, const policy::ObjectPlan& plan, const policy::SolveReport& report, int shifts) {
-  std::vector<double> poses, bases;
+  std::vector<double> poses, velocities, bases;
   for (const auto& p : plan.object_poses) poses.insert(poses.end(), p.data(), p.data() + 5);
+  for (const auto& v : plan.object_velocities) velocities.insert(velocities.end(), v.data(), v.data() + 5);
   for (const auto& b : plan.base_poses) bases.insert(bases.end(), b.data(), b.data() + 3);
   coop_ObjectPlan s{};
   s.agent_id = agent_id;
@@ -378,6 +450,7 @@ void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::u
   s.sampling_time_s = sampling_time_s;
   s.steps = static_cast<std::uint32_t>(plan.object_poses.size()) - 1;
   s.object_poses = view(poses.data(), poses.size());
+  s.object_velocities = view(velocities.data(), velocities.size());
   s.base_poses = view(bases.data(), bases.size());
   copy_string(s.status, ocp::to_string(report.result.status));
   copy_string(s.source, policy::to_string(report.source));
@@ -385,6 +458,33 @@ void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::u
   s.iterations = static_cast<std::uint32_t>(report.result.iterations);
   s.solve_time_ms = report.result.solve_time_s * 1e3;
   s.shifts = static_cast<std::uint32_t>(shifts);
+  w.write(s);
+}
+
+void write_plant_sample(const Writer<coop_PlantSample>& w, const PlantSampleView& v) {
+  std::vector<double> joint_velocities, applied, torques;
+  auto append = [](std::vector<double>& to, const std::vector<Eigen::VectorXd>& from) {
+    for (const auto& x : from) to.insert(to.end(), x.data(), x.data() + x.size());
+  };
+  append(joint_velocities, v.joint_velocities);
+  append(applied, v.applied);
+  append(torques, v.torques);
+  coop_PlantSample s{};
+  s.cycle = v.cycle;
+  s.stamp_s = monotonic_s();
+  for (int k = 0; k < 5; ++k) {
+    s.object_pose[k] = v.object_pose(k);
+    s.object_velocity[k] = v.object_velocity(k);
+  }
+  s.joint_velocities = view(joint_velocities.data(), joint_velocities.size());
+  s.applied = view(applied.data(), applied.size());
+  s.torques = view(torques.data(), torques.size());
+  s.saturated_agents = v.saturated_agents;
+  s.max_internal_force = v.max_internal_force;
+  s.energy_j = v.energy_j;
+  s.work_j = v.work_j;
+  s.position_residual = v.position_residual;
+  s.velocity_residual = v.velocity_residual;
   w.write(s);
 }
 

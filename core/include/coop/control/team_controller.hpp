@@ -35,6 +35,8 @@ class DnmpcAgent {
   const Plan& step(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher);
   /// The input to apply for `plan` at `state`: its first input, or (stopped) the stop input.
   VectorXd command(const Plan& plan, const VectorXd& state) const;
+  /// The stop input at `state`: zero rates (kinematic), or the braking q'' = -q'/h within the bounds (dynamic).
+  VectorXd stop_input(const VectorXd& state) const;
   /// The next step's work that needs neither the state nor the plans (MpcController::prepare): call it after
   /// a step's outputs are out, and the next step after the leader's plan comes is the feedback alone.
   void prepare() { mpc_->prepare(); }
@@ -58,6 +60,8 @@ class CnmpcTeam {
   /// One period from the agents' measured states (q, and q' for the dynamic model); returns every agent's
   /// input: its joint rates (kinematic), or the object's acceleration (dynamic).
   std::vector<VectorXd> step(const std::vector<VectorXd>& q, const std::vector<VectorXd>& qd = {});
+  /// The plan's object trajectory as the record and the DDS plan carry it (velocities: the dynamic model's).
+  policy::ObjectPlan object_plan() const;
   /// The next step's work that needs no state (MpcController::prepare).
   void prepare() { mpc_->prepare(); }
   const Plan& plan() const { return mpc_->plan(); }

@@ -13,6 +13,8 @@
 //  4. Its cycle time: from the stamp of k's states to the arrival of its last command, or, when a command
 //     never came, to the stamp of k + 1's states (the plant gave up and moved on).
 //  5. Cycles are recorded in order, each once.
+//  6. The dynamic model: the plant's sample of k is in too (rule 1), and what was applied over k comes from
+//     the plant's sample of k + 1 (rule 2), not from the true states.
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -27,8 +29,9 @@ namespace coop::run {
 
 class CycleAssembler {
  public:
-  /// `agents` robots (indices 0 .. agents-1), `controllers` plans per cycle, cycles 0 .. steps.
-  CycleAssembler(int agents, int controllers, int steps);
+  /// `agents` robots (indices 0 .. agents-1), `controllers` plans per cycle, cycles 0 .. steps; `dynamic`:
+  /// the record waits for the plant's samples (rule 6).
+  CycleAssembler(int agents, int controllers, int steps, bool dynamic = false);
 
   /// Robot `agent`'s true state of `cycle` (stamped `stamp_s`); `applied_before`: what the plant applied over
   /// cycle - 1 (empty on cycle 0).
@@ -38,6 +41,8 @@ class CycleAssembler {
   void command(std::uint32_t cycle, std::size_t agent, double t_s);
   /// A controller's plan of `cycle` (by its name: one per controller and cycle).
   void plan(std::uint32_t cycle, const SolveSample& solve);
+  /// The dynamic plant's sample of `cycle`, with every agent's input applied over cycle - 1 (empty at 0).
+  void plant(std::uint32_t cycle, std::vector<Eigen::VectorXd> applied_before, DynamicSample sample);
   /// Every participant has finished and ended (rule 2).
   void all_ended() { all_ended_ = true; }
 
@@ -47,6 +52,7 @@ class CycleAssembler {
     std::vector<Eigen::VectorXd> rates;  ///< applied over the cycle (empty at the final cycle)
     std::vector<SolveSample> solves;     ///< by controller name
     double cycle_ms = 0.0;
+    std::optional<DynamicSample> dynamics;  ///< the dynamic model's plant sample of the cycle
   };
   /// The next cycle, when it is complete (rules 1-5); call until it returns none.
   std::optional<Record> next();
@@ -61,8 +67,11 @@ class CycleAssembler {
     std::map<std::size_t, double> commands;  // agent -> arrival
     double last_command_s = 0.0;
     std::map<std::string, SolveSample> solves;
+    std::optional<DynamicSample> plant;
+    std::vector<Eigen::VectorXd> plant_applied_before;
   };
   std::size_t agents_, controllers_;
+  bool dynamic_;
   int steps_;
   int next_ = 0;
   bool all_ended_ = false;

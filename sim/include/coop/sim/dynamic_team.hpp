@@ -45,6 +45,10 @@ class DynamicTeam {
   /// q and q' as the sensors see them (q with the scenario's noise).
   std::pair<std::vector<Eigen::VectorXd>, std::vector<Eigen::VectorXd>> measure();
   model::TorqueInput input_kind() const { return input_; }
+  /// The input that stops robot `agent` within a period from the true state, within its input bounds: its
+  /// q'' = -q'/h (DNMPC), or x_o'' = -x_o'/h (CNMPC): what a robot without a command (or with a STOP that
+  /// carries none) gets.
+  Eigen::VectorXd braking_input(std::size_t agent) const;
 
  private:
   Eigen::VectorXd law_torque(std::size_t agent, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) const;
@@ -71,6 +75,7 @@ class DynamicTeam {
   double previous_duration_s_ = 0.0;
   PlantSample sample_;
   std::vector<double> shares_;
+  std::vector<Eigen::VectorXd> input_min_, input_max_;  // per agent: the bounds of its input
   MeasurementNoise noise_;
 };
 

@@ -73,6 +73,7 @@ template <> inline const dds_topic_descriptor_t& descriptor<coop_Stop>() { retur
 template <> inline const dds_topic_descriptor_t& descriptor<coop_MocapFrame>() { return coop_MocapFrame_desc; }
 template <> inline const dds_topic_descriptor_t& descriptor<coop_ActuatorStatus>() { return coop_ActuatorStatus_desc; }
 template <> inline const dds_topic_descriptor_t& descriptor<coop_Rearm>() { return coop_Rearm_desc; }
+template <> inline const dds_topic_descriptor_t& descriptor<coop_PlantSample>() { return coop_PlantSample_desc; }
 
 template <class T>
 class Topic : public Entity {

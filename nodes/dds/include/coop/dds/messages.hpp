@@ -22,6 +22,7 @@ namespace coop::dds {
 static_assert(coop_MAX_DOF == limits::kMaxJoints, "coop.idl MAX_DOF != limits::kMaxJoints");
 static_assert(coop_MAX_PLAN_POSES == model::kPoseDim * (limits::kMaxHorizon + 1), "coop.idl MAX_PLAN_POSES");
 static_assert(coop_MAX_PLAN_BASES == 3 * (limits::kMaxHorizon + 1), "coop.idl MAX_PLAN_BASES");
+static_assert(coop_MAX_TEAM_VALUES == limits::kMaxJoints * limits::kMaxAgents, "coop.idl MAX_TEAM_VALUES");
 
 constexpr std::uint32_t kCnmpcPlanId = 0xFFFFFFFFu;  ///< ObjectPlan.agent_id of the centralized controller
 
@@ -61,6 +62,7 @@ struct Topics {
   explicit Topics(const Participant& p);
   Topic<coop_AgentState> state;       ///< what the controllers see (with the scenario's measurement noise)
   Topic<coop_AgentState> true_state;  ///< the plant's true state, for the run's record
+  Topic<coop_PlantSample> plant;      ///< the dynamic plant's own sample, for the run's record
   Topic<coop_AgentCommand> command;
   Topic<coop_ObjectPlan> plan;
   Topic<coop_Mission> mission;
@@ -102,14 +104,16 @@ struct StateSample {
   std::uint32_t agent_id = 0, cycle = 0;
   double stamp_s = 0.0;
   Eigen::VectorXd q;
-  Eigen::VectorXd qdot;  ///< empty, or n: on coop_TrueState, the rate the plant applied over the previous period
+  Eigen::VectorXd qdot;  ///< kinematic: empty, or n: on coop_TrueState, the rate the plant applied over the previous
+                         ///< period; dynamic: n, the joint velocities
 };
 
 struct CommandSample {
   std::uint32_t agent_id = 0, cycle = 0;
   double stamp_s = 0.0;
   coop_CommandMode mode = coop_COMMAND_STOP;
-  Eigen::VectorXd values;
+  Eigen::VectorXd values;  ///< the input (VELOCITY, ACCELERATION; a dynamic STOP's braking input); zero for a kinematic STOP
+  bool carries_values = false;  ///< false: a STOP without values (the plant brakes by its own rule)
   double expiry_s = 0.0;  ///< held at most this long after its arrival (s; 0: not to be held)
   std::string sender;
 };
@@ -117,6 +121,7 @@ struct CommandSample {
 struct PlanSample {
   std::uint32_t agent_id = 0, cycle = 0, rank = 0, iterations = 0, shifts = 0;
   std::vector<model::Pose5> object_poses;  ///< k = 0 .. N
+  std::vector<model::Pose5> object_velocities;  ///< k = 0 .. N (the dynamic model), else empty
   std::vector<Eigen::Vector3d> base_poses;
   ocp::SolveStatus status = ocp::SolveStatus::failed;
   policy::PlanSource source = policy::PlanSource::stopped;
@@ -125,6 +130,20 @@ struct PlanSample {
   /// The plan as the next rank uses it.
   policy::ObjectPlan object_plan() const;
 };
+
+/// The dynamic plant's sample of one cycle (coop_PlantSample), per agent in the scenario's order.
+struct PlantSampleView {
+  std::uint32_t cycle = 0;
+  double stamp_s = 0.0;
+  model::Pose5 object_pose = model::Pose5::Zero(), object_velocity = model::Pose5::Zero();
+  std::vector<Eigen::VectorXd> joint_velocities, applied, torques;  ///< applied: empty at cycle 0
+  std::uint32_t saturated_agents = 0;
+  double max_internal_force = 0.0, energy_j = 0.0, work_j = 0.0, position_residual = 0.0, velocity_residual = 0.0;
+};
+
+/// The mode of a controller's command for `scenario`'s model: VELOCITY (kinematic) or ACCELERATION
+/// (dynamic), or STOP.
+coop_CommandMode command_mode(const scenario::Scenario& scenario, bool stop);
 
 /// One body of a motion-capture frame.
 struct BodySample {
@@ -158,6 +177,9 @@ class SampleChecker {
   std::optional<StateSample> state(const coop_AgentState& s);
   std::optional<CommandSample> command(const coop_AgentCommand& s);
   std::optional<PlanSample> plan(const coop_ObjectPlan& s);
+  /// The dynamic model's plant sample: sizes by the scenario's agents (and the input each is commanded),
+  /// finite values, non-negative scalars, cycles not backwards. A kinematic scenario has none.
+  std::optional<PlantSampleView> plant(const coop_PlantSample& s);
   /// A Stop from a participant of this run (sim, coop, cnmpc, agent-<id>) with a reason; its reason.
   std::optional<std::string> stop(const coop_Stop& s);
   /// A status from a participant of this run.
@@ -176,6 +198,9 @@ class SampleChecker {
   bool cycle_ok(const std::string& stream, std::uint32_t cycle);
   bool known_participant(const std::string& name) const;
   std::map<std::uint32_t, int> dof_;  // agent id -> n
+  std::vector<int> dofs_, inputs_;     // in the scenario's order: n_i, and the size of the input it is commanded
+  std::map<std::uint32_t, int> input_;  // agent id -> the size of its command's values
+  bool dynamic_;
   int horizon_;
   std::map<std::string, std::uint32_t> last_cycle_;
   int dropped_ = 0;
@@ -185,9 +210,11 @@ class SampleChecker {
 void write_state(const Writer<coop_AgentState>& w, std::uint32_t agent_id, std::uint32_t cycle, const Eigen::VectorXd& q,
                  const Eigen::VectorXd& qdot = Eigen::VectorXd(), std::uint32_t flags = 0);
 void write_command(const Writer<coop_AgentCommand>& w, std::uint32_t agent_id, std::uint32_t cycle,
-                   const Eigen::VectorXd& rates, const std::string& sender, double expiry_s, bool stop = false);
+                   const Eigen::VectorXd& values, const std::string& sender, double expiry_s,
+                   coop_CommandMode mode = coop_COMMAND_VELOCITY);
 void write_plan(const Writer<coop_ObjectPlan>& w, std::uint32_t agent_id, std::uint32_t cycle, std::uint32_t rank,
                 double sampling_time_s, const policy::ObjectPlan& plan, const policy::SolveReport& report, int shifts);
+void write_plant_sample(const Writer<coop_PlantSample>& w, const PlantSampleView& s);
 void write_stop(const Writer<coop_Stop>& w, const std::string& source, std::uint32_t cycle, const std::string& reason);
 void write_status(const Writer<coop_ParticipantStatus>& w, const std::string& name, coop_Lifecycle state,
                   std::uint32_t cycle, double last_solve_ms, std::uint32_t fallbacks, std::uint32_t dropped,
