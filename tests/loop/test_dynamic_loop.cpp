@@ -74,3 +74,22 @@ TEST_P(DynamicMismatch, Thesis511CnmpcWithControllerMassesAndInertiasOffBy20Perc
 }
 
 INSTANTIATE_TEST_SUITE_P(Scale, DynamicMismatch, ::testing::Values(0.8, 1.2));
+
+// Three agents (scenarios/make_team_scenarios.py): the thesis' pair and a third beside agent 1, on the full
+// closed chain. Cut short after they converge (CNMPC at 4.4 s, DNMPC at 20.9 s here) to keep the test short.
+TEST(DynamicLoop, ThreeAgentCnmpcTeamConvergesAroundTheObstacle) {
+  auto sc = load("team-3-dynamic-cnmpc.yaml", scenario::Plant::full);
+  sc.duration_s = 6.0;
+  const LoopRun r = run_scenario(sc);
+  expect_task_done(r);
+  EXPECT_EQ(r.summary.dynamics->max_torque.size(), 3u);
+  EXPECT_LT(r.summary.dynamics->max_internal_force, 1e-6) << "exact parameters and load shares: no squeeze";
+}
+
+TEST(DynamicLoop, ThreeAgentDnmpcTeamConvergesAroundTheObstacle) {
+  auto sc = load("team-3-dynamic-dnmpc.yaml", scenario::Plant::full);
+  sc.duration_s = 23.0;
+  const LoopRun r = run_scenario(sc);
+  expect_task_done(r);
+  EXPECT_LE(r.summary.max_grasp_error_position_m, 1e-9) << "one rigid chain: the implied poses agree";
+}
