@@ -93,3 +93,20 @@ TEST(DynamicLoop, ThreeAgentDnmpcTeamConvergesAroundTheObstacle) {
   expect_task_done(r);
   EXPECT_LE(r.summary.max_grasp_error_position_m, 1e-9) << "one rigid chain: the implied poses agree";
 }
+
+// The lab's hardware (WidowX on Nexus, the 6.3.1 experiment's geometry) with its masses, inertias and torque
+// limits: the task within the servos' torques, none saturated (converged at 15.1 s here).
+TEST(DynamicLoop, HardwareCnmpcConvergesWithinTheServosTorques) {
+  auto sc = load("hardware-6.3.1-dynamic-cnmpc.yaml", scenario::Plant::full);
+  sc.duration_s = 17.0;
+  const LoopRun r = run_scenario(sc);
+  expect_task_done(r);
+  EXPECT_EQ(r.summary.dynamics->saturated_samples, 0);
+  for (double tau : r.summary.dynamics->max_torque) EXPECT_LE(tau, 3.0) << "half the MX-64T's stall torque";
+  // at rest at the goal, in the start's arm pose: each arm holds its half of the 0.1 kg box with the static
+  // torques of docs/dynamics.md (0.48 N m at the shoulder and the elbow, 0.18 at the wrist)
+  const auto& last = r.recorder->steps().back().dynamics->torque[0];
+  EXPECT_NEAR(std::abs(last(3)), 0.48, 0.02);
+  EXPECT_NEAR(std::abs(last(4)), 0.48, 0.02);
+  EXPECT_NEAR(std::abs(last(5)), 0.18, 0.02);
+}
