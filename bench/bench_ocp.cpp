@@ -1,5 +1,5 @@
-// Closed-loop cost of the kinematic controllers per solver: a full in-process run of a scenario per benchmark
-// iteration (200 steps), reporting the per-step solve time as counters: step_ms_* (a DNMPC step is the chain
+// Closed-loop cost of the controllers per solver: a full in-process run of a scenario per benchmark iteration
+// (the kinematic runs 200 steps, the dynamic ones 400 on the full closed chain), reporting the per-step solve time as counters: step_ms_* (a DNMPC step is the chain
 // of every agent's solve, a CNMPC step its one solve), agent_ms_median (one DNMPC agent's solve), and the
 // iterations per solve. Arguments: solver (0 ipopt, 1 sqp, 2 rti), horizon. One thread.
 // Run: build/bench/bench_ocp --benchmark_counters_tabular=true   (docs/ocp.md has the table)
@@ -65,6 +65,11 @@ void horizons(benchmark::internal::Benchmark* b) {
   for (int solver = 0; solver < 3; ++solver)
     for (int horizon : {3, 10, 20}) b->Args({solver, horizon});
 }
+// the dynamic runs at the thesis' horizon (`thesis`) and at 10 and 20
+void dynamic_horizons(benchmark::internal::Benchmark* b, int thesis) {
+  for (int solver = 0; solver < 3; ++solver)
+    for (int horizon : {thesis, 10, 20}) b->Args({solver, horizon});
+}
 void short_horizon(benchmark::internal::Benchmark* b) {
   for (int solver = 0; solver < 3; ++solver) b->Args({solver, 3});
 }
@@ -75,6 +80,10 @@ void BM_CnmpcTeam4(benchmark::State& state) { closed_loop(state, "team-4-kinemat
 void BM_DnmpcTeam4(benchmark::State& state) { closed_loop(state, "team-4-kinematic-dnmpc.yaml"); }
 void BM_CnmpcTeam8(benchmark::State& state) { closed_loop(state, "team-8-kinematic-cnmpc.yaml"); }
 void BM_DnmpcTeam8(benchmark::State& state) { closed_loop(state, "team-8-kinematic-dnmpc.yaml"); }
+void BM_DynamicCnmpc511(benchmark::State& state) { closed_loop(state, "thesis-5.1.1-dynamic-cnmpc.yaml"); }
+void BM_DynamicDnmpc512(benchmark::State& state) { closed_loop(state, "thesis-5.1.2-dynamic-dnmpc.yaml"); }
+BENCHMARK(BM_DynamicCnmpc511)->Apply([](auto* b) { dynamic_horizons(b, 4); })->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_DynamicDnmpc512)->Apply([](auto* b) { dynamic_horizons(b, 5); })->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_Cnmpc521)->Apply(horizons)->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_Dnmpc522)->Apply(horizons)->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_CnmpcTeam4)->Apply(short_horizon)->Iterations(1)->Unit(benchmark::kSecond);
