@@ -109,11 +109,10 @@ int run(const RunOptions& options) {
               << "(--transport dds); the in-process loop is lock-step\n";
     return kExitBadInput;
   }
-  if (sc.model == coop::scenario::Model::dynamic && options.transport != "inproc" &&
-      (devices || sc.simulation.clock == coop::scenario::Clock::realtime)) {
-    std::cerr << "coop run: " << options.scenario << ": the dynamic model runs in one process or over DDS on the lock-step clock; "
-              << "through the devices or on the real-time clock it is not built yet (the robots' torque loop, the real-time "
-              << "hold of an acceleration)\n";
+  if (sc.model == coop::scenario::Model::dynamic && devices) {
+    std::cerr << "coop run: " << options.scenario << ": the dynamic model runs in one process or over DDS with the simulated "
+              << "plant; through the devices it is not built yet (the robots drive joint rates: the torque loop on the "
+              << "actuators is not there)\n";
     return kExitBadInput;
   }
   const std::string out = options.out_dir.empty() ? default_out_dir(sc.name) : options.out_dir;

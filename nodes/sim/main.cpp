@@ -1,12 +1,14 @@
-// coop-sim: the plant as a DDS participant. Lock-step clock: publishes every agent's state of cycle k,
+// coop-sim: the plant as a DDS participant, kinematic or dynamic (the closed chain with every robot's inner
+// loop, which turns the NMPC's accelerations into torques). Lock-step clock: publishes every agent's state of cycle k,
 // waits until every agent's command of cycle k has arrived (or the lock-step timeout passed: a missing
-// command is zero velocity, counted as a deadline miss; cycle 0 waits the start-up timeout), advances
+// command is the stop input, zero rates or the dynamic model's braking, counted as a deadline miss; cycle 0 waits the start-up timeout), advances
 // the plant one sampling period, repeats. Real-time clock: cycle 0 as in lock-step, then one period per
 // sampling time of wall clock, each command applied from its arrival (zero-order hold on the latest), a
 // cycle whose commands do not all arrive within its period a deadline miss, a command held no longer than
 // its expiry, a robot that held one command for 3 periods stopped (the watchdog). At the end it publishes the
 // final states and Stop("finished").
 #include <map>
+#include <memory>
 #include <optional>
 
 #include "coop/core/names.hpp"
@@ -88,37 +90,71 @@ double cycle_wait_s(const NodeContext& ctx, int k) {
   return k == 0 ? std::max(ctx.options.start_timeout_s, ctx.options.lockstep_timeout_s) : ctx.options.lockstep_timeout_s;
 }
 
-// The dynamic model, lock-step: the plant (sim::DynamicTeam: the closed chain and every robot's inner loop)
-// advanced one period per cycle on the NMPC inputs of the cycle; a robot without one (or with a STOP that
-// carries none) brakes. Each cycle's states go out with their joint velocities, the plant's own sample to the
-// record.
-ExitCode run_dynamic(NodeContext& ctx, const Writer<coop_AgentState>& state_writer, const Writer<coop_AgentState>& true_writer,
-                     const Writer<coop_PlantSample>& plant_writer, const Reader<coop_AgentCommand>& command_reader, WaitSet& waitset,
-                     const std::map<std::uint32_t, std::size_t>& index) {
-  const auto& sc = ctx.scenario;
-  sim::DynamicTeam team(sc);
-  sim::DelayLine delay(sc.simulation.delay_s, sc.sampling_time_s);
-  std::vector<Eigen::VectorXd> applied;  // over the previous cycle (none before cycle 1)
-  const int steps = sc.steps();
-  for (int k = 0; k <= steps; ++k) {
-    auto [q, qd] = team.measure();
+// What the cycle loop drives and publishes: the kinematic plant, or the dynamic team (the closed chain with
+// every robot's inner loop, sim::DynamicTeam). The controllers see the past measurement (the delay line).
+class SimulatedTeam {
+ public:
+  virtual ~SimulatedTeam() = default;
+  /// Publishes cycle k's true and measured states (the dynamic model: with q', and the plant's own sample);
+  /// `applied`: the inputs over cycle k - 1 (real time: those in effect at its end).
+  virtual void publish(std::uint32_t k, const std::vector<Eigen::VectorXd>& applied) = 0;
+  virtual void advance(const std::vector<Eigen::VectorXd>& inputs, double dt_s) = 0;
+  /// The input of a robot without a command (missing, expired, stopped; a STOP that carries none): zero rates,
+  /// or the dynamic model's braking from the present state.
+  virtual Eigen::VectorXd stop_input(std::size_t robot) const = 0;
+  /// Whether the hold must re-evaluate stop_input over time (it is not a constant zero).
+  virtual bool braking() const = 0;
+  Eigen::VectorXd input_of(std::size_t robot, const CommandSample& c) const { return c.carries_values ? c.values : stop_input(robot); }
+};
+
+class KinematicTeam final : public SimulatedTeam {
+ public:
+  KinematicTeam(const NodeContext& ctx, const Writer<coop_AgentState>& state, const Writer<coop_AgentState>& truth)
+      : sc_(ctx.scenario), plant_(sc_), delay_(sc_.simulation.delay_s, sc_.sampling_time_s), state_(state), truth_(truth) {}
+  void publish(std::uint32_t k, const std::vector<Eigen::VectorXd>& applied) override {
+    const auto& measured = delay_.push(plant_.measure());
+    for (std::size_t i = 0; i < sc_.agents.size(); ++i) {
+      const auto id = static_cast<std::uint32_t>(sc_.agents[i].id);
+      write_state(truth_, id, k, plant_.states()[i], applied.empty() ? Eigen::VectorXd::Zero(sc_.agents[i].dof()) : applied[i]);
+      write_state(state_, id, k, measured[i]);
+    }
+  }
+  void advance(const std::vector<Eigen::VectorXd>& inputs, double dt_s) override { plant_.advance(inputs, dt_s); }
+  Eigen::VectorXd stop_input(std::size_t robot) const override { return Eigen::VectorXd::Zero(sc_.agents.at(robot).dof()); }
+  bool braking() const override { return false; }
+
+ private:
+  const scenario::Scenario& sc_;
+  sim::KinematicPlant plant_;
+  sim::DelayLine delay_;
+  const Writer<coop_AgentState>& state_;
+  const Writer<coop_AgentState>& truth_;
+};
+
+class DynamicTeam final : public SimulatedTeam {
+ public:
+  DynamicTeam(const NodeContext& ctx, const Writer<coop_AgentState>& state, const Writer<coop_AgentState>& truth,
+              const Writer<coop_PlantSample>& plant)
+      : sc_(ctx.scenario), team_(sc_), delay_(sc_.simulation.delay_s, sc_.sampling_time_s), state_(state), truth_(truth), plant_(plant) {}
+  void publish(std::uint32_t k, const std::vector<Eigen::VectorXd>& applied) override {
+    auto [q, qd] = team_.measure();
     std::vector<Eigen::VectorXd> stacked;
     for (std::size_t i = 0; i < q.size(); ++i) stacked.push_back((Eigen::VectorXd(2 * q[i].size()) << q[i], qd[i]).finished());
-    const auto& seen = delay.push(stacked);
-    const auto& truth = team.state();
-    for (std::size_t i = 0; i < sc.agents.size(); ++i) {
-      const auto id = static_cast<std::uint32_t>(sc.agents[i].id);
+    const auto& seen = delay_.push(stacked);
+    const auto& truth = team_.state();
+    for (std::size_t i = 0; i < sc_.agents.size(); ++i) {
+      const auto id = static_cast<std::uint32_t>(sc_.agents[i].id);
       const auto n = seen[i].size() / 2;
-      write_state(true_writer, id, static_cast<std::uint32_t>(k), truth.q[i], truth.qd[i]);
-      write_state(state_writer, id, static_cast<std::uint32_t>(k), seen[i].head(n), seen[i].tail(n));
+      write_state(truth_, id, k, truth.q[i], truth.qd[i]);
+      write_state(state_, id, k, seen[i].head(n), seen[i].tail(n));
     }
-    const sim::PlantSample& p = team.sample();
+    const sim::PlantSample& p = team_.sample();
     PlantSampleView v;
-    v.cycle = static_cast<std::uint32_t>(k);
+    v.cycle = k;
     v.object_pose = truth.object_pose;
     v.object_velocity = truth.object_velocity;
     v.joint_velocities = truth.qd;
-    v.applied = applied;
+    if (k > 0) v.applied = applied;
     v.torques = p.torque;
     v.saturated_agents = static_cast<std::uint32_t>(p.saturated_agents);
     v.max_internal_force = p.max_internal_force;
@@ -126,33 +162,25 @@ ExitCode run_dynamic(NodeContext& ctx, const Writer<coop_AgentState>& state_writ
     v.work_j = p.work_j;
     v.position_residual = p.position_residual;
     v.velocity_residual = p.velocity_residual;
-    write_plant_sample(plant_writer, v);
-    if (k == steps) break;
-    std::vector<Eigen::VectorXd> inputs(sc.agents.size());
-    CycleCommands commands(ctx, command_reader, index, k);
-    if (!wait_for_commands(ctx, waitset, commands, k, cycle_wait_s(ctx, k), [&](std::size_t i, const CommandSample& c) {
-          if (c.carries_values) inputs[i] = c.values;
-        }))
-      return ExitCode::participant_failed;
-    for (std::size_t i = 0; i < inputs.size(); ++i)
-      if (inputs[i].size() == 0) inputs[i] = team.braking_input(i);
-    team.advance(inputs, sc.sampling_time_s);
-    applied = inputs;
+    write_plant_sample(plant_, v);
   }
-  write_stop(ctx.stop_writer, kSimName, static_cast<std::uint32_t>(steps), "finished");
-  dds_wait_for_acks(ctx.stop_writer.handle(), DDS_SECS(2));
-  dds_wait_for_acks(plant_writer.handle(), DDS_SECS(2));
-  dds_wait_for_acks(true_writer.handle(), DDS_SECS(2));
-  return ExitCode::ok;
-}
+  void advance(const std::vector<Eigen::VectorXd>& inputs, double dt_s) override { team_.advance(inputs, dt_s); }
+  Eigen::VectorXd stop_input(std::size_t robot) const override { return team_.braking_input(robot); }
+  bool braking() const override { return true; }
+
+ private:
+  const scenario::Scenario& sc_;
+  sim::DynamicTeam team_;
+  sim::DelayLine delay_;
+  const Writer<coop_AgentState>& state_;
+  const Writer<coop_AgentState>& truth_;
+  const Writer<coop_PlantSample>& plant_;
+};
 
 ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
   const auto& sc = ctx.scenario;
   const bool realtime = sc.simulation.clock == scenario::Clock::realtime;
   const bool dynamic = sc.model == scenario::Model::dynamic;
-  if (dynamic && realtime)
-    throw Error("coop-sim: the dynamic model runs on the lock-step clock over DDS (holding an acceleration past its period "
-                "is not a stop; the real-time hold of the dynamic inputs is not built)");
   auto state_writer = make_writer(ctx.participant, ctx.topics.state, qos::state);
   auto true_writer = make_writer(ctx.participant, ctx.topics.true_state, qos::state);
   std::optional<Writer<coop_PlantSample>> plant_writer;  // the dynamic model's record
@@ -193,59 +221,53 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
 
   std::map<std::uint32_t, std::size_t> index;
   for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
-  if (dynamic) return run_dynamic(ctx, state_writer, true_writer, *plant_writer, command_reader, waitset, index);
+  std::unique_ptr<SimulatedTeam> team;
+  if (dynamic)
+    team = std::make_unique<DynamicTeam>(ctx, state_writer, true_writer, *plant_writer);
+  else
+    team = std::make_unique<KinematicTeam>(ctx, state_writer, true_writer);
   const int steps = sc.steps();
-  sim::KinematicPlant plant(sc);
-  sim::DelayLine delay(sc.simulation.delay_s, sc.sampling_time_s);  // the controllers see the past measurement
-  std::vector<Eigen::VectorXd> applied;  // the rates applied over the previous period (on the true state;
-                                         // real time: those in effect at its end)
-  std::vector<int> dofs;
-  for (const auto& a : sc.agents) {
-    applied.push_back(Eigen::VectorXd::Zero(a.dof()));
-    dofs.push_back(a.dof());
-  }
-  // real time: the zero-order hold of each robot's latest command, with its expiry and the watchdog
-  policy::CommandHold hold(dofs, qos::kCommandDeadlinePeriods);
+  std::vector<Eigen::VectorXd> applied;  // the inputs applied over the previous period (real time: those in effect
+                                         // at its end); none before cycle 1
+  std::vector<int> sizes;                // each robot's input: its joints, or the dynamic CNMPC's 5
+  for (std::size_t i = 0; i < sc.agents.size(); ++i) sizes.push_back(static_cast<int>(team->stop_input(i).size()));
+  // real time: the zero-order hold of each robot's latest command, with its expiry and the watchdog; a robot
+  // without a command brakes (the dynamic model) or holds still
+  policy::CommandHold hold(sizes, qos::kCommandDeadlinePeriods);
   hold.on_expired = [&](std::size_t i, double) {
     if (hold.expired_commands() == 1 || hold.expired_commands() % 100 == 0)
       spdlog::warn("coop-sim: agent {}: its command expired before the next one came ({} so far): stopped",
                    sc.agents[i].id, hold.expired_commands());
   };
-  const policy::CommandHold::Advance drive = [&](const std::vector<Eigen::VectorXd>& rates, double dt) {
-    plant.advance(rates, dt);
-  };
+  if (team->braking()) hold.stop_input = [&](std::size_t i) { return team->stop_input(i); };
+  const policy::CommandHold::Advance drive = [&](const std::vector<Eigen::VectorXd>& inputs, double dt) { team->advance(inputs, dt); };
   double period_start = 0.0;
   for (int k = 0; k <= steps; ++k) {
-    // write this cycle's states
-    const auto& measured = delay.push(plant.measure());
-    for (std::size_t i = 0; i < sc.agents.size(); ++i) {
-      write_state(true_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(k), plant.states()[i],
-                  applied[i]);
-      write_state(state_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(k), measured[i]);
-    }
+    team->publish(static_cast<std::uint32_t>(k), applied);  // this cycle's states
     if (k == steps) break;
     CycleCommands commands(ctx, command_reader, index, k);
     if (!realtime || k == 0) {
       // lock-step (and the real-time clock's cycle 0): wait for every command of cycle k, bounded; a missing
-      // command is zero
-      std::vector<Eigen::VectorXd> rates = applied;
-      for (auto& r : rates) r.setZero();
+      // command is the stop input
+      std::vector<Eigen::VectorXd> inputs(sc.agents.size());
       std::vector<double> expiry_s(sc.agents.size(), 0.0);
       if (!wait_for_commands(ctx, waitset, commands, k, cycle_wait_s(ctx, k), [&](std::size_t i, const CommandSample& c) {
-            rates[i] = c.values;  // a STOP's are zero
+            inputs[i] = team->input_of(i, c);
             expiry_s[i] = c.expiry_s;
           }))
         return ExitCode::participant_failed;
+      for (std::size_t i = 0; i < inputs.size(); ++i)
+        if (!commands.have(i)) inputs[i] = team->stop_input(i);
       if (!realtime) {
-        plant.advance(rates, sc.sampling_time_s);
-        applied = rates;
+        team->advance(inputs, sc.sampling_time_s);
+        applied = inputs;
         continue;
       }
       // the real-time clock starts now, with every first command in
       period_start = monotonic_s();
       hold.start(period_start);
-      for (std::size_t i = 0; i < rates.size(); ++i)
-        if (commands.have(i)) hold.accept(i, rates[i], 0, period_start, expiry_s[i], drive);
+      for (std::size_t i = 0; i < inputs.size(); ++i)
+        if (commands.have(i)) hold.accept(i, inputs[i], 0, period_start, expiry_s[i], drive);
     }
     // real time: the period runs over [period_start, period_start + h) on the wall clock; each command of
     // cycle k takes effect when it arrives, the plant driven piecewise between arrivals and expiries
@@ -253,7 +275,7 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
     for (;;) {
       if (stopped(ctx, k)) return ExitCode::participant_failed;
       commands.take([&](std::size_t i, const CommandSample& c) {
-        hold.accept(i, c.values, static_cast<std::uint32_t>(k), std::min(monotonic_s(), period_end), c.expiry_s, drive);
+        hold.accept(i, team->input_of(i, c), static_cast<std::uint32_t>(k), std::min(monotonic_s(), period_end), c.expiry_s, drive);
       });
       const double now = monotonic_s();
       if (now >= period_end) break;
@@ -287,6 +309,7 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
   write_stop(stop_writer, kSimName, static_cast<std::uint32_t>(steps), "finished");
   dds_wait_for_acks(stop_writer.handle(), DDS_SECS(2));
   dds_wait_for_acks(true_writer.handle(), DDS_SECS(2));
+  if (plant_writer) dds_wait_for_acks(plant_writer->handle(), DDS_SECS(2));
   return ExitCode::ok;
 }
 

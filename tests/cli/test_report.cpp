@@ -6,12 +6,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -33,15 +33,28 @@ std::string read(const std::string& path) {
   return s.str();
 }
 
-// The tags of an HTML document balance (void elements aside) and nothing follows </html>.
+// The tags of an HTML document balance (void elements aside) and nothing follows </html>. Scanned by hand:
+// std::regex recurses per character and overflows the stack on the top view's long attribute values.
 bool well_formed(const std::string& html, std::string& why) {
-  static const std::regex tag("<(/?)([a-zA-Z][a-zA-Z0-9]*)[^>]*?(/?)>");
   static const std::set<std::string> void_tags = {"meta", "br", "img", "hr", "link", "input"};
   std::vector<std::string> stack;
-  for (auto it = std::sregex_iterator(html.begin(), html.end(), tag); it != std::sregex_iterator(); ++it) {
-    const std::string name = (*it)[2], closing = (*it)[1], self = (*it)[3];
-    if (!self.empty() || void_tags.count(name)) continue;
-    if (closing.empty()) {
+  for (std::size_t at = html.find('<'); at != std::string::npos; at = html.find('<', at + 1)) {
+    std::size_t p = at + 1;
+    const bool closing = p < html.size() && html[p] == '/';
+    if (closing) ++p;
+    if (p >= html.size() || !std::isalpha(static_cast<unsigned char>(html[p]))) continue;  // <!DOCTYPE>, text
+    std::size_t name_end = p;
+    while (name_end < html.size() && std::isalnum(static_cast<unsigned char>(html[name_end]))) ++name_end;
+    const std::string name = html.substr(p, name_end - p);
+    const std::size_t end = html.find('>', name_end);
+    if (end == std::string::npos) {
+      why = "<" + name + " never closed by '>'";
+      return false;
+    }
+    const bool self = html[end - 1] == '/';
+    at = end;
+    if (self || void_tags.count(name)) continue;
+    if (!closing) {
       stack.push_back(name);
     } else if (stack.empty() || stack.back() != name) {
       why = "unexpected </" + name + ">" + (stack.empty() ? "" : " inside <" + stack.back() + ">");
@@ -82,22 +95,28 @@ TEST(Report, CoopRunWritesAReportWhoseFiguresExist) {
   ASSERT_FALSE(html.empty());
   std::string why;
   EXPECT_TRUE(well_formed(html, why)) << why;
-  std::string without_namespace = std::regex_replace(html, std::regex("http://www\\.w3\\.org/2000/svg"), "");
+  std::string without_namespace = html;
+  for (std::size_t at; (at = without_namespace.find("http://www.w3.org/2000/svg")) != std::string::npos;)
+    without_namespace.erase(at, std::string("http://www.w3.org/2000/svg").size());
   EXPECT_EQ(without_namespace.find("http://"), std::string::npos) << "opens offline: no network references";
   EXPECT_EQ(without_namespace.find("https://"), std::string::npos);
   EXPECT_EQ(html.find("<script"), std::string::npos);
   // every figure the report names is a file: non-empty SVG, also inline in the page
-  static const std::regex named("\\(figures/([a-z0-9_]+)\\.svg\\)");
+  std::vector<std::string> named;  // "(figures/NAME.svg)"
+  for (auto at = html.find("(figures/"); at != std::string::npos; at = html.find("(figures/", at + 1)) {
+    const auto from = at + 9, to = html.find(".svg)", from);
+    if (to != std::string::npos) named.push_back(html.substr(from, to - from));
+  }
   int figures = 0;
-  for (auto it = std::sregex_iterator(html.begin(), html.end(), named); it != std::sregex_iterator(); ++it) {
-    const std::string svg = read(dir + "/figures/" + (*it)[1].str() + ".svg");
-    EXPECT_EQ(svg.rfind("<svg", 0), 0u) << (*it)[1];
-    EXPECT_GT(svg.size(), 500u) << (*it)[1];
+  for (const std::string& name : named) {
+    const std::string svg = read(dir + "/figures/" + name + ".svg");
+    EXPECT_EQ(svg.rfind("<svg", 0), 0u) << name;
+    EXPECT_GT(svg.size(), 500u) << name;
     std::size_t rects = 0;
     for (auto p = svg.find("<rect"); p != std::string::npos; p = svg.find("<rect", p + 1)) ++rects;
     EXPECT_TRUE(svg.find("<polyline") != std::string::npos || rects > 2)
-        << (*it)[1] << " draws no data";
-    EXPECT_NE(html.find("<figure id=\"" + (*it)[1].str() + "\""), std::string::npos) << "inline in the page";
+        << name << " draws no data";
+    EXPECT_NE(html.find("<figure id=\"" + name + "\""), std::string::npos) << "inline in the page";
     ++figures;
   }
   EXPECT_NE(verdict_of(html).find("class=\"verdict fail\">Not converged: the object "), std::string::npos) << verdict_of(html);

@@ -88,17 +88,13 @@ TEST(CoopRun, RealTimeClockInProcessIsRefusedNamingTheKey) {
   std::filesystem::remove_all(out);
 }
 
-TEST(CoopRun, DynamicModelOnTheRealTimeClockOrThroughTheDevicesIsRefusedSayingWhy) {
-  const std::string out = temp_dir("dynamic-rt");
+TEST(CoopRun, DynamicModelThroughTheDevicesIsRefusedSayingWhy) {
+  const std::string out = temp_dir("dynamic-devices");
   std::filesystem::create_directories(out);
-  coop_test::write_scenario_variant(kSource + "/scenarios/thesis-5.1.1-dynamic-cnmpc.yaml", "  clock: lockstep", "  clock: realtime",
-                                    out + "/rt.yaml");
-  for (const std::string& args : {out + "/rt.yaml", kSource + "/scenarios/thesis-5.1.1-dynamic-cnmpc.yaml --devices simulated"}) {
-    const Result r = run("run " + args + " --transport dds --out " + out + "/run");
-    EXPECT_EQ(r.exit_code, 2) << r.output;
-    EXPECT_NE(r.output.find("the dynamic model runs in one process or over DDS on the lock-step clock"), std::string::npos) << r.output;
-    EXPECT_FALSE(std::filesystem::exists(out + "/run/summary.json"));
-  }
+  const Result r = run("run " + kSource + "/scenarios/thesis-5.1.1-dynamic-cnmpc.yaml --devices simulated --out " + out + "/run");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("through the devices it is not built yet"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(out + "/run/summary.json"));
   std::filesystem::remove_all(out);
 }
 

@@ -168,3 +168,33 @@ TEST(CommandHold, RefusesACommandOfTheWrongSize) {
   EXPECT_THROW(hold.accept(0, VectorXd::Zero(3), 0, 0.0, 0.1, plant.advance()), coop::Error);
   EXPECT_THROW(CommandHold({2}, 1), coop::Error);
 }
+
+// Rule 5: with a stop input (the dynamic model's braking), a robot without a command is driven with it,
+// evaluated from the plant's state at the start of every piece; and a held zero command is motion the
+// watchdog stops (a zero acceleration would let the robot run on).
+TEST(CommandHold, WithAStopInputARobotWithoutACommandIsDrivenWithItAtEveryPiece) {
+  CommandHold hold({2, 2}, 3);
+  FakePlant plant(2);
+  hold.stop_input = [&](std::size_t i) { return VectorXd(-10.0 * plant.q[i]); };
+  hold.start(0.0);
+  hold.advance_to(0.1, plant.advance());
+  EXPECT_EQ(plant.q[0], v(0, 0)) << "at rest, the stop input is zero";
+  hold.accept(0, v(1, 0), 1, 0.1, 0.15, plant.advance());
+  EXPECT_TRUE(hold.holding(0));
+  EXPECT_FALSE(hold.holding(1));
+  hold.advance_to(0.2, plant.advance());
+  EXPECT_NEAR(plant.q[0](0), 0.1, 1e-12);
+  // expires at 0.25: to 0.25 at 1, then braking from q = 0.15: -1.5 over 0.05 s
+  hold.advance_to(0.3, plant.advance());
+  EXPECT_NEAR(plant.q[0](0), 0.15 - 1.5 * 0.05, 1e-12);
+  EXPECT_FALSE(hold.holding(0));
+  EXPECT_EQ(hold.expired_commands(), 1);
+  // re-evaluated at the next piece: from q = 0.075, -0.75 over 0.1 s
+  hold.advance_to(0.4, plant.advance());
+  EXPECT_NEAR(plant.q[0](0), 0.075 - 0.75 * 0.1, 1e-12);
+  // a held zero command: the watchdog stops it after 3 periods (without a stop input it would not: at rest)
+  hold.accept(1, v(0, 0), 1, 0.4, 10.0, plant.advance());
+  EXPECT_TRUE(hold.watchdog(2, std::nullopt).empty());
+  EXPECT_EQ(hold.watchdog(3, std::nullopt), std::vector<std::size_t>{1});
+  EXPECT_FALSE(hold.holding(1));
+}

@@ -19,17 +19,31 @@ CommandHold::CommandHold(const std::vector<int>& dofs, int watchdog_periods) : w
     rates_.push_back(Eigen::VectorXd::Zero(n));
     until_.push_back(kNever);
     last_cycle_.push_back(0);
+    holding_.push_back(false);
   }
 }
 
 void CommandHold::start(double t) { now_ = t; }
 
-double CommandHold::expires_at(std::size_t robot) const {
-  return rates_.at(robot).squaredNorm() > 0 ? until_.at(robot) : kNever;
+bool CommandHold::moving(std::size_t robot) const {
+  // a held zero rate is at rest already; with a stop input (accelerations) any held command moves the robot
+  return holding_.at(robot) && (stop_input || rates_.at(robot).squaredNorm() > 0);
+}
+
+double CommandHold::expires_at(std::size_t robot) const { return moving(robot) ? until_.at(robot) : kNever; }
+
+void CommandHold::release(std::size_t robot) {
+  holding_[robot] = false;
+  rates_[robot].setZero();
 }
 
 void CommandHold::drive_to(double t, const Advance& advance) {
-  if (t > now_ + kShortestPieceS) advance(rates_, t - now_);
+  if (t > now_ + kShortestPieceS) {
+    if (stop_input)
+      for (std::size_t i = 0; i < rates_.size(); ++i)
+        if (!holding_[i]) rates_[i] = stop_input(i);
+    advance(rates_, t - now_);
+  }
   now_ = std::max(now_, t);
 }
 
@@ -40,7 +54,7 @@ void CommandHold::expire_until(double t, const Advance& advance) {
       if (expires_at(i) <= t && (first == rates_.size() || until_[i] < until_[first])) first = i;
     if (first == rates_.size()) return;
     drive_to(until_[first], advance);
-    rates_[first].setZero();
+    release(first);
     ++expired_;
     if (on_expired) on_expired(first, until_[first]);
   }
@@ -58,6 +72,7 @@ void CommandHold::accept(std::size_t robot, const Eigen::VectorXd& rates, std::u
                 " joints, its command " + std::to_string(rates.size()));
   advance_to(t, advance);
   rates_[robot] = rates;
+  holding_[robot] = true;
   until_[robot] = t + expiry_s;
   last_cycle_[robot] = cycle;
 }
@@ -67,8 +82,8 @@ std::vector<std::size_t> CommandHold::watchdog(std::uint32_t cycle, std::optiona
   for (std::size_t i = 0; i < rates_.size(); ++i) {
     const long unanswered = static_cast<long>(cycle) - static_cast<long>(last_cycle_[i]);
     const bool deadline = deadline_named && *deadline_named == i && unanswered > 0;
-    if ((deadline || unanswered >= watchdog_periods_ - 1) && rates_[i].squaredNorm() > 0) {
-      rates_[i].setZero();
+    if ((deadline || unanswered >= watchdog_periods_ - 1) && moving(i)) {
+      release(i);
       stopped.push_back(i);
     }
   }

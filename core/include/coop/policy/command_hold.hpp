@@ -13,6 +13,10 @@
 //     cycles (it has held one command for `watchdog_periods` periods) is stopped; so is one the transport's
 //     deadline names that did not answer this cycle. A stopped robot moves again only on a fresh command.
 //  4. Nothing moves before its first command: every robot starts at zero.
+//  5. A robot that holds no command (before its first, after an expiry, stopped by the watchdog) is driven with
+//     its stop input: zero (joint rates), or `stop_input` when set, evaluated at the start of every piece (the
+//     dynamic model's braking: a zero acceleration would let the robot run on). With a stop input every held
+//     command is motion, a zero one too, and the watchdog stops it.
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -54,11 +58,18 @@ class CommandHold {
   std::uint32_t last_answered_cycle(std::size_t robot) const { return last_cycle_.at(robot); }
   /// Called for each command that expires (robot, the time it expired), e.g. to log it.
   std::function<void(std::size_t robot, double t)> on_expired;
+  /// Rule 5: what a robot without a command is driven with, from the plant's present state (unset: zero).
+  std::function<Eigen::VectorXd(std::size_t robot)> stop_input;
+  /// Whether robot holds a command now (false before its first, after its expiry, after the watchdog).
+  bool holding(std::size_t robot) const { return holding_.at(robot); }
 
  private:
   void expire_until(double t, const Advance& advance);
   void drive_to(double t, const Advance& advance);
+  void release(std::size_t robot);  // it holds no command from now on
+  bool moving(std::size_t robot) const;
   std::vector<Eigen::VectorXd> rates_;
+  std::vector<bool> holding_;
   std::vector<double> until_;
   std::vector<std::uint32_t> last_cycle_;
   int watchdog_periods_;
