@@ -156,6 +156,42 @@ TEST(DdsRun, DynamicDnmpcThesis512EqualsTheInprocRun) {
   expect_dynamic_run_equals_inproc("thesis-5.1.2-dynamic-dnmpc.yaml", "duration: 40.0", "duration: 12.0", 161, false);
 }
 
+TEST(DdsRun, DynamicCnmpcOnTheRealTimeClockTracksTheLockstepRun) {
+  // 8 s of 5.1.1 on the wall clock against the same in lock-step; the plant is driven piecewise between the
+  // commands' arrivals (each robot's inner loop on its held object acceleration, braking once one expires), so
+  // the controllers keep a 5 mm obstacle margin as the kinematic real-time run does
+  const std::string out = temp_dir("dynamic-realtime");
+  coop_test::write_scenario_variant(kScenarios + "thesis-5.1.1-dynamic-cnmpc.yaml", "duration: 40.0", "duration: 8.0", out + "/a.yaml");
+  coop_test::write_scenario_variant(out + "/a.yaml", "obstacle_margin: 0.001", "obstacle_margin: 0.005", out + "/short.yaml");
+  coop_test::write_scenario_variant(out + "/short.yaml", "  clock: lockstep", "  clock: realtime", out + "/realtime.yaml");
+  const auto rt = coop_test::run_coop("run " + out + "/realtime.yaml --quiet --no-report --domain 162 --out " + out + "/rt");
+  const auto ls = coop_test::run_coop("run " + out + "/short.yaml --quiet --no-report --domain 162 --out " + out + "/ls");
+  EXPECT_NE(rt.exit_code, 3) << rt.output;
+  ASSERT_EQ(ls.exit_code, 0) << ls.output;
+  const auto s = summary_of(out + "/rt");
+  EXPECT_EQ(s["steps"].get<int>(), 80);
+  EXPECT_GE(s["wall_time_s"].get<double>(), 8.0) << "one period per 0.1 s of wall clock";
+  EXPECT_GE(s["min_obstacle_clearance"].get<double>(), 0.0);
+  EXPECT_LE(s["max_bound_violation"].get<double>(), 1e-9);
+  EXPECT_EQ(s["dropped_samples"].get<int>(), 0) << rt.output;
+  // the states and the implied object poses (m, rad): not the torques, which the piecewise drive changes most
+  const auto a = coop::report::Series2D::read_csv(out + "/rt/trajectory.csv");
+  const auto b = coop::report::Series2D::read_csv(out + "/ls/trajectory.csv");
+  double difference = 0.0;
+  for (const auto& name : a.names()) {
+    auto ends_with = [&](const std::string& tail) { return name.size() >= tail.size() && name.compare(name.size() - tail.size(), tail.size(), tail) == 0; };
+    const bool pose = ends_with("_m") || ends_with("_rad");
+    if (name.rfind("agent", 0) != 0 || !pose || name.find("_f") != std::string::npos) continue;
+    for (std::size_t k = 0; k < std::min(a.rows(), b.rows()); ++k) difference = std::max(difference, std::abs(a.column(name)[k] - b.column(name)[k]));
+  }
+  std::cout << "dynamic real time: wall " << s["wall_time_s"] << " s, cycle median " << s["cycle_time_ms"]["median"]
+            << " ms, deadline misses " << s["deadline_misses"] << ", largest state difference to lock-step " << difference << "\n";
+  // 6 cm here (1.2 ms cycles; the object travels 5 m at up to 1.5 m/s); a wrong clock or hold is metres off
+  EXPECT_LE(difference, 0.2) << "the real-time run follows the lock-step one";
+  EXPECT_LE(s["final_object_error"]["position"].get<double>(), 0.1) << "and carries the object to its goal";
+  if (!HasFailure()) std::filesystem::remove_all(out);
+}
+
 TEST(DdsRun, Thesis521CnmpcConverges) {
   const std::string out = temp_dir("521");
   const auto r = coop_test::run_coop("run " + kScenarios + "thesis-5.2.1-kinematic-cnmpc.yaml --quiet --no-report --domain 102 --out " + out);
