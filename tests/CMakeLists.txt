@@ -46,8 +46,16 @@ target_compile_definitions(coop_dds_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOU
 add_dependencies(coop_dds_tests coop)
 gtest_discover_tests(coop_dds_tests TEST_FILTER "-*RealTime*:*WithoutCoop*" PROPERTIES LABELS dds TIMEOUT 300)
 # the wall-clock tests run alone: they measure timing (the real-time clock, a lost peer noticed within its lease),
-# and a test beside them on 2 cores would be what they measure
-gtest_discover_tests(coop_dds_tests TEST_FILTER "*RealTime*:*WithoutCoop*" PROPERTIES LABELS dds TIMEOUT 300 RUN_SERIAL TRUE)
+# and a test beside them on 2 cores would be what they measure. The dynamic real-time run is control on the wall
+# clock: under the sanitizers the closed chain's integration alone takes longer than a period (cycles of 145 ms
+# against 100 ms: every cycle a deadline miss, the robots braking), so that build checks its memory in the
+# lock-step dynamic runs
+if(COOP_SANITIZE)
+  set(realtime_dds_tests "*RealTime*:*WithoutCoop*:-*DynamicCnmpcOnTheRealTime*")
+else()
+  set(realtime_dds_tests "*RealTime*:*WithoutCoop*")
+endif()
+gtest_discover_tests(coop_dds_tests TEST_FILTER "${realtime_dds_tests}" PROPERTIES LABELS dds TIMEOUT 300 RUN_SERIAL TRUE)
 # The experiment through the simulated devices (actuators, mocap, ptys, a QTM server); the real-time ones alone
 add_executable(coop_device_tests dds/test_device_runs.cpp)
 target_link_libraries(coop_device_tests PRIVATE coop::report GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
