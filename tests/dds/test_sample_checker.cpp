@@ -124,21 +124,9 @@ Feed plan(std::function<void(coop_ObjectPlan&, std::vector<double>& poses, std::
 // A dynamic plan: plan()'s with 5 (N + 1) object velocities, edited.
 Feed plan_with_velocities(std::function<void(std::vector<double>& velocities)> edit) {
   return [=](dds::SampleChecker& c) {
-    std::vector<double> poses(5 * 4, 0.2), bases(3 * 4, 0.0), velocities(5 * 4, 0.01);
-    coop_ObjectPlan s{};
-    s.agent_id = 1;
-    s.cycle = 4;
-    s.priority_rank = 1;
-    s.sampling_time_s = 0.1;
-    s.steps = 3;
-    set(s.status, "solved");
-    set(s.source, "solved");
-    set(s.solver, "rti");
+    std::vector<double> velocities(5 * 4, 0.01);
     edit(velocities);
-    s.object_poses = seq(poses);
-    s.base_poses = seq(bases);
-    s.object_velocities = seq(velocities);
-    return c.plan(s).has_value();
+    return plan([&](auto& s, auto&, auto&) { s.object_velocities = seq(velocities); })(c);
   };
 }
 
