@@ -36,6 +36,7 @@ DynamicTeam::DynamicTeam(const scenario::Scenario& sc)
   for (std::size_t i = 0; i < sc.agents.size(); ++i) {
     const auto& a = sc.agents[i];
     shares_.push_back(a.dynamics->load_share);
+    leads_.push_back(a.priority == 1);
     laws_.emplace_back(controller.agents()[i], controller.object(), a.dynamics->load_share, sc.controller.null_space_gain);
     initial.q.push_back(a.initial);
     initial.qd.push_back(Eigen::VectorXd::Zero(a.dof()));
@@ -97,8 +98,6 @@ void DynamicTeam::start_period(double duration_s) {
       reference_joints_[i] = s.q[i];
     }
   }
-  period_position_ = s.q;
-  period_rate_ = s.qd;
   previous_inputs_ = inputs_;
   previous_duration_s_ = duration_s;
 }
@@ -121,23 +120,23 @@ Eigen::VectorXd DynamicTeam::law_torque(std::size_t i, double t, const Eigen::Ve
     position = a.object_pose(q);
     rate = j * qd;
   }
-  Eigen::VectorXd error = position_ref - position;
+  Eigen::VectorXd error = position_ref - position, rate_error = rate_ref - rate;
   if (input_ == model::TorqueInput::joint_acceleration) {
-    // the persistent reference in the self-motion (Pi), this period's in the object's directions (I - Pi)
-    const auto& a = truth_.agents()[i].kinematics();
-    Eigen::MatrixXd j(kPose, a.dof());
-    a.object_pose_jacobian(q, j);
-    const Eigen::MatrixXd pinv = j.transpose() * (j * j.transpose()).ldlt().solve(Eigen::Matrix<double, kPose, kPose>::Identity());
-    const Eigen::VectorXd period_error = period_position_[i] + tau * period_rate_[i] + (0.5 * tau * tau) * u - q;
-    const Eigen::VectorXd period_rate_error = period_rate_[i] + tau * u - qd;
-    const Eigen::VectorXd e = error - pinv * (j * (error - period_error));            // Pi e + (I - Pi) e_period
-    const Eigen::VectorXd rate_error = rate_ref - rate;
-    const Eigen::VectorXd de = rate_error - pinv * (j * (rate_error - period_rate_error));
-    return laws_[i].torque(input_, q, qd, u + kd * de + kp * e);
+    if (!leads_[i]) {
+      // a follower: the PD in its self-motion only (Pi = I - J^+ J); in the object's directions it is compliant,
+      // its input fed forward, and the leader's PD holds the object for the team
+      const auto& a = truth_.agents()[i].kinematics();
+      Eigen::MatrixXd j(kPose, a.dof());
+      a.object_pose_jacobian(q, j);
+      const Eigen::LDLT<Eigen::MatrixXd> jjt = (j * j.transpose()).ldlt();
+      error -= j.transpose() * jjt.solve(j * error);
+      rate_error -= j.transpose() * jjt.solve(j * rate_error);
+    }
+    return laws_[i].torque(input_, q, qd, u + kd * rate_error + kp * error);
   }
   for (int c = 3; c < kPose; ++c) error(c) = std::remainder(error(c), 2.0 * M_PI);  // roll and yaw wrapped
   // and the self-motion held at the reference's (its rate damped by the law's k_N)
-  return laws_[i].torque(q, qd, u + kd * (rate_ref - rate) + kp * error, kp * (reference_joints_[i] - q));
+  return laws_[i].torque(q, qd, u + kd * rate_error + kp * error, kp * (reference_joints_[i] - q));
 }
 
 void DynamicTeam::advance(const std::vector<Eigen::VectorXd>& inputs, double duration_s) {

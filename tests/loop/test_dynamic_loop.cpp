@@ -64,13 +64,23 @@ TEST(DynamicLoop, Thesis512DnmpcConvergesOnTheLinearizedPlant) {
 
 // The controller's masses and inertias (the NMPC's torque laws) off by 20% either way: the inner loops'
 // tracking PD on their integrated references keeps 5.1.1 on its task (without it, at 0.8 the arms sagged out of
-// their bounds within 2 s). 5.1.2 does not hold yet: docs/dynamics.md says what was tried.
+// their bounds within 2 s); for 5.1.2 the leader's PD holds the object and the follower is compliant in the
+// object's directions (with a reference reset every period in those directions, 5.1.2 ended 1-5 m off or the
+// integration failed; with each agent holding its own integrated reference it converged, but pushing 35-46 N
+// through the grasp).
 class DynamicMismatch : public ::testing::TestWithParam<double> {};
 
 TEST_P(DynamicMismatch, Thesis511CnmpcWithControllerMassesAndInertiasOffBy20PercentStillConverges) {
   const LoopRun r = run_scenario(load("thesis-5.1.1-dynamic-cnmpc.yaml", scenario::Plant::full, GetParam()));
   expect_task_done(r);
   EXPECT_GT(r.summary.dynamics->max_internal_force, 1e-3) << "the mismatched laws disagree through the grasp";
+}
+
+TEST_P(DynamicMismatch, Thesis512DnmpcWithControllerMassesAndInertiasOffBy20PercentStillConverges) {
+  const LoopRun r = run_scenario(load("thesis-5.1.2-dynamic-dnmpc.yaml", scenario::Plant::full, GetParam()));
+  expect_task_done(r);
+  EXPECT_LT(r.summary.converged_at_s, 23.0) << "as with exact masses (21.0 s)";
+  EXPECT_LT(r.summary.dynamics->max_internal_force, 25.0) << "measured 10-18 N: the follower does not fight the leader";
 }
 
 INSTANTIATE_TEST_SUITE_P(Scale, DynamicMismatch, ::testing::Values(0.8, 1.2));

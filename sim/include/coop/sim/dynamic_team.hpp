@@ -5,12 +5,12 @@
 //    (the true masses and inertias times controller.model_scale), on its own q_i, q_i' only, its input
 //    corrected by a critically damped PD (controller.tracking_bandwidth w: w^2, 2 w) on the deviation from its
 //    reference: the trajectory its inputs predict, integrated from its first measured state (for CNMPC its
-//    implied object pose k_i(q_i), and its joints along q' = J^+ v in the self-motion; for DNMPC its q_i in
-//    the self-motion, and in the object's directions the trajectory from this period's measured state, since
-//    two agents' own integrated references disagree there and would fight through the grasp), re-seeded from
-//    the measurement when more than 0.1 (m, rad) off. Zero when the plant follows the prediction, the cure
-//    when the masses are off (a reference reset every period lets gravity's error sag the arms period after
-//    period); evaluated
+//    implied object pose k_i(q_i), and its joints along q' = J^+ v in the self-motion; for DNMPC its q_i), re-seeded
+//    from the measurement when more than 0.1 (m, rad) off. For DNMPC only the leader (priority 1) applies the PD
+//    in every direction; a follower applies it in its self-motion only and is compliant in the object's
+//    directions (its input fed forward): two agents each holding their own integrated reference there
+//    disagree and fight through the grasp, and one reset every period lets gravity's error sag the object.
+//    Zero when the plant follows the prediction, the cure when the masses are off; evaluated
 //    continuously inside the plant (controller.inner_loop: continuous), at a fixed rate with the torques
 //    zero-order held (a digital loop), or once per sample and held (hold).
 //  - simulation.plant: full integrates the closed chain (DynamicPlant: CVODE BDF with projection) with the
@@ -70,11 +70,11 @@ class DynamicTeam {
   double period_start_s_ = 0.0;
   // per agent at the period's start: q_i, q_i' (DNMPC) or k_i, J_i q_i' and the joints (CNMPC)
   std::vector<Eigen::VectorXd> reference_position_, reference_rate_, reference_joints_;
-  std::vector<Eigen::VectorXd> period_position_, period_rate_;  // DNMPC: the measured q_i, q_i' at the period's start
   std::vector<Eigen::VectorXd> previous_inputs_;
   double previous_duration_s_ = 0.0;
   PlantSample sample_;
   std::vector<double> shares_;
+  std::vector<bool> leads_;  // DNMPC: the leader (priority 1) holds its own reference in every direction
   std::vector<Eigen::VectorXd> input_min_, input_max_;  // per agent: the bounds of its input
   MeasurementNoise noise_;
 };
