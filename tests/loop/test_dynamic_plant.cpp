@@ -11,6 +11,7 @@
 #include "coop/core/error.hpp"
 #include "coop/model/rotation.hpp"
 #include "coop/model/torque_law.hpp"
+#include "coop/sim/cvode.hpp"
 #include "coop/sim/dynamic_plant.hpp"
 
 namespace {
@@ -267,6 +268,152 @@ TEST(DynamicPlant, TheCnmpcInnerLoopMakesTheObjectADoubleIntegratorWithTheAgents
     EXPECT_LT((uneven->state().q[i] - even->state().q[i]).cwiseAbs().maxCoeff(), 1e-8) << "the motion does not depend on the shares";
     EXPECT_GT((uneven->last_sample().torque[i] - even->last_sample().torque[i]).cwiseAbs().maxCoeff(), 0.1) << "the torques do";
   }
+}
+
+// Formulation B (docs/dynamics.md, "The plants"): the same closed chain in independent coordinates
+// z = [x_o, a_1 of every agent], as a cross-check of formulation A (maximal coordinates, the closed form of
+// the multipliers, projection). Each agent's q_i(z) by Newton on k_i(q_i) = x_o with its a_1 fixed; its
+// velocity and acceleration from S_i = [J_i; e_a1'] (invertible while the elbow is bent): q_i' = G_i z',
+// q_i'' = G_i z'' + b_i, b_i = -S_i^-1 [J_i' q_i'; 0]; then d'Alembert in z:
+//   (E' M_o E + sum G_i' B_i G_i) z'' = sum G_i' (tau_i - h_i - B_i b_i) - E' h_o.
+// A drift-free ODE (the grasps hold by construction), integrated by CVODE Adams. Robot-specific (one free
+// joint per 6-coordinate agent) and singular where a_2 -> 0, so a test oracle, not a plant.
+class IndependentCoordinates {
+ public:
+  static constexpr int kFree = 3;  // a_1's index in q = [xB, yB, psiB, a1, a2, a3]
+  IndependentCoordinates(coop::model::TeamDynamics team, const TeamState& start, DynamicPlant::TorqueSource torque)
+      : team_(std::move(team)), torque_(std::move(torque)), q_(start.q) {}
+
+  int size() const { return 5 + static_cast<int>(q_.size()); }
+  Eigen::VectorXd coordinates(const TeamState& s) const {  // [z; z']
+    const int nz = size();
+    Eigen::VectorXd y(2 * nz);
+    y.head(5) = s.object_pose;
+    y.segment(nz, 5) = s.object_velocity;
+    for (std::size_t i = 0; i < q_.size(); ++i) {
+      y(5 + i) = s.q[i](kFree);
+      y(nz + 5 + i) = s.qd[i](kFree);
+    }
+    return y;
+  }
+  // q_i(z), warm-started at the last solution
+  void configure(const Eigen::VectorXd& z) {
+    const int free[5] = {0, 1, 2, 4, 5};
+    for (std::size_t i = 0; i < q_.size(); ++i) {
+      const auto& k = team_.agents()[i].kinematics();
+      q_[i](kFree) = z(5 + i);
+      for (int it = 0;; ++it) {
+        Pose5 r = k.object_pose(q_[i]) - z.head(5);
+        for (int c = 3; c < 5; ++c) r(c) = std::remainder(r(c), 2.0 * M_PI);
+        if (r.cwiseAbs().maxCoeff() < 1e-14) break;
+        if (it == 30) throw coop::Error("formulation B: agent " + std::to_string(i + 1) + "'s pose did not converge");
+        Eigen::MatrixXd j(5, 6), jf(5, 5);
+        k.object_pose_jacobian(q_[i], j);
+        for (int c = 0; c < 5; ++c) jf.col(c) = j.col(free[c]);
+        const Eigen::VectorXd step = jf.partialPivLu().solve(r);
+        for (int c = 0; c < 5; ++c) q_[i](free[c]) -= step(c);
+      }
+    }
+  }
+  void rhs(double t, const Eigen::VectorXd& y, Eigen::VectorXd& ydot) {
+    const int nz = size();
+    const Eigen::VectorXd zd = y.tail(nz);
+    configure(y.head(nz));
+    const Pose5 pose = y.head(5), velocity = zd.head(5);
+    Eigen::MatrixXd m = Eigen::MatrixXd::Zero(nz, nz);
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(nz);
+    m.topLeftCorner(5, 5) = team_.object().mass_matrix(pose);
+    f.head(5) = -team_.object().bias_force(pose, velocity);
+    for (std::size_t i = 0; i < q_.size(); ++i) {
+      Eigen::MatrixXd s(6, 6), j(5, 6);
+      team_.agents()[i].kinematics().object_pose_jacobian(q_[i], j);
+      s.topRows(5) = j;
+      s.row(5).setZero();
+      s(5, kFree) = 1.0;
+      const Eigen::PartialPivLU<Eigen::MatrixXd> lu(s);
+      Eigen::MatrixXd e = Eigen::MatrixXd::Zero(6, nz);  // [x_o'; a_1'] = e z'
+      e.topLeftCorner(5, 5).setIdentity();
+      e(5, 5 + i) = 1.0;
+      const Eigen::MatrixXd g = lu.solve(e);
+      const Eigen::VectorXd qd = g * zd;
+      coop::model::AgentTerms terms;
+      team_.agents()[i].terms(q_[i], qd, terms);
+      Eigen::VectorXd bias_rhs = Eigen::VectorXd::Zero(6);
+      bias_rhs.head(5) = -terms.jacobian_rate_velocity;
+      const Eigen::VectorXd b = lu.solve(bias_rhs);
+      m += g.transpose() * terms.mass * g;
+      f += g.transpose() * (torque_(i, t, q_[i], qd) - terms.bias - terms.mass * b);
+    }
+    ydot.resize(2 * nz);
+    ydot.head(nz) = zd;
+    ydot.tail(nz) = m.ldlt().solve(f);
+  }
+  TeamState state(const Eigen::VectorXd& y) {
+    const int nz = size();
+    configure(y.head(nz));
+    TeamState s;
+    s.q = q_;
+    s.object_pose = y.head(5);
+    s.object_velocity = y.segment(nz, 5);
+    for (std::size_t i = 0; i < q_.size(); ++i) {
+      Eigen::MatrixXd sm(6, 6), j(5, 6);
+      team_.agents()[i].kinematics().object_pose_jacobian(q_[i], j);
+      sm.topRows(5) = j;
+      sm.row(5).setZero();
+      sm(5, kFree) = 1.0;
+      Eigen::VectorXd w(6);
+      w << s.object_velocity, y(nz + 5 + i);
+      s.qd.push_back(sm.partialPivLu().solve(w));
+    }
+    return s;
+  }
+
+ private:
+  coop::model::TeamDynamics team_;
+  DynamicPlant::TorqueSource torque_;
+  std::vector<Eigen::VectorXd> q_;
+};
+
+// Formulations A and B agree (the design notes asked 1e-7 over 2 s): under gravity, moving, each agent's DNMPC
+// law on its own smooth input, the two inputs disagreeing (the grasp's constraint forces resolve it). Measured:
+// 2e-7 in the rates with A at its test tolerances (1e-10 / 1e-12), 4e-10 at 1e-12 / 1e-14: the gap is A's
+// tolerance, not a difference of the models.
+TEST(DynamicPlant, AgreesWithTheClosedChainInIndependentCoordinates) {
+  const auto t = team(9.8);
+  const std::vector<coop::model::TorqueLaw> laws = {law(1, 0.5), law(2, 0.5)};
+  const DynamicPlant::TorqueSource torque = [&](std::size_t i, double time, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+    Eigen::VectorXd u(6);
+    for (int k = 0; k < 6; ++k) u(k) = 0.3 * std::sin(1.7 * time + k + 2.0 * static_cast<double>(i));
+    return laws[i].torque(coop::model::TorqueInput::joint_acceleration, q, qd, u);
+  };
+  DynamicPlantOptions options = tight();
+  options.relative_tolerance = 1e-12;
+  options.absolute_tolerance = 1e-14;
+  DynamicPlant a(t, moving_start(t, 0.05, 4), options);
+  IndependentCoordinates b(t, a.state(), torque);
+  coop::sim::CvodeIntegrator oracle(
+      2 * b.size(), [&](double time, const Eigen::VectorXd& y, Eigen::VectorXd& ydot) { b.rhs(time, y, ydot); }, 1e-12, 1e-14);
+  Eigen::VectorXd y = b.coordinates(a.state());
+  double worst_pose = 0.0, worst_joint = 0.0, worst_rate = 0.0, moved = 0.0, internal = 0.0;
+  for (int k = 0; k < 20; ++k) {
+    internal = std::max(internal, a.advance(0.1, torque).max_internal_force);
+    oracle.integrate(y, 0.1 * k, 0.1 * (k + 1));
+    const TeamState sb = b.state(y);
+    worst_pose = std::max(worst_pose, (a.state().object_pose - sb.object_pose).cwiseAbs().maxCoeff());
+    worst_rate = std::max(worst_rate, (a.state().object_velocity - sb.object_velocity).cwiseAbs().maxCoeff());
+    for (std::size_t i = 0; i < 2; ++i) {
+      worst_joint = std::max(worst_joint, (a.state().q[i] - sb.q[i]).cwiseAbs().maxCoeff());
+      worst_rate = std::max(worst_rate, (a.state().qd[i] - sb.qd[i]).cwiseAbs().maxCoeff());
+    }
+    moved = std::max(moved, (a.state().object_pose - start().object_pose).head(3).norm());
+  }
+  std::cout << "A vs B over 2 s: object pose " << worst_pose << ", joints " << worst_joint << ", rates " << worst_rate
+            << "; the object moved " << moved << " m, internal force up to " << internal << " N\n";
+  EXPECT_GT(moved, 0.05) << "the team moved";
+  EXPECT_GT(internal, 0.1) << "the inputs disagree: the grasps carry constraint forces";
+  EXPECT_LT(worst_pose, 1e-8);
+  EXPECT_LT(worst_joint, 1e-8);
+  EXPECT_LT(worst_rate, 1e-8);
 }
 
 TEST(DynamicPlant, RefusesAStateThatDoesNotFitTheTeamAndATorqueThatIsNotFinite) {
