@@ -120,3 +120,28 @@ TEST(DynamicLoop, HardwareCnmpcConvergesWithinTheServosTorques) {
   EXPECT_NEAR(std::abs(last(4)), 0.48, 0.02);
   EXPECT_NEAR(std::abs(last(5)), 0.18, 0.02);
 }
+
+// controller.torque_rows: the lab's team with its bases' force limited to 1.5 N (the run without limits asks 2.5 N).
+// Without the rows the plant saturates the bases' forces (211 of 400 samples over 40 s here) and arrives late;
+// with them the plan keeps 90 % of the limit (torque_headroom 0.1), nothing saturates and it converges sooner.
+TEST(DynamicLoop, HardwareCnmpcWithTorqueRowsPlansWithinTheBasesForceLimits) {
+  for (bool rows : {false, true}) {
+    SCOPED_TRACE(rows ? "with torque rows" : "without");
+    scenario::Scenario sc = load("hardware-6.3.1-dynamic-cnmpc.yaml", scenario::Plant::full);
+    sc.duration_s = 22.0;  // converged at 20.4 s with the rows
+    for (auto& a : sc.agents) {
+      a.dynamics->torque_min.head(2).setConstant(-1.5);
+      a.dynamics->torque_max.head(2).setConstant(1.5);
+    }
+    sc.controller.torque_rows = rows;
+    const LoopRun r = run_scenario(sc);
+    if (rows) {
+      expect_task_done(r);
+      EXPECT_EQ(r.summary.dynamics->saturated_samples, 0);
+      for (double tau : r.summary.dynamics->max_torque) EXPECT_LE(tau, 1.5 * 0.9 + 1e-3);
+    } else {
+      EXPECT_GT(r.summary.dynamics->saturated_samples, 50);
+      EXPECT_FALSE(r.summary.converged) << "saturated, it arrives after 22 s (26.9 s)";
+    }
+  }
+}

@@ -110,7 +110,7 @@ VectorXd lagrangian_gradient(ocp::MultipleShootingNlp& nlp, const VectorXd& z, d
   return sigma * g + dense_jacobian(nlp, z).transpose() * lambda;
 }
 
-void check_derivatives(const ocp::StageProblem& problem, const VectorXd& x0, int samples = 20) {
+void check_derivatives(const ocp::StageProblem& problem, const VectorXd& x0, int samples = 20, bool hessian = true) {
   ocp::MultipleShootingNlp nlp(problem);
   std::mt19937 rng(17);
   std::normal_distribution<double> normal;
@@ -150,7 +150,7 @@ void check_derivatives(const ocp::StageProblem& problem, const VectorXd& x0, int
     }
     EXPECT_LT(worst_grad, 1e-6);
     EXPECT_LT(worst_jac, 1e-6);
-    EXPECT_LT(worst_hess, 1e-5);
+    if (hessian) EXPECT_LT(worst_hess, 1e-5);
   }
 }
 
@@ -281,6 +281,58 @@ TEST(OcpDerivatives, DynamicTeamWithRk4) {
   VectorXd x0(22);
   x0 << 0, -0.28126, 0.25256, M_PI / 2, 0, 0.05, 0.01, -0.02, 0.03, 0.0, start(false), start(true);
   check_derivatives(p, x0, 6);
+}
+
+// The torque rows (controller.torque_rows): the agents' laws on the lab's WidowX team (hardware parameters),
+// their Jacobians against central differences of the NLP (their curvature is left out of the Hessian by design),
+// and their values the law's torques.
+model::TorqueLaw widowx_law(bool second, model::TorqueInput input) {
+  model::AgentInertia in;
+  in.base_mass_kg = 4.5;
+  in.base_inertia_kgm2 = 0.11;
+  in.links = {{0.19, 0.127, 4.0e-4, 4.0e-4, 5e-5}, {0.112, 0.118, 2.2e-4, 2.2e-4, 3e-5}, {0.16, 0.058, 1.8e-4, 1.8e-4, 4e-5}};
+  return model::TorqueLaw(model::AgentDynamics(thesis_agent(second), in), model::ObjectDynamics({0.1, Eigen::Vector3d(1.48e-4, 1.88e-4, 5.44e-5)}),
+                          0.5, 10.0);
+}
+
+control::TorqueRows widowx_rows(bool second, model::TorqueInput input) {
+  return control::TorqueRows(widowx_law(second, input), input, (VectorXd(6) << -20, -20, -4, -3, -3, -1.2).finished(),
+                             (VectorXd(6) << 20, 20, 4, 3, 3, 1.2).finished());
+}
+
+TEST(OcpDerivatives, DynamicAgentWithTorqueRows) {
+  auto c = dynamic_agent_config(false);
+  c.torque_rows = widowx_rows(false, model::TorqueInput::joint_acceleration);
+  control::AgentProblem p(std::move(c));
+  EXPECT_EQ(p.constraint_dim(0), 6) << "stage 0's input is applied: its torques are rows too";
+  EXPECT_EQ(p.constraint_dim(1), 2 + 6);
+  EXPECT_EQ(p.constraint_dim(3), 2) << "none at the terminal stage";
+  check_derivatives(p, moving(start(false)), 6, false);
+  // the rows are the law's torques
+  ocp::StageValues v = ocp::StageValues::sized(12, 6, p.constraint_dim(1), false);
+  const VectorXd x = moving(start(false)), u = (VectorXd(6) << 0.3, -0.2, 0.1, 0.5, -0.4, 0.2).finished();
+  auto data = p.make_data(1);
+  p.evaluate(1, x, u, *data, v);
+  const VectorXd tau = widowx_law(false, model::TorqueInput::joint_acceleration).torque(model::TorqueInput::joint_acceleration, x.head(6), x.tail(6), u);
+  EXPECT_LT((v.g.tail(6) - tau).cwiseAbs().maxCoeff(), 1e-12);
+  const auto b = p.constraint_bounds(1);
+  EXPECT_EQ(b.hi(2 + 4), 3.0);
+  EXPECT_EQ(b.lo(2 + 5), -1.2) << "the wrist";
+}
+
+TEST(OcpDerivatives, DynamicTeamWithTorqueRows) {
+  auto c = team_config(control::Integrator::rk4);
+  c.order = 2;
+  c.rate_min.clear();
+  c.rate_max.clear();
+  c.Q = VectorXd::Constant(22, 10.0);
+  c.P = VectorXd::Constant(22, 20.0);
+  c.torque_rows = {widowx_rows(false, model::TorqueInput::object_acceleration), widowx_rows(true, model::TorqueInput::object_acceleration)};
+  control::TeamProblem p(std::move(c));
+  EXPECT_EQ(p.input_rows(0), 12);
+  VectorXd x0(22);
+  x0 << 0, -0.28126, 0.25256, M_PI / 2, 0, 0.05, 0.01, -0.02, 0.03, 0.0, start(false), start(true);
+  check_derivatives(p, x0, 6, false);
 }
 
 // x_o'' = u and q' = J^+ (v_o + t u) describe the same motion: after one step the arm's object pose is where

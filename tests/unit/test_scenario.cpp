@@ -83,6 +83,27 @@ TEST(Scenario, DynamicScenariosCarryMassesAndLoadShares) {
   EXPECT_EQ(sc.agents[0].Q.size(), 12);  // [q, qdot]
 }
 
+TEST(Scenario, TorqueRowsNeedALimitToKeepAndHeadroomBelowOne) {
+  const std::string text = read(kSource + "/scenarios/thesis-5.1.2-dynamic-dnmpc.yaml");
+  auto problems_of = [&](const std::string& controller) {
+    std::string t = text;
+    t.replace(t.find("controller:\n"), 12, "controller:\n" + controller);
+    try {
+      parse_scenario(t, "rows.yaml");
+      return std::string();
+    } catch (const coop::config::FileError& e) {
+      return std::string(e.what());
+    }
+  };
+  EXPECT_NE(problems_of("  torque_rows: true\n").find("controller.torque_rows: no agent has a finite torque_min or torque_max"), std::string::npos)
+      << "5.1.2 has no torque limits";
+  EXPECT_NE(problems_of("  torque_headroom: 1.0\n").find("controller.torque_headroom"), std::string::npos);
+  EXPECT_NE(problems_of("  torque_rows: yes\n").find("controller.torque_rows"), std::string::npos);
+  const Scenario hw = load_scenario(kSource + "/scenarios/hardware-6.3.1-dynamic-cnmpc.yaml");
+  EXPECT_FALSE(hw.controller.torque_rows) << "off unless asked";
+  EXPECT_DOUBLE_EQ(hw.controller.torque_headroom, 0.1);
+}
+
 TEST(Scenario, BadInputTableHasAtLeastTwentyFiles) { EXPECT_GE(bad_table().size(), 20u); }
 
 TEST(Scenario, EveryBadFileIsRefusedNamingTheKey) {

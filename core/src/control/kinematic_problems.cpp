@@ -44,6 +44,8 @@ AgentProblem::AgentProblem(AgentProblemConfig config)
   if (!(config_.sampling_time_s > 0)) throw Error("AgentProblem: sampling time must be > 0");
   if (!config_.obstacles.empty() && !(config_.object_radius_m > 0.0))
     throw Error("AgentProblem: obstacles need an object radius > 0");
+  if (config_.torque_rows && (config_.order != 2 || config_.torque_rows->rows() != n_))
+    throw Error("AgentProblem: torque rows need order 2 and one limit per joint");
   // the rows of every stage k >= 1, in this order (x_0 is the measurement: no rows)
   constraints_.add(0, std::make_unique<ObjectObstacleTerm>(config_.obstacles, config_.object_radius_m, config_.soft.obstacles));
   if (config_.min_arm_manipulability > 0)
@@ -122,10 +124,16 @@ void AgentProblem::set_higher_ranked_bases(const std::vector<std::vector<Eigen::
   ++bases_version_;
 }
 
-int AgentProblem::constraint_dim(int stage) const { return stage == 0 ? 0 : velocity_coupling_rows() + constraints_.rows(); }
+int AgentProblem::constraint_dim(int stage) const {
+  return (stage == 0 ? 0 : velocity_coupling_rows() + constraints_.rows()) + torque_rows(stage);
+}
 
 ocp::ConstraintBounds AgentProblem::constraint_bounds(int stage) const {
   ocp::ConstraintBounds b = ocp::ConstraintBounds::nonnegative(constraint_dim(stage));
+  if (const int t = torque_rows(stage); t > 0) {
+    b.lo.tail(t) = config_.torque_rows->torque_min();
+    b.hi.tail(t) = config_.torque_rows->torque_max();
+  }
   if (stage == 0) return b;
   const int v = velocity_coupling_rows();
   for (int c = 0; c < v; ++c) {
@@ -181,8 +189,14 @@ void AgentProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstV
     out.cost += u.dot(config_.R.cwiseProduct(u));
     out.cost_grad.tail(n_) = 2.0 * config_.R.cwiseProduct(u);
   }
-  if (stage == 0) return;
+  if (constraint_dim(stage) == 0) return;
   out.g_jac.setZero();
+  if (const int t = torque_rows(stage); t > 0) {
+    const int r = constraint_dim(stage) - t;
+    config_.torque_rows->evaluate(x.head(n_), x.tail(n_), u, out.g.tail(t), out.g_jac.block(r, 0, t, n_), out.g_jac.block(r, n_, t, n_),
+                                  out.g_jac.block(r, 2 * n_, t, n_));
+  }
+  if (stage == 0) return;
   const int v = velocity_coupling_rows();
   if (v > 0) velocity_coupling(config_.model, x, leader_velocities_.at(stage), out.g.head(v), out.g_jac.topRows(v), true);
   constraints_.evaluate(stage, x, v, out.g, out.g_jac);
@@ -378,6 +392,12 @@ TeamProblem::TeamProblem(TeamProblemConfig config) : config_(std::move(config)) 
   }
   if (!config_.obstacles.empty() && !(config_.object_radius_m > 0.0))
     throw Error("TeamProblem: obstacles need an object radius > 0");
+  if (!config_.torque_rows.empty()) {
+    if (config_.order != 2 || static_cast<int>(config_.torque_rows.size()) != agents)
+      throw Error("TeamProblem: torque rows need order 2 and one set per agent");
+    for (int i = 0; i < agents; ++i)
+      if (config_.torque_rows[i].rows() != config_.agents[i].dof()) throw Error("TeamProblem: torque rows need one limit per joint");
+  }
   // the rows of every stage k >= 1 after the joint-rate rows: every agent's implied object against the
   // obstacles (as the plant is judged), then every agent's singularity
   std::vector<StageConstraints::Slice> slices;
@@ -431,22 +451,23 @@ VectorXd TeamProblem::joint_rates(int agent, const VectorXd& q, const VectorXd& 
   return w;
 }
 
-int TeamProblem::constraint_dim(int stage) const {
+int TeamProblem::input_rows(int stage) const {
   int rows = 0;
-  if (stage < config_.horizon && config_.order == 1)
+  if (stage < config_.horizon && (config_.order == 1 || !config_.torque_rows.empty()))
     for (const auto& a : config_.agents) rows += a.dof();
-  if (stage >= 1) rows += constraints_->rows();
   return rows;
 }
+
+int TeamProblem::constraint_dim(int stage) const { return input_rows(stage) + (stage >= 1 ? constraints_->rows() : 0); }
 
 ocp::ConstraintBounds TeamProblem::constraint_bounds(int stage) const {
   ocp::ConstraintBounds b = ocp::ConstraintBounds::nonnegative(constraint_dim(stage));
   int r = 0;
-  if (stage < config_.horizon && config_.order == 1)
+  if (input_rows(stage) > 0)
     for (std::size_t i = 0; i < config_.agents.size(); ++i) {
       const int n = config_.agents[i].dof();
-      b.lo.segment(r, n) = config_.rate_min[i];
-      b.hi.segment(r, n) = config_.rate_max[i];
+      b.lo.segment(r, n) = config_.order == 1 ? config_.rate_min[i] : config_.torque_rows[i].torque_min();
+      b.hi.segment(r, n) = config_.order == 1 ? config_.rate_max[i] : config_.torque_rows[i].torque_max();
       r += n;
     }
   if (stage >= 1) constraints_->bounds(b, r);
@@ -515,6 +536,13 @@ void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVe
         out.g_jac.block(r, o, n, n) = f.rate_jac.leftCols(n);
         out.g_jac.block(r, nx_, n, m) = f.rate_jac.rightCols(m);
         r += n;
+      } else if (!config_.torque_rows.empty()) {  // the torques of the agent's law on q_i, q_i' = J_i^+ v_o, within its limits
+        MatrixXd d_q(n, n), d_qd(n, n), d_u(n, m);
+        config_.torque_rows[i].evaluate(x.segment(o, n), f.rate, u, out.g.segment(r, n), d_q, d_qd, d_u);
+        out.g_jac.block(r, o, n, n) = d_q + d_qd * f.rate_jac.leftCols(n);
+        out.g_jac.block(r, m, n, m) = d_qd * f.rate_jac.middleCols(n, m);
+        out.g_jac.block(r, nx_, n, m) = d_u + d_qd * f.rate_jac.rightCols(m);
+        r += n;
       }
     }
   }
@@ -560,6 +588,7 @@ void TeamProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const oc
       r += rate_rows;
     }
   }
+  r = input_rows(stage);  // the torque rows' curvature is left out (torque_rows.hpp)
   if (stage == 0) return;
   constraints_->add_hessian(stage, x, mu.segment(r, constraints_->rows()), hess.topLeftCorner(nx_, nx_));
 }

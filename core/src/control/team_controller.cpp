@@ -39,6 +39,22 @@ SolverSettings solver_settings(const scenario::Scenario& sc) {
 
 namespace {
 
+// the agents' torque limits as OCP rows (controller.torque_rows), each on its law with the controller's parameters
+std::vector<TorqueRows> torque_rows_of(const scenario::Scenario& sc) {
+  std::vector<TorqueRows> rows;
+  if (sc.model != scenario::Model::dynamic || !sc.controller.torque_rows) return rows;
+  const model::TeamDynamics controller = sc.team_dynamics(sc.controller.model_scale);
+  const auto input = sc.scheme == scenario::Scheme::cnmpc ? model::TorqueInput::object_acceleration : model::TorqueInput::joint_acceleration;
+  for (std::size_t i = 0; i < sc.agents.size(); ++i) {
+    const auto& d = *sc.agents[i].dynamics;
+    const double keep = 1.0 - sc.controller.torque_headroom;  // the rest is the inner loop's, for its feedback
+    rows.emplace_back(model::TorqueLaw(controller.agents()[i], controller.object(), d.load_share, sc.controller.null_space_gain), input,
+                      keep * d.torque_min, keep * d.torque_max);
+  }
+  return rows;
+}
+
+
 SoftConstraints soft_of(const scenario::Scenario& sc) {
   return {sc.controller.soft_coupling, sc.controller.soft_obstacles, sc.controller.soft_penalty};
 }
@@ -90,6 +106,7 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
   }
   if (sc.controller.singularity_margin > 0) c.min_arm_manipulability = model_.manipulability_for_margin(sc.controller.singularity_margin);
   c.soft = soft_of(sc);
+  if (auto rows = torque_rows_of(sc); !rows.empty()) c.torque_rows = rows[index];
   c.bound = spec.bound;
   if (spec.bound) {
     std::vector<std::pair<int, int>> higher;  // (rank, index)
@@ -219,6 +236,7 @@ CnmpcTeam::CnmpcTeam(const scenario::Scenario& sc) : dynamic_(sc.model == scenar
     c.min_arm_manipulability = models_[0].manipulability_for_margin(sc.controller.singularity_margin);
   c.soft = soft_of(sc);
   c.integrator = sc.controller.rk4 ? Integrator::rk4 : Integrator::euler;
+  c.torque_rows = torque_rows_of(sc);
   auto problem = std::make_unique<TeamProblem>(std::move(c));
   problem_ = problem.get();
   mpc_ = std::make_unique<MpcController>(std::move(problem), solver_settings(sc));

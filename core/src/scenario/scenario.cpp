@@ -434,7 +434,7 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
     const YAML::Node c = root["controller"];
     ControllerSpec& spec = sc.controller;
     std::set<std::string> keys = {"integrator", "obstacle_margin", "state_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver"};
-    if (sc.model == Model::dynamic) keys.insert({"inner_loop", "null_space_gain", "model_scale", "tracking_bandwidth"});
+    if (sc.model == Model::dynamic) keys.insert({"inner_loop", "null_space_gain", "model_scale", "tracking_bandwidth", "torque_rows", "torque_headroom"});
     if (r.check_map(c, "controller", keys, {})) {
       if (c["inner_loop"]) {
         const YAML::Node il = c["inner_loop"];
@@ -453,6 +453,19 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
         if (auto v = r.positive(c["model_scale"], "controller.model_scale")) spec.model_scale = *v;
       if (c["tracking_bandwidth"])
         if (auto v = r.non_negative(c["tracking_bandwidth"], "controller.tracking_bandwidth")) spec.tracking_bandwidth_rad_s = *v;
+      if (c["torque_headroom"])
+        if (auto v = r.non_negative(c["torque_headroom"], "controller.torque_headroom")) {
+          if (*v >= 1.0) r.problem("controller.torque_headroom", format_number(*v) + " leaves the rows no torque: it must be below 1");
+          else spec.torque_headroom = *v;
+        }
+      if (c["torque_rows"])
+        if (auto v = r.choice<bool>(c["torque_rows"], "controller.torque_rows", {{"true", true}, {"false", false}})) {
+          spec.torque_rows = *v;
+          bool limited = false;
+          for (const auto& a : sc.agents)
+            if (a.dynamics) limited = limited || a.dynamics->torque_min.array().isFinite().any() || a.dynamics->torque_max.array().isFinite().any();
+          if (*v && agents_good && !limited) r.problem("controller.torque_rows", "no agent has a finite torque_min or torque_max to keep");
+        }
       if (c["integrator"])
         if (auto v = r.choice<bool>(c["integrator"], "controller.integrator", {{"rk4", true}, {"euler", false}})) spec.rk4 = *v;
       if (c["obstacle_margin"])

@@ -15,12 +15,15 @@
 //   Constraints: joint rates J_i^+(q_i(k)) u_k within agent i's input bounds (k < N); obstacles on every
 //   agent's implied object pose k_i(q_i) (as the plant is judged; x_o may drift from them within the
 //   horizon) and singularity per agent (k >= 1).
+// Order 2 (the dynamic OCPs) may add the agents' torques within their limits at every stage k < N
+// (config torque_rows, control/torque_rows.hpp).
 // Second derivatives are exact: hand-written for the kinematics, forward AD (Dual2T) for the pseudo-inverse
-// flow and the manipulability.
+// flow and the manipulability; the torque rows' curvature alone is left out (torque_rows.hpp).
 #include <optional>
 #include <vector>
 
 #include "coop/control/constraint_terms.hpp"
+#include "coop/control/torque_rows.hpp"
 #include "coop/model/agent.hpp"
 #include "coop/model/geometry.hpp"
 #include "coop/ocp/stage_problem.hpp"
@@ -57,6 +60,8 @@ struct AgentProblemConfig {
   SoftConstraints soft;
   std::optional<model::AgentBound> bound;       ///< this agent's bounding ellipsoid
   std::vector<model::AgentBound> higher_ranked_bounds;  ///< one per higher-ranked agent to avoid
+  /// Order 2: the agent's torques within its limits at every stage k < N (the rows after all others).
+  std::optional<TorqueRows> torque_rows;
 };
 
 class AgentProblem : public ocp::StageProblem {
@@ -89,6 +94,8 @@ class AgentProblem : public ocp::StageProblem {
   const StageConstraints& constraints() const { return constraints_; }
   /// Rows of stages k >= 1 before the terms: the velocity coupling J_i(q) q' - v_o1(k) (order-2 followers).
   int velocity_coupling_rows() const { return config_.order == 2 && config_.follower ? model::kPoseDim : 0; }
+  /// The torque rows of a stage (k < N, with config().torque_rows), after every other row.
+  int torque_rows(int stage) const { return config_.torque_rows && stage < config_.horizon ? n_ : 0; }
   /// The leader's plan moves the coupling rows' values only; the other agents' bases move derivatives.
   unsigned long value_parameter_version() const override { return plan_version_; }
   unsigned long derivative_parameter_version() const override { return bases_version_; }
@@ -125,6 +132,9 @@ struct TeamProblemConfig {
   double min_arm_manipulability = 0.0;
   SoftConstraints soft;
   Integrator integrator = Integrator::rk4;
+  /// Order 2: empty, or one per agent: its torques (its law on q_i and the predicted q_i' = J_i^+ v_o) within
+  /// its limits at every stage k < N (the first rows of those stages).
+  std::vector<TorqueRows> torque_rows;
 };
 
 class TeamProblem : public ocp::StageProblem {
@@ -149,8 +159,11 @@ class TeamProblem : public ocp::StageProblem {
   void lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, double cost_weight,
                           const ocp::ConstVec& dyn_mult, const ocp::ConstVec& con_mult, ocp::StageData& data,
                           MatrixXd& hessian) const override;
-  /// The constraint terms of stages k >= 1, after the joint-rate rows of stages k < N (order 1).
+  /// The constraint terms of stages k >= 1, after the joint-rate rows (order 1) or the torque rows (order 2,
+  /// with config().torque_rows) of stages k < N.
   const StageConstraints& constraints() const { return *constraints_; }
+  /// The joint-rate or torque rows of a stage, before the terms.
+  int input_rows(int stage) const;
   /// Where the object's pose rate starts in x (order 2), and the agents' joints.
   static constexpr int object_velocity_offset() { return model::kPoseDim; }
 

@@ -91,6 +91,12 @@ struct ControllerSpec {
   double model_scale = 1.0;         ///< the controllers' masses and inertias are the true ones times this (mismatch)
   /// w (rad/s): the inner loop's PD (w^2, 2 w) on the deviation from the period's predicted trajectory; 0: none
   double tracking_bandwidth_rad_s = 20.0;
+  /// The agents' torque limits as rows of the OCP (every stage k < N; control/torque_rows.hpp); else only the
+  /// plant saturates the torques
+  bool torque_rows = false;
+  /// The fraction of every torque limit the rows leave to the inner loop's feedback (its PD, the controller's
+  /// model error): the rows keep (1 - this) of each limit
+  double torque_headroom = 0.1;
 };
 
 /// Dynamic model: the full closed chain (the default), or the controllers' own prediction model (the thesis'
