@@ -150,7 +150,9 @@ void check_derivatives(const ocp::StageProblem& problem, const VectorXd& x0, int
     }
     EXPECT_LT(worst_grad, 1e-6);
     EXPECT_LT(worst_jac, 1e-6);
-    if (hessian) EXPECT_LT(worst_hess, 1e-5);
+    if (hessian) {
+      EXPECT_LT(worst_hess, 1e-5);
+    }
   }
 }
 
@@ -286,7 +288,7 @@ TEST(OcpDerivatives, DynamicTeamWithRk4) {
 // The torque rows (controller.torque_rows): the agents' laws on the lab's WidowX team (hardware parameters),
 // their Jacobians against central differences of the NLP (their curvature is left out of the Hessian by design),
 // and their values the law's torques.
-model::TorqueLaw widowx_law(bool second, model::TorqueInput input) {
+model::TorqueLaw widowx_law(bool second) {
   model::AgentInertia in;
   in.base_mass_kg = 4.5;
   in.base_inertia_kgm2 = 0.11;
@@ -296,7 +298,7 @@ model::TorqueLaw widowx_law(bool second, model::TorqueInput input) {
 }
 
 control::TorqueRows widowx_rows(bool second, model::TorqueInput input) {
-  return control::TorqueRows(widowx_law(second, input), input, (VectorXd(6) << -20, -20, -4, -3, -3, -1.2).finished(),
+  return control::TorqueRows(widowx_law(second), input, (VectorXd(6) << -20, -20, -4, -3, -3, -1.2).finished(),
                              (VectorXd(6) << 20, 20, 4, 3, 3, 1.2).finished());
 }
 
@@ -313,7 +315,7 @@ TEST(OcpDerivatives, DynamicAgentWithTorqueRows) {
   const VectorXd x = moving(start(false)), u = (VectorXd(6) << 0.3, -0.2, 0.1, 0.5, -0.4, 0.2).finished();
   auto data = p.make_data(1);
   p.evaluate(1, x, u, *data, v);
-  const VectorXd tau = widowx_law(false, model::TorqueInput::joint_acceleration).torque(model::TorqueInput::joint_acceleration, x.head(6), x.tail(6), u);
+  const VectorXd tau = widowx_law(false).torque(model::TorqueInput::joint_acceleration, x.head(6), x.tail(6), u);
   EXPECT_LT((v.g.tail(6) - tau).cwiseAbs().maxCoeff(), 1e-12);
   const auto b = p.constraint_bounds(1);
   EXPECT_EQ(b.hi(2 + 4), 3.0);
