@@ -17,7 +17,60 @@ void check_dims(const OcpQpDims& d, const char* who) {
   if (d.nx < 1 || d.nu < 1 || d.horizon < 1 || static_cast<int>(d.ng.size()) != d.horizon + 1)
     throw Error(std::string(who) + ": dimensions must be positive and ng must have N + 1 entries");
 }
+using Pattern = RiccatiIpm::Pattern;
+
+// out = X M (assign) for a stage block M
+void times(const MatrixXd& x, const MatrixXd& m, const Pattern& p, MatrixXd& out) {
+  if (!p.sparse) {
+    out.noalias() = x * m;
+    return;
+  }
+  out.setZero();
+  for (const auto& e : p.entries) out.col(e.col) += e.value * x.col(e.row);
+}
+// out += M' X
+void add_transpose_times(const MatrixXd& m, const Pattern& p, const MatrixXd& x, MatrixXd& out) {
+  if (!p.sparse) {
+    out.noalias() += m.transpose() * x;
+    return;
+  }
+  for (const auto& e : p.entries) out.row(e.col) += e.value * x.row(e.row);
+}
+// out += M v
+template <class V, class O>
+void add_times_vector(const MatrixXd& m, const Pattern& p, const V& v, O&& out) {
+  if (!p.sparse) {
+    out.noalias() += m * v;
+    return;
+  }
+  for (const auto& e : p.entries) out(e.row) += e.value * v(e.col);
+}
+// out += M' v
+template <class V, class O>
+void add_transpose_times_vector(const MatrixXd& m, const Pattern& p, const V& v, O&& out) {
+  if (!p.sparse) {
+    out.noalias() += m.transpose() * v;
+    return;
+  }
+  for (const auto& e : p.entries) out(e.col) += e.value * v(e.row);
+}
+
 }  // namespace
+
+void RiccatiIpm::Pattern::build(const MatrixXd& m) {
+  entries.clear();
+  const auto full = m.size();
+  sparse = true;
+  for (Eigen::Index j = 0; j < m.cols() && sparse; ++j)
+    for (Eigen::Index i = 0; i < m.rows(); ++i)
+      if (m(i, j) != 0.0) {
+        if (static_cast<Eigen::Index>(entries.size()) * 2 >= full) {
+          sparse = false;
+          break;
+        }
+        entries.push_back({static_cast<int>(i), static_cast<int>(j), m(i, j)});
+      }
+}
 
 std::string QpResiduals::to_string() const {
   char text[160];
@@ -94,6 +147,7 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
       v->setZero(cap);
     for (VectorXd* v : {&s.r_z, &s.q, &s.dz}) v->setZero(nz);
     s.gz.setZero(ng);
+    s.gv.setZero(ng);
     s.wg.setZero(ng);
     for (VectorXd* v : {&s.r_dyn, &s.dpi, &s.p, &s.v, &s.tmp_x}) v->setZero(nx);
     s.rbar.setZero(nu);
@@ -107,6 +161,8 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     s.Rbar.setZero(nu, nu);
     s.Sbar.setZero(nu, nx);
     s.K.setZero(nu, nx);
+    s.a_pattern.entries.reserve(nx * nx);
+    s.b_pattern.entries.reserve(nx * nu);
     s.llt.compute(MatrixXd::Identity(nu, nu));  // its storage, once (a copy of LLT(nu) reads an unset status)
     best_z_.push_back(VectorXd::Zero(nz));
     best_pi_.push_back(VectorXd::Zero(nx));
@@ -177,21 +233,24 @@ void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
     s.r_z.noalias() = qp.H[k] * z;
     s.r_z += qp.h[k];
     if (k < n) {
-      s.r_z.head(nx).noalias() += qp.A[k].transpose() * sol.pi[k + 1];
-      s.r_z.tail(dims_.nu).noalias() += qp.B[k].transpose() * sol.pi[k + 1];
-      s.r_dyn.noalias() = qp.A[k] * z.head(nx);
-      s.r_dyn.noalias() += qp.B[k] * z.tail(dims_.nu);
+      add_transpose_times_vector(qp.A[k], s.a_pattern, sol.pi[k + 1], s.r_z.head(nx));
+      add_transpose_times_vector(qp.B[k], s.b_pattern, sol.pi[k + 1], s.r_z.tail(dims_.nu));
+      s.r_dyn.setZero();
+      add_times_vector(qp.A[k], s.a_pattern, z.head(nx), s.r_dyn);
+      add_times_vector(qp.B[k], s.b_pattern, z.tail(dims_.nu), s.r_dyn);
       s.r_dyn += qp.b[k] - sol.z[k + 1].head(nx);
       equality_residual_ = std::max(equality_residual_, s.r_dyn.lpNorm<Eigen::Infinity>());
     }
     if (k > 0) s.r_z.head(nx) -= sol.pi[k];
     dual_scale_ = std::max(dual_scale_, qp.h[k].lpNorm<Eigen::Infinity>());
     s.wg.setZero();  // here: sum of sigma * lambda per G row
+    const int w = s.g_width;
+    if (dims_.ng[k] > 0) s.gv.noalias() = qp.G[k].leftCols(w) * z.head(w);
     for (std::size_t i = 0; i < s.rows.size(); ++i) {
       const Row& r = s.rows[i];
       if (r.general) s.wg(r.idx) += r.sign * s.lam(i);
       else s.r_z(r.idx) -= r.sign * s.lam(i);
-      s.c(i) = row_value(qp, k, r, z);
+      s.c(i) = r.sign * ((r.general ? s.gv(r.idx) : z(r.idx)) - r.beta);
       s.r_t(i) = s.c(i) + (r.soft ? s.s(i) : 0.0) - s.t(i);
       inequality_residual_ = std::max(inequality_residual_, std::abs(s.r_t(i)));
       comp += s.t(i) * s.lam(i);
@@ -202,7 +261,7 @@ void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
         comp += s.s(i) * s.nu(i);
       }
     }
-    if (dims_.ng[k] > 0) s.r_z.noalias() -= qp.G[k].transpose() * s.wg;
+    if (dims_.ng[k] > 0) s.r_z.head(w).noalias() -= qp.G[k].leftCols(w).transpose() * s.wg;
     const int first = k == 0 ? nx : 0;  // stationarity in x_0 is not asked for: x_0 is fixed
     dual_residual_ = std::max(dual_residual_, s.r_z.tail(s.r_z.size() - first).lpNorm<Eigen::Infinity>());
   }
@@ -225,8 +284,9 @@ bool RiccatiIpm::factorize(const OcpQp& qp) {
       else s.Ht(r.idx, r.idx) += s.w(i);
     }
     if (dims_.ng[k] > 0) {
-      s.WG.noalias() = s.wg.asDiagonal() * qp.G[k];
-      s.Ht.noalias() += qp.G[k].transpose() * s.WG;
+      const int w = s.g_width;
+      s.WG.leftCols(w).noalias() = s.wg.asDiagonal() * qp.G[k].leftCols(w);
+      s.Ht.topLeftCorner(w, w).noalias() += qp.G[k].leftCols(w).transpose() * s.WG.leftCols(w);
     }
     scale = std::max(scale, qp.H[k].diagonal().cwiseAbs().maxCoeff());
   }
@@ -249,13 +309,13 @@ bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
   for (int k = n - 1; k >= 0; --k) {
     Stage& s = st_[k];
     const MatrixXd& P = st_[k + 1].P;
-    s.PA.noalias() = P * qp.A[k];
-    s.PB.noalias() = P * qp.B[k];
+    times(P, qp.A[k], s.a_pattern, s.PA);
+    times(P, qp.B[k], s.b_pattern, s.PB);
     s.Rbar = s.Ht.bottomRightCorner(nu, nu);
     s.Rbar.diagonal().array() += delta;
-    s.Rbar.noalias() += qp.B[k].transpose() * s.PB;
+    add_transpose_times(qp.B[k], s.b_pattern, s.PB, s.Rbar);
     s.Sbar = s.Ht.bottomLeftCorner(nu, nx);
-    s.Sbar.noalias() += qp.B[k].transpose() * s.PA;
+    add_transpose_times(qp.B[k], s.b_pattern, s.PA, s.Sbar);
     s.llt.compute(s.Rbar);
     if (s.llt.info() != Eigen::Success) {
       // near convergence the active rows' weights reach 1e12 and rounding can cost R + B'PB its definiteness:
@@ -270,7 +330,7 @@ bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
     if (k > 0) {
       s.P = s.Ht.topLeftCorner(nx, nx);
       s.P.diagonal().array() += delta;
-      s.P.noalias() += qp.A[k].transpose() * s.PA;
+      add_transpose_times(qp.A[k], s.a_pattern, s.PA, s.P);
       s.P.noalias() += s.Sbar.transpose() * s.K;
       for (int i = 0; i < nx; ++i)  // symmetric up to rounding: make it exactly so
         for (int j = 0; j < i; ++j) s.P(i, j) = s.P(j, i) = 0.5 * (s.P(i, j) + s.P(j, i));
@@ -292,7 +352,7 @@ void RiccatiIpm::newton_direction(const OcpQp& qp) {
       if (r.general) s.wg(r.idx) += y;
       else s.q(r.idx) -= y;
     }
-    if (dims_.ng[k] > 0) s.q.noalias() -= qp.G[k].transpose() * s.wg;
+    if (dims_.ng[k] > 0) s.q.head(s.g_width).noalias() -= qp.G[k].leftCols(s.g_width).transpose() * s.wg;
   }
   // backward pass on the vectors
   st_[n].p = st_[n].q;
@@ -302,13 +362,13 @@ void RiccatiIpm::newton_direction(const OcpQp& qp) {
     s.v.noalias() = next.P * s.r_dyn;
     s.v += next.p;
     s.rbar = s.q.tail(nu);
-    s.rbar.noalias() += qp.B[k].transpose() * s.v;
+    add_transpose_times_vector(qp.B[k], s.b_pattern, s.v, s.rbar);
     s.kff = s.rbar;
     s.llt.solveInPlace(s.kff);
     s.kff = -s.kff;
     if (k > 0) {
       s.p = s.q.head(nx);
-      s.p.noalias() += qp.A[k].transpose() * s.v;
+      add_transpose_times_vector(qp.A[k], s.a_pattern, s.v, s.p);
       s.p.noalias() += s.Sbar.transpose() * s.kff;
     }
   }
@@ -320,15 +380,15 @@ void RiccatiIpm::newton_direction(const OcpQp& qp) {
     s.dz.tail(nu) = s.kff;
     s.dz.tail(nu).noalias() += s.K * s.dz.head(nx);
     next.dz.head(nx) = s.r_dyn;
-    next.dz.head(nx).noalias() += qp.A[k] * s.dz.head(nx);
-    next.dz.head(nx).noalias() += qp.B[k] * s.dz.tail(nu);
+    add_times_vector(qp.A[k], s.a_pattern, s.dz.head(nx), next.dz.head(nx));
+    add_times_vector(qp.B[k], s.b_pattern, s.dz.tail(nu), next.dz.head(nx));
     next.dpi = next.p;
     next.dpi.noalias() += next.P * next.dz.head(nx);
   }
   // the eliminated rows
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
-    if (dims_.ng[k] > 0) s.gz.noalias() = qp.G[k] * s.dz;
+    if (dims_.ng[k] > 0) s.gz.noalias() = qp.G[k].leftCols(s.g_width) * s.dz.head(s.g_width);
     for (std::size_t i = 0; i < s.rows.size(); ++i) {
       const Row& r = s.rows[i];
       s.dlam(i) = s.w(i) * (s.rhs(i) - row_direction(k, r, s.dz));
@@ -362,6 +422,15 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
   const int n = dims_.horizon, nx = dims_.nx;
   const double rho = qp.soft_penalty;
   build_rows(qp);
+  for (int k = 0; k <= n; ++k) {
+    Stage& s = st_[k];
+    if (k < n) {
+      s.a_pattern.build(qp.A[k]);
+      s.b_pattern.build(qp.B[k]);
+    }
+    s.g_width = static_cast<int>(qp.G[k].cols());
+    while (s.g_width > 0 && qp.G[k].col(s.g_width - 1).isZero(0.0)) --s.g_width;
+  }
   sol.z[0].head(nx) = qp.x_init;
   for (auto& p : sol.pi) p.setZero();
   // a cold interior start: slacks of the rows at least 0.1 (soft rows take up what the start violates)

@@ -90,6 +90,18 @@ class RiccatiIpm {
   /// Solves `qp` from a cold interior point; `sol.z` on entry is the primal start (x_0 is taken from x_init).
   QpStatus solve(const OcpQp& qp, OcpQpSolution& sol);
 
+  // A dynamics block by its nonzeros when it is sparse (at most half full: the double integrators of the
+  // dynamic DNMPC, the identities of the kinematic one), else used dense. Capacity reserved: no allocation.
+  struct Entry {
+    int row, col;
+    double value;
+  };
+  struct Pattern {
+    std::vector<Entry> entries;
+    bool sparse = false;
+    void build(const MatrixXd& m);
+  };
+
  private:
   struct Row {
     int idx;        // variable index (bound) or G row (general)
@@ -100,6 +112,9 @@ class RiccatiIpm {
   };
   struct Stage {
     std::vector<Row> rows;  // capacity reserved: no allocation when rebuilt
+    Pattern a_pattern, b_pattern;
+    int g_width = 0;  // G's columns after these are zero (the rows of the state only): the products skip them
+    VectorXd gv;      // G z at the iterate
     VectorXd t, lam, s, nu, dt, dlam, ds, dnu, w, rhs, r_t, r_s, r_lt, r_ns, c;
     VectorXd r_z, q, dz, gz, wg;  // gz: G dz scratch; wg: per G row summed weight
     VectorXd r_dyn, dpi, p, v, rbar, kff, tmp_x, tmp_u;
