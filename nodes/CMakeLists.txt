@@ -1,4 +1,5 @@
 add_subdirectory(dds)
+add_subdirectory(service)
 
 # The executables: thin shells around core/ and sim/, each linking only the modules it uses.
 add_executable(coop coop/main.cpp coop/dds_run.cpp)

@@ -12,6 +12,7 @@ add_executable(coop_unit_tests
   unit/test_actuator_safety.cpp
   unit/test_plan_handoff.cpp
   unit/test_cycle_assembler.cpp
+  unit/test_service_watchdog.cpp
   unit/terms.cpp
   unit/model_terms.cpp
 )
@@ -19,6 +20,11 @@ target_link_libraries(coop_unit_tests PRIVATE coop::control coop::run GTest::gte
 target_compile_definitions(coop_unit_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
 gtest_discover_tests(coop_unit_tests PROPERTIES LABELS unit)
+
+# The service manager's protocol (nodes/service), against sockets of the test's own.
+add_executable(coop_service_tests unit/test_systemd_notify.cpp)
+target_link_libraries(coop_service_tests PRIVATE coop::service GTest::gtest_main coop_warnings)
+gtest_discover_tests(coop_service_tests PROPERTIES LABELS unit)
 
 add_executable(coop_cli_tests cli/test_validate.cpp cli/test_run.cpp cli/test_report.cpp cli/test_limits.cpp)
 target_link_libraries(coop_cli_tests PRIVATE coop::report GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)

@@ -1,0 +1,27 @@
+#pragma once
+// When a participant running as a systemd service pings its watchdog (docs/deploy.md): systemd's
+// WatchdogSec gives the interval (WATCHDOG_USEC); a ping is due at half of it, and only from a loop that made
+// progress since the last ping (a participant stuck in a solve, or waiting on inputs that never come, goes
+// silent and is restarted). No clock of its own: the caller passes the time (s, any monotonic origin).
+#include <optional>
+
+namespace coop::policy {
+
+class ServiceWatchdog {
+ public:
+  /// `interval_s` > 0: systemd's watchdog interval; none: no watchdog (pings never due).
+  explicit ServiceWatchdog(std::optional<double> interval_s);
+  bool enabled() const { return interval_s_.has_value(); }
+  /// The loop made progress at `now_s` (a cycle completed, a sample handled).
+  void progress(double now_s);
+  /// Whether a ping should be sent now: progress since the last ping, and half the interval gone since it.
+  /// Marks it sent when true.
+  bool ping_due(double now_s);
+
+ private:
+  std::optional<double> interval_s_;
+  double last_ping_s_ = -1e300;
+  bool progressed_ = false;
+};
+
+}  // namespace coop::policy
