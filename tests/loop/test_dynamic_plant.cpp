@@ -325,12 +325,7 @@ class IndependentCoordinates {
     m.topLeftCorner(5, 5) = team_.object().mass_matrix(pose);
     f.head(5) = -team_.object().bias_force(pose, velocity);
     for (std::size_t i = 0; i < q_.size(); ++i) {
-      Eigen::MatrixXd s(6, 6), j(5, 6);
-      team_.agents()[i].kinematics().object_pose_jacobian(q_[i], j);
-      s.topRows(5) = j;
-      s.row(5).setZero();
-      s(5, kFree) = 1.0;
-      const Eigen::PartialPivLU<Eigen::MatrixXd> lu(s);
+      const Eigen::PartialPivLU<Eigen::MatrixXd> lu = free_joint_system(i);
       Eigen::MatrixXd e = Eigen::MatrixXd::Zero(6, nz);  // [x_o'; a_1'] = e z'
       e.topLeftCorner(5, 5).setIdentity();
       e(5, 5 + i) = 1.0;
@@ -356,19 +351,23 @@ class IndependentCoordinates {
     s.object_pose = y.head(5);
     s.object_velocity = y.segment(nz, 5);
     for (std::size_t i = 0; i < q_.size(); ++i) {
-      Eigen::MatrixXd sm(6, 6), j(5, 6);
-      team_.agents()[i].kinematics().object_pose_jacobian(q_[i], j);
-      sm.topRows(5) = j;
-      sm.row(5).setZero();
-      sm(5, kFree) = 1.0;
       Eigen::VectorXd w(6);
       w << s.object_velocity, y(nz + 5 + i);
-      s.qd.push_back(sm.partialPivLu().solve(w));
+      s.qd.push_back(free_joint_system(i).solve(w));
     }
     return s;
   }
 
  private:
+  // S_i = [J_i; e_a1'] at q_i, factored: [x_o'; a_1'] = S_i q_i'
+  Eigen::PartialPivLU<Eigen::MatrixXd> free_joint_system(std::size_t i) const {
+    Eigen::MatrixXd s(6, 6), j(5, 6);
+    team_.agents()[i].kinematics().object_pose_jacobian(q_[i], j);
+    s.topRows(5) = j;
+    s.row(5).setZero();
+    s(5, kFree) = 1.0;
+    return Eigen::PartialPivLU<Eigen::MatrixXd>(s);
+  }
   coop::model::TeamDynamics team_;
   DynamicPlant::TorqueSource torque_;
   std::vector<Eigen::VectorXd> q_;

@@ -272,17 +272,26 @@ TEST(OcpDerivatives, DynamicFollowerWithPoseAndVelocityCoupling) {
   check_derivatives(p, moving(start(true)));
 }
 
-TEST(OcpDerivatives, DynamicTeamWithRk4) {
+// the dynamic CNMPC (x = [x_o, v_o, q_1, q_2], u the object's acceleration) and a moving state of it
+control::TeamProblemConfig dynamic_team_config() {
   auto c = team_config(control::Integrator::rk4);
   c.order = 2;
   c.rate_min.clear();
   c.rate_max.clear();
   c.Q = VectorXd::Constant(22, 10.0);
   c.P = VectorXd::Constant(22, 20.0);
-  control::TeamProblem p(std::move(c));
+  return c;
+}
+
+VectorXd moving_team() {
   VectorXd x0(22);
   x0 << 0, -0.28126, 0.25256, M_PI / 2, 0, 0.05, 0.01, -0.02, 0.03, 0.0, start(false), start(true);
-  check_derivatives(p, x0, 6);
+  return x0;
+}
+
+TEST(OcpDerivatives, DynamicTeamWithRk4) {
+  control::TeamProblem p(dynamic_team_config());
+  check_derivatives(p, moving_team(), 6);
 }
 
 // The torque rows (controller.torque_rows): the agents' laws on the lab's WidowX team (hardware parameters),
@@ -323,18 +332,11 @@ TEST(OcpDerivatives, DynamicAgentWithTorqueRows) {
 }
 
 TEST(OcpDerivatives, DynamicTeamWithTorqueRows) {
-  auto c = team_config(control::Integrator::rk4);
-  c.order = 2;
-  c.rate_min.clear();
-  c.rate_max.clear();
-  c.Q = VectorXd::Constant(22, 10.0);
-  c.P = VectorXd::Constant(22, 20.0);
+  auto c = dynamic_team_config();
   c.torque_rows = {widowx_rows(false, model::TorqueInput::object_acceleration), widowx_rows(true, model::TorqueInput::object_acceleration)};
   control::TeamProblem p(std::move(c));
   EXPECT_EQ(p.input_rows(0), 12);
-  VectorXd x0(22);
-  x0 << 0, -0.28126, 0.25256, M_PI / 2, 0, 0.05, 0.01, -0.02, 0.03, 0.0, start(false), start(true);
-  check_derivatives(p, x0, 6, false);
+  check_derivatives(p, moving_team(), 6, false);
 }
 
 // x_o'' = u and q' = J^+ (v_o + t u) describe the same motion: after one step the arm's object pose is where

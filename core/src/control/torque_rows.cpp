@@ -22,28 +22,22 @@ void TorqueRows::evaluate(const ocp::ConstVec& q, const ocp::ConstVec& qd, const
   const model::TorqueLaw::Affine a = law_.affine(input_, q, qd);
   tau = a.gain * u + a.offset;
   d_u = a.gain;
-  // central differences, the step scaled to the coordinate (their error ~ step^2, rounding ~ eps / step)
-  auto torque_at = [&](const Eigen::VectorXd& qq, const Eigen::VectorXd& qqd) {
-    const model::TorqueLaw::Affine b = law_.affine(input_, qq, qqd);
-    return Eigen::VectorXd(b.gain * u + b.offset);
-  };
+  // central differences in each coordinate of q, then of q', the step scaled to the coordinate (their error
+  // ~ step^2, rounding ~ eps / step)
   Eigen::VectorXd qp = q, qdp = qd;
-  for (int j = 0; j < q.size(); ++j) {
-    const double step = 1e-6 * std::max(1.0, std::abs(q(j)));
-    qp(j) = q(j) + step;
-    const Eigen::VectorXd plus = torque_at(qp, qdp);
-    qp(j) = q(j) - step;
-    d_q.col(j) = (plus - torque_at(qp, qdp)) / (2.0 * step);
-    qp(j) = q(j);
-  }
-  for (int j = 0; j < qd.size(); ++j) {
-    const double step = 1e-6 * std::max(1.0, std::abs(qd(j)));
-    qdp(j) = qd(j) + step;
-    const Eigen::VectorXd plus = torque_at(qp, qdp);
-    qdp(j) = qd(j) - step;
-    d_qd.col(j) = (plus - torque_at(qp, qdp)) / (2.0 * step);
-    qdp(j) = qd(j);
-  }
+  auto differentiate = [&](Eigen::VectorXd& point, const ocp::ConstVec& at, Eigen::Ref<Eigen::MatrixXd> jacobian) {
+    for (int j = 0; j < at.size(); ++j) {
+      const double step = 1e-6 * std::max(1.0, std::abs(at(j)));
+      point(j) = at(j) + step;
+      const model::TorqueLaw::Affine plus = law_.affine(input_, qp, qdp);
+      point(j) = at(j) - step;
+      const model::TorqueLaw::Affine minus = law_.affine(input_, qp, qdp);
+      jacobian.col(j) = ((plus.gain * u + plus.offset) - (minus.gain * u + minus.offset)) / (2.0 * step);
+      point(j) = at(j);
+    }
+  };
+  differentiate(qp, q, d_q);
+  differentiate(qdp, qd, d_qd);
 }
 
 }  // namespace coop::control

@@ -193,9 +193,13 @@ void RiccatiIpm::restore_best(OcpQpSolution& sol) {
   }
 }
 
-double RiccatiIpm::row_value(const OcpQp& qp, int k, const Row& r, const VectorXd& z) const {
-  const double a_z = r.general ? qp.G[k].row(r.idx).dot(z) : z(r.idx);
-  return r.sign * (a_z - r.beta);
+double RiccatiIpm::row_value(int k, const Row& r, const VectorXd& z) const {
+  return r.sign * ((r.general ? st_[k].gv(r.idx) : z(r.idx)) - r.beta);
+}
+
+void RiccatiIpm::general_rows(const OcpQp& qp, int k, const VectorXd& z) {
+  Stage& s = st_[k];
+  if (dims_.ng[k] > 0) s.gv.noalias() = qp.G[k].leftCols(s.g_width) * z.head(s.g_width);
 }
 
 double RiccatiIpm::row_direction(int k, const Row& r, const VectorXd& dz) const {
@@ -245,12 +249,12 @@ void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
     dual_scale_ = std::max(dual_scale_, qp.h[k].lpNorm<Eigen::Infinity>());
     s.wg.setZero();  // here: sum of sigma * lambda per G row
     const int w = s.g_width;
-    if (dims_.ng[k] > 0) s.gv.noalias() = qp.G[k].leftCols(w) * z.head(w);
+    general_rows(qp, k, z);
     for (std::size_t i = 0; i < s.rows.size(); ++i) {
       const Row& r = s.rows[i];
       if (r.general) s.wg(r.idx) += r.sign * s.lam(i);
       else s.r_z(r.idx) -= r.sign * s.lam(i);
-      s.c(i) = r.sign * ((r.general ? s.gv(r.idx) : z(r.idx)) - r.beta);
+      s.c(i) = row_value(k, r, z);
       s.r_t(i) = s.c(i) + (r.soft ? s.s(i) : 0.0) - s.t(i);
       inequality_residual_ = std::max(inequality_residual_, std::abs(s.r_t(i)));
       comp += s.t(i) * s.lam(i);
@@ -436,9 +440,10 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
   // a cold interior start: slacks of the rows at least 0.1 (soft rows take up what the start violates)
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
+    general_rows(qp, k, sol.z[k]);
     for (std::size_t i = 0; i < s.rows.size(); ++i) {
       const Row& r = s.rows[i];
-      const double c = row_value(qp, k, r, sol.z[k]);
+      const double c = row_value(k, r, sol.z[k]);
       if (r.soft) {
         s.s(i) = std::max(0.1, 0.1 - c);
         s.t(i) = c + s.s(i);

@@ -131,7 +131,8 @@ class RiccatiIpm {
   double kkt_error() const { return std::max({residual_, dual_residual_ / dual_scale_, mu_}); }
   void save_best(const OcpQpSolution& sol);
   void restore_best(OcpQpSolution& sol);
-  double row_value(const OcpQp& qp, int k, const Row& r, const VectorXd& z) const;
+  void general_rows(const OcpQp& qp, int k, const VectorXd& z);  // stage k's gv = G z
+  double row_value(int k, const Row& r, const VectorXd& z) const;  // c of a row at z (general rows: from gv)
   double row_direction(int k, const Row& r, const VectorXd& dz) const;  // a' dz (general rows: from gz)
 
   OcpQpDims dims_;

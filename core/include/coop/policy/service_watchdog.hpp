@@ -1,5 +1,5 @@
 #pragma once
-// When a participant running as a systemd service pings its watchdog (docs/deploy.md): systemd's
+// When a participant running as a systemd service pings its watchdog (systemd.service(5), WatchdogSec=): systemd's
 // WatchdogSec gives the interval (WATCHDOG_USEC); a ping is due at half of it, and only from a loop that made
 // progress since the last ping (a participant stuck in a solve, or waiting on inputs that never come, goes
 // silent and is restarted). No clock of its own: the caller passes the time (s, any monotonic origin).
