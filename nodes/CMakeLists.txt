@@ -1,5 +1,5 @@
-add_subdirectory(dds)
 add_subdirectory(service)
+add_subdirectory(dds)
 
 # The executables: thin shells around core/ and sim/, each linking only the modules it uses.
 add_executable(coop coop/main.cpp coop/dds_run.cpp)

@@ -32,8 +32,15 @@ NodeContext::NodeContext(const std::string& n, const NodeOptions& o)
 void NodeContext::report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail, double solve_ms,
                          std::uint32_t fallback_count) {
   fallbacks = std::max(fallbacks, fallback_count);
+  progress();
   write_status(status, name, state, cycle, solve_ms, fallbacks, static_cast<std::uint32_t>(checker.dropped()), detail,
                deadline_misses);
+}
+
+void NodeContext::progress() {
+  const double now = monotonic_s();
+  service_watchdog.progress(now);
+  if (service_watchdog.ping_due(now) && !notifier.watchdog()) spdlog::warn("{}: service watchdog: {}", name, notifier.last_error());
 }
 
 ControllerEndpoints::ControllerEndpoints(NodeContext& ctx)
@@ -78,6 +85,7 @@ void NodeContext::wait_until_matched(const std::function<bool()>& ready, const s
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   report(coop_LIFECYCLE_READY, 0);
+  if (!notifier.ready(name + ": " + what + " matched")) spdlog::warn("{}: service manager: {}", name, notifier.last_error());
 }
 
 bool NodeContext::stop_received(std::string* reason) {
@@ -150,6 +158,7 @@ int run_node(const std::string& name, const NodeOptions& options, const std::fun
     ctx->report(coop_LIFECYCLE_STARTING, 0);
     const ExitCode exit = body(*ctx);
     ctx->report(exit == ExitCode::ok ? coop_LIFECYCLE_FINISHED : coop_LIFECYCLE_FAILED, 0);
+    ctx->notifier.stopping(exit == ExitCode::ok ? "finished" : "failed");
     dds_wait_for_acks(ctx->status.handle(), ctx->ack_timeout());  // the final counts reach the recorder
     if (ctx->checker.dropped() > 0)
       spdlog::warn("{}: dropped {} invalid samples (last: {})", name, ctx->checker.dropped(), ctx->checker.last_reason());

@@ -11,6 +11,8 @@
 #include <optional>
 #include <string>
 
+#include "coop/policy/service_watchdog.hpp"
+#include "coop/service/systemd_notify.hpp"
 #include "coop/dds/messages.hpp"
 
 namespace coop::dds {
@@ -45,7 +47,12 @@ struct NodeContext {
   Writer<coop_Stop> stop_writer;
   Reader<coop_ParticipantStatus> peer_status;  ///< the other participants' statuses: their liveliness
   SampleChecker checker;
-  /// Publishes the lifecycle state.
+  /// The service manager (a participant run as a systemd unit; inert otherwise) and when to ping its watchdog.
+  service::SystemdNotifier notifier = service::SystemdNotifier::from_environment();
+  policy::ServiceWatchdog service_watchdog{notifier.watchdog_interval_s()};
+  /// The participant's loop made progress (a cycle done): pings the service watchdog when due.
+  void progress();
+  /// Publishes the lifecycle state (and counts as progress).
   void report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail = "", double solve_ms = 0.0,
               std::uint32_t fallbacks = 0);
   std::uint32_t fallbacks = 0;        ///< kept for the final status
