@@ -282,6 +282,7 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       flags &= ~(kFlagStaleCommand | kFlagUntracked);
       status.frame_to_state_ms = (monotonic_s() - m->stamp_s) * 1e3;
       status.state_cycle = m->cycle;
+      ctx.last_cycle = m->cycle;
       if (!lockstep) publish_status();
     });
     // read: this robot's commands

@@ -18,7 +18,7 @@
 #include "coop/dds/messages.hpp"
 #include "coop/core/files.hpp"
 #include "coop/core/names.hpp"
-#include "coop/run/cycle_assembler.hpp"
+#include "run_record.hpp"
 
 #include <nlohmann/json.hpp>
 #include <cmath>
@@ -168,36 +168,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
 
   dds::Participant participant(o.domain);
   dds::Topics topics(participant);
-  // the record's readers keep every sample until taken (qos::record): `coop` is not in the lock-step loop,
-  // and a keep-last 32 reader lost true states when coop was descheduled for 32 cycles on a loaded host
-  const dds::Reader<coop_AgentState> true_reader(participant, topics.true_state, dds::qos::record(dds::qos::state));
-  const dds::Reader<coop_AgentCommand> command_reader(participant, topics.command, dds::qos::record(dds::qos::command));
-  const dds::Reader<coop_ObjectPlan> plan_reader(participant, topics.plan, dds::qos::record(dds::qos::plan));
-  const dds::Reader<coop_PlantSample> plant_reader(participant, topics.plant, dds::qos::record(dds::qos::state));
-  auto stop_reader = dds::make_reader(participant, topics.stop, dds::qos::stop);
-  auto stop_writer = dds::make_writer(participant, topics.stop, dds::qos::stop);
-  auto status_reader = dds::make_reader(participant, topics.status, dds::qos::status);
-  std::map<std::string, std::uint32_t> dropped_by;  // participant -> invalid samples it dropped
-  std::uint32_t deadline_misses = 0;                // reported by the sim
-  dds::WaitSet waitset(participant);
-  waitset.attach(true_reader);
-  waitset.attach(command_reader);
-  waitset.attach(plan_reader);
-  waitset.attach(plant_reader);
-  waitset.attach(stop_reader);
-  dds::SampleChecker checker(sc);
-  const dds::Reader<coop_ActuatorStatus> actuator_reader(participant, topics.actuator_status, dds::qos::record(dds::qos::state));
-  std::vector<double> frame_to_state_ms, command_to_wire_ms;
-  std::map<std::uint32_t, dds::ActuatorStatusSample> last_actuator;  // agent id -> its newest status
-  auto take_actuators = [&] {
-    actuator_reader.take_each([&](const coop_ActuatorStatus& raw) {
-      const auto a = checker.actuator_status(raw);
-      if (!a) return;
-      if (a->frame_to_state_ms > 0) frame_to_state_ms.push_back(a->frame_to_state_ms);
-      if (a->applied && a->command_to_wire_ms > 0) command_to_wire_ms.push_back(a->command_to_wire_ms);
-      last_actuator[a->agent_id] = *a;
-    });
-  };
+  RunRecord record(sc, participant, topics, recorder, progress, start);
 
   const std::vector<std::string> common = {"--scenario", o.scenario_path, "--domain", std::to_string(o.domain),
                                            "--lockstep-timeout", std::to_string(o.lockstep_timeout_s)};
@@ -260,146 +231,65 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   }
   if (!o.devices) start_child(kSimName, "coop-sim", {});
 
-  std::map<std::uint32_t, std::size_t> index;
-  for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
-  const std::size_t controllers = sc.scheme == scenario::Scheme::dnmpc ? sc.agents.size() : 1;
   const int steps = sc.steps();
-  const bool dynamic = sc.model == scenario::Model::dynamic;
-  run::CycleAssembler assembler(static_cast<int>(sc.agents.size()), static_cast<int>(controllers), steps, dynamic);
-  bool finished = false;
   Result result;
   const double overall_deadline = start + 60.0 + steps * o.lockstep_timeout_s;
   bool drained_after_exit = false;  // the readers were taken once more after every participant ended
   bool stalled = false;             // fault injection: the recorder stall happened
 
-  auto take_statuses = [&] {  // the participants' counts of dropped samples, the sim's deadline misses
-    status_reader.take_each([&](const coop_ParticipantStatus& s) {
-      if (checker.status(s)) {
-        dropped_by[dds::text(s.name)] = s.dropped_samples;
-        deadline_misses = std::max(deadline_misses, s.deadline_misses);
-      }
-    });
-  };
-  auto take_stops = [&] {
-    stop_reader.take_each([&](const coop_Stop& s) {
-      const auto valid = checker.stop(s);
-      if (!valid) return;
-      const std::string& reason = *valid;
-      if (reason == "finished") {
-        finished = true;
-      } else if (result.failure.empty()) {
-        result.failure = dds::text(s.source) + " stopped the team: " + reason;
-      }
-    });
-  };
-  // read: the true states, the commands' arrivals and the plans, into the assembler
-  auto take_samples = [&] {
-    true_reader.take_each([&](const coop_AgentState& raw) {
-      // (the dynamic model's qdot is the joint velocities; what was applied comes with the plant's sample)
-      if (const auto s = checker.state(raw))
-        assembler.state(s->cycle, index.at(s->agent_id), s->q, dynamic ? Eigen::VectorXd() : s->qdot, s->stamp_s);
-    });
-    if (dynamic)
-      plant_reader.take_each([&](const coop_PlantSample& raw) {
-        const auto p = checker.plant(raw);
-        if (!p) return;
-        run::DynamicSample d;
-        d.qd = p->joint_velocities;
-        d.object_pose = p->object_pose;
-        d.object_velocity = p->object_velocity;
-        d.torque = p->torques;
-        d.saturated_agents = static_cast<int>(p->saturated_agents);
-        d.max_internal_force = p->max_internal_force;
-        d.energy_j = p->energy_j;
-        d.work_j = p->work_j;
-        d.position_residual = p->position_residual;
-        d.velocity_residual = p->velocity_residual;
-        assembler.plant(p->cycle, p->applied, std::move(d));
-      });
-    command_reader.take_each([&](const coop_AgentCommand& raw) {
-      if (const auto s = checker.command(raw)) assembler.command(s->cycle, index.at(s->agent_id), dds::monotonic_s());
-    });
-    plan_reader.take_each([&](const coop_ObjectPlan& raw) {
-      if (const auto p = checker.plan(raw)) {
-        const std::string name = p->agent_id == dds::kCnmpcPlanId ? kCnmpcName : participant_name(static_cast<int>(p->agent_id));
-        assembler.plan(p->cycle, {name, p->status, p->source, p->solver, static_cast<int>(p->iterations), p->solve_time_ms,
-                                  p->object_poses});
-      }
-    });
-  };
-  // step: record every complete cycle, in order (run::CycleAssembler's rules)
-  auto record_complete_cycles = [&] {
-    while (auto c = assembler.next()) {
-      const bool final_cycle = c->cycle == steps;
-      recorder.record(c->cycle * sc.sampling_time_s, c->q, c->rates, std::move(c->solves), c->cycle_ms, std::move(c->dynamics));
-      if (progress && !final_cycle) {
-        sim::Progress p;
-        p.sim_time_s = (c->cycle + 1) * sc.sampling_time_s;
-        p.duration_s = steps * sc.sampling_time_s;
-        p.object_error_m = recorder.steps().back().object_error_position_m;
-        for (const auto& s : recorder.steps().back().solves) p.last_solve_ms = std::max(p.last_solve_ms, s.solve_time_ms);
-        p.wall_time_s = dds::monotonic_s() - start;
-        progress(p);
-      }
-    }
-  };
-  while (!assembler.done()) {
+  while (!record.done()) {
     if (dds::stop_requested()) {
       result.exit_code = code(ExitCode::participant_failed);
       result.failure = "interrupted";
       break;
     }
-    take_samples();
-    take_statuses();
-    take_stops();
-    take_actuators();
-    if (o.inject_recorder_stall_s > 0 && assembler.next_cycle() == 10 && !stalled) {  // fault injection: a starved recorder
+    if (o.inject_recorder_stall_s > 0 && record.next_cycle() == 10 && !stalled) {  // fault injection: a starved recorder
       stalled = true;
       std::this_thread::sleep_for(std::chrono::duration<double>(o.inject_recorder_stall_s));
     }
-    record_complete_cycles();
-    if (assembler.done()) break;
+    record.take();
+    if (result.failure.empty()) result.failure = record.failure();
+    if (record.done()) break;
     // a participant that ends before the run has is a failure
     bool all_exited = true;
     for (auto& c : children) {
       if (!c.exited && waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
         c.exited = true;
         const bool ok = WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0;
-        if (ok && !finished) take_stops();  // it may have ended on a "finished" this loop has not taken yet
-        if (!(finished && ok) && result.failure.empty())
+        if (ok && !record.finished()) record.take();  // it may have ended on a "finished" this loop has not taken yet
+        if (!(record.finished() && ok) && result.failure.empty())
           note_failure(result, c, o.out_dir);
       }
       all_exited = all_exited && c.exited;
     }
-    if (finished && all_exited) assembler.all_ended();
+    if (record.finished() && all_exited) record.all_ended();
     // every participant has finished and ended: what they sent is in (they wait for its acknowledgement), so
     // after one more pass over the readers a cycle still missing will never come
-    if (finished && all_exited && result.failure.empty()) {
+    if (record.finished() && all_exited && result.failure.empty()) {
       if (drained_after_exit)
-        result.failure = "the record is missing cycle " + std::to_string(assembler.next_cycle()) + " of " + std::to_string(steps) +
+        result.failure = "the record is missing cycle " + std::to_string(record.next_cycle()) + " of " + std::to_string(steps) +
                          ": its samples never reached coop";
       drained_after_exit = true;
     }
     if (!result.failure.empty()) {
       result.exit_code = code(ExitCode::participant_failed);
-      dds::write_stop(stop_writer, kRecorderName, static_cast<std::uint32_t>(assembler.next_cycle()), result.failure);
+      record.stop_team(result.failure);
       break;
     }
     if (dds::monotonic_s() > overall_deadline) {
       result.exit_code = code(ExitCode::participant_failed);
-      result.failure = "the run did not finish in time (cycle " + std::to_string(assembler.next_cycle()) + " of " +
+      result.failure = "the run did not finish in time (cycle " + std::to_string(record.next_cycle()) + " of " +
                        std::to_string(steps) + ")";
-      dds::write_stop(stop_writer, kRecorderName, static_cast<std::uint32_t>(assembler.next_cycle()), result.failure);
+      record.stop_team(result.failure);
       break;
     }
-    waitset.wait(0.05);
+    record.waitset().wait(0.05);
   }
   // let the participants end by themselves (they got Stop), then make sure; what they still send (a stopped
   // run's last cycles) goes into the record
   const double grace_deadline = dds::monotonic_s() + 5.0;
   while (dds::monotonic_s() < grace_deadline) {
-    take_samples();
-    record_complete_cycles();
+    record.take();
     bool all = true;
     for (auto& c : children)
       if (!c.exited) {
@@ -417,39 +307,10 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     usleep(20000);
   }
   end_children(children, 2.0);
-  take_samples();  // every participant has ended: what it sent is in
-  assembler.all_ended();
-  record_complete_cycles();
-  take_statuses();  // the final counts
-  take_actuators();
-  result.summary = recorder.summary(o.devices ? "dds+devices" : "dds", dds::monotonic_s() - start);
-  if (o.devices) {
-    run::DevicePathSummary d;
-    d.frame_to_state_ms = run::stats_of(frame_to_state_ms);
-    d.command_to_wire_ms = run::stats_of(command_to_wire_ms);
-    for (const auto& [id, a] : last_actuator)
-      d.counters.push_back({actuator_name(static_cast<int>(id)),
-                            {{"arm_transactions", a.arm_transactions}, {"arm_timeouts", a.arm_timeouts},
-                             {"arm_failed_reads", a.arm_failed_reads}, {"arm_bad_checksums", a.arm_bad_checksums},
-                             {"arm_resync_bytes", a.arm_resync_bytes}, {"base_transactions", a.base_transactions},
-                             {"base_missed_replies", a.base_missed_replies}, {"commands_taken", a.commands_taken},
-                             {"commands_rejected", a.commands_rejected}}});
-    d.fault = o.inject_device_fault;
-    std::ifstream report(o.out_dir + "/devices/devices.json");
-    if (report) {
-      const auto j = nlohmann::json::parse(report, nullptr, false);
-      if (j.is_object()) {
-        d.fault_to_stop_s = j.value("fault_to_stop_s", -1.0);
-        d.at_rest_after_stop_s = j.value("at_rest_after_stop_s", std::vector<double>{});
-      }
-    }
-    result.summary.device_path = d;
-  }
-  result.summary.dropped_samples = checker.dropped();
-  if (checker.dropped() > 0)
-    std::fprintf(stderr, "coop run: dropped %d invalid samples (last: %s)\n", checker.dropped(), checker.last_reason().c_str());
-  result.summary.deadline_misses = static_cast<int>(deadline_misses);
-  for (const auto& [name, n] : dropped_by) result.summary.dropped_samples += static_cast<int>(n);
+  record.all_ended();
+  record.take_final_counts();
+  result.summary = record.summary(o.devices ? "dds+devices" : "dds", dds::monotonic_s() - start, o.devices, o.inject_device_fault,
+                                  o.out_dir + "/devices/devices.json");
   return result;
 }
 

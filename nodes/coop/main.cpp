@@ -7,16 +7,11 @@
 #include <string>
 #include <vector>
 
-#include <sys/resource.h>
 #include <unistd.h>
 
-#include <chrono>
+#include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
-#include <fstream>
-#include <iomanip>
-#include <sstream>
 
 #include "coop/core/files.hpp"
 #include "coop/core/limits.hpp"
@@ -24,6 +19,8 @@
 #include "coop/report/report.hpp"
 #include "coop/dds/node.hpp"
 #include "dds_run.hpp"
+#include "record.hpp"
+#include "run_files.hpp"
 #include "coop/run/recorder.hpp"
 #include "coop/scenario/scenario.hpp"
 #include "coop/sim/inproc_run.hpp"
@@ -54,14 +51,7 @@ struct RunOptions {
   int inject_controller_silence = -1;
 };
 
-std::string default_out_dir(const std::string& name) {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  localtime_r(&now, &tm);
-  std::ostringstream s;
-  s << "runs/" << name << "-" << std::put_time(&tm, "%Y%m%d-%H%M%S");
-  return s.str();
-}
+std::string default_out_dir(const std::string& name) { return coop::run_files::timestamped_dir("runs", name); }
 
 // One updating line on a terminal, a plain line per simulated second otherwise, nothing when quiet.
 class ProgressPrinter {
@@ -154,33 +144,15 @@ int run(const RunOptions& options) {
     return kExitParticipantFailed;
   }
   printer.finish();
-  coop::run::Summary& s = result.summary;
-  rusage usage{};
-  if (getrusage(RUSAGE_SELF, &usage) == 0) s.peak_memory_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;
+  const coop::run::Summary& s = result.summary;
   try {  // a run whose record cannot be written has not produced what it was run for
-    coop::write_text_file(out + "/summary.json", s.to_json());
-    recorder.write_csv(out + "/trajectory.csv");
-    std::filesystem::copy_file(options.scenario, out + "/scenario.yaml", std::filesystem::copy_options::overwrite_existing, ec);
-    if (ec) throw coop::Error("cannot copy the scenario to " + out + "/scenario.yaml: " + ec.message());
-    if (options.report) coop::report::write_report(out);
+    coop::run_files::write(out, s, recorder, options.scenario, options.report);
   } catch (const std::exception& e) {
     std::cerr << "coop run: " << e.what() << "\n";
     return kExitOutputFailed;
   }
   const auto failures = s.failures();
-  if (!options.quiet) {
-    std::printf("%s (%s %s, %d agents, %s): %s\n", s.scenario.c_str(), s.model.c_str(), s.scheme.c_str(), s.agents,
-                s.transport.c_str(), failures.empty() ? "converged" : "FAILED");
-    if (s.converged) std::printf("  converged at %.1f s", s.converged_at_s);
-    std::printf("  final object error %.2e m / %.2e rad, min clearance %.2e m, max grasp error %.2e m\n",
-                s.final_error_position_m, s.final_error_angle_rad, s.min_obstacle_clearance_m, s.max_grasp_error_position_m);
-    for (const auto& [name, st] : s.solve_time_ms)
-      std::printf("  %s solve: median %.2f ms, p90 %.2f ms, max %.2f ms\n", name.c_str(), st.median, st.p90, st.max);
-    std::printf("  %d steps in %.2f s of wall time; fallbacks %d, solver failures %d\n", s.steps, s.wall_time_s, s.fallbacks,
-                s.solver_failures);
-    for (const auto& f : failures) std::printf("  failed: %s\n", f.c_str());
-    std::printf("  results in %s%s\n", out.c_str(), options.report ? " (report.html)" : "");
-  }
+  if (!options.quiet) coop::run_files::print(s, out, options.report);
   if (!participant_failure.empty()) {
     std::cerr << "coop run: " << participant_failure << "\n";
     if (!failure_log_tail.empty()) std::cerr << "  the end of its log:\n" << failure_log_tail;
@@ -252,6 +224,18 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("!--no-report", run_options.report, "do not write figures/ and report.html");
   run_cmd->add_option("--horizon", run_options.horizon, "override the scenario's horizon (steps)")->check(CLI::Range(1, coop::limits::kMaxHorizon));
 
+  coop::record::Options record_options;
+  CLI::App* record_cmd = app.add_subcommand(
+      "record", "record a run that a deployment's participants make (the coop-recorder unit) into RUNS_DIR/<name>-<time>/, "
+                "as coop run writes it; exit 0 converged, 1 task failed, 2 bad input, 3 the team stopped or no run came");
+  record_cmd->add_option("--scenario", record_options.scenario_path, "the mission's scenario file (YAML)")->required();
+  record_cmd->add_option("--domain", record_options.domain, "the mission's DDS domain id (the profile from CYCLONEDDS_URI)")
+      ->required()->check(CLI::Range(0, 232));
+  record_cmd->add_option("--runs-dir", record_options.runs_dir, "where the run's folder goes (default runs)");
+  record_cmd->add_option("--start-timeout", record_options.start_timeout_s, "s to wait for the run's first sample")->check(CLI::PositiveNumber);
+  record_cmd->add_option("--lockstep-timeout", record_options.lockstep_timeout_s, "s a cycle may take at most")->check(CLI::PositiveNumber);
+  record_cmd->add_flag("!--no-report", record_options.report, "do not write figures/ and report.html");
+
   std::string report_dir;
   CLI::App* report_cmd = app.add_subcommand("report", "write RUN_DIR/figures/*.svg and RUN_DIR/report.html for a recorded run");
   report_cmd->add_option("RUN_DIR", report_dir, "a folder written by coop run")->required()->check(CLI::ExistingDirectory);
@@ -282,6 +266,7 @@ int main(int argc, char** argv) {
   try {
     if (validate_cmd->parsed()) return validate(files);
     if (run_cmd->parsed()) return run(run_options);
+    if (record_cmd->parsed()) return coop::record::record(record_options);
     if (report_cmd->parsed()) {
       const auto r = coop::report::write_report(report_dir);
       std::printf("%s (%zu figures)\n", r.html_path.c_str(), r.figure_paths.size());

@@ -125,6 +125,7 @@ ExitCode run_mocap(NodeContext& ctx, const drivers::MocapConfig& config) {
       out.bodies.push_back(body_sample(config.bodies[b], frame->bodies[static_cast<std::size_t>(index[b])], config.rotation_row_major));
     write_mocap(writer, out);
     last_cycle = cycle;
+    ctx.last_cycle = cycle;
     if (cycle % 50 == 0) ctx.report(coop_LIFECYCLE_RUNNING, cycle, "dropped frames " + std::to_string(qtm.tracker().dropped_frames()));
   }
 }

@@ -213,6 +213,7 @@ ExitCode run(NodeContext& ctx, const Options& o) {
       if (!all) spdlog::warn("coop-sim: cycle {}: not every actuator's rates of cycle {} came; the world's are recorded", next_cycle, next_cycle - 1);
       for (std::size_t i = 0; i < q.size(); ++i)
         write_state(state_writer, static_cast<std::uint32_t>(sc.agents[i].id), static_cast<std::uint32_t>(next_cycle), q[i], rates[i]);
+      ctx.last_cycle = static_cast<std::uint32_t>(next_cycle);
       previous = q;
       frame_states.erase(next_cycle);
       ++next_cycle;

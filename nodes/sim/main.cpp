@@ -244,6 +244,7 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
   double period_start = 0.0;
   for (int k = 0; k <= steps; ++k) {
     team->publish(static_cast<std::uint32_t>(k), applied);  // this cycle's states
+    ctx.last_cycle = static_cast<std::uint32_t>(k);
     if (k == steps) break;
     CycleCommands commands(ctx, command_reader, index, k);
     if (!realtime || k == 0) {

@@ -60,6 +60,8 @@ TEST(SystemdNotifier, SendsReadyWatchdogStatusAndStoppingAsSystemdReadsThem) {
     EXPECT_EQ(l.receive(), "WATCHDOG=1");
     ASSERT_TRUE(n.status("cycle 12"));
     EXPECT_EQ(l.receive(), "STATUS=cycle 12");
+    ASSERT_TRUE(n.extend_start_timeout(2.5));
+    EXPECT_EQ(l.receive(), "EXTEND_TIMEOUT_USEC=2500000");
     ASSERT_TRUE(n.stopping("finished"));
     EXPECT_EQ(l.receive(), "STOPPING=1\nSTATUS=finished");
   }

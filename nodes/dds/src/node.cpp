@@ -8,7 +8,7 @@ namespace coop::dds {
 void add_common_options(CLI::App& app, NodeOptions& o) {
   app.add_option("--scenario", o.scenario_path, "scenario file (YAML)")->required();
   app.add_option("--domain", o.domain, "DDS domain id of the run")->required()->check(CLI::Range(0, 232));
-  app.add_option("--start-timeout", o.start_timeout_s, "s to wait for the other participants at start");
+  app.add_option("--start-timeout", o.start_timeout_s, "s to wait for the other participants at start")->check(CLI::PositiveNumber);
   app.add_option("--lockstep-timeout", o.lockstep_timeout_s, "s to wait for one cycle's inputs in lock-step");
   app.add_option("--plan-wait", o.plan_wait_s, "agents: s to wait for the higher ranks' plans of a cycle (default: the lock-step timeout)");
   app.add_option("--inject-plan-delay", o.inject_plan_delay_s, "fault injection: delay this agent's plan by this many s every 10th cycle");
@@ -32,6 +32,7 @@ NodeContext::NodeContext(const std::string& n, const NodeOptions& o)
 void NodeContext::report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail, double solve_ms,
                          std::uint32_t fallback_count) {
   fallbacks = std::max(fallbacks, fallback_count);
+  last_cycle = std::max(last_cycle, cycle);
   progress();
   write_status(status, name, state, cycle, solve_ms, fallbacks, static_cast<std::uint32_t>(checker.dropped()), detail,
                deadline_misses);
@@ -78,7 +79,13 @@ Writer<coop_Mission> NodeContext::publish_mission() const {
 
 void NodeContext::wait_until_matched(const std::function<bool()>& ready, const std::string& what) {
   const double deadline = monotonic_s() + options.start_timeout_s;
+  double next_extension = 0.0;
   while (!ready()) {
+    // a frozen start is the start timeout's to catch (systemd arms the watchdog at READY): extend it each second
+    if (notifier.enabled() && monotonic_s() >= next_extension) {
+      next_extension = monotonic_s() + 1.0;
+      if (!notifier.extend_start_timeout(3.0)) spdlog::warn("{}: service manager: {}", name, notifier.last_error());
+    }
     if (stop_requested()) throw Error(name + ": interrupted while waiting for " + what);
     if (monotonic_s() > deadline)
       throw Error(name + ": " + what + " did not appear within " + std::to_string(options.start_timeout_s) + " s");
@@ -89,6 +96,7 @@ void NodeContext::wait_until_matched(const std::function<bool()>& ready, const s
 }
 
 bool NodeContext::stop_received(std::string* reason) {
+  progress();  // every participant's loop turns through here
   bool got = false;
   stop_reader.take_each([&](const coop_Stop& s) {
     const auto valid = checker.stop(s);
@@ -96,6 +104,7 @@ bool NodeContext::stop_received(std::string* reason) {
     got = true;
     if (*valid == "finished") finished_ = true;
     else spdlog::warn("{}: Stop from {}: {}: stopping", name, text(s.source), *valid);
+    stop_reason = *valid == "finished" ? *valid : "Stop from " + text(s.source) + ": " + *valid;
     if (reason) *reason = *valid;
   });
   if (got || finished_) return got;
@@ -103,6 +112,7 @@ bool NodeContext::stop_received(std::string* reason) {
     const std::string why = "lost participant " + *lost;
     spdlog::error("{}: {}: stopping the team", name, why);
     peer_lost_ = true;
+    stop_reason = why;
     write_stop(stop_writer, name, 0, why);
     dds_wait_for_acks(stop_writer.handle(), ack_timeout());
     if (reason) *reason = why;
@@ -154,17 +164,29 @@ int run_node(const std::string& name, const NodeOptions& options, const std::fun
     spdlog::error("{}: {}", name, e.what());
     return code(ExitCode::participant_failed);
   }
+  // the journal's account of the run: its start, and its end with the reason and a one-line summary
+  spdlog::info("{}: started: scenario {} ({}), domain {}{}", name, ctx->scenario.name, options.scenario_path, options.domain,
+               ctx->notifier.enabled() ? ", under the service manager" : "");
+  auto log_end = [&](ExitCode exit, const std::string& why) {
+    const std::string summary = fmt::format("{} cycles, {} fallbacks, {} invalid samples dropped, {} deadline misses", ctx->last_cycle,
+                                            ctx->fallbacks, ctx->checker.dropped(), ctx->deadline_misses);
+    if (exit == ExitCode::ok) spdlog::info("{}: ended: {}: {}", name, why, summary);
+    else spdlog::error("{}: ended (exit {}): {}: {}", name, code(exit), why, summary);
+    ctx->notifier.stopping(why);
+  };
   try {
     ctx->report(coop_LIFECYCLE_STARTING, 0);
     const ExitCode exit = body(*ctx);
-    ctx->report(exit == ExitCode::ok ? coop_LIFECYCLE_FINISHED : coop_LIFECYCLE_FAILED, 0);
-    ctx->notifier.stopping(exit == ExitCode::ok ? "finished" : "failed");
+    ctx->report(exit == ExitCode::ok ? coop_LIFECYCLE_FINISHED : coop_LIFECYCLE_FAILED, ctx->last_cycle);
+    log_end(exit, exit == ExitCode::ok ? "finished" : stop_requested()           ? "interrupted by a signal"
+                       : !ctx->stop_reason.empty() ? ctx->stop_reason
+                                                   : "failed (see above)");
     dds_wait_for_acks(ctx->status.handle(), ctx->ack_timeout());  // the final counts reach the recorder
     if (ctx->checker.dropped() > 0)
       spdlog::warn("{}: dropped {} invalid samples (last: {})", name, ctx->checker.dropped(), ctx->checker.last_reason());
     return code(exit);
   } catch (const std::exception& e) {
-    spdlog::error("{}: {}", name, e.what());
+    log_end(ExitCode::participant_failed, e.what());
     return code(ExitCode::participant_failed);
   }
 }

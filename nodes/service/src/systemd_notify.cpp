@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 
@@ -68,6 +69,9 @@ std::string one_line(const std::string& s) {  // a STATUS= value is one line
 
 bool SystemdNotifier::ready(const std::string& status) { return send("READY=1\nSTATUS=" + one_line(status)); }
 bool SystemdNotifier::watchdog() { return send("WATCHDOG=1"); }
+bool SystemdNotifier::extend_start_timeout(double seconds) {
+  return send("EXTEND_TIMEOUT_USEC=" + std::to_string(static_cast<long long>(std::ceil(seconds * 1e6))));
+}
 bool SystemdNotifier::status(const std::string& status) { return send("STATUS=" + one_line(status)); }
 bool SystemdNotifier::stopping(const std::string& status) { return send("STOPPING=1\nSTATUS=" + one_line(status)); }
 

@@ -1,8 +1,8 @@
 #pragma once
 // When a participant running as a systemd service pings its watchdog (systemd.service(5), WatchdogSec=): systemd's
-// WatchdogSec gives the interval (WATCHDOG_USEC); a ping is due at half of it, and only from a loop that made
-// progress since the last ping (a participant stuck in a solve, or waiting on inputs that never come, goes
-// silent and is restarted). No clock of its own: the caller passes the time (s, any monotonic origin).
+// WatchdogSec gives the interval (WATCHDOG_USEC); a ping is due at half of it, and only from a loop that turned
+// since the last ping (a participant stuck in a solve or frozen goes silent and is restarted; one waiting on
+// inputs is the lock-step timeout's and the lost-peer rule's to end). No clock of its own: the caller passes the time.
 #include <optional>
 
 namespace coop::policy {

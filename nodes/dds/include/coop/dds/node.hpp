@@ -50,13 +50,15 @@ struct NodeContext {
   /// The service manager (a participant run as a systemd unit; inert otherwise) and when to ping its watchdog.
   service::SystemdNotifier notifier = service::SystemdNotifier::from_environment();
   policy::ServiceWatchdog service_watchdog{notifier.watchdog_interval_s()};
-  /// The participant's loop made progress (a cycle done): pings the service watchdog when due.
+  /// The participant's loop turned (stop_received() and report() call it): pings the service watchdog when due.
   void progress();
   /// Publishes the lifecycle state (and counts as progress).
   void report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail = "", double solve_ms = 0.0,
               std::uint32_t fallbacks = 0);
   std::uint32_t fallbacks = 0;        ///< kept for the final status
   std::uint32_t deadline_misses = 0;  ///< kept for the final status (sim)
+  std::uint32_t last_cycle = 0;       ///< the newest cycle reported
+  std::string stop_reason;            ///< why the team stopped, once a Stop came or a peer was lost
   /// Publishes the run's Mission (the scenario's name and hash, agents, steps) on a latched writer, returned:
   /// the caller keeps it while the run lasts (a late joiner reads the sample from it).
   Writer<coop_Mission> publish_mission() const;

@@ -22,6 +22,9 @@ class SystemdNotifier {
   /// Each sends one datagram; false when it could not be sent (the reason in `last_error()`). Never throws.
   bool ready(const std::string& status);
   bool watchdog();
+  /// While starting (before READY): the service manager waits `seconds` more for the next message (a live
+  /// start that waits for its peers keeps extending; a frozen one runs into TimeoutStartSec).
+  bool extend_start_timeout(double seconds);
   bool status(const std::string& status);
   bool stopping(const std::string& status);
   const std::string& last_error() const { return error_; }
