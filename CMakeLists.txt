@@ -39,6 +39,7 @@ add_subdirectory(sim)
 add_subdirectory(drivers)
 add_subdirectory(idl)
 add_subdirectory(nodes)
+add_subdirectory(deploy)
 
 if(COOP_BUILD_TESTS)
   enable_testing()

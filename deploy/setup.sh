@@ -16,6 +16,7 @@ packages=(
   libopenblas0-serial                      # BLAS for MUMPS (reference BLAS: dgemm was a fifth of a long-horizon solve)
   libgtest-dev libgmock-dev libbenchmark-dev   # tests and benchmarks
   iproute2                                 # network namespaces for multi-host tests
+  podman runc debootstrap                  # the deployment tests: a Debian root booted with systemd in a container
 )
 
 sudo_cmd=()

@@ -123,3 +123,20 @@ foreach(node actuator mocap)
 endforeach()
 set_tests_properties(LinkDependencies.TheSimulatedPlantLinksNoSolver LinkDependencies.TheControllersLinkTheSolverAndNoPlant
                      LinkDependencies.TheCentralizedControllerLinksTheSolverAndNoPlant PROPERTIES LABELS unit)
+
+# The deployment (tests/deploy/deploy_test.sh, docs/deploy.md): the .deb installed by apt into a fresh Debian 12
+# root, its units linted there, the root booted with systemd as PID 1 in podman. Root, podman and debootstrap
+# needed (skipped otherwise: exit 77). Off for the sanitizer build (the same units, a slower package).
+option(COOP_DEPLOY_TESTS "Run the package, unit-lint and boot tests" ON)
+if(COOP_DEPLOY_TESTS)
+  set(deploy_test ${CMAKE_CURRENT_SOURCE_DIR}/deploy/deploy_test.sh)
+  add_test(NAME Deploy.ThePackageInstallsWithAptIntoAFreshDebianRoot COMMAND ${deploy_test} image ${CMAKE_BINARY_DIR})
+  add_test(NAME Deploy.EveryUnitPassesSystemdAnalyzeVerifyWithoutAWord COMMAND ${deploy_test} lint ${CMAKE_BINARY_DIR})
+  add_test(NAME Deploy.BootedWithSystemdTheMissionRunsAndAKilledOrFrozenAgentIsRestarted COMMAND ${deploy_test} boot ${CMAKE_BINARY_DIR})
+  set_tests_properties(Deploy.ThePackageInstallsWithAptIntoAFreshDebianRoot PROPERTIES FIXTURES_SETUP deploy_image TIMEOUT 900)
+  set_tests_properties(Deploy.EveryUnitPassesSystemdAnalyzeVerifyWithoutAWord PROPERTIES FIXTURES_REQUIRED deploy_image TIMEOUT 60)
+  set_tests_properties(Deploy.BootedWithSystemdTheMissionRunsAndAKilledOrFrozenAgentIsRestarted PROPERTIES
+                       FIXTURES_REQUIRED deploy_image TIMEOUT 300 RUN_SERIAL TRUE)
+  set_tests_properties(Deploy.ThePackageInstallsWithAptIntoAFreshDebianRoot Deploy.EveryUnitPassesSystemdAnalyzeVerifyWithoutAWord
+                       Deploy.BootedWithSystemdTheMissionRunsAndAKilledOrFrozenAgentIsRestarted PROPERTIES LABELS deploy SKIP_RETURN_CODE 77)
+endif()

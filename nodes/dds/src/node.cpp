@@ -168,7 +168,7 @@ int run_node(const std::string& name, const NodeOptions& options, const std::fun
   spdlog::info("{}: started: scenario {} ({}), domain {}{}", name, ctx->scenario.name, options.scenario_path, options.domain,
                ctx->notifier.enabled() ? ", under the service manager" : "");
   auto log_end = [&](ExitCode exit, const std::string& why) {
-    const std::string summary = fmt::format("{} cycles, {} fallbacks, {} invalid samples dropped, {} deadline misses", ctx->last_cycle,
+    const std::string summary = fmt::format("last cycle {}, {} fallbacks, {} invalid samples dropped, {} deadline misses", ctx->last_cycle,
                                             ctx->fallbacks, ctx->checker.dropped(), ctx->deadline_misses);
     if (exit == ExitCode::ok) spdlog::info("{}: ended: {}: {}", name, why, summary);
     else spdlog::error("{}: ended (exit {}): {}: {}", name, code(exit), why, summary);
