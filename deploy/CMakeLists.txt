@@ -41,10 +41,20 @@ set(CPACK_PACKAGE_DESCRIPTION "A team of mobile manipulators carries one rigidly
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
-set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)  # Depends: from the programs' shared libraries (dpkg-shlibdeps)
+# Depends: from the programs' shared libraries (dpkg-shlibdeps). A cross-build's sysroot has no dpkg database for
+# dpkg-shlibdeps to read: it declares this list, which the native package test checks against shlibdeps' names.
+set(COOP_DEB_RUNTIME_DEPENDS "coinor-libipopt1v5, libc6 (>= 2.35), libddsc0debian (>= 0.8.0), libfmt9 (>= 9.1.0+ds1), libgcc-s1 (>= 3.0), libspdlog1.10-fmt9, libstdc++6 (>= 11), libsundials-cvode6 (>= 6.4.1+dfsg1), libyaml-cpp0.7 (>= 0.7.0)")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/debian-runtime-depends "${COOP_DEB_RUNTIME_DEPENDS}\n")
+if(CMAKE_CROSSCOMPILING)
+  set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS OFF)
+  set(coop_depends "${COOP_DEB_RUNTIME_DEPENDS}, ")
+else()
+  set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+  set(coop_depends "")
+endif()
 # MUMPS inside Ipopt runs on any BLAS; OpenBLAS makes long horizons several times faster (docs/ocp.md)
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "libopenblas0-serial")
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "passwd")  # useradd in postinst
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "${coop_depends}passwd")  # useradd in postinst
 set(coop_control_dir ${CMAKE_CURRENT_BINARY_DIR}/debian)
 file(MAKE_DIRECTORY ${coop_control_dir})
 set(coop_conffile_list "")

@@ -48,6 +48,11 @@ make_image() {
   deb=$(ls "$build"/coop_*_"$(dpkg --print-architecture)".deb) || fail "no coop_*.deb in $build"
   say "package: $(basename "$deb"), $(du -h "$deb" | cut -f1)"
   dpkg-deb --info "$deb" | grep -E '^ (Depends|Recommends):' || true
+  # the cross-built package declares its Depends by hand (no dpkg database in its sysroot): the same packages
+  local names declared
+  names=$(dpkg-deb -f "$deb" Depends | tr ',' '\n' | sed 's/ *(.*//; s/^ *//' | grep -v '^passwd$' | sort | tr '\n' ' ')
+  declared=$(tr ',' '\n' < "$build/deploy/debian-runtime-depends" | sed 's/ *(.*//; s/^ *//' | grep -v '^$' | sort | tr '\n' ' ')
+  [ "$names" = "$declared" ] || fail "dpkg-shlibdeps says the programs need '$names'; COOP_DEB_RUNTIME_DEPENDS (deploy/CMakeLists.txt) says '$declared'"
 
   # the base root: systemd and what a debootstrap'ed Debian 12 has, nothing of coop's (apt finds those)
   local base=$work/base
