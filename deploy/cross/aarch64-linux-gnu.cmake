@@ -6,6 +6,7 @@
 set(CMAKE_SYSTEM_NAME Linux)
 set(CMAKE_SYSTEM_PROCESSOR aarch64)
 set(COOP_ARM64_SYSROOT "" CACHE PATH "the arm64 sysroot (deploy/cross/build-arm64.sh)")
+list(APPEND CMAKE_TRY_COMPILE_PLATFORM_VARIABLES COOP_ARM64_SYSROOT)  # try_compile projects read this file too
 if(NOT COOP_ARM64_SYSROOT OR NOT EXISTS "${COOP_ARM64_SYSROOT}/usr/lib/aarch64-linux-gnu")
   message(FATAL_ERROR "COOP_ARM64_SYSROOT='${COOP_ARM64_SYSROOT}' is not an arm64 sysroot (make one with deploy/cross/build-arm64.sh)")
 endif()

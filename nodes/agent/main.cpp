@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
   CLI::App app{"coop-agent: one robot's decentralized NMPC as a DDS participant"};
   NodeOptions options;
   add_common_options(app, options);
-  app.add_option("--agent", options.agent_id, "this robot's agent id in the scenario")->required();
+  add_agent_options(app, options);
   if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
   return run_node(participant_name(options.agent_id), options,
                   [&](NodeContext& ctx) { return run_agent(ctx, options.agent_id); });

@@ -72,6 +72,7 @@ int main(int argc, char** argv) {
   CLI::App app{"coop-cnmpc: the centralized NMPC of the team as a DDS participant"};
   NodeOptions options;
   add_common_options(app, options);
+  add_controller_options(app, options);
   if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
   return run_node(kCnmpcName, options, run_cnmpc);
 }

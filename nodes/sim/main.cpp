@@ -322,7 +322,7 @@ int main(int argc, char** argv) {
   add_common_options(app, options);
   bool without_recorder = false;
   app.add_flag("--without-recorder", without_recorder,
-               "start without waiting for a reader of the true states (a deployment without `coop run`)");
+               "start without waiting for a reader of the true states (no `coop run` or `coop record` records the run)");
   sim_devices::Options devices;
   app.add_option("--devices-dir", devices.dir,
                  "run the world through simulated devices: the robots' configuration files (robot-<id>.yaml) are here, "

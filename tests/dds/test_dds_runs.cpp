@@ -308,6 +308,78 @@ TEST(DdsRun, CommandsLaterThanTheLockstepTimeoutAreDeadlineMissesAndTheRunGoesOn
   std::filesystem::remove_all(out);
 }
 
+// Waits (at most `timeout_s`) for every process; the exit code of each (-1: killed by a signal, or still running
+// at the end and then killed).
+std::vector<int> exit_codes_of(const std::vector<pid_t>& pids, double timeout_s) {
+  std::vector<int> codes(pids.size(), -2);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  for (;;) {
+    bool all = true;
+    for (std::size_t i = 0; i < pids.size(); ++i) {
+      int status = 0;
+      if (codes[i] == -2 && waitpid(pids[i], &status, WNOHANG) == pids[i]) codes[i] = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      all = all && codes[i] != -2;
+    }
+    if (all || std::chrono::steady_clock::now() > deadline) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  for (std::size_t i = 0; i < pids.size(); ++i)
+    if (codes[i] == -2) {
+      kill(pids[i], SIGKILL);
+      waitpid(pids[i], nullptr, 0);
+      codes[i] = -1;
+    }
+  return codes;
+}
+
+TEST(DdsRun, CoopRecordRecordsADeploymentsRunAsCoopRunWould) {
+  // the participants started on their own, as systemd units start them, and `coop record` beside them (the
+  // coop-recorder unit): the sim waits for the recorder, the record is the run `coop run` makes in one process
+  const std::string out = temp_dir("record");
+  const std::string scenario = kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml";
+  const std::vector<std::string> common{"--scenario", scenario, "--domain", "116"};
+  auto with = [&](std::vector<std::string> extra) {
+    extra.insert(extra.begin(), common.begin(), common.end());
+    return extra;
+  };
+  const std::vector<pid_t> pids{
+      spawn_participant("coop", [&] {
+        auto a = with({"--runs-dir", out + "/runs", "--no-report"});
+        a.insert(a.begin(), "record");
+        return a;
+      }(), out + "/record.log"),
+      spawn_participant("coop-agent", with({"--agent", "1"}), out + "/agent-1.log"),
+      spawn_participant("coop-agent", with({"--agent", "2"}), out + "/agent-2.log"),
+      spawn_participant("coop-sim", with({}), out + "/sim.log")};
+  const auto codes = exit_codes_of(pids, 120.0);
+  EXPECT_EQ(codes, (std::vector<int>{0, 0, 0, 0})) << read_file(out + "/record.log") << read_file(out + "/sim.log");
+  std::vector<std::string> runs;
+  for (const auto& e : std::filesystem::directory_iterator(out + "/runs")) runs.push_back(e.path().string());
+  ASSERT_EQ(runs.size(), 1u) << "one folder per run";
+  EXPECT_NE(runs[0].find("thesis-5.2.2-kinematic-dnmpc-"), std::string::npos) << runs[0];
+  const auto s = summary_of(runs[0]);
+  EXPECT_TRUE(s["converged"].get<bool>());
+  EXPECT_EQ(s["steps"].get<int>(), 200);
+  const auto inproc = run_thesis_522("--transport inproc", out + "/inproc");
+  ASSERT_EQ(inproc.exit_code, 0) << inproc.output;
+  EXPECT_LE(max_series_difference(runs[0], out + "/inproc"), 1e-9) << "the recorded run = the run in one process";
+  EXPECT_NE(read_file(out + "/record.log").find("coop record: ended: converged"), std::string::npos);
+  EXPECT_NE(read_file(out + "/agent-1.log").find("agent-1: ended: finished"), std::string::npos) << "each logs its end";
+  std::filesystem::remove_all(out);
+}
+
+TEST(DdsRun, CoopRecordWithoutARunSaysSoAndExitsThree) {
+  const std::string out = temp_dir("record-none");
+  const pid_t p = spawn_participant("coop", {"record", "--scenario", kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml", "--domain", "117",
+                                             "--runs-dir", out + "/runs", "--start-timeout", "0.5"},
+                                    out + "/record.log");
+  EXPECT_EQ(exit_codes_of({p}, 30.0), std::vector<int>{3});
+  EXPECT_NE(read_file(out + "/record.log").find("no run of thesis-5.2.2-kinematic-dnmpc came within"), std::string::npos)
+      << read_file(out + "/record.log");
+  EXPECT_FALSE(std::filesystem::exists(out + "/runs")) << "no folder for a run that did not happen";
+  std::filesystem::remove_all(out);
+}
+
 TEST(DdsRun, WithoutCoopThePeersStopTheTeamWhenAnAgentIsLost) {
   // a deployment without `coop` as the parent: the participants notice the lost agent by its liveliness
   // (0.2 s lease), long before the sim's 10 s lock-step timeout would

@@ -16,7 +16,7 @@ build=$(cd "${2:?usage: deploy_test.sh image|lint|boot BUILD_DIR}" && pwd)
 work=$build/deploy-test
 image=localhost/coop-deploy-test
 container=coop-deploy-test-$$
-domain=151  # this test's DDS domain (inside the container's own network namespace)
+domain=170  # this test's DDS domain (inside the container's own network namespace)
 
 # podman's settings for this test only (not the machine's): runc, and no default ulimits (raising NOFILE past the
 # hard limit fails in a container here: "error setting rlimit type 7")

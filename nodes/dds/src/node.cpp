@@ -10,10 +10,18 @@ void add_common_options(CLI::App& app, NodeOptions& o) {
   app.add_option("--domain", o.domain, "DDS domain id of the run")->required()->check(CLI::Range(0, 232));
   app.add_option("--start-timeout", o.start_timeout_s, "s to wait for the other participants at start")->check(CLI::PositiveNumber);
   app.add_option("--lockstep-timeout", o.lockstep_timeout_s, "s to wait for one cycle's inputs in lock-step");
-  app.add_option("--plan-wait", o.plan_wait_s, "agents: s to wait for the higher ranks' plans of a cycle (default: the lock-step timeout)");
-  app.add_option("--inject-plan-delay", o.inject_plan_delay_s, "fault injection: delay this agent's plan by this many s every 10th cycle");
+}
+
+void add_controller_options(CLI::App& app, NodeOptions& o) {
   app.add_option("--inject-silence-from", o.inject_silence_from,
-                 "fault injection: controllers send no command from this cycle on (and stay alive)");
+                 "fault injection: send no command from this cycle on (and stay alive)");
+}
+
+void add_agent_options(CLI::App& app, NodeOptions& o) {
+  add_controller_options(app, o);
+  app.add_option("--agent", o.agent_id, "this robot's agent id in the scenario")->required();
+  app.add_option("--plan-wait", o.plan_wait_s, "s to wait for the higher ranks' plans of a cycle (default: the lock-step timeout)");
+  app.add_option("--inject-plan-delay", o.inject_plan_delay_s, "fault injection: delay this agent's plan by this many s every 10th cycle");
 }
 
 NodeContext::NodeContext(const std::string& n, const NodeOptions& o)

@@ -30,8 +30,12 @@ struct NodeOptions {
   bool sends_command(std::uint32_t cycle) const { return inject_silence_from < 0 || static_cast<long>(cycle) < inject_silence_from; }
 };
 
-/// Adds the options every participant has.
+/// Adds the options every participant has (scenario, domain, start and lock-step timeouts).
 void add_common_options(CLI::App& app, NodeOptions& options);
+/// Adds a controller's (agent or cnmpc) options: the injected silence.
+void add_controller_options(CLI::App& app, NodeOptions& options);
+/// Adds an agent's options: the controller's, its id, the plan wait and the injected plan delay.
+void add_agent_options(CLI::App& app, NodeOptions& options);
 
 /// The participant's DDS side.
 struct NodeContext {
