@@ -23,7 +23,7 @@ gtest_discover_tests(coop_unit_tests PROPERTIES LABELS unit)
 
 # The service manager's protocol (nodes/service), against sockets of the test's own.
 add_executable(coop_service_tests unit/test_systemd_notify.cpp)
-target_link_libraries(coop_service_tests PRIVATE coop::service GTest::gtest_main coop_warnings)
+target_link_libraries(coop_service_tests PRIVATE coop::service spdlog::spdlog GTest::gtest_main coop_warnings)
 gtest_discover_tests(coop_service_tests PROPERTIES LABELS unit)
 
 add_executable(coop_cli_tests cli/test_validate.cpp cli/test_run.cpp cli/test_report.cpp cli/test_limits.cpp)

@@ -10,6 +10,7 @@
 #include "coop/dds/messages.hpp"
 #include "coop/policy/service_watchdog.hpp"
 #include "coop/scenario/scenario.hpp"
+#include "coop/service/journal_log.hpp"
 #include "coop/service/systemd_notify.hpp"
 #include "run_files.hpp"
 #include "run_record.hpp"
@@ -18,6 +19,7 @@ namespace coop::record {
 
 int record(const Options& o) {
   dds::install_stop_signals();
+  service::use_journal_format_when_on_journal();
   scenario::Scenario sc;
   try {
     sc = scenario::load_scenario(o.scenario_path);

@@ -211,6 +211,9 @@ PY
     # the rest of the team stopped on the lost peer, safely, and said so
     wait_for 30 "the sim ends after SIG$fault" inactive coop-sim.service
     expect_journal coop-sim.service "lost participant agent-2"
+    # at warning priority or worse (the participants prefix their lines with the syslog priority on the journal)
+    in_c journalctl -u coop-sim.service -p warning --no-pager -o cat | grep -qF "lost participant agent-2" \
+      || fail "the sim's lost-peer line is not a warning in the journal"
     in_c journalctl -u $agent --no-pager -o short-precise | grep -E "KILL|ABRT|Watchdog|watchdog|Scheduled restart" | sed 's/^/    /' || true
     in_c systemctl stop coop-mission.target "${mission[@]}" > /dev/null 2>&1 || true
   done

@@ -1,14 +1,19 @@
-// service::SystemdNotifier against a datagram socket of the test's own, as systemd's would receive them.
+// service::SystemdNotifier against a datagram socket of the test's own, as systemd's would receive them; the journal's line format.
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
+#include <sys/stat.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <cstring>
+#include <sstream>
 #include <string>
 
 #include "coop/core/error.hpp"
+#include "coop/service/journal_log.hpp"
 #include "coop/service/systemd_notify.hpp"
 
 using coop::service::SystemdNotifier;
@@ -96,4 +101,32 @@ TEST(SystemdNotifier, ReadsTheEnvironmentAndRefusesMalformedValues) {
   ::setenv("NOTIFY_SOCKET", "relative/path", 1);
   EXPECT_THROW(SystemdNotifier::from_environment(), coop::Error);
   for (const char* v : {"NOTIFY_SOCKET", "WATCHDOG_USEC", "WATCHDOG_PID"}) ::unsetenv(v);
+}
+
+TEST(JournalLog, LinesCarryTheSyslogPriorityOnlyWhenStderrIsTheJournal) {
+  using namespace coop::service;
+  EXPECT_EQ(journal_priority_prefix(SPDLOG_LEVEL_DEBUG), "<7>");
+  EXPECT_EQ(journal_priority_prefix(SPDLOG_LEVEL_INFO), "<6>");
+  EXPECT_EQ(journal_priority_prefix(SPDLOG_LEVEL_WARN), "<4>");
+  EXPECT_EQ(journal_priority_prefix(SPDLOG_LEVEL_ERROR), "<3>");
+  EXPECT_EQ(journal_priority_prefix(SPDLOG_LEVEL_CRITICAL), "<2>");
+  struct stat st {};
+  ASSERT_EQ(fstat(STDERR_FILENO, &st), 0);
+  const std::string ours = std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino);
+  unsetenv("JOURNAL_STREAM");
+  EXPECT_FALSE(stderr_is_journal());
+  setenv("JOURNAL_STREAM", (std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino + 1)).c_str(), 1);
+  EXPECT_FALSE(stderr_is_journal()) << "another stream (a child's stderr redirected elsewhere)";
+  setenv("JOURNAL_STREAM", ours.c_str(), 1);
+  EXPECT_TRUE(stderr_is_journal());
+  use_journal_format_when_on_journal();
+  std::ostringstream out;
+  auto logger = std::make_shared<spdlog::logger>("journal-test", std::make_shared<spdlog::sinks::ostream_sink_mt>(out));
+  spdlog::initialize_logger(logger);
+  logger->warn("agent-1: Stop from sim: {}", "lost participant agent-2");
+  logger->info("agent-1: started");
+  EXPECT_EQ(out.str(), "<4>agent-1: Stop from sim: lost participant agent-2\n<6>agent-1: started\n");
+  spdlog::drop("journal-test");
+  spdlog::set_pattern("%+");
+  unsetenv("JOURNAL_STREAM");
 }

@@ -1,5 +1,7 @@
 #include "coop/dds/node.hpp"
 
+#include "coop/service/journal_log.hpp"
+
 #include <chrono>
 #include <thread>
 
@@ -161,6 +163,7 @@ int parse_command_line(CLI::App& app, int argc, char** argv) {
 
 int run_node(const std::string& name, const NodeOptions& options, const std::function<ExitCode(NodeContext&)>& body) {
   install_stop_signals();
+  service::use_journal_format_when_on_journal();
   spdlog::flush_on(spdlog::level::info);  // a log to a file is not lost when the process is killed
   std::unique_ptr<NodeContext> ctx;
   try {
