@@ -45,6 +45,9 @@ if [ "$(cat "$sysroot/.packages" 2>/dev/null || true)" != "$packages" ]; then
     "${sudo_cmd[@]}" ln -sf "openblas-serial/${l%.so*}.so.3" "$lib/$l"
   done
   "${sudo_cmd[@]}" ln -sf openblas-serial/libopenblas.so.0 "$lib/libopenblas.so.0"
+  # qemu -L looks up every path in the sysroot first: its device nodes (/dev/ptmx, /dev/null) would shadow the
+  # host's, and opening them fails (openpty: ENODEV)
+  "${sudo_cmd[@]}" find "$sysroot/dev" -mindepth 1 -delete
   echo "$packages" | "${sudo_cmd[@]}" tee "$sysroot/.packages" > /dev/null
 fi
 say "sysroot: $sysroot ($(du -sh "$sysroot" | cut -f1))"
