@@ -140,3 +140,10 @@ if(COOP_DEPLOY_TESTS)
   set_tests_properties(Deploy.ThePackageInstallsWithAptIntoAFreshDebianRoot Deploy.EveryUnitPassesSystemdAnalyzeVerifyWithoutAWord
                        Deploy.BootedWithSystemdTheMissionRunsAndAKilledOrFrozenAgentIsRestarted PROPERTIES LABELS deploy SKIP_RETURN_CODE 77)
 endif()
+
+# Several hosts: each participant in its own network namespace on a bridge (tests/deploy/netns_test.sh,
+# docs/deploy.md). Root and iproute2 needed (skipped otherwise: exit 77).
+foreach(mode lan wifi linkcut)
+  add_test(NAME Netns.${mode} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/netns_test.sh ${mode} ${CMAKE_BINARY_DIR})
+  set_tests_properties(Netns.${mode} PROPERTIES LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+endforeach()

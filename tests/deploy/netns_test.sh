@@ -1,0 +1,174 @@
+#!/usr/bin/env bash
+# Several hosts on one machine: each participant in its own network namespace, the namespaces joined by a bridge
+# (robots and the host on a LAN), no `coop` parent: the participants as their units start them, `coop record`
+# beside them (docs/deploy.md, "Several hosts").
+#   netns_test.sh lan BUILD_DIR      the LAN profile (multicast discovery): the thesis' DNMPC runs to its end and
+#                                    gives the same trajectory as the run in one process
+#   netns_test.sh wifi BUILD_DIR     the WiFi profile (unicast peers) with multicast dropped on the bridge: the same;
+#                                    and the control: the LAN profile finds no peer on that bridge
+#   netns_test.sh linkcut BUILD_DIR  robot 2's link cut mid-run (real-time clock): every participant stops, naming
+#                                    it, within 3 periods; the link back: a new mission runs to its end, the other
+#                                    hosts untouched
+# Needs root and iproute2 (exit 77 without). Every namespace, link and process is the test's own and removed at
+# its end; the bridge has no route out.
+set -euo pipefail
+
+mode=${1:?usage: netns_test.sh lan|wifi|linkcut BUILD_DIR}
+build=$(cd "${2:?usage: netns_test.sh lan|wifi|linkcut BUILD_DIR}" && pwd)
+src=$(cd "$(dirname "$0")/../.." && pwd)
+bin=$build/bin
+tag=cn$$                        # namespace and link names: short (IFNAMSIZ is 16)
+case "$mode" in lan) domain=171 ;; wifi) domain=172 ;; linkcut) domain=173 ;; *) echo "unknown mode $mode" >&2; exit 2 ;; esac
+scenario=$src/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml
+hosts=(host robot1 robot2)      # host: the sim and the recorder; robotN: agent N
+declare -A address=([host]=10.77.0.1 [robot1]=10.77.0.11 [robot2]=10.77.0.12)
+
+say() { printf '[netns-test %s] %s\n' "$(date +%T)" "$*"; }
+if [ "$(id -u)" -ne 0 ] || ! command -v ip > /dev/null; then
+  say "skipped: needs root and iproute2"
+  exit 77
+fi
+work=$(mktemp -d "/tmp/coop-netns-$mode-XXXXXX")
+fail() { say "FAILED: $*"; for f in "$work"/*.log; do echo "--- $f"; tail -15 "$f"; done; exit 1; }
+
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill -KILL "$p" 2> /dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2> /dev/null || true; done
+  for h in "${hosts[@]}" lan; do ip netns del "$tag-$h" 2> /dev/null || true; done
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+# the LAN: a bridge in a namespace of its own; each host a namespace with eth0 on it
+ip netns add "$tag-lan"
+ip -n "$tag-lan" link add br0 type bridge
+ip -n "$tag-lan" link set br0 up
+for h in "${hosts[@]}"; do
+  ip netns add "$tag-$h"
+  ip link add "$tag-$h" type veth peer name eth0 netns "$tag-$h"
+  ip link set "$tag-$h" netns "$tag-lan"
+  ip -n "$tag-lan" link set "$tag-$h" master br0 up
+  ip -n "$tag-$h" addr add "${address[$h]}/24" dev eth0
+  ip -n "$tag-$h" link set eth0 up
+  ip -n "$tag-$h" link set lo up
+  ip -n "$tag-$h" route add 224.0.0.0/4 dev eth0   # multicast leaves by eth0; no default route: nothing leaves the LAN
+done
+
+# the Cyclone profiles: the shipped ones, with this LAN's interface (eth0, as shipped) and addresses
+lan_profile=$work/lan.xml
+cp "$src/deploy/cyclonedds/lan-multicast.xml" "$lan_profile"
+grep -q 'name="eth0"' "$lan_profile" || fail "the LAN profile does not name eth0"
+wifi_profile=$work/wifi.xml
+peers=""
+for h in "${hosts[@]}"; do peers+="        <Peer Address=\"${address[$h]}\"/>\n"; done
+sed -e 's/name="wlan0"/name="eth0"/' -e '/<Peer Address=/d' "$src/deploy/cyclonedds/wifi-unicast.xml" \
+  | awk -v peers="$peers" '/<Peers>/ {print; printf "%s", peers; next} {print}' > "$wifi_profile"
+grep -q '<AllowMulticast>false' "$wifi_profile" || fail "the WiFi profile allows multicast"
+
+in_host() {  # in_host HOST PROFILE LOG PROGRAM ARGS...: start a participant on that host
+  local h=$1 profile=$2 log=$3
+  shift 3
+  ip netns exec "$tag-$h" env -i CYCLONEDDS_URI="file://$profile" PATH=/usr/bin:/bin "$@" > "$work/$log" 2>&1 &
+  pids+=($!)
+}
+team=()
+start_team() {  # start_team PROFILE SCENARIO NAME [--without-recorder]: the recorder, the agents, the sim
+  local profile=$1 sc=$2 name=$3 extra=${4:-}
+  local common=(--scenario "$sc" --domain "$domain" --start-timeout "${start_timeout:-60}")
+  local first=${#pids[@]}
+  [ -n "$extra" ] || in_host host "$profile" "$name-record.log" "$bin/coop" record "${common[@]}" --runs-dir "$work/runs-$name" --no-report
+  in_host robot1 "$profile" "$name-agent-1.log" "$bin/coop-agent" "${common[@]}" --agent 1
+  in_host robot2 "$profile" "$name-agent-2.log" "$bin/coop-agent" "${common[@]}" --agent 2
+  # shellcheck disable=SC2086
+  in_host host "$profile" "$name-sim.log" "$bin/coop-sim" "${common[@]}" $extra
+  team=("${pids[@]:$first}")
+}
+codes=()
+wait_team() {  # wait_team SECONDS: every process of the team ends (killed after SECONDS); their exit codes in codes
+  local deadline=$((SECONDS + $1)) p rc
+  codes=()
+  for p in "${team[@]}"; do
+    while kill -0 "$p" 2> /dev/null && [ $SECONDS -lt $deadline ]; do sleep 0.05; done
+    kill -KILL "$p" 2> /dev/null || true
+    rc=0
+    wait "$p" || rc=$?
+    codes+=("$rc")
+  done
+}
+expect_like_one_process() {  # expect_like_one_process NAME: its recorded run converged, the same as in one process
+  local run
+  run=$(ls -d "$work/runs-$1"/thesis-5.2.2-kinematic-dnmpc-*) || fail "no run recorded"
+  [ -d "$work/inproc" ] || "$bin/coop" run "$scenario" --transport inproc --out "$work/inproc" --no-report -q || fail "the run in one process"
+  python3 - "$run" "$work/inproc" <<'PY' || fail "the run across namespaces differs from the run in one process"
+import csv, json, sys
+a, b = sys.argv[1], sys.argv[2]
+s = json.load(open(a + "/summary.json"))
+def rows(d):
+    with open(d + "/trajectory.csv") as f:
+        return list(csv.DictReader(f))
+ra, rb = rows(a), rows(b)
+cols = [c for c in ra[0] if c.startswith("agent") and "-" not in c]
+worst = max(abs(float(x[c]) - float(y[c])) for x, y in zip(ra, rb) for c in cols if x[c] and y[c])
+print("[netns-test] recorded: converged %s at %.1f s, %d rows, largest difference from the run in one process %.1e, "
+      "cycle median %.2f ms" % (s["converged"], s["converged_at_s"], len(ra), worst, s["cycle_time_ms"]["median"]))
+sys.exit(0 if s["converged"] and len(ra) == len(rb) and worst <= 1e-9 else 1)
+PY
+}
+
+case "$mode" in
+  lan|wifi)
+    profile=$lan_profile
+    if [ "$mode" = wifi ]; then
+      profile=$wifi_profile
+      # the bridge forwards no multicast (no snooping: every group unknown; no port floods unknown multicast)
+      ip -n "$tag-lan" link set br0 type bridge mcast_snooping 0
+      for h in "${hosts[@]}"; do ip -n "$tag-lan" link set "$tag-$h" type bridge_slave mcast_flood off; done
+      # the control: on this bridge the LAN profile finds no peer (the same team would run to its end)
+      start_timeout=3 start_team "$lan_profile" "$scenario" control --without-recorder
+      wait_team 30
+      [ "${codes[*]}" = "3 3 3" ] || fail "with multicast dropped the LAN profile's team exited ${codes[*]} (3 3 3: no peer found)"
+      say "control: with multicast dropped on the bridge the LAN profile finds no peer (each gave up after 3 s)"
+    fi
+    t0=$SECONDS
+    start_team "$profile" "$scenario" run
+    wait_team 120
+    say "the thesis' DNMPC across ${#hosts[@]} namespaces ($mode profile): exit codes ${codes[*]} in $((SECONDS - t0)) s"
+    [ "${codes[*]}" = "0 0 0 0" ] || fail "every participant exits 0"
+    expect_like_one_process run
+    ;;
+  linkcut)
+    realtime=$work/realtime.yaml
+    sed -e 's/^  clock: lockstep/  clock: realtime/' "$scenario" > "$realtime"
+    start_team "$lan_profile" "$realtime" cut
+    for _ in $(seq 600); do grep -q "coop-sim: running" "$work/cut-sim.log" && break; sleep 0.05; done
+    grep -q "coop-sim: running" "$work/cut-sim.log" || fail "the real-time run did not start"
+    sleep 2
+    cut_ns=$(date +%s%N)
+    ip -n "$tag-lan" link set "$tag-robot2" down
+    say "robot 2's link cut"
+    wait_team 30
+    say "exit codes (recorder, agent 1, agent 2, sim): ${codes[*]}"
+    [ "${codes[*]}" = "3 3 3 3" ] || fail "every participant ends with exit 3 (stopped), none hangs: ${codes[*]}"
+    grep -q "lost participant agent-2" "$work/cut-sim.log" || fail "the sim does not name agent-2"
+    grep -q "lost participant" "$work/cut-agent-2.log" || fail "agent 2 does not say it lost its peers"
+    # when the sim stopped the robots: its log line's time against the cut
+    python3 - "$work/cut-sim.log" "$cut_ns" <<'PY' || fail "the team did not stop within 3 periods of the cut"
+import datetime, re, sys
+cut = int(sys.argv[2]) / 1e9
+for line in open(sys.argv[1]):
+    if "lost participant agent-2" in line:
+        t = datetime.datetime.strptime(re.match(r"\[([^\]]+)\]", line).group(1), "%Y-%m-%d %H:%M:%S.%f").timestamp()
+        print("[netns-test] the sim stopped the team %.3f s after the cut (3 periods: 0.3 s)" % (t - cut))
+        sys.exit(0 if t - cut <= 0.3 else 1)
+sys.exit(1)
+PY
+    ip -n "$tag-lan" link set "$tag-robot2" up
+    say "robot 2's link back up: a new mission, the other hosts as they were"
+    start_team "$lan_profile" "$scenario" again
+    wait_team 120
+    [ "${codes[*]}" = "0 0 0 0" ] || fail "the next mission after the link came back: exit codes ${codes[*]}"
+    expect_like_one_process again
+    ;;
+esac
+say "passed"
