@@ -143,7 +143,16 @@ endif()
 
 # Several hosts: each participant in its own network namespace on a bridge (tests/deploy/netns_test.sh,
 # docs/deploy.md). Root and iproute2 needed (skipped otherwise: exit 77).
-foreach(mode lan wifi linkcut)
-  add_test(NAME Netns.${mode} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/netns_test.sh ${mode} ${CMAKE_BINARY_DIR})
-  set_tests_properties(Netns.${mode} PROPERTIES LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
-endforeach()
+add_executable(coop_link_emulator deploy/link_emulator.cpp)
+target_link_libraries(coop_link_emulator PRIVATE coop_warnings)
+set(netns_test ${CMAKE_CURRENT_SOURCE_DIR}/deploy/netns_test.sh)
+add_test(NAME Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOneProcess COMMAND ${netns_test} lan ${CMAKE_BINARY_DIR})
+add_test(NAME Netns.TheWifiProfileDiscoversByUnicastWhereMulticastIsDropped COMMAND ${netns_test} wifi ${CMAKE_BINARY_DIR})
+add_test(NAME Netns.ARobotsLinkCutStopsTheTeamWithinThreePeriodsAndTheNextMissionRuns COMMAND ${netns_test} linkcut ${CMAKE_BINARY_DIR})
+add_test(NAME Netns.TheRealTimeClockRunsCleanOverALinkWith20msDelayAnd2PercentLoss
+         COMMAND ${netns_test} impaired ${CMAKE_BINARY_DIR} 0.02 0.02 clean)
+set_tests_properties(Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOneProcess
+                     Netns.TheWifiProfileDiscoversByUnicastWhereMulticastIsDropped
+                     Netns.ARobotsLinkCutStopsTheTeamWithinThreePeriodsAndTheNextMissionRuns
+                     Netns.TheRealTimeClockRunsCleanOverALinkWith20msDelayAnd2PercentLoss
+                     PROPERTIES LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)

@@ -9,6 +9,10 @@
 #   netns_test.sh linkcut BUILD_DIR  robot 2's link cut mid-run (real-time clock): every participant stops, naming
 #                                    it, within 3 periods; the link back: a new mission runs to its end, the other
 #                                    hosts untouched
+#   netns_test.sh impaired BUILD_DIR DELAY_S LOSS [EXPECT]
+#                                    robot 2's link with a one-way delay and a loss (coop_link_emulator: this kernel
+#                                    has no netem), the real-time clock: prints converged, deadline misses, cycle
+#                                    times; EXPECT=clean fails on a deadline miss, a collision or a bound broken
 # Needs root and iproute2 (exit 77 without). Every namespace, link and process is the test's own and removed at
 # its end; the bridge has no route out.
 set -euo pipefail
@@ -18,7 +22,10 @@ build=$(cd "${2:?usage: netns_test.sh lan|wifi|linkcut BUILD_DIR}" && pwd)
 src=$(cd "$(dirname "$0")/../.." && pwd)
 bin=$build/bin
 tag=cn$$                        # namespace and link names: short (IFNAMSIZ is 16)
-case "$mode" in lan) domain=171 ;; wifi) domain=172 ;; linkcut) domain=173 ;; *) echo "unknown mode $mode" >&2; exit 2 ;; esac
+case "$mode" in lan) domain=171 ;; wifi) domain=172 ;; linkcut) domain=173 ;; impaired) domain=174 ;; *) echo "unknown mode $mode" >&2; exit 2 ;; esac
+link_delay=${3:-0}
+link_loss=${4:-0}
+expect=${5:-}
 scenario=$src/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml
 hosts=(host robot1 robot2)      # host: the sim and the recorder; robotN: agent N
 declare -A address=([host]=10.77.0.1 [robot1]=10.77.0.11 [robot2]=10.77.0.12)
@@ -46,8 +53,17 @@ ip -n "$tag-lan" link add br0 type bridge
 ip -n "$tag-lan" link set br0 up
 for h in "${hosts[@]}"; do
   ip netns add "$tag-$h"
-  ip link add "$tag-$h" type veth peer name eth0 netns "$tag-$h"
-  ip link set "$tag-$h" netns "$tag-lan"
+  if [ "$mode" = impaired ] && [ "$h" = robot2 ]; then
+    # robot 2's link through the emulator: a TAP on the bridge, a TAP as its eth0
+    "$build/tests/coop_link_emulator" "$tag-lan" "$tag-$h" "$tag-$h" eth0 "$link_delay" "$link_loss" "$work/link-ready" \
+      2> "$work/link.log" &
+    pids+=($!)
+    for _ in $(seq 100); do [ -f "$work/link-ready" ] && break; sleep 0.05; done
+    [ -f "$work/link-ready" ] || fail "the link emulator did not start"
+  else
+    ip link add "$tag-$h" type veth peer name eth0 netns "$tag-$h"
+    ip link set "$tag-$h" netns "$tag-lan"
+  fi
   ip -n "$tag-lan" link set "$tag-$h" master br0 up
   ip -n "$tag-$h" addr add "${address[$h]}/24" dev eth0
   ip -n "$tag-$h" link set eth0 up
@@ -83,6 +99,11 @@ start_team() {  # start_team PROFILE SCENARIO NAME [--without-recorder]: the rec
   # shellcheck disable=SC2086
   in_host host "$profile" "$name-sim.log" "$bin/coop-sim" "${common[@]}" $extra
   team=("${pids[@]:$first}")
+}
+realtime=$work/realtime.yaml
+make_realtime_variant() {  # the thesis' DNMPC on the real-time clock, with the 5 mm margin its delay needs (docs/dds.md)
+  sed -e 's/^  clock: lockstep/  clock: realtime/' "$scenario" > "$realtime"
+  printf 'controller:\n  obstacle_margin: 0.005\n' >> "$realtime"
 }
 codes=()
 wait_team() {  # wait_team SECONDS: every process of the team ends (killed after SECONDS); their exit codes in codes
@@ -138,8 +159,7 @@ case "$mode" in
     expect_like_one_process run
     ;;
   linkcut)
-    realtime=$work/realtime.yaml
-    sed -e 's/^  clock: lockstep/  clock: realtime/' "$scenario" > "$realtime"
+    make_realtime_variant
     start_team "$lan_profile" "$realtime" cut
     for _ in $(seq 600); do grep -q "coop-sim: running" "$work/cut-sim.log" && break; sleep 0.05; done
     grep -q "coop-sim: running" "$work/cut-sim.log" || fail "the real-time run did not start"
@@ -169,6 +189,28 @@ PY
     wait_team 120
     [ "${codes[*]}" = "0 0 0 0" ] || fail "the next mission after the link came back: exit codes ${codes[*]}"
     expect_like_one_process again
+    ;;
+  impaired)
+    make_realtime_variant
+    start_team "$lan_profile" "$realtime" impaired
+    wait_team 90
+    run=$(ls -d "$work/runs-impaired"/thesis-5.2.2-kinematic-dnmpc-* 2> /dev/null || true)
+    [ -n "$run" ] || fail "no run recorded (exit codes ${codes[*]})"
+    python3 - "$run/summary.json" "$link_delay" "$link_loss" "${codes[*]}" "$expect" <<'PY' || fail "not clean at this delay and loss"
+import json, sys
+s = json.load(open(sys.argv[1]))
+delay, loss, codes, expect = float(sys.argv[2]), float(sys.argv[3]), sys.argv[4], sys.argv[5]
+solves = s["solve_time_ms"]
+print("[netns-test] robot 2's link: %.0f ms one way, %.0f %% loss: exit codes %s; converged %s (at %s s); %d deadline misses; "
+      "cycle median %.1f / p90 %.1f / max %.1f ms; min clearance %.1f mm; bound violation %.1e"
+      % (delay * 1e3, loss * 100, codes, s["converged"], s.get("converged_at_s"), s["deadline_misses"],
+         s["cycle_time_ms"]["median"], s["cycle_time_ms"]["p90"], s["cycle_time_ms"]["max"], s["min_obstacle_clearance"] * 1e3, s["max_bound_violation"]))
+# clean: every cycle's commands in time, no collision, no bound broken, every participant ended well (the
+# recorder's own exit is the task's verdict: the margin makes 5.2.2 converge later than its 20 s)
+participants_ok = codes.split()[1:] == ["0", "0", "0"] and codes.split()[0] in ("0", "1")
+clean = s["deadline_misses"] == 0 and s["min_obstacle_clearance"] > 0 and s["max_bound_violation"] <= 1e-9 and participants_ok
+sys.exit(0 if expect != "clean" or clean else 1)
+PY
     ;;
 esac
 say "passed"
