@@ -17,6 +17,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev   # tests and benchmarks
   iproute2                                 # network namespaces for multi-host tests
   podman runc debootstrap                  # the deployment tests: a Debian root booted with systemd in a container
+  podman-compose iptables                  # the compose deployment (netavark sets up even internal networks with iptables)
 )
 
 sudo_cmd=()

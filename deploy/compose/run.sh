@@ -46,13 +46,16 @@ if [ "$($engine image inspect localhost/coop:latest --format '{{index .Config.La
   rm -rf "$context"
 fi
 
-project=coop$$
+project=${COOP_PROJECT:-coop$$}
 runs=$(mktemp -d /tmp/coop-compose-runs-XXXXXX)
 export COOP_SCENARIO_FILE=$scenario COOP_RUNS_DIR=$runs
 cd "$here"
 # shellcheck disable=SC2086
 files=(-f compose.yaml -f "compose.$scheme.yaml")
-down() { $compose -p "$project" "${files[@]}" down -t 2 > /dev/null 2>&1 || true; }
+down() {  # the containers and the network (podman-compose 1.0.3 leaves the network)
+  $compose -p "$project" "${files[@]}" down -t 2 > /dev/null 2>&1 || true
+  $engine network rm -f "${project}_team" > /dev/null 2>&1 || true
+}
 trap 'down; rm -rf "$runs"' EXIT
 t0=$SECONDS
 # shellcheck disable=SC2086
