@@ -9,6 +9,9 @@
 #   netns_test.sh linkcut BUILD_DIR  robot 2's link cut mid-run (real-time clock): every participant stops, naming
 #                                    it, within 3 periods; the link back: a new mission runs to its end, the other
 #                                    hosts untouched
+#   netns_test.sh partition BUILD_DIR  a 3-robot team (real-time clock) split in two mid-run, {host, robot 1} and
+#                                    {robot 2, robot 3}: every participant on both sides stops (exit 3), naming
+#                                    whom it lost, within 3 periods; none hangs
 #   netns_test.sh impaired BUILD_DIR DELAY_S LOSS [EXPECT]
 #                                    robot 2's link with a one-way delay and a loss (coop_link_emulator: this kernel
 #                                    has no netem), the real-time clock: prints converged, deadline misses, cycle
@@ -22,13 +25,19 @@ build=$(cd "${2:?usage: netns_test.sh lan|wifi|linkcut BUILD_DIR}" && pwd)
 src=$(cd "$(dirname "$0")/../.." && pwd)
 bin=$build/bin
 tag=cn$$                        # namespace and link names: short (IFNAMSIZ is 16)
-case "$mode" in lan) domain=171 ;; wifi) domain=172 ;; linkcut) domain=173 ;; impaired) domain=174 ;; *) echo "unknown mode $mode" >&2; exit 2 ;; esac
+case "$mode" in
+  lan) domain=171 ;; wifi) domain=172 ;; linkcut) domain=173 ;; impaired) domain=174 ;; partition) domain=175 ;;
+  *) echo "unknown mode $mode" >&2; exit 2 ;;
+esac
 link_delay=${3:-0}
 link_loss=${4:-0}
 expect=${5:-}
 scenario=$src/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml
-hosts=(host robot1 robot2)      # host: the sim and the recorder; robotN: agent N
-declare -A address=([host]=10.77.0.1 [robot1]=10.77.0.11 [robot2]=10.77.0.12)
+agents=(1 2)
+[ "$mode" != partition ] || { scenario=$src/scenarios/team-3-kinematic-dnmpc.yaml; agents=(1 2 3); }
+hosts=(host)                    # host: the sim and the recorder; robotN: agent N
+declare -A address=([host]=10.77.0.1)
+for a in "${agents[@]}"; do hosts+=("robot$a"); address[robot$a]=10.77.0.$((10 + a)); done
 
 say() { printf '[netns-test %s] %s\n' "$(date +%T)" "$*"; }
 if [ "$(id -u)" -ne 0 ] || ! command -v ip > /dev/null; then
@@ -94,14 +103,14 @@ start_team() {  # start_team PROFILE SCENARIO NAME [--without-recorder]: the rec
   local common=(--scenario "$sc" --domain "$domain" --start-timeout "${start_timeout:-60}")
   local first=${#pids[@]}
   [ -n "$extra" ] || in_host host "$profile" "$name-record.log" "$bin/coop" record "${common[@]}" --runs-dir "$work/runs-$name" --no-report
-  in_host robot1 "$profile" "$name-agent-1.log" "$bin/coop-agent" "${common[@]}" --agent 1
-  in_host robot2 "$profile" "$name-agent-2.log" "$bin/coop-agent" "${common[@]}" --agent 2
+  local a
+  for a in "${agents[@]}"; do in_host "robot$a" "$profile" "$name-agent-$a.log" "$bin/coop-agent" "${common[@]}" --agent "$a"; done
   # shellcheck disable=SC2086
   in_host host "$profile" "$name-sim.log" "$bin/coop-sim" "${common[@]}" $extra
   team=("${pids[@]:$first}")
 }
 realtime=$work/realtime.yaml
-make_realtime_variant() {  # the thesis' DNMPC on the real-time clock, with the 5 mm margin its delay needs (docs/dds.md)
+make_realtime_variant() {  # the scenario on the real-time clock, with the 5 mm margin its delay needs (docs/dds.md)
   sed -e 's/^  clock: lockstep/  clock: realtime/' "$scenario" > "$realtime"
   printf 'controller:\n  obstacle_margin: 0.005\n' >> "$realtime"
 }
@@ -189,6 +198,40 @@ PY
     wait_team 120
     [ "${codes[*]}" = "0 0 0 0" ] || fail "the next mission after the link came back: exit codes ${codes[*]}"
     expect_like_one_process again
+    ;;
+  partition)
+    make_realtime_variant
+    start_team "$lan_profile" "$realtime" split
+    for _ in $(seq 600); do grep -q "coop-sim: running" "$work/split-sim.log" && break; sleep 0.05; done
+    grep -q "coop-sim: running" "$work/split-sim.log" || fail "the real-time run did not start"
+    sleep 2
+    # the switch split in two: robots 2 and 3 move to a bridge of their own
+    ip -n "$tag-lan" link add br1 type bridge
+    ip -n "$tag-lan" link set br1 up
+    cut_ns=$(date +%s%N)
+    for h in robot2 robot3; do ip -n "$tag-lan" link set "$tag-$h" master br1; done
+    say "the LAN split: {host, robot1} | {robot2, robot3}"
+    wait_team 30
+    say "exit codes (recorder, agents 1-3, sim): ${codes[*]}"
+    [ "${codes[*]}" = "3 3 3 3 3" ] || fail "every participant ends with exit 3 (stopped), none hangs: ${codes[*]}"
+    for f in split-sim split-agent-1 split-agent-2 split-agent-3; do
+      grep -q "lost participant" "$work/$f.log" || grep -q "Stop from" "$work/$f.log" || fail "$f does not say why it stopped"
+    done
+    python3 - "$cut_ns" "$work"/split-sim.log "$work"/split-agent-2.log <<'PY' || fail "a side did not stop within 3 periods of the split"
+import datetime, re, sys
+cut = int(sys.argv[1]) / 1e9
+worst = 0.0
+for log in sys.argv[2:]:
+    for line in open(log):
+        if "lost participant" in line or "Stop from" in line:
+            t = datetime.datetime.strptime(re.match(r"\[([^\]]+)\]", line).group(1), "%Y-%m-%d %H:%M:%S.%f").timestamp()
+            print("[netns-test] %s stopped %.3f s after the split" % (log.rsplit("/", 1)[1], t - cut))
+            worst = max(worst, t - cut)
+            break
+    else:
+        sys.exit(1)
+sys.exit(0 if worst <= 0.3 else 1)
+PY
     ;;
   impaired)
     make_realtime_variant
