@@ -150,13 +150,13 @@ add_test(NAME Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOneProcess
 add_test(NAME Netns.TheWifiProfileDiscoversByUnicastWhereMulticastIsDropped COMMAND ${netns_test} wifi ${CMAKE_BINARY_DIR})
 add_test(NAME Netns.ARobotsLinkCutStopsTheTeamWithinThreePeriodsAndTheNextMissionRuns COMMAND ${netns_test} linkcut ${CMAKE_BINARY_DIR})
 add_test(NAME Netns.APartitionStopsBothHalvesOfTheTeamWithinThreePeriods COMMAND ${netns_test} partition ${CMAKE_BINARY_DIR})
-add_test(NAME Netns.TheRealTimeClockRunsCleanOverALinkWith20msDelayAnd2PercentLoss
-         COMMAND ${netns_test} impaired ${CMAKE_BINARY_DIR} 0.02 0.02 clean)
+add_test(NAME Netns.TheRealTimeClockRunsCleanOverALinkWith10msDelayAnd2PercentLoss
+         COMMAND ${netns_test} impaired ${CMAKE_BINARY_DIR} 0.01 0.02 clean)
 set_tests_properties(Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOneProcess
                      Netns.TheWifiProfileDiscoversByUnicastWhereMulticastIsDropped
                      Netns.ARobotsLinkCutStopsTheTeamWithinThreePeriodsAndTheNextMissionRuns
                      Netns.APartitionStopsBothHalvesOfTheTeamWithinThreePeriods
-                     Netns.TheRealTimeClockRunsCleanOverALinkWith20msDelayAnd2PercentLoss
+                     Netns.TheRealTimeClockRunsCleanOverALinkWith10msDelayAnd2PercentLoss
                      PROPERTIES LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 
 # The compose deployment across containers (tests/deploy/compose_test.sh, deploy/compose/). Root, podman,

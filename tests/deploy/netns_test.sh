@@ -15,7 +15,8 @@
 #   netns_test.sh impaired BUILD_DIR DELAY_S LOSS [EXPECT]
 #                                    robot 2's link with a one-way delay and a loss (coop_link_emulator: this kernel
 #                                    has no netem), the real-time clock: prints converged, deadline misses, cycle
-#                                    times; EXPECT=clean fails on a deadline miss, a collision or a bound broken
+#                                    times; EXPECT=clean fails on a deadline miss, a cycle (p90) longer than the
+#                                    period, a collision or a bound broken
 # Needs root and iproute2 (exit 77 without). Every namespace, link and process is the test's own and removed at
 # its end; the bridge has no route out.
 set -euo pipefail
@@ -251,7 +252,9 @@ print("[netns-test] robot 2's link: %.0f ms one way, %.0f %% loss: exit codes %s
 # clean: every cycle's commands in time, no collision, no bound broken, every participant ended well (the
 # recorder's own exit is the task's verdict: the margin makes 5.2.2 converge later than its 20 s)
 participants_ok = codes.split()[1:] == ["0", "0", "0"] and codes.split()[0] in ("0", "1")
-clean = s["deadline_misses"] == 0 and s["min_obstacle_clearance"] > 0 and s["max_bound_violation"] <= 1e-9 and participants_ok
+# and the chain (state out, every command back) within the 0.1 s period at p90
+clean = (s["deadline_misses"] == 0 and s["cycle_time_ms"]["p90"] <= 100.0 and s["min_obstacle_clearance"] > 0
+         and s["max_bound_violation"] <= 1e-9 and participants_ok)
 sys.exit(0 if expect != "clean" or clean else 1)
 PY
     ;;
