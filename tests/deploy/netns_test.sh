@@ -115,6 +115,31 @@ make_realtime_variant() {  # the scenario on the real-time clock, with the 5 mm 
   sed -e 's/^  clock: lockstep/  clock: realtime/' "$scenario" > "$realtime"
   printf 'controller:\n  obstacle_margin: 0.005\n' >> "$realtime"
 }
+start_running_team() {  # start_running_team NAME: the real-time variant's team, 2 s into its run
+  make_realtime_variant
+  start_team "$lan_profile" "$realtime" "$1"
+  for _ in $(seq 600); do grep -q "coop-sim: running" "$work/$1-sim.log" && break; sleep 0.05; done
+  grep -q "coop-sim: running" "$work/$1-sim.log" || fail "the real-time run did not start"
+  sleep 2
+}
+stopped_within_3_periods() {  # stopped_within_3_periods CUT_NS LOG...: each log's first stop line at most 0.3 s after
+  python3 - "$@" <<'PY'
+import datetime, re, sys
+cut = int(sys.argv[1]) / 1e9
+worst = 0.0
+for log in sys.argv[2:]:
+    for line in open(log):
+        if "lost participant" in line or "Stop from" in line:
+            t = datetime.datetime.strptime(re.match(r"\[([^\]]+)\]", line).group(1), "%Y-%m-%d %H:%M:%S.%f").timestamp()
+            print("[netns-test] %s: stopped %.3f s after the fault (3 periods: 0.3 s)" % (log.rsplit("/", 1)[1], t - cut))
+            worst = max(worst, t - cut)
+            break
+    else:
+        print("[netns-test] %s: no stop line" % log)
+        sys.exit(1)
+sys.exit(0 if worst <= 0.3 else 1)
+PY
+}
 codes=()
 wait_team() {  # wait_team SECONDS: every process of the team ends (killed after SECONDS); their exit codes in codes
   local deadline=$((SECONDS + $1)) p rc
@@ -169,11 +194,7 @@ case "$mode" in
     expect_like_one_process run
     ;;
   linkcut)
-    make_realtime_variant
-    start_team "$lan_profile" "$realtime" cut
-    for _ in $(seq 600); do grep -q "coop-sim: running" "$work/cut-sim.log" && break; sleep 0.05; done
-    grep -q "coop-sim: running" "$work/cut-sim.log" || fail "the real-time run did not start"
-    sleep 2
+    start_running_team cut
     cut_ns=$(date +%s%N)
     ip -n "$tag-lan" link set "$tag-robot2" down
     say "robot 2's link cut"
@@ -182,17 +203,7 @@ case "$mode" in
     [ "${codes[*]}" = "3 3 3 3" ] || fail "every participant ends with exit 3 (stopped), none hangs: ${codes[*]}"
     grep -q "lost participant agent-2" "$work/cut-sim.log" || fail "the sim does not name agent-2"
     grep -q "lost participant" "$work/cut-agent-2.log" || fail "agent 2 does not say it lost its peers"
-    # when the sim stopped the robots: its log line's time against the cut
-    python3 - "$work/cut-sim.log" "$cut_ns" <<'PY' || fail "the team did not stop within 3 periods of the cut"
-import datetime, re, sys
-cut = int(sys.argv[2]) / 1e9
-for line in open(sys.argv[1]):
-    if "lost participant agent-2" in line:
-        t = datetime.datetime.strptime(re.match(r"\[([^\]]+)\]", line).group(1), "%Y-%m-%d %H:%M:%S.%f").timestamp()
-        print("[netns-test] the sim stopped the team %.3f s after the cut (3 periods: 0.3 s)" % (t - cut))
-        sys.exit(0 if t - cut <= 0.3 else 1)
-sys.exit(1)
-PY
+    stopped_within_3_periods "$cut_ns" "$work/cut-sim.log" "$work/cut-agent-2.log" || fail "the team did not stop within 3 periods of the cut"
     ip -n "$tag-lan" link set "$tag-robot2" up
     say "robot 2's link back up: a new mission, the other hosts as they were"
     start_team "$lan_profile" "$scenario" again
@@ -201,11 +212,7 @@ PY
     expect_like_one_process again
     ;;
   partition)
-    make_realtime_variant
-    start_team "$lan_profile" "$realtime" split
-    for _ in $(seq 600); do grep -q "coop-sim: running" "$work/split-sim.log" && break; sleep 0.05; done
-    grep -q "coop-sim: running" "$work/split-sim.log" || fail "the real-time run did not start"
-    sleep 2
+    start_running_team split
     # the switch split in two: robots 2 and 3 move to a bridge of their own
     ip -n "$tag-lan" link add br1 type bridge
     ip -n "$tag-lan" link set br1 up
@@ -215,24 +222,8 @@ PY
     wait_team 30
     say "exit codes (recorder, agents 1-3, sim): ${codes[*]}"
     [ "${codes[*]}" = "3 3 3 3 3" ] || fail "every participant ends with exit 3 (stopped), none hangs: ${codes[*]}"
-    for f in split-sim split-agent-1 split-agent-2 split-agent-3; do
-      grep -q "lost participant" "$work/$f.log" || grep -q "Stop from" "$work/$f.log" || fail "$f does not say why it stopped"
-    done
-    python3 - "$cut_ns" "$work"/split-sim.log "$work"/split-agent-2.log <<'PY' || fail "a side did not stop within 3 periods of the split"
-import datetime, re, sys
-cut = int(sys.argv[1]) / 1e9
-worst = 0.0
-for log in sys.argv[2:]:
-    for line in open(log):
-        if "lost participant" in line or "Stop from" in line:
-            t = datetime.datetime.strptime(re.match(r"\[([^\]]+)\]", line).group(1), "%Y-%m-%d %H:%M:%S.%f").timestamp()
-            print("[netns-test] %s stopped %.3f s after the split" % (log.rsplit("/", 1)[1], t - cut))
-            worst = max(worst, t - cut)
-            break
-    else:
-        sys.exit(1)
-sys.exit(0 if worst <= 0.3 else 1)
-PY
+    stopped_within_3_periods "$cut_ns" "$work"/split-sim.log "$work"/split-agent-1.log "$work"/split-agent-2.log \
+      "$work"/split-agent-3.log || fail "a side did not stop within 3 periods of the split, or did not say why"
     ;;
   impaired)
     make_realtime_variant
