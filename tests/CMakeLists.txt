@@ -150,13 +150,18 @@ add_test(NAME Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOneProcess
 add_test(NAME Netns.TheWifiProfileDiscoversByUnicastWhereMulticastIsDropped COMMAND ${netns_test} wifi ${CMAKE_BINARY_DIR})
 add_test(NAME Netns.ARobotsLinkCutStopsTheTeamWithinThreePeriodsAndTheNextMissionRuns COMMAND ${netns_test} linkcut ${CMAKE_BINARY_DIR})
 add_test(NAME Netns.APartitionStopsBothHalvesOfTheTeamWithinThreePeriods COMMAND ${netns_test} partition ${CMAKE_BINARY_DIR})
-add_test(NAME Netns.TheRealTimeClockRunsCleanOverALinkWith10msDelayAnd2PercentLoss
-         COMMAND ${netns_test} impaired ${CMAKE_BINARY_DIR} 0.01 0.02 clean)
+# the delay budget of the product's build: under the sanitizers each solve is 3-5x slower and the chain over
+# the slow link no longer fits the period (measured: cycle median 147 ms), so not there
+if(NOT COOP_SANITIZE)
+  add_test(NAME Netns.TheRealTimeClockRunsCleanOverALinkWith10msDelayAnd2PercentLoss
+           COMMAND ${netns_test} impaired ${CMAKE_BINARY_DIR} 0.01 0.02 clean)
+  set_tests_properties(Netns.TheRealTimeClockRunsCleanOverALinkWith10msDelayAnd2PercentLoss PROPERTIES
+                       LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+endif()
 set_tests_properties(Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOneProcess
                      Netns.TheWifiProfileDiscoversByUnicastWhereMulticastIsDropped
                      Netns.ARobotsLinkCutStopsTheTeamWithinThreePeriodsAndTheNextMissionRuns
                      Netns.APartitionStopsBothHalvesOfTheTeamWithinThreePeriods
-                     Netns.TheRealTimeClockRunsCleanOverALinkWith10msDelayAnd2PercentLoss
                      PROPERTIES LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 
 # The compose deployment across containers (tests/deploy/compose_test.sh, deploy/compose/). Root, podman,
