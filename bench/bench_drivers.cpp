@@ -7,7 +7,7 @@
 
 #include "coop/drivers/arm.hpp"
 #include "coop/drivers/base.hpp"
-#include "coop/drivers/pty_device.hpp"
+#include "coop/drivers/simulated_serial_device.hpp"
 #include "coop/drivers/qtm.hpp"
 #include "coop/drivers/serial_port.hpp"
 #include "coop/drivers/sim_arbotix.hpp"
@@ -28,7 +28,7 @@ ArmSettings three_joints() {
 
 void BM_ArmPeriodOverPty(benchmark::State& state) {
   SimArbotix board({{2, dynamixel::mx_64(), 2048}, {3, dynamixel::mx_64(), 2048}, {4, dynamixel::mx_28(), 2048}});
-  PtyDevice pty([&](const Bytes& b) { return board.receive(b); }, [&](double dt) { board.advance(dt); }, 0.0005);
+  SimulatedSerialDevice pty([&](const Bytes& b) { return board.receive(b); }, [&](double dt) { board.advance(dt); }, 0.0005);
   SerialPort port(pty.path(), 1000000);
   std::string why;
   if (!port.open(&why)) state.SkipWithError(why.c_str());
@@ -43,7 +43,7 @@ BENCHMARK(BM_ArmPeriodOverPty)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 void BM_BasePeriodOverPty(benchmark::State& state) {
   SimBaseBoard board;
-  PtyDevice pty(
+  SimulatedSerialDevice pty(
       [&](const Bytes& b) {
         Bytes out = board.take_unsolicited();
         const Bytes reply = board.receive(b);

@@ -19,7 +19,7 @@ add_library(coop_robot_config STATIC src/robot_config.cpp)
 add_library(coop::robot_config ALIAS coop_robot_config)
 target_link_libraries(coop_robot_config PUBLIC coop::drivers coop::policy PRIVATE coop::config coop_warnings)
 
-add_library(coop_simulated_devices STATIC src/sim_arbotix.cpp src/sim_base_board.cpp src/sim_qtm_server.cpp src/pty_device.cpp
+add_library(coop_simulated_devices STATIC src/sim_arbotix.cpp src/sim_base_board.cpp src/sim_qtm_server.cpp src/simulated_serial_device.cpp
             src/simulated_robot.cpp)
 add_library(coop::simulated_devices ALIAS coop_simulated_devices)
 find_package(Threads REQUIRED)

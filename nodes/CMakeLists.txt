@@ -2,7 +2,7 @@ add_subdirectory(service)
 add_subdirectory(dds)
 
 # The executables: thin shells around core/ and sim/, each linking only the modules it uses.
-add_executable(coop coop/main.cpp coop/dds_run.cpp coop/run_record.cpp coop/run_files.cpp coop/record.cpp)
+add_executable(coop coop/main.cpp coop/dds_run.cpp coop/run_record.cpp coop/run_files.cpp coop/record.cpp coop/device_files.cpp)
 target_link_libraries(coop PRIVATE coop::inproc coop::report coop_dds CLI11::CLI11 coop_warnings)
 add_dependencies(coop coop-sim coop-agent coop-cnmpc coop-mocap coop-actuator)
 set_target_properties(coop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

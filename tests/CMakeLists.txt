@@ -118,7 +118,7 @@ add_test(NAME LinkDependencies.TheCentralizedControllerLinksTheSolverAndNoPlant
 foreach(node actuator mocap)
   add_test(NAME LinkDependencies.TheRobotSide_${node}_LinksNoSolverAndNoSimulatedDevice
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/link/check_needed.sh $<TARGET_FILE:coop-${node}> --require "libddsc"
-                   --forbid "${solver_libs}|libsundials" --forbid-symbols "SimArbotix|SimBaseBoard|SimQtmServer|PtyDevice|SimulatedRobot")
+                   --forbid "${solver_libs}|libsundials" --forbid-symbols "SimArbotix|SimBaseBoard|SimQtmServer|SimulatedSerialDevice|SimulatedRobot")
   set_tests_properties(LinkDependencies.TheRobotSide_${node}_LinksNoSolverAndNoSimulatedDevice PROPERTIES LABELS unit)
 endforeach()
 set_tests_properties(LinkDependencies.TheSimulatedPlantLinksNoSolver LinkDependencies.TheControllersLinkTheSolverAndNoPlant

@@ -6,6 +6,7 @@
 
 #include "coop/config/yaml_file.hpp"
 #include "coop/core/limits.hpp"
+#include "coop/drivers/serial_port.hpp"
 
 namespace coop::drivers {
 namespace {
@@ -25,7 +26,14 @@ void set(std::optional<T> v, T& out) {
 
 void read_serial(Reader& r, const YAML::Node& node, const std::string& path, SerialSettings& s) {
   if (node["device"])  // a missing key is named by check_map
-    if (auto v = r.text(node["device"], Reader::join(path, "device"))) s.device = *v;
+    if (auto v = r.text(node["device"], Reader::join(path, "device"))) {
+      std::string why;
+      tcp_endpoint(*v, &why);
+      if (!why.empty()) r.problem(Reader::join(path, "device"), why);
+      else if (v->empty() || ((*v)[0] != '/' && v->compare(0, 6, "tcp://") != 0))
+        r.problem(Reader::join(path, "device"), "expected an absolute device path or tcp://HOST:PORT, got '" + *v + "'");
+      s.device = *v;
+    }
   if (node["baud"])
     if (auto v = r.integer(node["baud"], Reader::join(path, "baud"), 1200, 4000000)) s.baud = static_cast<int>(*v);
 }

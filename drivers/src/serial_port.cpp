@@ -3,7 +3,11 @@
 #include "coop/drivers/byte_link.hpp"
 
 #include <fcntl.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
+#include <sys/socket.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -33,6 +37,22 @@ int poll_ms(double seconds) { return std::max(0, static_cast<int>(seconds * 1e3 
 
 }  // namespace
 
+std::optional<TcpEndpoint> tcp_endpoint(const std::string& path, std::string* why) {
+  const std::string scheme = "tcp://";
+  if (path.compare(0, scheme.size(), scheme) != 0) return std::nullopt;
+  const std::string rest = path.substr(scheme.size());
+  const auto colon = rest.rfind(':');
+  const std::string host = colon == std::string::npos ? std::string() : rest.substr(0, colon);
+  const std::string port = colon == std::string::npos ? std::string() : rest.substr(colon + 1);
+  const bool digits = !port.empty() && port.size() <= 5 && std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; });
+  const long number = digits ? std::stol(port) : 0;
+  if (host.empty() || number < 1 || number > 65535) {
+    if (why) *why = path + ": expected tcp://HOST:PORT with PORT 1..65535";
+    return TcpEndpoint{};
+  }
+  return TcpEndpoint{host, static_cast<std::uint16_t>(number)};
+}
+
 SerialPort::SerialPort(std::string path, int baud) : path_(std::move(path)), baud_(baud) {}
 
 SerialPort::~SerialPort() { close(); }
@@ -48,6 +68,14 @@ bool SerialPort::open(std::string* why) {
   if (speed == B0) {
     if (why) *why = path_ + ": baud " + std::to_string(baud_) + " is not one of 9600, 19200, 57600, 115200, 1000000";
     return false;
+  }
+  std::string bad;
+  if (const auto endpoint = tcp_endpoint(path_, &bad)) {
+    if (!bad.empty()) {
+      if (why) *why = bad;
+      return false;
+    }
+    return open_socket(*endpoint, why);
   }
   const int fd = ::open(path_.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) {
@@ -74,7 +102,49 @@ bool SerialPort::open(std::string* why) {
   }
   tcflush(fd, TCIOFLUSH);
   fd_ = fd;
+  socket_ = false;
   return true;
+}
+
+bool SerialPort::open_socket(const TcpEndpoint& endpoint, std::string* why) {
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* found = nullptr;
+  const int resolved = ::getaddrinfo(endpoint.host.c_str(), std::to_string(endpoint.port).c_str(), &hints, &found);
+  if (resolved != 0) {
+    if (why) *why = path_ + ": " + endpoint.host + ": " + gai_strerror(resolved);
+    return false;
+  }
+  std::string failure = "no address";
+  for (addrinfo* a = found; a != nullptr && fd_ < 0; a = a->ai_next) {
+    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC, a->ai_protocol);
+    if (fd < 0) {
+      failure = std::strerror(errno);
+      continue;
+    }
+    int error = 0;
+    if (::connect(fd, a->ai_addr, a->ai_addrlen) != 0) {
+      error = errno;
+      if (error == EINPROGRESS) {  // within 1 s
+        pollfd p{fd, POLLOUT, 0};
+        socklen_t len = sizeof error;
+        error = ::poll(&p, 1, 1000) == 1 && ::getsockopt(fd, SOL_SOCKET, SO_ERROR, &error, &len) == 0 ? error : ETIMEDOUT;
+      }
+    }
+    if (error != 0) {
+      failure = std::strerror(error);
+      ::close(fd);
+      continue;
+    }
+    const int one = 1;
+    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);  // a request is a few bytes: no Nagle delay
+    fd_ = fd;
+    socket_ = true;
+  }
+  ::freeaddrinfo(found);
+  if (fd_ < 0 && why) *why = path_ + ": " + failure;
+  return fd_ >= 0;
 }
 
 bool SerialPort::write(const Bytes& bytes, double timeout_s, std::string* why) {
@@ -85,7 +155,8 @@ bool SerialPort::write(const Bytes& bytes, double timeout_s, std::string* why) {
   const double deadline = now_s() + timeout_s;
   std::size_t done = 0;
   while (done < bytes.size()) {
-    const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+    const ssize_t n = socket_ ? ::send(fd_, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL)  // no SIGPIPE
+                              : ::write(fd_, bytes.data() + done, bytes.size() - done);
     if (n > 0) {
       done += static_cast<std::size_t>(n);
       continue;

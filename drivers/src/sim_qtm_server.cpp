@@ -41,17 +41,22 @@ Bytes text_packet(qtm::PacketType type, const std::string& text) {
 }  // namespace
 
 SimQtmServer::SimQtmServer(std::vector<std::string> body_names, std::function<qtm::Frame(std::uint32_t)> frame,
-                           std::vector<std::string> versions)
+                           std::vector<std::string> versions, std::optional<std::uint16_t> listen_port)
     : bodies_(std::move(body_names)), versions_(std::move(versions)), frame_(std::move(frame)) {
   listener_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  const int one = 1;
+  if (listener_ >= 0 && listen_port) ::setsockopt(listener_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);  // this machine only
-  addr.sin_port = 0;                              // an ephemeral port
+  addr.sin_addr.s_addr = htonl(listen_port ? INADDR_ANY : INADDR_LOOPBACK);  // every interface, or this machine only
+  addr.sin_port = htons(listen_port.value_or(0));                             // 0: an ephemeral port
   socklen_t len = sizeof addr;
   if (listener_ < 0 || ::bind(listener_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(listener_, 1) != 0 ||
-      ::getsockname(listener_, reinterpret_cast<sockaddr*>(&addr), &len) != 0)
-    throw Error(std::string("SimQtmServer: cannot listen on 127.0.0.1: ") + std::strerror(errno));
+      ::getsockname(listener_, reinterpret_cast<sockaddr*>(&addr), &len) != 0) {
+    const std::string why = std::strerror(errno);
+    if (listener_ >= 0) ::close(listener_);
+    throw Error("SimQtmServer: cannot listen on " + (listen_port ? "port " + std::to_string(*listen_port) : std::string("127.0.0.1")) + ": " + why);
+  }
   port_ = ntohs(addr.sin_port);
   thread_ = std::thread([this] { run(); });
 }

@@ -5,6 +5,7 @@
 
 #include "coop/core/error.hpp"
 #include "coop/drivers/mecanum.hpp"
+#include "coop/drivers/serial_port.hpp"
 
 namespace coop::drivers {
 namespace {
@@ -32,12 +33,23 @@ void link(const std::string& target, const std::string& path) {
 SimulatedRobot::SimulatedRobot(const RobotConfig& config, const std::vector<double>& q0, bool free_running)
     : config_(config), arbotix_(servos(config, q0)), x_(q0[0]), y_(q0[1]), psi_(q0[2]) {
   constexpr double kTick = 0.001;
-  arm_pty_ = std::make_unique<PtyDevice>([this](const Bytes& b) { return arbotix_.receive(b); },
-                                         [this, free_running](double dt) {
-                                           if (free_running) arbotix_.advance(dt);
-                                         },
-                                         kTick);
-  base_pty_ = std::make_unique<PtyDevice>(
+  // on a pty linked at the configured path, or behind the configured TCP port
+  auto device = [&](const std::string& where, SimulatedSerialDevice::Answer answer, SimulatedSerialDevice::Advance advance) {
+    std::string why;
+    const auto endpoint = tcp_endpoint(where, &why);
+    if (!why.empty()) throw Error("SimulatedRobot: " + why);
+    if (endpoint) return std::make_unique<SimulatedSerialDevice>(endpoint->port, std::move(answer), std::move(advance), kTick);
+    auto d = std::make_unique<SimulatedSerialDevice>(std::move(answer), std::move(advance), kTick);
+    link(d->path(), where);
+    links_.push_back(where);
+    return d;
+  };
+  arm_device_ = device(config.arm_serial.device, [this](const Bytes& b) { return arbotix_.receive(b); },
+                       [this, free_running](double dt) {
+                         if (free_running) arbotix_.advance(dt);
+                       });
+  base_device_ = device(
+      config.base_serial.device,
       [this](const Bytes& b) {
         Bytes out = board_.take_unsolicited();
         const Bytes reply = board_.receive(b);
@@ -46,16 +58,12 @@ SimulatedRobot::SimulatedRobot(const RobotConfig& config, const std::vector<doub
       },
       [this, free_running](double dt) {
         if (free_running) move_base(dt);
-      },
-      kTick);
-  link(arm_pty_->path(), config.arm_serial.device);
-  link(base_pty_->path(), config.base_serial.device);
-  links_ = {config.arm_serial.device, config.base_serial.device};
+      });
 }
 
 SimulatedRobot::~SimulatedRobot() {
-  arm_pty_.reset();
-  base_pty_.reset();
+  arm_device_.reset();
+  base_device_.reset();
   std::error_code ec;
   for (const auto& l : links_) std::filesystem::remove(l, ec);
 }
@@ -76,14 +84,14 @@ void SimulatedRobot::move_base(double dt) {
 }
 
 void SimulatedRobot::advance(double dt) {
-  arm_pty_->with_device([&] { arbotix_.advance(dt); });
-  base_pty_->with_device([&] { move_base(dt); });
+  arm_device_->with_device([&] { arbotix_.advance(dt); });
+  base_device_->with_device([&] { move_base(dt); });
 }
 
 std::vector<double> SimulatedRobot::state() {
   std::vector<double> q;
-  base_pty_->with_device([&] { q = {x_, y_, psi_}; });
-  arm_pty_->with_device([&] {
+  base_device_->with_device([&] { q = {x_, y_, psi_}; });
+  arm_device_->with_device([&] {
     for (const auto& j : config_.arm.joints) q.push_back(j.sign * (arbotix_.position_tick(j.id) - j.zero_tick) * j.model.rad_per_tick);
   });
   return q;
@@ -91,14 +99,14 @@ std::vector<double> SimulatedRobot::state() {
 
 std::vector<double> SimulatedRobot::rates() {
   std::vector<double> r;
-  base_pty_->with_device([&] {
+  base_device_->with_device([&] {
     std::array<double, 4> wheel{};
     for (int w = 0; w < 4; ++w) wheel[w] = config_.base.wheel_sign[w] * board_.wheel_rad_s()[w];
     const auto t = mecanum::body_twist(config_.base.geometry, wheel);
     const double c = std::cos(psi_), s = std::sin(psi_);
     r = {c * t.vx_m_s - s * t.vy_m_s, s * t.vx_m_s + c * t.vy_m_s, t.wz_rad_s};
   });
-  arm_pty_->with_device([&] {
+  arm_device_->with_device([&] {
     for (const auto& j : config_.arm.joints)
       r.push_back(j.sign * dynamixel::present_speed_rad_s(j.model, arbotix_.word(j.id, dynamixel::reg::kPresentSpeed)));
   });
@@ -106,11 +114,11 @@ std::vector<double> SimulatedRobot::rates() {
 }
 
 void SimulatedRobot::set_servo_error(std::uint8_t id, std::uint8_t bits) {
-  arm_pty_->with_device([&] { arbotix_.set_error_bits(id, bits); });
+  arm_device_->with_device([&] { arbotix_.set_error_bits(id, bits); });
 }
-void SimulatedRobot::unplug_arm() { arm_pty_->unplug(); }
+void SimulatedRobot::unplug_arm() { arm_device_->unplug(); }
 void SimulatedRobot::reboot_base() {
-  base_pty_->with_device([&] { board_.reboot(); });
+  base_device_->with_device([&] { board_.reboot(); });
 }
 
 }  // namespace coop::drivers

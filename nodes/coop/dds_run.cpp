@@ -18,6 +18,7 @@
 #include "coop/dds/messages.hpp"
 #include "coop/core/files.hpp"
 #include "coop/core/names.hpp"
+#include "device_files.hpp"
 #include "run_record.hpp"
 
 #include <nlohmann/json.hpp>
@@ -106,14 +107,6 @@ void end_children(std::vector<Child>& children, double grace_s) {
     }
 }
 
-std::string number(double v) {
-  if (std::isinf(v)) return v > 0 ? "3.14159" : "-3.14159";  // the servo's range around its zero
-  std::ostringstream s;
-  s.precision(12);
-  s << v;
-  return s.str();
-}
-
 // Waits (bounded) for a file a child writes; false when the child ended first or the time ran out.
 bool wait_for_file(const std::string& path, Child& child, double timeout_s) {
   const double deadline = dds::monotonic_s() + timeout_s;
@@ -130,24 +123,6 @@ bool wait_for_file(const std::string& path, Child& child, double timeout_s) {
 }
 
 }  // namespace
-
-std::string simulated_robot_config(const scenario::AgentSpec& a, double sampling_time_s, const std::string& dir,
-                                   std::optional<double> reply_timeout_s) {
-  std::ostringstream y;
-  const std::string id = std::to_string(a.id);
-  y << "# robot " << id << " of a simulated run (written by coop run --devices simulated)\n"
-    << "robot: " << id << "\ndriver_period: 0.02\narm:\n  device: " << dir << "/robot-" << id << "-arm\n  baud: 1000000\n"
-    << "  lead: 0.1\n  reply_timeout: " << number(reply_timeout_s.value_or(0.015)) << "\n  status_every: 2\n  joints:\n";
-  for (int j = 0; j < a.dof() - 3; ++j)
-    y << "    - {servo: " << 2 + j << ", model: mx-64, sign: " << (j % 2 ? -1 : 1) << ", zero_tick: 2048, min: "
-      << number(std::max(a.state_min(3 + j), -3.14159)) << ", max: " << number(std::min(a.state_max(3 + j), 3.14159)) << "}\n";
-  y << "  hold:\n    - {servo: 1, model: mx-28}\n"
-    << "base:\n  device: " << dir << "/robot-" << id << "-base\n  baud: 115200\n  wheel_radius: 0.05\n"
-    << "  half_wheelbase: 0.15\n  half_track: 0.15\n  wheel_sign: [1, -1, 1, -1]\n  ttl: 0.3\n"
-    << "  reply_timeout: " << number(reply_timeout_s.value_or(0.02)) << "\n"
-    << "mocap:\n  body: base-" << id << "\n  timeout: " << number(1.5 * sampling_time_s) << "\n";
-  return y.str();
-}
 
 std::string loopback_profile() {
   return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
@@ -181,11 +156,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   if (o.devices) {  // the world first: it makes the devices the actuators open and the QTM server
     const std::string dir = fs::absolute(o.out_dir + "/devices").string();
     fs::create_directories(dir);
-    // lock-step: a reply may be late by a descheduled simulated device (seen on a loaded 2-core host), never by
-    // the world moving on; the real-time clock keeps the lab's timeouts
-    const auto timeout = sc.simulation.clock == scenario::Clock::lockstep ? std::optional<double>(0.1) : std::nullopt;
-    for (const auto& a : sc.agents)
-      write_text_file(dir + "/robot-" + std::to_string(a.id) + ".yaml", simulated_robot_config(a, sc.sampling_time_s, dir, timeout));
+    device_files::write_robot_configs(sc, dir, "");
     fs::remove(dir + "/qtm-port");
     std::vector<std::string> extra = {"--devices-dir", dir};
     if (!o.inject_device_fault.empty()) extra.insert(extra.end(), {"--inject-device-fault", o.inject_device_fault});
@@ -201,16 +172,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
     std::ifstream port_file(dir + "/qtm-port");
     int port = 0;
     port_file >> port;
-    // lock-step: one frame per cycle (the world stands still between them); real time: 100 Hz when it is a
-    // whole multiple of the sampling rate
-    const double rate = 1.0 / sc.sampling_time_s;
-    const long per_period = std::lround(100.0 * sc.sampling_time_s);
-    const long hz = sc.simulation.clock == scenario::Clock::lockstep || std::abs(100.0 * sc.sampling_time_s - per_period) > 1e-9
-                        ? std::lround(rate) : 100;
-    std::string bodies = "object";
-    for (const auto& a : sc.agents) bodies += ", base-" + std::to_string(a.id);
-    write_text_file(dir + "/mocap.yaml", "qtm: {host: 127.0.0.1, port: " + std::to_string(port) + ", frequency: " + std::to_string(hz) +
-                                             "}\nbodies: [" + bodies + "]\n");
+    write_text_file(dir + "/mocap.yaml", device_files::mocap_config(sc, "127.0.0.1", port));
     start_child(kMocapName, "coop-mocap", {"--config", dir + "/mocap.yaml"});
     for (const auto& a : sc.agents)
       start_child(actuator_name(a.id), "coop-actuator", {"--robot", dir + "/robot-" + std::to_string(a.id) + ".yaml", "--exit-on-stop"});

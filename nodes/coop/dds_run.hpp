@@ -27,13 +27,6 @@ struct Options {
   int inject_controller_silence = -1;       ///< fault injection: the controllers send no command from this cycle on
 };
 
-/// The configuration file of a simulated robot for `agent` (its servos 2, 3, ... for the joints, servo 1
-/// held, the lab's base; its pose stale after 1.5 sampling periods), its devices at DIR/robot-<id>-arm and -base.
-/// `reply_timeout_s`: the arm's and the base's (the lab's 0.015 s and 0.02 s on the real-time clock; in
-/// lock-step the world waits, and a simulated device descheduled on a loaded host is late, not lost).
-std::string simulated_robot_config(const scenario::AgentSpec& agent, double sampling_time_s, const std::string& dir,
-                                   std::optional<double> reply_timeout_s = std::nullopt);
-
 struct Result {
   run::Summary summary;
   int exit_code = 0;            ///< 0 or 3 (a participant or the middleware failed)

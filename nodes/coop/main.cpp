@@ -18,6 +18,7 @@
 #include "coop/core/names.hpp"
 #include "coop/report/report.hpp"
 #include "coop/dds/node.hpp"
+#include "device_files.hpp"
 #include "dds_run.hpp"
 #include "record.hpp"
 #include "run_files.hpp"
@@ -236,6 +237,16 @@ int main(int argc, char** argv) {
   record_cmd->add_option("--lockstep-timeout", record_options.lockstep_timeout_s, "s a cycle may take at most")->check(CLI::PositiveNumber);
   record_cmd->add_flag("!--no-report", record_options.report, "do not write figures/ and report.html");
 
+  std::string devices_scenario, devices_dir, devices_host;
+  CLI::App* devices_cmd = app.add_subcommand(
+      "simulated-devices", "write the configuration files of a deployment through simulated devices on another host "
+                           "(docs/deploy.md): DIR/robot-<id>.yaml for each robot's coop-actuator, its arm and base board "
+                           "behind tcp://HOST:4<id>1 and 4<id>2, and DIR/mocap.yaml (the QTM server at HOST:22223) for "
+                           "coop-mocap; the host runs coop-sim --devices-dir DIR --qtm-port 22223");
+  devices_cmd->add_option("--scenario", devices_scenario, "the mission's scenario file (YAML)")->required();
+  devices_cmd->add_option("--dir", devices_dir, "where the files go")->required();
+  devices_cmd->add_option("--host", devices_host, "the host of coop-sim (a name or an address)")->required();
+
   std::string report_dir;
   CLI::App* report_cmd = app.add_subcommand("report", "write RUN_DIR/figures/*.svg and RUN_DIR/report.html for a recorded run");
   report_cmd->add_option("RUN_DIR", report_dir, "a folder written by coop run")->required()->check(CLI::ExistingDirectory);
@@ -267,6 +278,15 @@ int main(int argc, char** argv) {
     if (validate_cmd->parsed()) return validate(files);
     if (run_cmd->parsed()) return run(run_options);
     if (record_cmd->parsed()) return coop::record::record(record_options);
+    if (devices_cmd->parsed()) {
+      const auto sc = coop::scenario::load_scenario(devices_scenario);
+      std::filesystem::create_directories(devices_dir);
+      coop::device_files::write_robot_configs(sc, devices_dir, devices_host);
+      coop::write_text_file(devices_dir + "/mocap.yaml", coop::device_files::mocap_config(sc, devices_host, coop::device_files::kQtmPort));
+      std::printf("%s: robot-<id>.yaml for %zu robots and mocap.yaml (devices on %s)\n", devices_dir.c_str(), sc.agents.size(),
+                  devices_host.c_str());
+      return kExitOk;
+    }
     if (report_cmd->parsed()) {
       const auto r = coop::report::write_report(report_dir);
       std::printf("%s (%zu figures)\n", r.html_path.c_str(), r.figure_paths.size());

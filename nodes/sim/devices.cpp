@@ -112,7 +112,7 @@ ExitCode run(NodeContext& ctx, const Options& o) {
     }
     history.put(number, std::move(q));
     return f;
-  });
+  }, {"1.18"}, o.qtm_port > 0 ? std::optional<std::uint16_t>(static_cast<std::uint16_t>(o.qtm_port)) : std::nullopt);
   if (!realtime) qtm.gate();
   write_text_file(o.dir + "/qtm-port", std::to_string(qtm.port()) + "\n");
 

@@ -1,8 +1,9 @@
 #pragma once
 // coop-sim --devices-dir DIR: the world of a run through the devices. Only the physics is simulated: each
-// robot's ArbotiX + servos and base board on ptys (drivers::SimulatedRobot, from DIR/robot-<id>.yaml), and a
-// QTM server on 127.0.0.1 streaming the bases and the object from the true world (with the scenario's
-// motion-capture noise); its port goes to DIR/qtm-port. The cycle clock is coop-mocap's: the true state of
+// robot's ArbotiX + servos and base board on ptys or TCP ports (drivers::SimulatedRobot, from
+// DIR/robot-<id>.yaml), and a QTM server streaming the bases and the object from the true world (with the
+// scenario's motion-capture noise): on 127.0.0.1, its port written to DIR/qtm-port, or on --qtm-port on every
+// interface (the deployment across containers). The cycle clock is coop-mocap's: the true state of
 // cycle k is the world at the frame of cycle k. Lock-step: the QTM stream is gated, one frame per cycle, and
 // the world moves one period once every actuator has put its command of the cycle on the wire. Real time:
 // the devices move on the wall clock. After a Stop the world runs on until every robot is at rest (at most
@@ -13,6 +14,7 @@ namespace coop::sim_devices {
 
 struct Options {
   std::string dir;
+  int qtm_port = 0;  ///< 0: an ephemeral port on 127.0.0.1
   bool without_recorder = false;
   /// Fault injection: "KIND@SECONDS" with KIND servo-overload, arm-unplug, base-reboot, mocap-stall,
   /// untracked (each on the first robot); empty: none.

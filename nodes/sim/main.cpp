@@ -327,6 +327,10 @@ int main(int argc, char** argv) {
   app.add_option("--devices-dir", devices.dir,
                  "run the world through simulated devices: the robots' configuration files (robot-<id>.yaml) are here, "
                  "and the QTM server's port and the device report go here");
+  app.add_option("--qtm-port", devices.qtm_port,
+                 "with --devices-dir: the QTM server on this port on every interface (default: an ephemeral port on "
+                 "127.0.0.1, written to DIR/qtm-port)")
+      ->check(CLI::Range(1, 65535));
   app.add_option("--inject-device-fault", devices.inject, "fault injection (tests): KIND@SECONDS on the first robot");
   if (const int code = parse_command_line(app, argc, argv); code >= 0) return code;
   devices.without_recorder = without_recorder;

@@ -21,7 +21,7 @@
 #include "coop/drivers/qtm.hpp"
 #include "coop/drivers/qtm_client.hpp"
 #include "coop/drivers/serial_port.hpp"
-#include "coop/drivers/pty_device.hpp"
+#include "coop/drivers/simulated_serial_device.hpp"
 #include "coop/drivers/sim_arbotix.hpp"
 #include "coop/drivers/sim_base_board.hpp"
 #include "coop/drivers/sim_qtm_server.hpp"
@@ -655,10 +655,10 @@ TEST(ArmDriver, RefusesSettingsThatDoNotAgree) {
 
 // The whole arm path as on a robot, the serial line a pty: the driver on its period, the simulated board
 // answering on its own thread and moving the servos on the wall clock; then the cable pulled out.
-TEST(ArmOverSerial, RatesMoveTheJointsAndAnUnpluggedLineIsReported) {
-  auto sim = widowx();
-  coop::drivers::PtyDevice device([&](const Bytes& b) { return sim.receive(b); }, [&](double dt) { sim.advance(dt); });
-  coop::drivers::SerialPort port(device.path(), 115200);
+namespace {
+// The arm driver through a serial port to the simulated board (on a pty, or behind a TCP port): a joint moves
+// 0.3 rad in 50 periods of 0.3 rad/s, and the pulled cable is reported.
+void arm_moves_and_reports_the_pulled_cable(coop::drivers::SimulatedSerialDevice& device, coop::drivers::SerialPort& port) {
   std::string why;
   ASSERT_TRUE(port.open(&why)) << why;
   coop::drivers::SerialLink link(port);
@@ -681,10 +681,70 @@ TEST(ArmOverSerial, RatesMoveTheJointsAndAnUnpluggedLineIsReported) {
   EXPECT_NEAR(*r.angle_rad[0], 0.0, 0.01);
   EXPECT_TRUE(arm.link_lost().empty());
   device.unplug();
-  arm.cycle({0.0, 0.0, 0.0}, 0.02);
+  for (int k = 0; k < 3 && arm.link_lost().empty(); ++k) arm.cycle({0.0, 0.0, 0.0}, 0.02);  // TCP: a write may still go out
   EXPECT_FALSE(arm.link_lost().empty());
   EXPECT_NE(arm.link_lost().find("gone"), std::string::npos) << "link lost: " << arm.link_lost();
   EXPECT_FALSE(port.is_open());
+}
+}  // namespace
+
+TEST(ArmOverSerial, RatesMoveTheJointsAndAnUnpluggedLineIsReported) {
+  auto sim = widowx();
+  coop::drivers::SimulatedSerialDevice device([&](const Bytes& b) { return sim.receive(b); }, [&](double dt) { sim.advance(dt); });
+  coop::drivers::SerialPort port(device.path(), 115200);
+  arm_moves_and_reports_the_pulled_cable(device, port);
+}
+
+// A serial device server's line (tcp://HOST:PORT): the same driver, the same behaviour.
+TEST(ArmOverSerial, ThroughATcpSerialLineTheSameAndTheCutCableIsReported) {
+  auto sim = widowx();
+  coop::drivers::SimulatedSerialDevice device(0, [&](const Bytes& b) { return sim.receive(b); }, [&](double dt) { sim.advance(dt); });
+  ASSERT_GT(device.tcp_port(), 0);
+  coop::drivers::SerialPort port("tcp://127.0.0.1:" + std::to_string(device.tcp_port()), 1000000);
+  arm_moves_and_reports_the_pulled_cable(device, port);
+  std::string why;
+  EXPECT_FALSE(port.open(&why));  // the cable is cut: nobody answers
+  EXPECT_NE(why.find("refused"), std::string::npos) << why;
+}
+
+// An actuator that restarts connects again: the device takes the next connection when one closes.
+TEST(SerialPort, ATcpDeviceTakesTheNextConnectionWhenOneCloses) {
+  std::vector<Bytes> heard;
+  coop::drivers::SimulatedSerialDevice device(0, [&](const Bytes& b) { heard.push_back(b); return Bytes{0x55, b.at(0)}; }, [](double) {});
+  const std::string path = "tcp://localhost:" + std::to_string(device.tcp_port());
+  for (std::uint8_t round = 1; round <= 2; ++round) {
+    coop::drivers::SerialPort port(path, 115200);
+    std::string why;
+    ASSERT_TRUE(port.open(&why)) << why;
+    ASSERT_TRUE(port.write({round}, 0.5, &why)) << why;
+    Bytes got;
+    for (int k = 0; k < 50 && got.size() < 2; ++k) {
+      const auto r = port.read(0.1, &why);
+      ASSERT_TRUE(r) << why;
+      got.insert(got.end(), r->begin(), r->end());
+    }
+    EXPECT_EQ(got, (Bytes{0x55, round})) << "connection " << int(round);
+  }
+  device.with_device([&] { EXPECT_EQ(heard.size(), 2u); });
+}
+
+TEST(SerialPort, ATcpDevicePathIsHostAndPortOrItsErrorSaysSo) {
+  std::string why;
+  EXPECT_FALSE(coop::drivers::tcp_endpoint("/dev/ttyUSB0", &why));
+  EXPECT_TRUE(why.empty());
+  const auto ok = coop::drivers::tcp_endpoint("tcp://sim:4011", &why);
+  ASSERT_TRUE(ok);
+  EXPECT_TRUE(why.empty());
+  EXPECT_EQ(ok->host, "sim");
+  EXPECT_EQ(ok->port, 4011);
+  for (const std::string bad : {"tcp://sim", "tcp://:4011", "tcp://sim:0", "tcp://sim:65536", "tcp://sim:40x1", "tcp://sim:"}) {
+    why.clear();
+    coop::drivers::tcp_endpoint(bad, &why);
+    EXPECT_EQ(why, bad + ": expected tcp://HOST:PORT with PORT 1..65535");
+    coop::drivers::SerialPort port(bad, 115200);
+    EXPECT_FALSE(port.open(&why));
+    EXPECT_EQ(why, bad + ": expected tcp://HOST:PORT with PORT 1..65535");
+  }
 }
 
 // The base driver against the simulated base board, in one process (the board answers at once).

@@ -42,6 +42,14 @@ std::string replace(const std::string& text, const std::string& from, const std:
 
 }  // namespace
 
+// A serial device server's line instead of a USB adapter (and the simulated deployment's devices).
+TEST(RobotConfig, ADeviceMayBeASerialLineBehindTcp) {
+  const auto text = replace(kRobot, "/dev/serial/by-id/usb-Arduino_Nexus_BASE1-if00", "tcp://moxa-1:4001");
+  const RobotConfig c = parse_robot_config(text, "robot.yaml");
+  EXPECT_EQ(c.base_serial.device, "tcp://moxa-1:4001");
+  EXPECT_EQ(c.arm_serial.device, "/dev/serial/by-id/usb-FTDI_FT232R_USB_UART_ARBOTIX1-if00-port0");
+}
+
 TEST(RobotConfig, TheLabRobotsLoadWithTheirNumbers) {
   const RobotConfig c = load_robot_config(std::string(COOP_SOURCE_DIR) + "/config/robots/lab-robot-1.yaml");
   EXPECT_EQ(c.agent_id, 1);
@@ -123,6 +131,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadFile{"WatchdogOne", "watchdog_periods: 3", "watchdog_periods: 1", "limits.watchdog_periods: must be in \\[2, 100\\]"},
         BadFile{"TtlBelowPeriod", "ttl: 0.3", "ttl: 0.01", "base.ttl: must be longer than driver_period"},
         BadFile{"NoBody", "body: base-1", "body: \"\"", "mocap.body: expected a non-empty string"},
+        BadFile{"DeviceRelative", "  device: /dev/serial/by-id/usb-Arduino_Nexus_BASE1-if00", "  device: ttyUSB0",
+                "base.device: expected an absolute device path or tcp://HOST:PORT, got 'ttyUSB0'"},
+        BadFile{"DeviceServerWithoutPort", "  device: /dev/serial/by-id/usb-Arduino_Nexus_BASE1-if00", "  device: tcp://moxa-1",
+                "base.device: tcp://moxa-1: expected tcp://HOST:PORT with PORT 1..65535"},
         BadFile{"DeviceMissing", "  device: /dev/serial/by-id/usb-Arduino", "  devic: /dev/serial/by-id/usb-Arduino",
                 "base.devic: unknown key"}),
     [](const ::testing::TestParamInfo<BadFile>& info) { return std::string(info.param.name); });

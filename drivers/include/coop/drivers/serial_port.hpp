@@ -3,12 +3,24 @@
 // unplugged device told apart from a quiet one: a read that returns 0 bytes after poll() said readable, a
 // hang-up, or EIO, is "gone" (a USB adapter pulled out; a pty whose master closed). The caller reopens with
 // ReopenBackoff. No protocol here.
+// A device path "tcp://HOST:PORT" is a serial line behind a TCP socket (a serial device server in raw mode,
+// like ser2net or a Moxa NPort; the simulated deployment's devices across containers): the same reads and
+// writes, the connection closed by the far end is the device gone, and open() connects (within 1 s).
+#include <cstdint>
 #include <optional>
 #include <string>
 
 #include "coop/drivers/bytes.hpp"
 
 namespace coop::drivers {
+
+/// A device path's TCP endpoint: none when the path is not "tcp://..." (a device file); a path that starts
+/// so but is not "tcp://HOST:PORT" with PORT in 1..65535 sets *why.
+struct TcpEndpoint {
+  std::string host;
+  std::uint16_t port = 0;
+};
+std::optional<TcpEndpoint> tcp_endpoint(const std::string& device_path, std::string* why);
 
 class SerialPort {
  public:
@@ -30,8 +42,10 @@ class SerialPort {
 
  private:
   std::string path_;
+  bool open_socket(const TcpEndpoint& endpoint, std::string* why);
   int baud_;
   int fd_ = -1;
+  bool socket_ = false;
 };
 
 /// When to try to reopen a lost device: at once, then after 0.1 s, doubling up to `max_s`; reset on success.

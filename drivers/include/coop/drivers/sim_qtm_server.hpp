@@ -1,11 +1,13 @@
 #pragma once
-// A simulated QTM real-time server on 127.0.0.1 (an ephemeral port, port()): the welcome, Version (a
+// A simulated QTM real-time server on 127.0.0.1 (an ephemeral port, port()), or on a given port on every
+// interface (the simulated deployment across containers): the welcome, Version (a
 // configurable supported set), GetParameters 6D, StreamFrames Frequency:n 6D / Stop, one client at a time,
 // frames from a callback (called each period, also while stalled; gated: once per released frame) (the plant's bodies, or a script). Faults: stall(s) pauses the stream; a callback's
 // untracked body goes out as NaN; close_client() drops the connection.
 #include <atomic>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -17,8 +19,10 @@ namespace coop::drivers {
 class SimQtmServer {
  public:
   /// `frame(number)`: the bodies of frame `number` (its timestamp and number are set by the server).
+  /// `listen_port`: that port on every interface; none: an ephemeral port on 127.0.0.1. Throws coop::Error
+  /// when the port cannot be had.
   SimQtmServer(std::vector<std::string> body_names, std::function<qtm::Frame(std::uint32_t)> frame,
-               std::vector<std::string> versions = {"1.18"});
+               std::vector<std::string> versions = {"1.18"}, std::optional<std::uint16_t> listen_port = std::nullopt);
   ~SimQtmServer();
   SimQtmServer(const SimQtmServer&) = delete;
   SimQtmServer& operator=(const SimQtmServer&) = delete;

@@ -1,10 +1,11 @@
 #pragma once
 // One robot's simulated hardware for a run through the devices: its ArbotiX + servo chain and its base board
 // (as its robot configuration describes them: servo IDs, models, directions, zeros, wheel geometry and signs),
-// each on a pty linked at the configured device path, and the robot's true pose in the world, moved by what
+// each on a pty linked at the configured device path (or, for a device "tcp://HOST:PORT", behind that TCP
+// port on every interface: SimulatedSerialDevice), and the robot's true pose in the world, moved by what
 // the devices do: the joints are the servos' positions, the base integrates the wheels' speeds (mecanum
 // forward kinematics, rotated to the world at the base's yaw, 1 ms steps). Free-running (real-time clock):
-// each device moves on its pty's thread on the wall clock. Stepped (lock-step clock): nothing moves until
+// each device moves on its own thread on the wall clock. Stepped (lock-step clock): nothing moves until
 // advance(dt). Faults: a servo's error bits, an absent servo, the arm's cable pulled, the base board's reboot.
 #include <array>
 #include <memory>
@@ -12,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "coop/drivers/pty_device.hpp"
+#include "coop/drivers/simulated_serial_device.hpp"
 #include "coop/drivers/robot_config.hpp"
 #include "coop/drivers/sim_arbotix.hpp"
 #include "coop/drivers/sim_base_board.hpp"
@@ -22,7 +23,8 @@ namespace coop::drivers {
 class SimulatedRobot {
  public:
   /// `q0` = [x_B, y_B, psi_B, alpha_1..] (SI). Creates the ptys and links them at the configured device paths
-  /// (replacing what is there). Throws coop::Error when a path cannot be linked or q0 does not fit the robot.
+  /// (replacing what is there), or listens on the devices' TCP ports. Throws coop::Error when a path cannot be
+  /// linked, a port cannot be had, or q0 does not fit the robot.
   SimulatedRobot(const RobotConfig& config, const std::vector<double>& q0, bool free_running);
   ~SimulatedRobot();
   SimulatedRobot(const SimulatedRobot&) = delete;
@@ -46,7 +48,7 @@ class SimulatedRobot {
   SimArbotix arbotix_;
   SimBaseBoard board_;
   double x_ = 0, y_ = 0, psi_ = 0;
-  std::unique_ptr<PtyDevice> arm_pty_, base_pty_;
+  std::unique_ptr<SimulatedSerialDevice> arm_device_, base_device_;
   std::vector<std::string> links_;
 };
 
