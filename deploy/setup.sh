@@ -17,7 +17,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev   # tests and benchmarks
   iproute2                                 # network namespaces for multi-host tests
   podman runc debootstrap                  # the deployment tests: a Debian root booted with systemd in a container
-  podman-compose iptables                  # the compose deployment (netavark sets up even internal networks with iptables)
+  podman-compose iptables aardvark-dns     # the compose deployment (netavark sets up even internal networks with
+                                           # iptables; aardvark-dns resolves the services by name)
 )
 
 sudo_cmd=()

@@ -6,7 +6,7 @@
 #   coop::simulated_devices  the simulated ArbotiX + servo chain, base board and QTM server, the pty that carries
 #                            a simulated device's bytes, and a simulated robot made of them (tests, simulated
 #                            runs): not linked by what runs on a robot.
-add_library(coop_drivers STATIC src/dynamixel.cpp src/base_board.cpp src/mecanum.cpp src/qtm.cpp src/serial_port.cpp
+add_library(coop_drivers STATIC src/dynamixel.cpp src/base_board.cpp src/mecanum.cpp src/qtm.cpp src/serial_port.cpp src/tcp.cpp
             src/arm.cpp src/base.cpp src/qtm_client.cpp)
 add_library(coop::drivers ALIAS coop_drivers)
 target_include_directories(coop_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

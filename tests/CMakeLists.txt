@@ -167,8 +167,8 @@ set_tests_properties(Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOne
 # The compose deployment across containers (tests/deploy/compose_test.sh, deploy/compose/). Root, podman,
 # podman-compose, debootstrap (skipped otherwise).
 if(COOP_DEPLOY_TESTS)
-  add_test(NAME Compose.TheThesisDnmpcAndCnmpcConvergeAcrossContainersLeavingNothingBehind
+  add_test(NAME Compose.TheThesisAndTheLabsExperimentThroughDevicesConvergeAcrossContainers
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/compose_test.sh ${CMAKE_BINARY_DIR})
-  set_tests_properties(Compose.TheThesisDnmpcAndCnmpcConvergeAcrossContainersLeavingNothingBehind PROPERTIES
+  set_tests_properties(Compose.TheThesisAndTheLabsExperimentThroughDevicesConvergeAcrossContainers PROPERTIES
                        LABELS deploy SKIP_RETURN_CODE 77 TIMEOUT 900 FIXTURES_REQUIRED deploy_image RUN_SERIAL TRUE)
 endif()

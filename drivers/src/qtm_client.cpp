@@ -1,6 +1,7 @@
 #include "coop/drivers/qtm_client.hpp"
+#include "coop/drivers/tcp.hpp"
 
-#include <arpa/inet.h>
+#include <fcntl.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
@@ -92,18 +93,13 @@ std::optional<qtm::Packet> QtmClient::next_packet(double timeout_s, std::string*
 bool QtmClient::connect(std::string* why) {
   close();
   parser_ = qtm::PacketParser();
-  fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(s_.port);
-  if (fd_ < 0 || inet_pton(AF_INET, s_.host.c_str(), &addr.sin_addr) != 1 ||
-      ::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    if (why) *why = "QTM: cannot connect to " + s_.host + ":" + std::to_string(s_.port) + ": " + std::strerror(errno);
-    close();
+  std::string failure;
+  fd_ = tcp_connect(s_.host, s_.port, s_.timeout_s, &failure);
+  if (fd_ < 0) {
+    if (why) *why = "QTM: cannot connect to " + failure;
     return false;
   }
-  const int one = 1;
-  setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  fcntl(fd_, F_SETFL, fcntl(fd_, F_GETFL) & ~O_NONBLOCK);  // the reads below wait in poll()
   auto expect_command = [&](const std::string& what) -> std::optional<std::string> {
     const auto p = next_packet(s_.timeout_s, why);
     if (!p) return std::nullopt;

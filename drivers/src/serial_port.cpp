@@ -1,11 +1,9 @@
 #include "coop/drivers/serial_port.hpp"
 
 #include "coop/drivers/byte_link.hpp"
+#include "coop/drivers/tcp.hpp"
 
 #include <fcntl.h>
-#include <netdb.h>
-#include <netinet/in.h>
-#include <netinet/tcp.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <termios.h>
@@ -107,44 +105,11 @@ bool SerialPort::open(std::string* why) {
 }
 
 bool SerialPort::open_socket(const TcpEndpoint& endpoint, std::string* why) {
-  addrinfo hints{};
-  hints.ai_family = AF_UNSPEC;
-  hints.ai_socktype = SOCK_STREAM;
-  addrinfo* found = nullptr;
-  const int resolved = ::getaddrinfo(endpoint.host.c_str(), std::to_string(endpoint.port).c_str(), &hints, &found);
-  if (resolved != 0) {
-    if (why) *why = path_ + ": " + endpoint.host + ": " + gai_strerror(resolved);
-    return false;
-  }
-  std::string failure = "no address";
-  for (addrinfo* a = found; a != nullptr && fd_ < 0; a = a->ai_next) {
-    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC, a->ai_protocol);
-    if (fd < 0) {
-      failure = std::strerror(errno);
-      continue;
-    }
-    int error = 0;
-    if (::connect(fd, a->ai_addr, a->ai_addrlen) != 0) {
-      error = errno;
-      if (error == EINPROGRESS) {  // within 1 s
-        pollfd p{fd, POLLOUT, 0};
-        socklen_t len = sizeof error;
-        error = ::poll(&p, 1, 1000) == 1 && ::getsockopt(fd, SOL_SOCKET, SO_ERROR, &error, &len) == 0 ? error : ETIMEDOUT;
-      }
-    }
-    if (error != 0) {
-      failure = std::strerror(error);
-      ::close(fd);
-      continue;
-    }
-    const int one = 1;
-    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);  // a request is a few bytes: no Nagle delay
-    fd_ = fd;
-    socket_ = true;
-  }
-  ::freeaddrinfo(found);
-  if (fd_ < 0 && why) *why = path_ + ": " + failure;
-  return fd_ >= 0;
+  std::string failure;
+  fd_ = tcp_connect(endpoint.host, endpoint.port, 1.0, &failure);
+  socket_ = fd_ >= 0;
+  if (!socket_ && why) *why = path_ + ": " + failure;
+  return socket_;
 }
 
 bool SerialPort::write(const Bytes& bytes, double timeout_s, std::string* why) {

@@ -43,6 +43,7 @@ void open_port(drivers::SerialPort& port, double deadline, const std::string& wh
     if (backoff.due(now)) {
       if (port.open(&why)) return;
       backoff.failed(now);
+      spdlog::warn("coop-actuator: {}: {}; trying again in {:.1f} s", what, why, backoff.next_attempt() - now);
     }
     if (stop_requested() || now > deadline) throw Error("coop-actuator: " + what + ": " + why);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));

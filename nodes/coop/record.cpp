@@ -6,6 +6,7 @@
 #include <iostream>
 #include <optional>
 
+#include "coop/config/yaml_file.hpp"
 #include "coop/core/names.hpp"
 #include "coop/dds/messages.hpp"
 #include "coop/policy/service_watchdog.hpp"
@@ -72,7 +73,7 @@ int record(const Options& o) {
       run_deadline = now + 60.0 + sc.steps() * o.lockstep_timeout_s;
     }
     if (!record.heard() && now > first_sample_deadline) {
-      failure = "no run of " + sc.name + " came within " + std::to_string(o.start_timeout_s) + " s";
+      failure = "no run of " + sc.name + " came within " + coop::config::format_number(o.start_timeout_s) + " s";
       break;
     }
     if (run_deadline && now > *run_deadline) {
