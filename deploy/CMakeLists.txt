@@ -18,6 +18,7 @@ set(coop_conffiles
     coop.env cyclonedds/lan-multicast.xml cyclonedds/wifi-unicast.xml cyclonedds/loopback.xml
     robots/robot-1.yaml robots/robot-2.yaml mocap.yaml scenarios/mission.yaml)
 install(FILES config/coop.env DESTINATION ${COOP_CONFIG_DIR})
+install(PROGRAMS security/make-pki.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/coop/security)
 install(FILES cyclonedds/lan-multicast.xml cyclonedds/wifi-unicast.xml cyclonedds/loopback.xml DESTINATION ${COOP_CONFIG_DIR}/cyclonedds)
 install(FILES ${PROJECT_SOURCE_DIR}/config/robots/lab-robot-1.yaml DESTINATION ${COOP_CONFIG_DIR}/robots RENAME robot-1.yaml)
 install(FILES ${PROJECT_SOURCE_DIR}/config/robots/lab-robot-2.yaml DESTINATION ${COOP_CONFIG_DIR}/robots RENAME robot-2.yaml)

@@ -5,6 +5,8 @@ add_subdirectory(dds)
 add_executable(coop coop/main.cpp coop/dds_run.cpp coop/run_record.cpp coop/run_files.cpp coop/record.cpp coop/device_files.cpp)
 target_link_libraries(coop PRIVATE coop::inproc coop::report coop_dds CLI11::CLI11 coop_warnings)
 add_dependencies(coop coop-sim coop-agent coop-cnmpc coop-mocap coop-actuator)
+# coop run --secure finds deploy/security/make-pki.sh in the source tree of its build (installed: share/coop)
+target_compile_definitions(coop PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(coop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 # The DDS participants, each its own process. The simulated plant plans nothing: no solver stack.

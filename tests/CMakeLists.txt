@@ -93,6 +93,8 @@ target_compile_definitions(coop_sample_checker_tests PRIVATE COOP_SOURCE_DIR="${
 gtest_discover_tests(coop_sample_checker_tests PROPERTIES LABELS unit)
 add_executable(coop_garbage_publisher dds/garbage_publisher.cpp)
 target_link_libraries(coop_garbage_publisher PRIVATE coop_dds coop_warnings)
+add_executable(coop_intruder dds/intruder.cpp)
+target_link_libraries(coop_intruder PRIVATE coop_dds coop_warnings)
 target_compile_definitions(coop_dds_tests PRIVATE COOP_GARBAGE="$<TARGET_FILE:coop_garbage_publisher>")
 add_dependencies(coop_dds_tests coop_garbage_publisher)
 
@@ -163,6 +165,20 @@ set_tests_properties(Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOne
                      Netns.ARobotsLinkCutStopsTheTeamWithinThreePeriodsAndTheNextMissionRuns
                      Netns.APartitionStopsBothHalvesOfTheTeamWithinThreePeriods
                      PROPERTIES LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+
+# DDS Security on every participant (tests/deploy/security_test.sh, deploy/security/): each case in a network
+# namespace of its own. Root, openssl, python3 (skipped otherwise).
+foreach(case run intruders lost-peer)
+  if(case STREQUAL "run")
+    set(name Security.TheSecureRunIsThePlainRunAndItsPayloadIsEncrypted)
+  elseif(case STREQUAL "intruders")
+    set(name Security.NoIntruderReachesTheTeamAndEachRefusalIsNamed)
+  else()
+    set(name Security.AKilledAgentStillStopsTheSecureTeam)
+  endif()
+  add_test(NAME ${name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/security_test.sh ${CMAKE_BINARY_DIR} ${case})
+  set_tests_properties(${name} PROPERTIES LABELS security SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+endforeach()
 
 # The compose deployment across containers (tests/deploy/compose_test.sh, deploy/compose/). Root, podman,
 # podman-compose, debootstrap (skipped otherwise).

@@ -90,11 +90,11 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
   if (!attempts([&] { return base.hello(&why); })) throw Error(name + ": base board: " + why);
   if (!attempts([&] { return base.arm(&why); })) throw Error(name + ": base board: ARM: " + why);
 
-  auto state_writer = make_writer(ctx.participant, ctx.topics.state, qos::state);
-  auto status_writer = make_writer(ctx.participant, ctx.topics.actuator_status, qos::state);
-  const Reader<coop_AgentCommand> command_reader(ctx.participant, ctx.topics.command, qos::command_for(sc));
-  auto mocap_reader = make_reader(ctx.participant, ctx.topics.mocap, qos::state);
-  auto rearm_reader = make_reader(ctx.participant, ctx.topics.rearm, qos::rearm);
+  auto state_writer = make_writer(ctx.participant, ctx.topics.state(), qos::state);
+  auto status_writer = make_writer(ctx.participant, ctx.topics.actuator_status(), qos::state);
+  const Reader<coop_AgentCommand> command_reader(ctx.participant, ctx.topics.command(), qos::command_for(sc));
+  auto mocap_reader = make_reader(ctx.participant, ctx.topics.mocap(), qos::state);
+  auto rearm_reader = make_reader(ctx.participant, ctx.topics.rearm(), qos::rearm);
   WaitSet waitset(ctx.participant);
   waitset.attach(command_reader);
   waitset.attach(mocap_reader);

@@ -47,7 +47,7 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
 
   ControllerEndpoints io(ctx);
   auto& [state_reader, command_writer, plan_writer, stop_writer, waitset] = io;
-  auto plan_reader = make_reader(ctx.participant, ctx.topics.plan, qos::plan);
+  auto plan_reader = make_reader(ctx.participant, ctx.topics.plan(), qos::plan);
   waitset.attach(plan_reader);
 
   ctx.wait_until_matched(

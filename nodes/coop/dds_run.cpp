@@ -141,12 +141,13 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
   setenv("CYCLONEDDS_URI", ("file://" + fs::absolute(profile).string()).c_str(), 1);
   fs::create_directories(o.out_dir + "/logs");
 
-  dds::Participant participant(o.domain);
+  dds::Participant participant(o.domain, dds::Security::in(o.security_dir, kRecorderName));
   dds::Topics topics(participant);
   RunRecord record(sc, participant, topics, recorder, progress, start);
 
-  const std::vector<std::string> common = {"--scenario", o.scenario_path, "--domain", std::to_string(o.domain),
-                                           "--lockstep-timeout", std::to_string(o.lockstep_timeout_s)};
+  std::vector<std::string> common = {"--scenario", o.scenario_path, "--domain", std::to_string(o.domain),
+                                     "--lockstep-timeout", std::to_string(o.lockstep_timeout_s)};
+  if (!o.security_dir.empty()) common.insert(common.end(), {"--security-dir", fs::absolute(o.security_dir).string()});
   std::vector<Child> children;
   auto start_child = [&](const std::string& name, const std::string& exe, std::vector<std::string> extra) {
     std::vector<std::string> args = common;

@@ -25,6 +25,8 @@ struct Options {
   bool devices = false;
   std::string inject_device_fault;          ///< fault injection: KIND@SECONDS (coop-sim --inject-device-fault)
   int inject_controller_silence = -1;       ///< fault injection: the controllers send no command from this cycle on
+  /// DDS Security for every participant (their identities by name, this process's "coop"); empty: off
+  std::string security_dir;
 };
 
 struct Result {

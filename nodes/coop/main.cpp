@@ -50,9 +50,20 @@ struct RunOptions {
   std::string devices;  // empty: the scenario's simulation.devices
   std::string inject_device_fault;
   int inject_controller_silence = -1;
+  std::string security_dir;  // DDS Security's PKI (deploy/security/make-pki.sh); empty: off
+  bool secure = false;       // make a fresh PKI in OUT/security for this run
 };
 
 std::string default_out_dir(const std::string& name) { return coop::run_files::timestamped_dir("runs", name); }
+
+// deploy/security/make-pki.sh: installed in share/coop/security beside bin/, or in the source tree of this build
+std::string make_pki_script() {
+  namespace fs = std::filesystem;
+  const fs::path bin = fs::canonical("/proc/self/exe").parent_path();
+  for (const fs::path& p : {bin / "../share/coop/security/make-pki.sh", fs::path(COOP_SOURCE_DIR "/deploy/security/make-pki.sh")})
+    if (fs::exists(p)) return fs::canonical(p).string();
+  return "";
+}
 
 // One updating line on a terminal, a plain line per simulated second otherwise, nothing when quiet.
 class ProgressPrinter {
@@ -113,6 +124,26 @@ int run(const RunOptions& options) {
     std::cerr << "coop run: cannot create " << out << ": " << ec.message() << "\n";
     return kExitBadInput;
   }
+  std::string security_dir = options.security_dir;
+  if ((options.secure || !security_dir.empty()) && options.transport == "inproc") {
+    std::cerr << "coop run: DDS Security is for the participants over DDS (--transport dds)\n";
+    return kExitBadInput;
+  }
+  if (options.secure) {  // a PKI of this run's own: its CAs, an identity for each participant, their grants
+    security_dir = out + "/security";
+    std::string robots;
+    for (const auto& a : sc.agents) robots += " " + std::to_string(a.id);
+    const std::string script = make_pki_script();
+    if (script.empty()) {
+      std::cerr << "coop run --secure: make-pki.sh is neither in " COOP_SOURCE_DIR "/deploy/security nor next to coop's share/\n";
+      return kExitBadInput;
+    }
+    const std::string command = "'" + script + "' '" + security_dir + "'" + robots + " > '" + out + "/security.log' 2>&1";
+    if (out.find('\'') != std::string::npos || std::system(command.c_str()) != 0) {
+      std::cerr << "coop run --secure: making the PKI failed (" << out << "/security.log)\n";
+      return kExitBadInput;
+    }
+  }
   coop::run::Recorder recorder(sc);
   ProgressPrinter printer(options.quiet);
   coop::sim::InprocResult result;
@@ -131,6 +162,7 @@ int run(const RunOptions& options) {
       o.devices = options.devices.empty() ? sc.simulation.devices == coop::scenario::Devices::simulated : options.devices == "simulated";
       o.inject_device_fault = options.inject_device_fault;
       o.inject_controller_silence = options.inject_controller_silence;
+      o.security_dir = security_dir;
       const auto r = coop::dds_run::run(sc, o, recorder, [&](const coop::sim::Progress& p) { printer(p); });
       result.summary = r.summary;
       participant_failure = r.failure;
@@ -223,6 +255,13 @@ int main(int argc, char** argv) {
                       "dds, fault injection: the controllers send no command from this cycle on (they stay alive)")
       ->check(CLI::NonNegativeNumber);
   run_cmd->add_flag("!--no-report", run_options.report, "do not write figures/ and report.html");
+  run_cmd->add_option("--security-dir", run_options.security_dir,
+                      "dds: DDS Security for every participant with the PKI deploy/security/make-pki.sh made there "
+                      "(default $COOP_SECURITY_DIR; docs/security.md)")
+      ->envname("COOP_SECURITY_DIR");
+  run_cmd->add_flag("--secure", run_options.secure,
+                    "dds: DDS Security with a fresh PKI made for this run in OUT/security (its CAs, an identity per "
+                    "participant, each granted its topics)");
   run_cmd->add_option("--horizon", run_options.horizon, "override the scenario's horizon (steps)")->check(CLI::Range(1, coop::limits::kMaxHorizon));
 
   coop::record::Options record_options;
@@ -236,6 +275,9 @@ int main(int argc, char** argv) {
   record_cmd->add_option("--start-timeout", record_options.start_timeout_s, "s to wait for the run's first sample")->check(CLI::PositiveNumber);
   record_cmd->add_option("--lockstep-timeout", record_options.lockstep_timeout_s, "s a cycle may take at most")->check(CLI::PositiveNumber);
   record_cmd->add_flag("!--no-report", record_options.report, "do not write figures/ and report.html");
+  record_cmd->add_option("--security-dir", record_options.security_dir,
+                         "DDS Security with the deployment's PKI (identity coop; default $COOP_SECURITY_DIR)")
+      ->envname("COOP_SECURITY_DIR");
 
   std::string devices_scenario, devices_dir, devices_host;
   CLI::App* devices_cmd = app.add_subcommand(
@@ -266,6 +308,10 @@ int main(int argc, char** argv) {
   rearm_cmd->add_option("--domain", rearm_domain, "the run's DDS domain id")->required()->check(CLI::Range(0, 232));
   rearm_cmd->add_option("--robot", rearm_robot, "the robot's agent id (default: every robot)")->check(CLI::NonNegativeNumber);
   rearm_cmd->add_option("--operator", rearm_operator, "who re-arms (recorded by the actuators)")->required();
+  std::string rearm_security_dir;
+  rearm_cmd->add_option("--security-dir", rearm_security_dir, "DDS Security with the deployment's PKI (identity coop; default "
+                                                              "$COOP_SECURITY_DIR)")
+      ->envname("COOP_SECURITY_DIR");
 
   try {
     app.parse(argc, argv);
@@ -293,9 +339,10 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (rearm_cmd->parsed()) {
-      coop::dds::Participant participant(static_cast<dds_domainid_t>(rearm_domain));
+      coop::dds::Participant participant(static_cast<dds_domainid_t>(rearm_domain),
+                                         coop::dds::Security::in(rearm_security_dir, coop::kRecorderName));
       const coop::dds::Topics topics(participant);
-      auto writer = coop::dds::make_writer(participant, topics.rearm, coop::dds::qos::rearm);
+      auto writer = coop::dds::make_writer(participant, topics.rearm(), coop::dds::qos::rearm);
       const double deadline = coop::dds::monotonic_s() + 3.0;
       while (coop::dds::matched_subscriptions(writer.handle()) < 1 && coop::dds::monotonic_s() < deadline) usleep(20000);
       if (coop::dds::matched_subscriptions(writer.handle()) < 1) {

@@ -43,7 +43,7 @@ int record(const Options& o) {
   };
 
   const double start = dds::monotonic_s();
-  dds::Participant participant(static_cast<dds_domainid_t>(o.domain));
+  dds::Participant participant(static_cast<dds_domainid_t>(o.domain), dds::Security::in(o.security_dir, kRecorderName));
   dds::Topics topics(participant);
   run::Recorder recorder(sc);
   dds_run::RunRecord record(sc, participant, topics, recorder, nullptr, start);

@@ -14,6 +14,7 @@ struct Options {
   double start_timeout_s = 120.0;    ///< for the run's first sample
   double lockstep_timeout_s = 10.0;  ///< the longest a cycle may take (bounds the run)
   bool report = true;
+  std::string security_dir;  ///< DDS Security (identity "coop"); empty: off
 };
 
 int record(const Options& options);

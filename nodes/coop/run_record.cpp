@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "coop/core/names.hpp"
+#include "coop/dds/node.hpp"
 
 namespace coop::dds_run {
 
@@ -18,14 +19,15 @@ RunRecord::RunRecord(const scenario::Scenario& sc, dds::Participant& participant
       steps_(sc.steps()),
       // keep-all until taken: `coop` is not in the lock-step loop, and a keep-last 32 reader lost true states
       // when coop was descheduled for 32 cycles on a loaded host
-      true_reader_(participant, topics.true_state, dds::qos::record(dds::qos::state)),
-      command_reader_(participant, topics.command, dds::qos::record(dds::qos::command)),
-      plan_reader_(participant, topics.plan, dds::qos::record(dds::qos::plan)),
-      plant_reader_(participant, topics.plant, dds::qos::record(dds::qos::state)),
-      stop_reader_(dds::make_reader(participant, topics.stop, dds::qos::stop)),
-      stop_writer_(dds::make_writer(participant, topics.stop, dds::qos::stop)),
-      status_reader_(dds::make_reader(participant, topics.status, dds::qos::status)),
-      actuator_reader_(participant, topics.actuator_status, dds::qos::record(dds::qos::state)),
+      true_reader_(participant, topics.true_state(), dds::qos::record(dds::qos::state)),
+      command_reader_(participant, topics.command(), dds::qos::record(dds::qos::command)),
+      plan_reader_(participant, topics.plan(), dds::qos::record(dds::qos::plan)),
+      plant_reader_(participant, topics.plant(), dds::qos::record(dds::qos::state)),
+      stop_reader_(dds::make_reader(participant, topics.stop(), dds::qos::stop)),
+      stop_writer_(dds::make_writer(participant, topics.stop(), dds::qos::stop)),
+      status_writer_(dds::make_writer(participant, topics.status(), dds::qos::status)),
+      status_reader_(dds::make_reader(participant, topics.status(), dds::qos::status)),
+      actuator_reader_(participant, topics.actuator_status(), dds::qos::record(dds::qos::state)),
       waitset_(participant),
       checker_(sc),
       assembler_(static_cast<int>(sc.agents.size()), sc.scheme == scenario::Scheme::dnmpc ? static_cast<int>(sc.agents.size()) : 1,
@@ -39,11 +41,32 @@ RunRecord::RunRecord(const scenario::Scenario& sc, dds::Participant& participant
 }
 
 void RunRecord::take() {
+  announce();
   take_samples();
   take_statuses();
   take_stops();
   take_actuators();
   record_complete_cycles();
+  announce();
+}
+
+// The sim starts the run when the recorder is READY: once this process's readers have matched the sim's true
+// states (and plant samples) and every controller's commands and plans. Matching each pair of endpoints takes
+// its own discovery (and, with DDS Security, its own handshake); a stream matched late would lose its first
+// cycles from the record (seen: the follower's plans of the first 83 cycles, with security on).
+void RunRecord::announce() {
+  const int controllers = sc_.scheme == scenario::Scheme::dnmpc ? static_cast<int>(sc_.agents.size()) : 1;
+  if (!announced_ready_ && dds::matched_publications(true_reader_.handle()) >= 1 &&
+      dds::matched_publications(command_reader_.handle()) >= controllers &&
+      dds::matched_publications(plan_reader_.handle()) >= controllers &&
+      (!dynamic_ || dds::matched_publications(plant_reader_.handle()) >= 1)) {
+    dds::write_status(status_writer_, kRecorderName, coop_LIFECYCLE_READY, 0, 0.0, 0, 0, "every stream matched");
+    announced_ready_ = true;
+  }
+  if (announced_ready_ && !announced_finished_ && done()) {
+    dds::write_status(status_writer_, kRecorderName, coop_LIFECYCLE_FINISHED, static_cast<std::uint32_t>(steps_), 0.0, 0, 0, "");
+    announced_finished_ = true;
+  }
 }
 
 void RunRecord::take_final_counts() {

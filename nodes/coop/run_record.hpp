@@ -53,6 +53,7 @@ class RunRecord {
   void take_statuses();
   void take_stops();
   void take_actuators();
+  void announce();
 
   const scenario::Scenario& sc_;
   run::Recorder& recorder_;
@@ -66,6 +67,8 @@ class RunRecord {
   dds::Reader<coop_PlantSample> plant_reader_;
   dds::Reader<coop_Stop> stop_reader_;
   dds::Writer<coop_Stop> stop_writer_;
+  dds::Writer<coop_ParticipantStatus> status_writer_;  // READY once every stream of the run is matched, FINISHED at its end
+  bool announced_ready_ = false, announced_finished_ = false;
   dds::Reader<coop_ParticipantStatus> status_reader_;
   dds::Reader<coop_ActuatorStatus> actuator_reader_;
   dds::WaitSet waitset_;

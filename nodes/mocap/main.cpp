@@ -60,8 +60,8 @@ ExitCode run_mocap(NodeContext& ctx, const drivers::MocapConfig& config) {
   }
   spdlog::info("coop-mocap: QTM {} at {}:{}, {} bodies, {} frames per sampling period", qtm.version(), config.qtm.host,
                config.qtm.port, config.bodies.size(), frames_per_period);
-  auto writer = make_writer(ctx.participant, ctx.topics.mocap, qos::state);
-  auto status_reader = make_reader(ctx.participant, ctx.topics.status, qos::status);
+  auto writer = make_writer(ctx.participant, ctx.topics.mocap(), qos::state);
+  auto status_reader = make_reader(ctx.participant, ctx.topics.status(), qos::status);
   std::vector<std::string> awaited;  // the run starts when each is READY
   for (const auto& a : sc.agents) {
     awaited.push_back(actuator_name(a.id));

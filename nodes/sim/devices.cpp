@@ -116,11 +116,11 @@ ExitCode run(NodeContext& ctx, const Options& o) {
   if (!realtime) qtm.gate();
   write_text_file(o.dir + "/qtm-port", std::to_string(qtm.port()) + "\n");
 
-  auto state_writer = make_writer(ctx.participant, ctx.topics.true_state, qos::state);
+  auto state_writer = make_writer(ctx.participant, ctx.topics.true_state(), qos::state);
   const auto mission_writer = ctx.publish_mission();
-  auto mocap_reader = make_reader(ctx.participant, ctx.topics.mocap, qos::state);
-  auto actuator_reader = make_reader(ctx.participant, ctx.topics.actuator_status, qos::state);
-  auto status_reader = make_reader(ctx.participant, ctx.topics.status, qos::status);
+  auto mocap_reader = make_reader(ctx.participant, ctx.topics.mocap(), qos::state);
+  auto actuator_reader = make_reader(ctx.participant, ctx.topics.actuator_status(), qos::state);
+  auto status_reader = make_reader(ctx.participant, ctx.topics.status(), qos::status);
   WaitSet waitset(ctx.participant);
   waitset.attach(mocap_reader);
   waitset.attach(actuator_reader);
@@ -143,7 +143,7 @@ ExitCode run(NodeContext& ctx, const Options& o) {
           if (!lifecycle.count(a) || lifecycle[a] < coop_LIFECYCLE_READY) return false;
         // the capture counts cycles from its first frame after it started: a frame released before would be lost
         if (lifecycle[kMocapName] != coop_LIFECYCLE_RUNNING) return false;
-        return o.without_recorder || matched_subscriptions(state_writer.handle()) >= 1;
+        return o.without_recorder || (matched_subscriptions(state_writer.handle()) >= 1 && lifecycle[kRecorderName] == coop_LIFECYCLE_READY);
       },
       "the actuators, the motion capture and the controllers");
   ctx.report(coop_LIFECYCLE_RUNNING, 0);

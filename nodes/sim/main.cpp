@@ -181,13 +181,13 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
   const auto& sc = ctx.scenario;
   const bool realtime = sc.simulation.clock == scenario::Clock::realtime;
   const bool dynamic = sc.model == scenario::Model::dynamic;
-  auto state_writer = make_writer(ctx.participant, ctx.topics.state, qos::state);
-  auto true_writer = make_writer(ctx.participant, ctx.topics.true_state, qos::state);
+  auto state_writer = make_writer(ctx.participant, ctx.topics.state(), qos::state);
+  auto true_writer = make_writer(ctx.participant, ctx.topics.true_state(), qos::state);
   std::optional<Writer<coop_PlantSample>> plant_writer;  // the dynamic model's record
-  if (dynamic) plant_writer.emplace(make_writer(ctx.participant, ctx.topics.plant, qos::state));
+  if (dynamic) plant_writer.emplace(make_writer(ctx.participant, ctx.topics.plant(), qos::state));
   auto& stop_writer = ctx.stop_writer;
   const auto mission_writer = ctx.publish_mission();
-  const Reader<coop_AgentCommand> command_reader(ctx.participant, ctx.topics.command, qos::command_for(sc));
+  const Reader<coop_AgentCommand> command_reader(ctx.participant, ctx.topics.command(), qos::command_for(sc));
   WaitSet waitset(ctx.participant);
   waitset.attach(command_reader);
   waitset.attach(ctx.stop_reader);
@@ -200,7 +200,7 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
   } else {
     controllers.push_back(kCnmpcName);
   }
-  auto status_reader = make_reader(ctx.participant, ctx.topics.status, qos::status);
+  auto status_reader = make_reader(ctx.participant, ctx.topics.status(), qos::status);
   std::map<std::string, coop_Lifecycle> lifecycle;
   ctx.wait_until_matched(
       [&] {
@@ -212,7 +212,8 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
         return matched_publications(command_reader.handle()) >= static_cast<int>(controllers.size()) &&
                matched_subscriptions(state_writer.handle()) >= static_cast<int>(controllers.size()) &&
                (without_recorder || (matched_subscriptions(true_writer.handle()) >= 1 &&
-                                     (!plant_writer || matched_subscriptions(plant_writer->handle()) >= 1)));
+                                     (!plant_writer || matched_subscriptions(plant_writer->handle()) >= 1) &&
+                                     lifecycle[kRecorderName] == coop_LIFECYCLE_READY));  // its readers matched every stream
       },
       without_recorder ? "every controller" : "every controller and the recorder");
   ctx.report(coop_LIFECYCLE_RUNNING, 0);

@@ -20,12 +20,12 @@ int main(int argc, char** argv) {
   const int dof = std::stoi(argv[4]);
   Participant p(domain);
   Topics t(p);
-  auto state = make_writer(p, t.state, qos::state);
-  auto true_state = make_writer(p, t.true_state, qos::state);
-  auto command = make_writer(p, t.command, qos::command);
-  auto plan = make_writer(p, t.plan, qos::plan);
-  auto stop = make_writer(p, t.stop, qos::stop);
-  auto status = make_writer(p, t.status, qos::status);
+  auto state = make_writer(p, t.state(), qos::state);
+  auto true_state = make_writer(p, t.true_state(), qos::state);
+  auto command = make_writer(p, t.command(), qos::command);
+  auto plan = make_writer(p, t.plan(), qos::plan);
+  auto stop = make_writer(p, t.stop(), qos::stop);
+  auto status = make_writer(p, t.status(), qos::status);
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   const Eigen::VectorXd good = Eigen::VectorXd::Constant(dof, 0.1);
   Eigen::VectorXd with_nan = good, with_inf = good;
@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
   with_inf(2) = -inf;
   const Eigen::VectorXd too_short = Eigen::VectorXd::Constant(dof - 1, 0.1);
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  auto true_reader = make_reader(p, t.true_state, qos::state);
+  auto true_reader = make_reader(p, t.true_state(), qos::state);
   std::uint32_t round = 0, real_cycle = 0;
   while (std::chrono::steady_clock::now() < end) {
     true_reader.take_each([&](const coop_AgentState& s) {

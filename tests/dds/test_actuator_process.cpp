@@ -59,11 +59,11 @@ TEST(ActuatorProcess, DrivesOnFreshCommandsLatchesOnAStopAndMovesAgainOnlyAfterA
   setenv("CYCLONEDDS_URI", coop_test::loopback_uri().c_str(), 1);
   Participant p(kDomain);
   Topics t(p);
-  auto mocap = make_writer(p, t.mocap, qos::state);
-  Writer<coop_AgentCommand> command(p, t.command, qos::command_for(sc));
-  auto stop = make_writer(p, t.stop, qos::stop);
-  auto states = make_reader(p, t.state, qos::state);
-  auto statuses = make_reader(p, t.actuator_status, qos::state);
+  auto mocap = make_writer(p, t.mocap(), qos::state);
+  Writer<coop_AgentCommand> command(p, t.command(), qos::command_for(sc));
+  auto stop = make_writer(p, t.stop(), qos::stop);
+  auto states = make_reader(p, t.state(), qos::state);
+  auto statuses = make_reader(p, t.actuator_status(), qos::state);
   const pid_t actuator = coop_test::spawn_participant("coop-actuator", {"--scenario", out + "/rt.yaml", "--domain", std::to_string(kDomain), "--robot", out + "/robot.yaml"},
                                out + "/actuator.log");
   SampleChecker checker(sc);

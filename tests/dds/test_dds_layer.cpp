@@ -36,8 +36,8 @@ TEST(DdsLayer, StopsWrittenInABurstAreAllKeptUntilTaken) {
   pin_to_loopback();
   Participant p(111);
   Topics t(p);
-  auto reader = make_reader(p, t.stop, qos::stop);
-  auto writer = make_writer(p, t.stop, qos::stop);
+  auto reader = make_reader(p, t.stop(), qos::stop);
+  auto writer = make_writer(p, t.stop(), qos::stop);
   ASSERT_TRUE(poll_for(10.0, [&] { return matched_subscriptions(writer.handle()) >= 1; })) << "discovery";
   // the one that matters, then forged ones: with depth 1 (Stop has no key) only the last would be left
   write_stop(writer, "sim", 200, "finished");
@@ -61,7 +61,7 @@ TEST(DdsLayer, APeerThatEndsAfterFinishingIsNotLostOneThatEndsRunningIs) {
   {
     Participant peer(112);
     Topics t(peer);
-    auto status = make_writer(peer, t.status, qos::status);
+    auto status = make_writer(peer, t.status(), qos::status);
     ASSERT_TRUE(poll_for(10.0, [&] { return matched_subscriptions(status.handle()) >= 1; })) << "discovery";
     write_status(status, "agent-2", coop_LIFECYCLE_RUNNING, 5, 0.0, 0, 0, "");
     EXPECT_FALSE(poll_for(0.5, [&] { return agent.stop_received(&reason); })) << reason;
@@ -73,7 +73,7 @@ TEST(DdsLayer, APeerThatEndsAfterFinishingIsNotLostOneThatEndsRunningIs) {
   {
     Participant peer(112);
     Topics t(peer);
-    auto status = make_writer(peer, t.status, qos::status);
+    auto status = make_writer(peer, t.status(), qos::status);
     ASSERT_TRUE(poll_for(10.0, [&] { return matched_subscriptions(status.handle()) >= 1; })) << "discovery";
     write_status(status, "sim", coop_LIFECYCLE_RUNNING, 7, 0.0, 0, 0, "");
     dds_wait_for_acks(status.handle(), DDS_SECS(2));

@@ -479,15 +479,16 @@ std::pair<Eigen::VectorXd, std::string> hold_one_command(const Eigen::VectorXd& 
   using namespace coop::dds;
   Participant p(domain);
   Topics t(p);
-  auto status = make_writer(p, t.status, qos::status);
+  auto status = make_writer(p, t.status(), qos::status);
   std::vector<Writer<coop_AgentCommand>> commands;
   std::vector<Reader<coop_AgentState>> states;
   for (int i = 0; i < 2; ++i) {  // one writer and reader per robot, as two controllers would have
-    commands.emplace_back(p, t.command, qos::command_for(sc));
-    states.push_back(make_reader(p, t.state, qos::state));
+    commands.emplace_back(p, t.command(), qos::command_for(sc));
+    states.push_back(make_reader(p, t.state(), qos::state));
   }
-  auto true_states = make_reader(p, t.true_state, qos::state);
-  for (const char* name : {"agent-1", "agent-2"}) write_status(status, name, coop_LIFECYCLE_READY, 0, 0.0, 0, 0, "");
+  auto true_states = make_reader(p, t.true_state(), qos::state);
+  // the controllers, and the recorder (this process reads the true states): the sim starts when all are READY
+  for (const char* name : {"agent-1", "agent-2", "coop"}) write_status(status, name, coop_LIFECYCLE_READY, 0, 0.0, 0, 0, "");
   const pid_t sim = spawn_participant("coop-sim", {"--scenario", out + "/realtime.yaml", "--domain", std::to_string(domain)},
                                       out + "/sim.log");
   std::map<std::uint32_t, std::map<std::uint32_t, Eigen::VectorXd>> q;  // cycle -> agent -> true state

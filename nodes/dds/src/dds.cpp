@@ -1,6 +1,11 @@
 #include "coop/dds/dds.hpp"
 
+#include <dds/security/dds_security_api_defs.h>
+
+#include "coop/config/problem.hpp"
+
 #include <csignal>
+#include <cstdio>
 #include <ctime>
 
 namespace coop::dds {
@@ -26,8 +31,50 @@ Entity& Entity::operator=(Entity&& other) noexcept {
   return *this;
 }
 
-Participant::Participant(dds_domainid_t domain)
-    : Entity(check(dds_create_participant(domain, nullptr, nullptr), "create participant on domain " + std::to_string(domain))) {}
+namespace {
+std::vector<std::pair<std::string, std::string>> security_files(const Security& s) {
+  const std::string d = s.dir + "/";
+  return {{DDS_SEC_PROP_AUTH_IDENTITY_CA, d + "identity_ca.pem"},
+          {DDS_SEC_PROP_AUTH_IDENTITY_CERT, d + s.identity + ".pem"},
+          {DDS_SEC_PROP_AUTH_PRIV_KEY, d + s.identity + ".key"},
+          {DDS_SEC_PROP_ACCESS_PERMISSIONS_CA, d + "permissions_ca.pem"},
+          {DDS_SEC_PROP_ACCESS_GOVERNANCE, d + "governance.p7s"},
+          {DDS_SEC_PROP_ACCESS_PERMISSIONS, d + s.identity + ".permissions.p7s"}};
+}
+
+dds_entity_t create_participant(dds_domainid_t domain, const std::optional<Security>& security) {
+  const std::string what = "create participant on domain " + std::to_string(domain);
+  if (!security) return check(dds_create_participant(domain, nullptr, nullptr), what);
+  const auto missing = security->missing_files();
+  if (!missing.empty()) {  // a configuration error (exit 2), each file named
+    std::vector<config::Problem> problems;
+    for (const auto& f : missing)
+      problems.push_back({f, "", "DDS Security's file for " + security->identity + " is missing (deploy/security/make-pki.sh makes it)"});
+    throw config::FileError(problems);
+  }
+  Qos q;
+  // the plugins Cyclone ships (Debian: in libddsc0debian/, found by their default names)
+  const std::pair<const char*, const char*> plugins[] = {
+      {DDS_SEC_PROP_AUTH_LIBRARY_PATH, "dds_security_auth"},      {DDS_SEC_PROP_AUTH_LIBRARY_INIT, "init_authentication"},
+      {DDS_SEC_PROP_AUTH_LIBRARY_FINALIZE, "finalize_authentication"}, {DDS_SEC_PROP_CRYPTO_LIBRARY_PATH, "dds_security_crypto"},
+      {DDS_SEC_PROP_CRYPTO_LIBRARY_INIT, "init_crypto"},           {DDS_SEC_PROP_CRYPTO_LIBRARY_FINALIZE, "finalize_crypto"},
+      {DDS_SEC_PROP_ACCESS_LIBRARY_PATH, "dds_security_ac"},      {DDS_SEC_PROP_ACCESS_LIBRARY_INIT, "init_access_control"},
+      {DDS_SEC_PROP_ACCESS_LIBRARY_FINALIZE, "finalize_access_control"}};
+  for (const auto& [name, value] : plugins) dds_qset_prop(q.get(), name, value);
+  for (const auto& [name, file] : security_files(*security)) dds_qset_prop(q.get(), name.c_str(), ("file:" + file).c_str());
+  return check(dds_create_participant(domain, q.get(), nullptr), what + " as " + security->identity + " (DDS Security)");
+}
+}  // namespace
+
+std::vector<std::string> Security::missing_files() const {
+  std::vector<std::string> out;
+  for (const auto& [property, file] : security_files(*this))
+    if (std::FILE* f = std::fopen(file.c_str(), "r")) std::fclose(f);
+    else out.push_back(file);
+  return out;
+}
+
+Participant::Participant(dds_domainid_t domain, const std::optional<Security>& security) : Entity(create_participant(domain, security)) {}
 
 WaitSet::WaitSet(const Participant& p) : Entity(check(dds_create_waitset(p.handle()), "create waitset")) {}
 

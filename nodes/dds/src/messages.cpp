@@ -63,20 +63,29 @@ Qos topic_qos(void (*set)(const Qos&)) {
   set(q);
   return q;
 }
+
+template <class T>
+const Topic<T>& topic(std::optional<Topic<T>>& slot, const Participant& p, const char* name, void (*set)(const Qos&)) {
+  if (!slot) slot.emplace(p, name, topic_qos(set));
+  return *slot;
+}
 }  // namespace
 
-Topics::Topics(const Participant& p)
-    : state(p, "coop_AgentState", topic_qos(qos::state)),
-      true_state(p, "coop_TrueState", topic_qos(qos::state)),
-      plant(p, "coop_PlantSample", topic_qos(qos::state)),
-      command(p, "coop_AgentCommand", topic_qos(qos::command)),
-      plan(p, "coop_ObjectPlan", topic_qos(qos::plan)),
-      mission(p, "coop_Mission", topic_qos(qos::latched)),
-      status(p, "coop_ParticipantStatus", topic_qos(qos::status)),
-      stop(p, "coop_Stop", topic_qos(qos::stop)),
-      mocap(p, "coop_MocapFrame", topic_qos(qos::state)),
-      actuator_status(p, "coop_ActuatorStatus", topic_qos(qos::state)),
-      rearm(p, "coop_Rearm", topic_qos(qos::rearm)) {}
+const Topic<coop_AgentState>& Topics::state() const { return topic(state_, participant_, "coop_AgentState", qos::state); }
+const Topic<coop_AgentState>& Topics::true_state() const { return topic(true_state_, participant_, "coop_TrueState", qos::state); }
+const Topic<coop_PlantSample>& Topics::plant() const { return topic(plant_, participant_, "coop_PlantSample", qos::state); }
+const Topic<coop_AgentCommand>& Topics::command() const { return topic(command_, participant_, "coop_AgentCommand", qos::command); }
+const Topic<coop_ObjectPlan>& Topics::plan() const { return topic(plan_, participant_, "coop_ObjectPlan", qos::plan); }
+const Topic<coop_Mission>& Topics::mission() const { return topic(mission_, participant_, "coop_Mission", qos::latched); }
+const Topic<coop_ParticipantStatus>& Topics::status() const {
+  return topic(status_, participant_, "coop_ParticipantStatus", qos::status);
+}
+const Topic<coop_Stop>& Topics::stop() const { return topic(stop_, participant_, "coop_Stop", qos::stop); }
+const Topic<coop_MocapFrame>& Topics::mocap() const { return topic(mocap_, participant_, "coop_MocapFrame", qos::state); }
+const Topic<coop_ActuatorStatus>& Topics::actuator_status() const {
+  return topic(actuator_status_, participant_, "coop_ActuatorStatus", qos::state);
+}
+const Topic<coop_Rearm>& Topics::rearm() const { return topic(rearm_, participant_, "coop_Rearm", qos::rearm); }
 
 policy::ObjectPlan PlanSample::object_plan() const {
   policy::ObjectPlan p;

@@ -12,6 +12,10 @@ void add_common_options(CLI::App& app, NodeOptions& o) {
   app.add_option("--domain", o.domain, "DDS domain id of the run")->required()->check(CLI::Range(0, 232));
   app.add_option("--start-timeout", o.start_timeout_s, "s to wait for the other participants at start")->check(CLI::PositiveNumber);
   app.add_option("--lockstep-timeout", o.lockstep_timeout_s, "s to wait for one cycle's inputs in lock-step");
+  app.add_option("--security-dir", o.security_dir,
+                 "DDS Security: the PKI deploy/security/make-pki.sh made (this participant's identity is its name); "
+                 "default $COOP_SECURITY_DIR, empty: off")
+      ->envname("COOP_SECURITY_DIR");
 }
 
 void add_controller_options(CLI::App& app, NodeOptions& o) {
@@ -31,12 +35,12 @@ NodeContext::NodeContext(const std::string& n, const NodeOptions& o)
       options(o),
       scenario(scenario::load_scenario(o.scenario_path)),
       scenario_hash(dds::scenario_hash(o.scenario_path)),
-      participant(o.domain),
+      participant(o.domain, Security::in(o.security_dir, n)),
       topics(participant),
-      status(make_writer(participant, topics.status, qos::status)),
-      stop_reader(make_reader(participant, topics.stop, qos::stop)),
-      stop_writer(make_writer(participant, topics.stop, qos::stop)),
-      peer_status(make_reader(participant, topics.status, qos::status)),
+      status(make_writer(participant, topics.status(), qos::status)),
+      stop_reader(make_reader(participant, topics.stop(), qos::stop)),
+      stop_writer(make_writer(participant, topics.stop(), qos::stop)),
+      peer_status(make_reader(participant, topics.status(), qos::status)),
       checker(scenario) {}
 
 void NodeContext::report(coop_Lifecycle state, std::uint32_t cycle, const std::string& detail, double solve_ms,
@@ -55,9 +59,9 @@ void NodeContext::progress() {
 }
 
 ControllerEndpoints::ControllerEndpoints(NodeContext& ctx)
-    : state_reader(make_reader(ctx.participant, ctx.topics.state, qos::state)),
-      command_writer(ctx.participant, ctx.topics.command, qos::command_for(ctx.scenario)),
-      plan_writer(make_writer(ctx.participant, ctx.topics.plan, qos::plan)),
+    : state_reader(make_reader(ctx.participant, ctx.topics.state(), qos::state)),
+      command_writer(ctx.participant, ctx.topics.command(), qos::command_for(ctx.scenario)),
+      plan_writer(make_writer(ctx.participant, ctx.topics.plan(), qos::plan)),
       stop_writer(ctx.stop_writer),
       waitset(ctx.participant) {
   waitset.attach(state_reader);
@@ -77,7 +81,7 @@ int matched_publications(dds_entity_t reader) {
 }
 
 Writer<coop_Mission> NodeContext::publish_mission() const {
-  auto writer = make_writer(participant, topics.mission, qos::latched);
+  auto writer = make_writer(participant, topics.mission(), qos::latched);
   coop_Mission mission{};
   copy_string(mission.scenario_name, scenario.name);
   mission.scenario_hash = scenario_hash;
@@ -140,7 +144,8 @@ std::optional<std::string> NodeContext::lost_peer() {
   peer_status.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
     if (!checker.status(s)) return;
     const std::string peer = text(s.name);
-    if (peer != name) peer_writers_[info.publication_handle] = {peer, s.state};
+    // the recorder is no peer of the control loop: the team runs on without it (its record then ends)
+    if (peer != name && peer != kRecorderName) peer_writers_[info.publication_handle] = {peer, s.state};
   });
   if (st.not_alive_count_change <= 0 && st.alive_count_change >= 0) return std::nullopt;
   const auto it = peer_writers_.find(st.last_publication_handle);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -56,9 +57,26 @@ class Qos {
   dds_qos_t* qos_;
 };
 
+/// DDS Security for a participant (Cyclone's authentication, access control and cryptography plugins), from
+/// the files deploy/security/make-pki.sh makes in `dir`: identity_ca.pem, IDENTITY.pem and IDENTITY.key,
+/// permissions_ca.pem, governance.p7s and IDENTITY.permissions.p7s, IDENTITY the participant's name (sim,
+/// agent-<id>, cnmpc, actuator-<id>, mocap, coop). docs/security.md.
+struct Security {
+  std::string dir;
+  std::string identity;
+  /// The files it needs that are not there (empty: all are).
+  std::vector<std::string> missing_files() const;
+  /// `identity`'s security in `dir`; none (security off) when dir is empty.
+  static std::optional<Security> in(const std::string& dir, const std::string& identity) {
+    return dir.empty() ? std::nullopt : std::optional<Security>(Security{dir, identity});
+  }
+};
+
 class Participant : public Entity {
  public:
-  explicit Participant(dds_domainid_t domain);
+  /// With `security`, the participant authenticates, is access-controlled and encrypts; throws
+  /// config::FileError naming each missing file, DdsError when the plugins refuse it.
+  explicit Participant(dds_domainid_t domain, const std::optional<Security>& security = std::nullopt);
 };
 
 template <class T>

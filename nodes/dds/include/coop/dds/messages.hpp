@@ -58,19 +58,35 @@ std::string text(const char (&field)[N]) {
 }
 
 /// All topics of the domain, created with their QoS.
-struct Topics {
-  explicit Topics(const Participant& p);
-  Topic<coop_AgentState> state;       ///< what the controllers see (with the scenario's measurement noise)
-  Topic<coop_AgentState> true_state;  ///< the plant's true state, for the run's record
-  Topic<coop_PlantSample> plant;      ///< the dynamic plant's own sample, for the run's record
-  Topic<coop_AgentCommand> command;
-  Topic<coop_ObjectPlan> plan;
-  Topic<coop_Mission> mission;
-  Topic<coop_ParticipantStatus> status;
-  Topic<coop_Stop> stop;
-  Topic<coop_MocapFrame> mocap;                ///< coop-mocap's frames: the device path's cycle clock
-  Topic<coop_ActuatorStatus> actuator_status;  ///< each actuator's cycle: what it applied, latencies, counters
-  Topic<coop_Rearm> rearm;
+/// The mission's topics, each created when first asked for: under DDS Security's access control a participant
+/// may create only the topics its permissions grant (docs/security.md).
+class Topics {
+ public:
+  explicit Topics(const Participant& p) : participant_(p) {}
+  const Topic<coop_AgentState>& state() const;       ///< what the controllers see (with the scenario's measurement noise)
+  const Topic<coop_AgentState>& true_state() const;  ///< the plant's true state, for the run's record
+  const Topic<coop_PlantSample>& plant() const;      ///< the dynamic plant's own sample, for the run's record
+  const Topic<coop_AgentCommand>& command() const;
+  const Topic<coop_ObjectPlan>& plan() const;
+  const Topic<coop_Mission>& mission() const;
+  const Topic<coop_ParticipantStatus>& status() const;
+  const Topic<coop_Stop>& stop() const;
+  const Topic<coop_MocapFrame>& mocap() const;                ///< coop-mocap's frames: the device path's cycle clock
+  const Topic<coop_ActuatorStatus>& actuator_status() const;  ///< each actuator's cycle: what it applied, latencies, counters
+  const Topic<coop_Rearm>& rearm() const;
+
+ private:
+  const Participant& participant_;
+  mutable std::optional<Topic<coop_AgentState>> state_, true_state_;
+  mutable std::optional<Topic<coop_PlantSample>> plant_;
+  mutable std::optional<Topic<coop_AgentCommand>> command_;
+  mutable std::optional<Topic<coop_ObjectPlan>> plan_;
+  mutable std::optional<Topic<coop_Mission>> mission_;
+  mutable std::optional<Topic<coop_ParticipantStatus>> status_;
+  mutable std::optional<Topic<coop_Stop>> stop_;
+  mutable std::optional<Topic<coop_MocapFrame>> mocap_;
+  mutable std::optional<Topic<coop_ActuatorStatus>> actuator_status_;
+  mutable std::optional<Topic<coop_Rearm>> rearm_;
 };
 
 /// AgentState.flags of an actuator's state (bit 0 is the simulated plant's noise flag).

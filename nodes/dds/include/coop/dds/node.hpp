@@ -26,6 +26,8 @@ struct NodeOptions {
   double plan_wait_s = -1.0;         ///< agents: how long to wait for the plans of a cycle (< 0: lockstep_timeout)
   double inject_plan_delay_s = 0.0;  ///< fault injection (tests): delay this agent's plan every 10th cycle
   long inject_silence_from = -1;     ///< fault injection (tests): a controller sends no command from this cycle on
+  /// DDS Security's files (deploy/security/make-pki.sh; identity: the participant's name); empty: security off
+  std::string security_dir;
   /// A controller's command of `cycle` goes out (false from the injected silence on).
   bool sends_command(std::uint32_t cycle) const { return inject_silence_from < 0 || static_cast<long>(cycle) < inject_silence_from; }
 };
