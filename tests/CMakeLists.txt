@@ -95,8 +95,9 @@ add_executable(coop_garbage_publisher dds/garbage_publisher.cpp)
 target_link_libraries(coop_garbage_publisher PRIVATE coop_dds coop_warnings)
 add_executable(coop_intruder dds/intruder.cpp)
 target_link_libraries(coop_intruder PRIVATE coop_dds coop_warnings)
-target_compile_definitions(coop_dds_tests PRIVATE COOP_GARBAGE="$<TARGET_FILE:coop_garbage_publisher>")
-add_dependencies(coop_dds_tests coop_garbage_publisher)
+target_compile_definitions(coop_dds_tests PRIVATE COOP_GARBAGE="$<TARGET_FILE:coop_garbage_publisher>"
+                           COOP_INTRUDER="$<TARGET_FILE:coop_intruder>")
+add_dependencies(coop_dds_tests coop_garbage_publisher coop_intruder)
 
 # The real-time solvers' steps allocate nothing: a binary of its own, as it replaces operator new to count.
 add_executable(coop_alloc_tests alloc/test_no_allocation.cpp)

@@ -241,8 +241,8 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       flags = 0;
     });
     // read: the motion capture's frames; each new cycle's state goes out
-    mocap_reader.take_each([&](const coop_MocapFrame& raw) {
-      const auto m = ctx.checker.mocap(raw);
+    mocap_reader.take_each_with_info([&](const coop_MocapFrame& raw, const dds_sample_info_t& info) {
+      const auto m = ctx.checker.mocap(raw, info.publication_handle);
       if (!m) return;
       if (lockstep) virtual_t = m->cycle * h;
       const double tf = lockstep ? virtual_t : now;
@@ -287,9 +287,9 @@ ExitCode run_actuator(NodeContext& ctx, const drivers::RobotConfig& rc, bool exi
       if (!lockstep) publish_status();
     });
     // read: this robot's commands
-    command_reader.take_each([&](const coop_AgentCommand& raw) {
+    command_reader.take_each_with_info([&](const coop_AgentCommand& raw, const dds_sample_info_t& info) {
       if (raw.agent_id != my_id) return;
-      const auto c = ctx.checker.command(raw);
+      const auto c = ctx.checker.command(raw, info.publication_handle);
       if (!c) return;
       last_command_at = now;
       const double tc = lockstep ? c->cycle * h : now;

@@ -76,16 +76,16 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
       return reason == "finished" ? ExitCode::ok : ExitCode::participant_failed;
     }
     if (stop_requested()) return ExitCode::participant_failed;
-    state_reader.take_each([&](const coop_AgentState& raw) {
+    state_reader.take_each_with_info([&](const coop_AgentState& raw, const dds_sample_info_t& info) {
       if (raw.agent_id != my_id) return;
-      const auto s = ctx.checker.state(raw);
+      const auto s = ctx.checker.state(raw, info.publication_handle);
       if (s && handoff.state_arrived(s->cycle, monotonic_s()))
         pending_state = dynamic ? Eigen::VectorXd((Eigen::VectorXd(2 * s->q.size()) << s->q, s->qdot).finished()) : s->q;
     });
-    plan_reader.take_each([&](const coop_ObjectPlan& raw) {
+    plan_reader.take_each_with_info([&](const coop_ObjectPlan& raw, const dds_sample_info_t& info) {
       const auto& from = handoff.awaited();
       if (std::find(from.begin(), from.end(), static_cast<int>(raw.agent_id)) == from.end()) return;  // not checked
-      if (const auto p = ctx.checker.plan(raw)) handoff.plan_arrived(p->cycle, p->object_plan());
+      if (const auto p = ctx.checker.plan(raw, info.publication_handle)) handoff.plan_arrived(p->cycle, p->object_plan());
     });
     // step
     const auto d = handoff.decide(monotonic_s());

@@ -35,8 +35,8 @@ ExitCode run_cnmpc(NodeContext& ctx) {
       return reason == "finished" ? ExitCode::ok : ExitCode::participant_failed;
     }
     if (stop_requested()) return ExitCode::participant_failed;
-    state_reader.take_each([&](const coop_AgentState& raw) {
-      const auto s = ctx.checker.state(raw);
+    state_reader.take_each_with_info([&](const coop_AgentState& raw, const dds_sample_info_t& info) {
+      const auto s = ctx.checker.state(raw, info.publication_handle);
       if (s && static_cast<long>(s->cycle) > last_done) by_cycle[s->cycle][s->agent_id] = *s;
     });
     bool solved = false;

@@ -95,8 +95,8 @@ void RunRecord::take_actuators() {
 }
 
 void RunRecord::take_statuses() {  // the participants' counts of dropped samples, the sim's deadline misses
-  status_reader_.take_each([&](const coop_ParticipantStatus& s) {
-    if (checker_.status(s)) {
+  status_reader_.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
+    if (checker_.status(s, dds::participant_of(status_reader_.handle(), info.publication_handle))) {
       dropped_by_[dds::text(s.name)] = s.dropped_samples;
       deadline_misses_ = std::max(deadline_misses_, s.deadline_misses);
     }
@@ -104,8 +104,8 @@ void RunRecord::take_statuses() {  // the participants' counts of dropped sample
 }
 
 void RunRecord::take_stops() {
-  stop_reader_.take_each([&](const coop_Stop& s) {
-    const auto valid = checker_.stop(s);
+  stop_reader_.take_each_with_info([&](const coop_Stop& s, const dds_sample_info_t& info) {
+    const auto valid = checker_.stop(s, dds::participant_of(stop_reader_.handle(), info.publication_handle));
     if (!valid) return;
     if (*valid == "finished") finished_ = true;
     else if (failure_.empty()) failure_ = dds::text(s.source) + " stopped the team: " + *valid;
@@ -114,16 +114,16 @@ void RunRecord::take_stops() {
 
 // read: the true states, the commands' arrivals and the plans, into the assembler
 void RunRecord::take_samples() {
-  true_reader_.take_each([&](const coop_AgentState& raw) {
+  true_reader_.take_each_with_info([&](const coop_AgentState& raw, const dds_sample_info_t& info) {
     // (the dynamic model's qdot is the joint velocities; what was applied comes with the plant's sample)
-    if (const auto s = checker_.state(raw)) {
+    if (const auto s = checker_.state(raw, info.publication_handle)) {
       heard_ = true;
       assembler_.state(s->cycle, index_.at(s->agent_id), s->q, dynamic_ ? Eigen::VectorXd() : s->qdot, s->stamp_s);
     }
   });
   if (dynamic_)
-    plant_reader_.take_each([&](const coop_PlantSample& raw) {
-      const auto p = checker_.plant(raw);
+    plant_reader_.take_each_with_info([&](const coop_PlantSample& raw, const dds_sample_info_t& info) {
+      const auto p = checker_.plant(raw, info.publication_handle);
       if (!p) return;
       run::DynamicSample d;
       d.qd = p->joint_velocities;
@@ -138,11 +138,11 @@ void RunRecord::take_samples() {
       d.velocity_residual = p->velocity_residual;
       assembler_.plant(p->cycle, p->applied, std::move(d));
     });
-  command_reader_.take_each([&](const coop_AgentCommand& raw) {
-    if (const auto s = checker_.command(raw)) assembler_.command(s->cycle, index_.at(s->agent_id), dds::monotonic_s());
+  command_reader_.take_each_with_info([&](const coop_AgentCommand& raw, const dds_sample_info_t& info) {
+    if (const auto s = checker_.command(raw, info.publication_handle)) assembler_.command(s->cycle, index_.at(s->agent_id), dds::monotonic_s());
   });
-  plan_reader_.take_each([&](const coop_ObjectPlan& raw) {
-    if (const auto p = checker_.plan(raw)) {
+  plan_reader_.take_each_with_info([&](const coop_ObjectPlan& raw, const dds_sample_info_t& info) {
+    if (const auto p = checker_.plan(raw, info.publication_handle)) {
       const std::string name = p->agent_id == dds::kCnmpcPlanId ? kCnmpcName : participant_name(static_cast<int>(p->agent_id));
       assembler_.plan(p->cycle, {name, p->status, p->source, p->solver, static_cast<int>(p->iterations), p->solve_time_ms,
                                  p->object_poses});

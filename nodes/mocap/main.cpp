@@ -79,8 +79,8 @@ ExitCode run_mocap(NodeContext& ctx, const drivers::MocapConfig& config) {
       "the actuators' readers");
   const double start_deadline = monotonic_s() + ctx.options.start_timeout_s;
   for (;;) {
-    status_reader.take_each([&](const coop_ParticipantStatus& s) {
-      if (ctx.checker.status(s)) lifecycle[text(s.name)] = s.state;
+    status_reader.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
+      if (ctx.checker.status(s, participant_of(status_reader.handle(), info.publication_handle))) lifecycle[text(s.name)] = s.state;
     });
     bool all = true;
     for (const auto& a : awaited) all = all && lifecycle.count(a) && lifecycle[a] >= coop_LIFECYCLE_READY;

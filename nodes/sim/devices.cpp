@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <set>
 #include <memory>
 #include <mutex>
 #include <random>
@@ -134,13 +135,24 @@ ExitCode run(NodeContext& ctx, const Options& o) {
     awaited.push_back(kCnmpcName);
   }
   std::map<std::string, coop_Lifecycle> lifecycle;
+  std::set<std::string> recorded;  // the controllers whose writers the recorder's readers matched
+  std::vector<std::string> controllers;
+  if (sc.scheme == scenario::Scheme::dnmpc) {
+    for (const auto& a : sc.agents) controllers.push_back(participant_name(a.id));
+  } else {
+    controllers.push_back(kCnmpcName);
+  }
   ctx.wait_until_matched(
       [&] {
-        status_reader.take_each([&](const coop_ParticipantStatus& s) {
-          if (ctx.checker.status(s)) lifecycle[text(s.name)] = s.state;
+        status_reader.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
+          if (!ctx.checker.status(s, participant_of(status_reader.handle(), info.publication_handle))) return;
+          lifecycle[text(s.name)] = s.state;
+          if (text(s.detail) == kRecorderMatched) recorded.insert(text(s.name));
         });
         for (const auto& a : awaited)
           if (!lifecycle.count(a) || lifecycle[a] < coop_LIFECYCLE_READY) return false;
+        for (const auto& c : controllers)  // the recorder's readers matched their writers
+          if (!o.without_recorder && !recorded.count(c)) return false;
         // the capture counts cycles from its first frame after it started: a frame released before would be lost
         if (lifecycle[kMocapName] != coop_LIFECYCLE_RUNNING) return false;
         return o.without_recorder || (matched_subscriptions(state_writer.handle()) >= 1 && lifecycle[kRecorderName] == coop_LIFECYCLE_READY);
@@ -221,8 +233,8 @@ ExitCode run(NodeContext& ctx, const Options& o) {
   };
   auto take_frames = [&] {
     take_actuators();
-    mocap_reader.take_each([&](const coop_MocapFrame& raw) {
-      const auto m = ctx.checker.mocap(raw);
+    mocap_reader.take_each_with_info([&](const coop_MocapFrame& raw, const dds_sample_info_t& info) {
+      const auto m = ctx.checker.mocap(raw, info.publication_handle);
       if (!m) return;
       if (!first_frame) first_frame = m->first_frame;
       for (int k = std::max(next_cycle, newest_frame_cycle + 1); k <= static_cast<int>(m->cycle) && k <= steps; ++k) {

@@ -8,6 +8,7 @@
 // its expiry, a robot that held one command for 3 periods stopped (the watchdog). At the end it publishes the
 // final states and Stop("finished").
 #include <map>
+#include <set>
 #include <memory>
 #include <optional>
 
@@ -32,8 +33,8 @@ class CycleCommands {
   /// Takes what has arrived; on_command(i, sample) for each agent's first of cycle k.
   template <class F>
   void take(F&& on_command) {
-    reader_.take_each([&](const coop_AgentCommand& raw) {
-      const auto c = ctx_.checker.command(raw);
+    reader_.take_each_with_info([&](const coop_AgentCommand& raw, const dds_sample_info_t& info) {
+      const auto c = ctx_.checker.command(raw, info.publication_handle);
       if (!c || c->cycle != k_) return;
       const std::size_t i = index_.at(c->agent_id);
       if (have_[i]) return;
@@ -202,13 +203,16 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
   }
   auto status_reader = make_reader(ctx.participant, ctx.topics.status(), qos::status);
   std::map<std::string, coop_Lifecycle> lifecycle;
+  std::set<std::string> recorded;  // the controllers whose writers the recorder's readers matched
   ctx.wait_until_matched(
       [&] {
-        status_reader.take_each([&](const coop_ParticipantStatus& s) {
-          if (ctx.checker.status(s)) lifecycle[text(s.name)] = s.state;
+        status_reader.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
+          if (!ctx.checker.status(s, participant_of(status_reader.handle(), info.publication_handle))) return;
+          lifecycle[text(s.name)] = s.state;
+          if (text(s.detail) == kRecorderMatched) recorded.insert(text(s.name));
         });
         for (const auto& c : controllers)
-          if (!lifecycle.count(c) || lifecycle[c] != coop_LIFECYCLE_READY) return false;
+          if (!lifecycle.count(c) || lifecycle[c] != coop_LIFECYCLE_READY || (!without_recorder && !recorded.count(c))) return false;
         return matched_publications(command_reader.handle()) >= static_cast<int>(controllers.size()) &&
                matched_subscriptions(state_writer.handle()) >= static_cast<int>(controllers.size()) &&
                (without_recorder || (matched_subscriptions(true_writer.handle()) >= 1 &&

@@ -23,6 +23,7 @@
 #include "../cli/run_coop.hpp"
 #include "processes.hpp"
 #include "coop/dds/messages.hpp"
+#include "coop/dds/node.hpp"
 #include "coop/report/report.hpp"
 #include "coop/scenario/scenario.hpp"
 
@@ -271,6 +272,37 @@ TEST(DdsRun, GarbageOnEveryTopicIsDroppedAndCountedAndTheRunConverges) {
   std::filesystem::remove_all(out);
 }
 
+// Without DDS Security any process can publish: well-formed commands and plans for robot 1 with valid ids, at
+// the run's next cycles and far ahead, and Stops in the sim's name, from a writer that is not the stream's.
+// Each stream belongs to the writer that first published it in the mission, and no cycle may be far ahead of
+// the newest: the run is exactly the run without the intruder, and its samples are dropped and counted.
+// (The leader's plans are late by 0.1 s every 10th cycle, which the follower waits for: a lock-step run of
+// 2-3 s, long enough for the intruder to join it, and the same trajectory.)
+TEST(DdsRun, WellFormedForgeriesFromAnotherWriterAreDroppedAndTheRunIsUnchanged) {
+  const std::string out = temp_dir("forgeries");
+  const std::string slow = "--inject-leader-plan-delay 0.1";
+  const auto alone = run_thesis_522("--domain 118 " + slow, out + "/alone");
+  ASSERT_EQ(alone.exit_code, 0) << alone.output;
+  std::thread runner([&] {
+    const auto r = run_thesis_522("--domain 119 " + slow, out + "/attacked");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));  // the team's writers first
+  const std::string profile = std::string(COOP_SOURCE_DIR) + "/deploy/cyclonedds/loopback.xml";
+  const auto intruder = coop_test::run_coop_raw("CYCLONEDDS_URI=file://" + profile + " " + COOP_INTRUDER + " 119 1.2 1 6 3");
+  runner.join();
+  EXPECT_EQ(intruder.exit_code, 0) << intruder.output;
+  EXPECT_EQ(intruder.output.find("matched at most 0 readers"), std::string::npos) << "the intruder reached the team: " << intruder.output;
+  const auto a = summary_of(out + "/alone"), b = summary_of(out + "/attacked");
+  EXPECT_TRUE(b["converged"].get<bool>());
+  EXPECT_EQ(b["converged_at_s"], a["converged_at_s"]);
+  EXPECT_EQ(b["steps"], a["steps"]);
+  EXPECT_EQ(max_series_difference(out + "/alone", out + "/attacked"), 0.0) << "the attacked run is the run alone";
+  EXPECT_GT(b["dropped_samples"].get<int>(), 100) << "the forgeries dropped and counted";
+  EXPECT_EQ(a["dropped_samples"].get<int>(), 0);
+  std::filesystem::remove_all(out);
+}
+
 TEST(DdsRun, ARecorderThatStallsLosesNoCycle) {
   // coop takes no sample for 1 s at cycle 10 (as when it is starved on a loaded host) while the team runs on
   // and finishes: a keep-last 32 record lost cycles 10-168 and coop then waited ~35 min for them (once in
@@ -488,7 +520,9 @@ std::pair<Eigen::VectorXd, std::string> hold_one_command(const Eigen::VectorXd& 
   }
   auto true_states = make_reader(p, t.true_state(), qos::state);
   // the controllers, and the recorder (this process reads the true states): the sim starts when all are READY
-  for (const char* name : {"agent-1", "agent-2", "coop"}) write_status(status, name, coop_LIFECYCLE_READY, 0, 0.0, 0, 0, "");
+  // (this process is the controllers and the recorder: its readers have every writer of its own)
+  for (const char* name : {"agent-1", "agent-2"}) write_status(status, name, coop_LIFECYCLE_READY, 0, 0.0, 0, 0, kRecorderMatched);
+  write_status(status, "coop", coop_LIFECYCLE_READY, 0, 0.0, 0, 0, "");
   const pid_t sim = spawn_participant("coop-sim", {"--scenario", out + "/realtime.yaml", "--domain", std::to_string(domain)},
                                       out + "/sim.log");
   std::map<std::uint32_t, std::map<std::uint32_t, Eigen::VectorXd>> q;  // cycle -> agent -> true state

@@ -391,3 +391,64 @@ TEST_P(SampleCheckerRule, AcceptsOrDropsCountsAndNamesTheReason) {
 
 INSTANTIATE_TEST_SUITE_P(EveryRule, SampleCheckerRule, ::testing::ValuesIn(rules()),
                          [](const ::testing::TestParamInfo<Rule>& info) { return info.param.name; });
+
+// Well-formed forgeries (tests/dds/test_dds_runs.cpp has them over DDS): the stream's first writer owns it,
+// and no cycle is far ahead of the newest.
+namespace {
+std::optional<dds::CommandSample> command_of(dds::SampleChecker& c, std::uint32_t agent, std::uint32_t cycle, dds::WriterId writer) {
+  std::vector<double> values(6, 0.05);
+  coop_AgentCommand s{};
+  s.agent_id = agent;
+  s.cycle = cycle;
+  s.mode = coop_COMMAND_VELOCITY;
+  s.expiry_s = 0.15;
+  set(s.sender, "agent-" + std::to_string(agent));
+  s.values = seq(values);
+  return c.command(s, writer);
+}
+bool stop_of(dds::SampleChecker& c, const std::string& source, dds::WriterId participant) {
+  coop_Stop s{};
+  set(s.source, source);
+  set(s.reason, "finished");
+  return c.stop(s, participant).has_value();
+}
+bool status_of(dds::SampleChecker& c, const std::string& name, dds::WriterId participant) {
+  coop_ParticipantStatus s{};
+  set(s.name, name);
+  s.state = coop_LIFECYCLE_READY;
+  return c.status(s, participant);
+}
+}  // namespace
+
+TEST(SampleCheckerStreams, AStreamBelongsToTheWriterThatFirstPublishedIt) {
+  dds::SampleChecker c(thesis());
+  EXPECT_TRUE(command_of(c, 1, 0, 7));
+  EXPECT_FALSE(command_of(c, 1, 1, 8)) << "a second writer of robot 1's commands";
+  EXPECT_NE(c.last_reason().find("AgentCommand 1: from a second writer"), std::string::npos) << c.last_reason();
+  EXPECT_TRUE(command_of(c, 1, 1, 7));
+  EXPECT_TRUE(command_of(c, 2, 1, 8)) << "robot 2's commands are another stream";
+  EXPECT_TRUE(command_of(c, 2, 2, dds::kUnknownWriter)) << "a caller that does not say the writer binds nothing";
+  // a name belongs to the participant whose status first said it; a Stop in that name from another is dropped
+  EXPECT_TRUE(status_of(c, "sim", 5));
+  EXPECT_FALSE(status_of(c, "sim", 6)) << "a status in the sim's name from another participant";
+  EXPECT_TRUE(stop_of(c, "sim", 5));
+  EXPECT_FALSE(stop_of(c, "sim", 6)) << "a Stop in the sim's name from another participant";
+  EXPECT_NE(c.last_reason().find("Stop from sim: sent by another participant than sim's"), std::string::npos) << c.last_reason();
+  EXPECT_TRUE(stop_of(c, "agent-1", 6)) << "a Stop from a participant not yet seen is taken: it only stops the team";
+  EXPECT_EQ(c.dropped(), 3);
+  EXPECT_EQ(c.foreign_writer_drops(), 3);
+}
+
+TEST(SampleCheckerStreams, NoCycleIsFarAheadOfTheNewestAccepted) {
+  dds::SampleChecker c(thesis());  // horizon 3: the window is its minimum, 20 cycles
+  ASSERT_EQ(c.cycle_window(), 20u);
+  EXPECT_FALSE(command_of(c, 1, 21, 7)) << "a first sample 21 cycles into a mission that is at 0";
+  EXPECT_NE(c.last_reason().find("AgentCommand 1: cycle 21 is more than 20 cycles ahead of the newest (0)"), std::string::npos)
+      << c.last_reason();
+  EXPECT_TRUE(command_of(c, 1, 20, 7));
+  EXPECT_TRUE(command_of(c, 2, 40, 8)) << "the window moves with the newest accepted cycle";
+  EXPECT_FALSE(command_of(c, 2, 1000000, 8)) << "far ahead, even from the stream's writer";
+  EXPECT_TRUE(command_of(c, 2, 41, 8)) << "a far-future sample did not move the stream on";
+  EXPECT_EQ(c.dropped(), 2);
+  EXPECT_EQ(c.foreign_writer_drops(), 0);
+}

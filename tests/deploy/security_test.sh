@@ -129,7 +129,7 @@ case "$what" in
       team=$!
       sleep 0.3
       # shellcheck disable=SC2086
-      rc=0; timeout 20 "$build/tests/coop_intruder" $domain 3 1 6 $creds > "$work/intruder-$n.log" 2>&1 || rc=$?
+      rc=0; timeout 20 "$build/tests/coop_intruder" $domain 3 1 6 3 $creds > "$work/intruder-$n.log" 2>&1 || rc=$?
       wait $team || { cat "$work/run-$n.log"; fail "$name: the secure run failed with the intruder about"; }
       intruder=$(tail -1 "$work/intruder-$n.log")
       say "$name: the intruder: $intruder (exit $rc)"

@@ -102,7 +102,8 @@ coop_CommandMode command_mode(const scenario::Scenario& sc, bool stop) {
   return sc.model == scenario::Model::dynamic ? coop_COMMAND_ACCELERATION : coop_COMMAND_VELOCITY;
 }
 
-SampleChecker::SampleChecker(const scenario::Scenario& sc) : dynamic_(sc.model == scenario::Model::dynamic), horizon_(sc.horizon) {
+SampleChecker::SampleChecker(const scenario::Scenario& sc)
+    : dynamic_(sc.model == scenario::Model::dynamic), horizon_(sc.horizon), window_(static_cast<std::uint32_t>(std::max(2 * sc.horizon, 20))) {
   const bool object_input = dynamic_ && sc.scheme == scenario::Scheme::cnmpc;  // the object's acceleration
   for (const auto& a : sc.agents) {
     dof_[static_cast<std::uint32_t>(a.id)] = a.dof();
@@ -118,11 +119,24 @@ bool SampleChecker::drop(const std::string& why) {
   return false;
 }
 
-bool SampleChecker::cycle_ok(const std::string& stream, std::uint32_t cycle) {
+bool SampleChecker::owned(const std::string& stream, WriterId writer) {
+  if (writer == kUnknownWriter) return true;
+  const auto [it, first] = owner_.emplace(stream, writer);
+  if (first || it->second == writer) return true;
+  ++foreign_;
+  return drop(stream + ": from a second writer (the stream belongs to the writer that first published it in this mission)");
+}
+
+bool SampleChecker::cycle_ok(const std::string& stream, std::uint32_t cycle, WriterId writer, bool windowed) {
+  if (windowed && cycle > newest_ + window_)
+    return drop(stream + ": cycle " + std::to_string(cycle) + " is more than " + std::to_string(window_) + " cycles ahead of the newest (" +
+                std::to_string(newest_) + ")");
+  if (!owned(stream, writer)) return false;
   auto it = last_cycle_.find(stream);
   if (it != last_cycle_.end() && cycle < it->second)
     return drop(stream + ": cycle " + std::to_string(cycle) + " after " + std::to_string(it->second));
   last_cycle_[stream] = cycle;
+  if (windowed) newest_ = std::max(newest_, cycle);
   return true;
 }
 
@@ -137,7 +151,7 @@ Eigen::VectorXd to_vector(const dds_sequence_double& s) {
 }
 }  // namespace
 
-std::optional<StateSample> SampleChecker::state(const coop_AgentState& s) {
+std::optional<StateSample> SampleChecker::state(const coop_AgentState& s, WriterId writer) {
   const auto dof = dof_.find(s.agent_id);
   if (dof == dof_.end()) return drop("AgentState: unknown agent id " + std::to_string(s.agent_id)), std::nullopt;
   if (s.q._length != static_cast<std::uint32_t>(dof->second) || s.q._buffer == nullptr)
@@ -149,11 +163,11 @@ std::optional<StateSample> SampleChecker::state(const coop_AgentState& s) {
                 (dynamic_ ? "" : "0 or ") + std::to_string(dof->second)),
            std::nullopt;
   if (!finite(s.q) || !finite(s.qdot) || !std::isfinite(s.stamp_s)) return drop("AgentState: non-finite values"), std::nullopt;
-  if (!cycle_ok("AgentState " + std::to_string(s.agent_id), s.cycle)) return std::nullopt;
+  if (!cycle_ok("AgentState " + std::to_string(s.agent_id), s.cycle, writer, true)) return std::nullopt;
   return StateSample{s.agent_id, s.cycle, s.stamp_s, to_vector(s.q), s.qdot._length ? to_vector(s.qdot) : Eigen::VectorXd()};
 }
 
-std::optional<CommandSample> SampleChecker::command(const coop_AgentCommand& s) {
+std::optional<CommandSample> SampleChecker::command(const coop_AgentCommand& s, WriterId writer) {
   const auto dof = dof_.find(s.agent_id);
   if (dof == dof_.end()) return drop("AgentCommand: unknown agent id " + std::to_string(s.agent_id)), std::nullopt;
   // the scenario's model says which input a controller commands: a kinematic robot takes no accelerations, a
@@ -172,13 +186,13 @@ std::optional<CommandSample> SampleChecker::command(const coop_AgentCommand& s) 
   if (!finite(s.values) || !std::isfinite(s.stamp_s) || !std::isfinite(s.expiry_s))
     return drop("AgentCommand: non-finite values"), std::nullopt;
   if (s.expiry_s < 0.0) return drop("AgentCommand " + std::to_string(s.agent_id) + ": negative expiry"), std::nullopt;
-  if (!cycle_ok("AgentCommand " + std::to_string(s.agent_id), s.cycle)) return std::nullopt;
+  if (!cycle_ok("AgentCommand " + std::to_string(s.agent_id), s.cycle, writer, true)) return std::nullopt;
   CommandSample c{s.agent_id, s.cycle, s.stamp_s, s.mode, Eigen::VectorXd::Zero(expected), carries_values, s.expiry_s, text(s.sender)};
   if (carries_values) c.values = to_vector(s.values);
   return c;
 }
 
-std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
+std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s, WriterId writer) {
   if (s.agent_id != kCnmpcPlanId && !dof_.count(s.agent_id))
     return drop("ObjectPlan: unknown agent id " + std::to_string(s.agent_id)), std::nullopt;
   if (s.steps != static_cast<std::uint32_t>(horizon_))
@@ -194,7 +208,7 @@ std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
            std::nullopt;
   if (!finite(s.object_poses) || !finite(s.base_poses) || !finite(s.object_velocities) || !std::isfinite(s.solve_time_ms))
     return drop("ObjectPlan: non-finite values"), std::nullopt;
-  if (!cycle_ok("ObjectPlan " + std::to_string(s.agent_id), s.cycle)) return std::nullopt;
+  if (!cycle_ok("ObjectPlan " + std::to_string(s.agent_id), s.cycle, writer, true)) return std::nullopt;
   PlanSample p;
   p.agent_id = s.agent_id;
   p.cycle = s.cycle;
@@ -220,7 +234,7 @@ std::optional<PlanSample> SampleChecker::plan(const coop_ObjectPlan& s) {
   return p;
 }
 
-std::optional<PlantSampleView> SampleChecker::plant(const coop_PlantSample& s) {
+std::optional<PlantSampleView> SampleChecker::plant(const coop_PlantSample& s, WriterId writer) {
   if (!dynamic_) return drop("PlantSample: the scenario's model is kinematic"), std::nullopt;
   std::uint32_t joints = 0, inputs = 0;
   for (std::size_t i = 0; i < dofs_.size(); ++i) {
@@ -253,7 +267,7 @@ std::optional<PlantSampleView> SampleChecker::plant(const coop_PlantSample& s) {
     return drop("PlantSample: non-finite values"), std::nullopt;
   if (v.max_internal_force < 0 || v.position_residual < 0 || v.velocity_residual < 0 || s.saturated_agents > dofs_.size())
     return drop("PlantSample: a negative norm or more saturated agents than agents"), std::nullopt;
-  if (!cycle_ok("PlantSample", s.cycle)) return std::nullopt;
+  if (!cycle_ok("PlantSample", s.cycle, writer, false)) return std::nullopt;
   std::uint32_t at = 0, at_input = 0;
   for (std::size_t i = 0; i < dofs_.size(); ++i) {
     v.joint_velocities.push_back(Eigen::Map<const Eigen::VectorXd>(s.joint_velocities._buffer + at, dofs_[i]));
@@ -272,19 +286,32 @@ bool SampleChecker::known_participant(const std::string& name) const {
   return false;
 }
 
-std::optional<std::string> SampleChecker::stop(const coop_Stop& s) {
+std::optional<std::string> SampleChecker::stop(const coop_Stop& s, WriterId participant) {
   const std::string source = text(s.source), reason = text(s.reason);
   if (!known_participant(source)) return drop("Stop: from unknown participant '" + source + "'"), std::nullopt;
   if (reason.empty()) return drop("Stop from " + source + ": no reason"), std::nullopt;
+  const auto named = owner_.find("participant " + source);
+  if (participant != kUnknownWriter && named != owner_.end() && named->second != participant) {
+    ++foreign_;
+    return drop("Stop from " + source + ": sent by another participant than " + source + "'s"), std::nullopt;
+  }
   return reason;
 }
 
-bool SampleChecker::status(const coop_ParticipantStatus& s) {
+bool SampleChecker::status(const coop_ParticipantStatus& s, WriterId participant) {
   const std::string name = text(s.name);
   if (!known_participant(name)) return drop("ParticipantStatus: unknown participant '" + name + "'");
   if (static_cast<int>(s.state) < 0 || s.state > coop_LIFECYCLE_FAILED || !std::isfinite(s.last_solve_ms))
     return drop("ParticipantStatus from " + name + ": invalid values");
-  return true;
+  return owned("participant " + name, participant);
+}
+
+WriterId participant_of(dds_entity_t reader, dds_instance_handle_t publication) {
+  dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(reader, publication);
+  if (!e) return kUnknownWriter;
+  const WriterId p = e->participant_instance_handle;
+  dds_builtintopic_free_endpoint(e);
+  return p;
 }
 
 namespace {
@@ -306,7 +333,7 @@ const BodySample* MocapSample::body(const std::string& name) const {
   return nullptr;
 }
 
-std::optional<MocapSample> SampleChecker::mocap(const coop_MocapFrame& s) {
+std::optional<MocapSample> SampleChecker::mocap(const coop_MocapFrame& s, WriterId writer) {
   if (!std::isfinite(s.stamp_s)) return drop("MocapFrame: non-finite stamp"), std::nullopt;
   if (s.frame_number < s.first_frame) return drop("MocapFrame: frame " + std::to_string(s.frame_number) + " before its first frame"), std::nullopt;
   if (s.frames_per_cycle == 0 || (s.frame_number - s.first_frame) / s.frames_per_cycle != s.cycle)
@@ -332,7 +359,7 @@ std::optional<MocapSample> SampleChecker::mocap(const coop_MocapFrame& s) {
     }
     m.bodies.push_back(std::move(body));
   }
-  if (!cycle_ok("MocapFrame", s.cycle)) return std::nullopt;
+  if (!cycle_ok("MocapFrame", s.cycle, writer, false)) return std::nullopt;
   return m;
 }
 

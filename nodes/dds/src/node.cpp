@@ -2,7 +2,9 @@
 
 #include "coop/service/journal_log.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <thread>
 
 namespace coop::dds {
@@ -66,6 +68,7 @@ ControllerEndpoints::ControllerEndpoints(NodeContext& ctx)
       waitset(ctx.participant) {
   waitset.attach(state_reader);
   waitset.attach(ctx.stop_reader);
+  ctx.await_recorder({command_writer.handle(), plan_writer.handle()});
 }
 
 int matched_subscriptions(dds_entity_t writer) {
@@ -111,9 +114,10 @@ void NodeContext::wait_until_matched(const std::function<bool()>& ready, const s
 
 bool NodeContext::stop_received(std::string* reason) {
   progress();  // every participant's loop turns through here
+  take_peer_statuses();  // first: who is whom, for the Stops' sources
   bool got = false;
-  stop_reader.take_each([&](const coop_Stop& s) {
-    const auto valid = checker.stop(s);
+  stop_reader.take_each_with_info([&](const coop_Stop& s, const dds_sample_info_t& info) {
+    const auto valid = checker.stop(s, participant_of(stop_reader.handle(), info.publication_handle));
     if (!valid) return;
     got = true;
     if (*valid == "finished") finished_ = true;
@@ -135,18 +139,28 @@ bool NodeContext::stop_received(std::string* reason) {
   return false;
 }
 
+void NodeContext::take_peer_statuses() {
+  // which writer is whose: the publication handle of each participant's status samples
+  peer_status.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
+    if (!checker.status(s, participant_of(peer_status.handle(), info.publication_handle))) return;
+    const std::string peer = text(s.name);
+    // the recorder is no peer of the control loop: the team runs on without it (its record then ends)
+    if (peer != name && peer != kRecorderName) peer_writers_[info.publication_handle] = {peer, s.state};
+    if (peer == kRecorderName && !recorder_)
+      if (dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(peer_status.handle(), info.publication_handle)) {
+        recorder_ = e->participant_key;
+        dds_builtintopic_free_endpoint(e);
+      }
+  });
+  report_recorder_match();
+}
+
 std::optional<std::string> NodeContext::lost_peer() {
   // the liveliness first, then the samples: a peer's last status reaches this reader before its writer's end
   // (same writer, in order), so a peer that ended after reporting FINISHED is seen as finished, not lost
   dds_liveliness_changed_status_t st{};
   check(dds_get_liveliness_changed_status(peer_status.handle(), &st), "liveliness changed status");
-  // which writer is whose: the publication handle of each participant's status samples
-  peer_status.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
-    if (!checker.status(s)) return;
-    const std::string peer = text(s.name);
-    // the recorder is no peer of the control loop: the team runs on without it (its record then ends)
-    if (peer != name && peer != kRecorderName) peer_writers_[info.publication_handle] = {peer, s.state};
-  });
+  take_peer_statuses();
   if (st.not_alive_count_change <= 0 && st.alive_count_change >= 0) return std::nullopt;
   const auto it = peer_writers_.find(st.last_publication_handle);
   if (it == peer_writers_.end()) return std::nullopt;  // not a participant of this run (or not yet seen)
@@ -155,6 +169,23 @@ std::optional<std::string> NodeContext::lost_peer() {
   if (st.not_alive_count_change > 0) return peer + " (its liveliness lapsed)";
   if (st.alive_count_change < 0 && last_state != coop_LIFECYCLE_FINISHED) return peer + " (it ended before the run finished)";
   return std::nullopt;
+}
+
+void NodeContext::report_recorder_match() {
+  if (recorder_matched_ || recorded_writers_.empty() || !recorder_) return;
+  for (const dds_entity_t w : recorded_writers_) {
+    dds_instance_handle_t readers[64];
+    const dds_return_t n = dds_get_matched_subscriptions(w, readers, 64);
+    bool matched = false;
+    for (dds_return_t i = 0; i < std::min<dds_return_t>(n, 64) && !matched; ++i)
+      if (dds_builtintopic_endpoint_t* e = dds_get_matched_subscription_data(w, readers[i])) {
+        matched = std::memcmp(e->participant_key.v, recorder_->v, sizeof recorder_->v) == 0;
+        dds_builtintopic_free_endpoint(e);
+      }
+    if (!matched) return;
+  }
+  recorder_matched_ = true;
+  report(coop_LIFECYCLE_READY, 0, kRecorderMatched);
 }
 
 int parse_command_line(CLI::App& app, int argc, char** argv) {

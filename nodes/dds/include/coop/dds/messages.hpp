@@ -187,31 +187,53 @@ struct ActuatorStatusSample {
                 base_transactions = 0, base_missed_replies = 0, commands_taken = 0, commands_rejected = 0;
 };
 
+/// Which writer sent a sample (the sample info's publication_handle); kUnknownWriter: not said (no binding).
+using WriterId = std::uint64_t;
+constexpr WriterId kUnknownWriter = 0;
+/// The participant of the writer of a sample `reader` took (its instance handle in this process), for the
+/// samples whose source is a participant's name (statuses, Stops); kUnknownWriter when it cannot be told.
+WriterId participant_of(dds_entity_t reader, dds_instance_handle_t publication);
+
 class SampleChecker {
  public:
   explicit SampleChecker(const scenario::Scenario& scenario);
-  std::optional<StateSample> state(const coop_AgentState& s);
-  std::optional<CommandSample> command(const coop_AgentCommand& s);
-  std::optional<PlanSample> plan(const coop_ObjectPlan& s);
+  /// Besides each sample's content, two rules against well-formed forgeries (without DDS Security any process
+  /// on the network can publish): each stream (a robot's states, commands or plans, the motion capture, a
+  /// participant's Stops) belongs to the writer that first published it in this mission, and a sample from
+  /// any other writer is dropped; and no state, command or plan may be more than cycle_window() cycles ahead
+  /// of the newest cycle accepted (a far-future cycle would make every real one after it look old).
+  std::optional<StateSample> state(const coop_AgentState& s, WriterId writer = kUnknownWriter);
+  std::optional<CommandSample> command(const coop_AgentCommand& s, WriterId writer = kUnknownWriter);
+  std::optional<PlanSample> plan(const coop_ObjectPlan& s, WriterId writer = kUnknownWriter);
   /// The dynamic model's plant sample: sizes by the scenario's agents (and the input each is commanded),
   /// finite values, non-negative scalars, cycles not backwards. A kinematic scenario has none.
-  std::optional<PlantSampleView> plant(const coop_PlantSample& s);
-  /// A Stop from a participant of this run (sim, coop, cnmpc, agent-<id>) with a reason; its reason.
-  std::optional<std::string> stop(const coop_Stop& s);
-  /// A status from a participant of this run.
-  bool status(const coop_ParticipantStatus& s);
+  std::optional<PlantSampleView> plant(const coop_PlantSample& s, WriterId writer = kUnknownWriter);
+  /// A Stop from a participant of this run (sim, coop, cnmpc, agent-<id>) with a reason; its reason. Given
+  /// the participant that sent it (participant_of), a Stop in the name of a participant whose statuses came
+  /// from another is dropped (a Stop from a source not yet seen is taken: a Stop only ever stops the team).
+  std::optional<std::string> stop(const coop_Stop& s, WriterId participant = kUnknownWriter);
+  /// A status from a participant of this run; given the participant that sent it, a name belongs to the
+  /// participant that first reported it in this mission (a status in its name from another is dropped).
+  bool status(const coop_ParticipantStatus& s, WriterId participant = kUnknownWriter);
   /// A motion-capture frame: named bodies (each once), finite values, a rotation matrix, a tracked body's
   /// position within 1 km; its cycle consistent with its frame numbers and not backwards.
-  std::optional<MocapSample> mocap(const coop_MocapFrame& s);
+  std::optional<MocapSample> mocap(const coop_MocapFrame& s, WriterId writer = kUnknownWriter);
   std::optional<ActuatorStatusSample> actuator_status(const coop_ActuatorStatus& s);
   /// A re-arm for a robot of this run (or every robot).
   bool rearm(const coop_Rearm& s);
+  /// How far ahead of the newest accepted cycle a state, command or plan may be: twice the horizon, at least
+  /// 20 cycles (a plan is never ahead of its cycle; real-time streams lose a few samples).
+  std::uint32_t cycle_window() const { return window_; }
+  /// Samples dropped because a second writer sent them (included in dropped()).
+  int foreign_writer_drops() const { return foreign_; }
   int dropped() const { return dropped_; }
   const std::string& last_reason() const { return last_reason_; }
 
  private:
   bool drop(const std::string& why);
-  bool cycle_ok(const std::string& stream, std::uint32_t cycle);
+  /// The stream's rules: its writer, the window (`windowed`), not backwards.
+  bool cycle_ok(const std::string& stream, std::uint32_t cycle, WriterId writer, bool windowed);
+  bool owned(const std::string& stream, WriterId writer);
   bool known_participant(const std::string& name) const;
   std::map<std::uint32_t, int> dof_;  // agent id -> n
   std::vector<int> dofs_, inputs_;     // in the scenario's order: n_i, and the size of the input it is commanded
@@ -219,6 +241,10 @@ class SampleChecker {
   bool dynamic_;
   int horizon_;
   std::map<std::string, std::uint32_t> last_cycle_;
+  std::map<std::string, WriterId> owner_;  // stream -> the writer that first published it
+  std::uint32_t window_;
+  std::uint32_t newest_ = 0;  // the newest cycle of a state, command or plan accepted
+  int foreign_ = 0;
   int dropped_ = 0;
   std::string last_reason_;
 };

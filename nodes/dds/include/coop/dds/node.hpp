@@ -77,6 +77,12 @@ struct NodeContext {
   /// How long to wait for the acknowledgement of a last sample: short once a peer is lost (a dead reader
   /// never acknowledges, and the robots must stop now), else 1 s.
   dds_duration_t ack_timeout() const { return peer_lost_ ? DDS_MSECS(100) : DDS_SECS(1); }
+  /// The writers whose every sample the run's recorder must get (a controller's commands and plans): once the
+  /// recorder's participant is seen (its status) and its readers matched each of them, this participant
+  /// reports READY again with the detail kRecorderMatched, and the sim, which waits for that, starts the run.
+  /// (A pair of endpoints matches on each side on its own, with DDS Security after its own exchange of
+  /// keys: the recorder's reader matched is not this writer matched, and what it writes before goes nowhere.)
+  void await_recorder(std::vector<dds_entity_t> writers) { recorded_writers_ = std::move(writers); }
 
  private:
   std::optional<std::string> lost_peer();
@@ -87,6 +93,11 @@ struct NodeContext {
   std::map<dds_instance_handle_t, Peer> peer_writers_;  // status writer's publication handle -> participant
   bool finished_ = false;
   bool peer_lost_ = false;
+  void report_recorder_match();
+  void take_peer_statuses();
+  std::vector<dds_entity_t> recorded_writers_;
+  std::optional<dds_guid_t> recorder_;  // the recorder's participant
+  bool recorder_matched_ = false;
 };
 
 /// What every controller (agent or cnmpc) reads and writes, and the waitset that wakes it.
@@ -98,6 +109,9 @@ struct ControllerEndpoints {
   Writer<coop_Stop>& stop_writer;  ///< the NodeContext's
   WaitSet waitset;  ///< wakes on states and Stops
 };
+
+/// A controller's READY status detail once the recorder's readers matched its writers (NodeContext::await_recorder).
+inline const std::string kRecorderMatched = "recorder matched";
 
 int matched_subscriptions(dds_entity_t writer);
 int matched_publications(dds_entity_t reader);
