@@ -168,7 +168,9 @@ set_tests_properties(Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOne
                      PROPERTIES LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 
 # DDS Security on every participant (tests/deploy/security_test.sh, deploy/security/): each case in a network
-# namespace of its own. Root, openssl, python3 (skipped otherwise).
+# namespace of its own. Root, openssl, python3 (skipped otherwise). Not in the sanitizer build: the lost-peer
+# case bounds the stop in time, and the plugins' code is Cyclone's, not ours.
+if(NOT COOP_SANITIZE)
 foreach(case run intruders lost-peer)
   if(case STREQUAL "run")
     set(name Security.TheSecureRunIsThePlainRunAndItsPayloadIsEncrypted)
@@ -180,6 +182,7 @@ foreach(case run intruders lost-peer)
   add_test(NAME ${name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/security_test.sh ${CMAKE_BINARY_DIR} ${case})
   set_tests_properties(${name} PROPERTIES LABELS security SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 endforeach()
+endif()
 
 # The compose deployment across containers (tests/deploy/compose_test.sh, deploy/compose/). Root, podman,
 # podman-compose, debootstrap (skipped otherwise).
