@@ -19,6 +19,7 @@ packages=(
   podman runc debootstrap                  # the deployment tests: a Debian root booted with systemd in a container
   podman-compose iptables aardvark-dns     # the compose deployment (netavark sets up even internal networks with
                                            # iptables; aardvark-dns resolves the services by name)
+  openssl python3                          # DDS Security's PKI (deploy/security/make-pki.sh) and its tests
 )
 
 sudo_cmd=()

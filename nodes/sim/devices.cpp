@@ -136,28 +136,38 @@ ExitCode run(NodeContext& ctx, const Options& o) {
   }
   std::map<std::string, coop_Lifecycle> lifecycle;
   std::set<std::string> recorded;  // the controllers whose writers the recorder's readers matched
+  std::string waiting_for;         // what the start still waits for (said when it times out)
+  auto waiting = [&](const std::string& what) {
+    waiting_for = what;
+    return false;
+  };
   std::vector<std::string> controllers;
   if (sc.scheme == scenario::Scheme::dnmpc) {
     for (const auto& a : sc.agents) controllers.push_back(participant_name(a.id));
   } else {
     controllers.push_back(kCnmpcName);
   }
-  ctx.wait_until_matched(
-      [&] {
-        status_reader.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
-          if (!ctx.checker.status(s, participant_of(status_reader.handle(), info.publication_handle))) return;
-          lifecycle[text(s.name)] = s.state;
-          if (text(s.detail) == kRecorderMatched) recorded.insert(text(s.name));
-        });
-        for (const auto& a : awaited)
-          if (!lifecycle.count(a) || lifecycle[a] < coop_LIFECYCLE_READY) return false;
-        for (const auto& c : controllers)  // the recorder's readers matched their writers
-          if (!o.without_recorder && !recorded.count(c)) return false;
-        // the capture counts cycles from its first frame after it started: a frame released before would be lost
-        if (lifecycle[kMocapName] != coop_LIFECYCLE_RUNNING) return false;
-        return o.without_recorder || (matched_subscriptions(state_writer.handle()) >= 1 && lifecycle[kRecorderName] == coop_LIFECYCLE_READY);
-      },
-      "the actuators, the motion capture and the controllers");
+  try {
+    ctx.wait_until_matched(
+        [&] {
+          status_reader.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
+            if (!ctx.checker.status(s, participant_of(status_reader.handle(), info.publication_handle))) return;
+            lifecycle[text(s.name)] = s.state;
+            if (text(s.detail) == kRecorderMatched) recorded.insert(text(s.name));
+          });
+          for (const auto& a : awaited)
+            if (!lifecycle.count(a) || lifecycle[a] < coop_LIFECYCLE_READY) return false;
+          for (const auto& c : controllers)  // the recorder's readers matched their writers
+            if (!o.without_recorder && !recorded.count(c)) return waiting(c + "'s writers matched by the recorder");
+          waiting_for = "the endpoints of the recorder";
+          // the capture counts cycles from its first frame after it started: a frame released before would be lost
+          if (lifecycle[kMocapName] != coop_LIFECYCLE_RUNNING) return false;
+          return o.without_recorder || (matched_subscriptions(state_writer.handle()) >= 1 && lifecycle[kRecorderName] == coop_LIFECYCLE_READY);
+        },
+        "the actuators, the motion capture and the controllers");
+  } catch (const Error& e) {  // say which part of the start is missing
+    throw Error(std::string(e.what()) + " (still waiting for " + waiting_for + ")");
+  }
   ctx.report(coop_LIFECYCLE_RUNNING, 0);
   spdlog::info("coop-sim: running {} through the simulated devices ({} robots, {} steps, {} clock)", sc.name, robots.size(), sc.steps(),
                realtime ? "real-time" : "lock-step");

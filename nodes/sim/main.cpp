@@ -204,22 +204,34 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
   auto status_reader = make_reader(ctx.participant, ctx.topics.status(), qos::status);
   std::map<std::string, coop_Lifecycle> lifecycle;
   std::set<std::string> recorded;  // the controllers whose writers the recorder's readers matched
-  ctx.wait_until_matched(
-      [&] {
-        status_reader.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
-          if (!ctx.checker.status(s, participant_of(status_reader.handle(), info.publication_handle))) return;
-          lifecycle[text(s.name)] = s.state;
-          if (text(s.detail) == kRecorderMatched) recorded.insert(text(s.name));
-        });
-        for (const auto& c : controllers)
-          if (!lifecycle.count(c) || lifecycle[c] != coop_LIFECYCLE_READY || (!without_recorder && !recorded.count(c))) return false;
-        return matched_publications(command_reader.handle()) >= static_cast<int>(controllers.size()) &&
-               matched_subscriptions(state_writer.handle()) >= static_cast<int>(controllers.size()) &&
-               (without_recorder || (matched_subscriptions(true_writer.handle()) >= 1 &&
-                                     (!plant_writer || matched_subscriptions(plant_writer->handle()) >= 1) &&
-                                     lifecycle[kRecorderName] == coop_LIFECYCLE_READY));  // its readers matched every stream
-      },
-      without_recorder ? "every controller" : "every controller and the recorder");
+  std::string waiting_for;         // what the start still waits for (said when it times out)
+  auto waiting = [&](const std::string& what) {
+    waiting_for = what;
+    return false;
+  };
+  try {
+    ctx.wait_until_matched(
+        [&] {
+          status_reader.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
+            if (!ctx.checker.status(s, participant_of(status_reader.handle(), info.publication_handle))) return;
+            lifecycle[text(s.name)] = s.state;
+            if (text(s.detail) == kRecorderMatched) recorded.insert(text(s.name));
+          });
+          for (const auto& c : controllers) {
+            if (!lifecycle.count(c) || lifecycle[c] != coop_LIFECYCLE_READY) return waiting(c + " READY");
+            if (!without_recorder && !recorded.count(c)) return waiting(c + "'s writers matched by the recorder");
+          }
+          waiting_for = "the controllers' and the recorder's endpoints";
+          return matched_publications(command_reader.handle()) >= static_cast<int>(controllers.size()) &&
+                 matched_subscriptions(state_writer.handle()) >= static_cast<int>(controllers.size()) &&
+                 (without_recorder || (matched_subscriptions(true_writer.handle()) >= 1 &&
+                                       (!plant_writer || matched_subscriptions(plant_writer->handle()) >= 1) &&
+                                       lifecycle[kRecorderName] == coop_LIFECYCLE_READY));  // its readers matched every stream
+        },
+        without_recorder ? "every controller" : "every controller and the recorder");
+  } catch (const Error& e) {  // say which part of the start is missing
+    throw Error(std::string(e.what()) + " (still waiting for " + waiting_for + ")");
+  }
   ctx.report(coop_LIFECYCLE_RUNNING, 0);
   spdlog::info("coop-sim: running {} ({} agents, {} steps, {} clock)", sc.name, sc.agents.size(), sc.steps(),
                realtime ? "real-time" : "lock-step");

@@ -50,8 +50,10 @@ void NodeContext::report(coop_Lifecycle state, std::uint32_t cycle, const std::s
   fallbacks = std::max(fallbacks, fallback_count);
   last_cycle = std::max(last_cycle, cycle);
   progress();
-  write_status(status, name, state, cycle, solve_ms, fallbacks, static_cast<std::uint32_t>(checker.dropped()), detail,
-               deadline_misses);
+  // once the recorder matched this participant's writers, every status says so (a status keeps only its newest
+  // sample: a RUNNING right after would hide a one-off)
+  write_status(status, name, state, cycle, solve_ms, fallbacks, static_cast<std::uint32_t>(checker.dropped()),
+               detail.empty() && recorder_matched_ ? kRecorderMatched : detail, deadline_misses);
 }
 
 void NodeContext::progress() {
@@ -146,11 +148,7 @@ void NodeContext::take_peer_statuses() {
     const std::string peer = text(s.name);
     // the recorder is no peer of the control loop: the team runs on without it (its record then ends)
     if (peer != name && peer != kRecorderName) peer_writers_[info.publication_handle] = {peer, s.state};
-    if (peer == kRecorderName && !recorder_)
-      if (dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(peer_status.handle(), info.publication_handle)) {
-        recorder_ = e->participant_key;
-        dds_builtintopic_free_endpoint(e);
-      }
+    if (peer == kRecorderName) recorder_status_writer_ = info.publication_handle;
   });
   report_recorder_match();
 }
@@ -172,7 +170,13 @@ std::optional<std::string> NodeContext::lost_peer() {
 }
 
 void NodeContext::report_recorder_match() {
-  if (recorder_matched_ || recorded_writers_.empty() || !recorder_) return;
+  if (recorder_matched_ || recorded_writers_.empty() || recorder_status_writer_ == 0) return;
+  if (!recorder_) {  // the recorder's participant, from its status writer (asked again until the answer comes)
+    dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(peer_status.handle(), recorder_status_writer_);
+    if (!e) return;
+    recorder_ = e->participant_key;
+    dds_builtintopic_free_endpoint(e);
+  }
   for (const dds_entity_t w : recorded_writers_) {
     dds_instance_handle_t readers[64];
     const dds_return_t n = dds_get_matched_subscriptions(w, readers, 64);
@@ -185,6 +189,7 @@ void NodeContext::report_recorder_match() {
     if (!matched) return;
   }
   recorder_matched_ = true;
+  spdlog::info("{}: the recorder's readers matched its writers", name);
   report(coop_LIFECYCLE_READY, 0, kRecorderMatched);
 }
 

@@ -79,7 +79,8 @@ struct NodeContext {
   dds_duration_t ack_timeout() const { return peer_lost_ ? DDS_MSECS(100) : DDS_SECS(1); }
   /// The writers whose every sample the run's recorder must get (a controller's commands and plans): once the
   /// recorder's participant is seen (its status) and its readers matched each of them, this participant
-  /// reports READY again with the detail kRecorderMatched, and the sim, which waits for that, starts the run.
+  /// reports READY again with the detail kRecorderMatched (and every status after with no other detail says
+  /// it too), and the sim, which waits for that, starts the run.
   /// (A pair of endpoints matches on each side on its own, with DDS Security after its own exchange of
   /// keys: the recorder's reader matched is not this writer matched, and what it writes before goes nowhere.)
   void await_recorder(std::vector<dds_entity_t> writers) { recorded_writers_ = std::move(writers); }
@@ -96,7 +97,8 @@ struct NodeContext {
   void report_recorder_match();
   void take_peer_statuses();
   std::vector<dds_entity_t> recorded_writers_;
-  std::optional<dds_guid_t> recorder_;  // the recorder's participant
+  dds_instance_handle_t recorder_status_writer_ = 0;  // the recorder's status writer, once a status came from it
+  std::optional<dds_guid_t> recorder_;                // the recorder's participant
   bool recorder_matched_ = false;
 };
 
