@@ -15,6 +15,7 @@ option(COOP_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" 
 option(COOP_BUILD_TESTS "Build the tests" ON)
 option(COOP_BUILD_BENCH "Build the benchmarks" ON)
 option(COOP_WERROR "Treat warnings in our code as errors" OFF)
+option(COOP_FUZZ "Build the libFuzzer targets (clang; tests/fuzz/run.sh)" OFF)
 
 # Warnings for our targets only (third-party headers come in as SYSTEM includes).
 add_library(coop_warnings INTERFACE)
@@ -22,6 +23,11 @@ target_compile_options(coop_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL
 
 if(COOP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(COOP_FUZZ)  # every library instrumented for coverage and checked; the fuzz targets link libFuzzer's main
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -45,6 +51,9 @@ if(COOP_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(COOP_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(COOP_BUILD_BENCH)
   find_package(benchmark REQUIRED)

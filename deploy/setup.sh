@@ -20,6 +20,7 @@ packages=(
   podman-compose iptables aardvark-dns     # the compose deployment (netavark sets up even internal networks with
                                            # iptables; aardvark-dns resolves the services by name)
   openssl python3                          # DDS Security's PKI (deploy/security/make-pki.sh) and its tests
+  clang-14 libclang-rt-14-dev              # the libFuzzer targets (tests/fuzz/run.sh, not in ctest)
 )
 
 sudo_cmd=()

@@ -62,3 +62,11 @@ TEST(CoopValidate, NoFilesIsAUsageError) {
   const Result r = run("validate");
   EXPECT_EQ(r.exit_code, 2);
 }
+
+// Found by tests/fuzz: yaml-cpp 0.7's parser never returns on some malformed files (an unclosed '[' and a
+// lone ',' lines later). The parse is bounded: refused (exit 2) with the reason, in about 5 s, not a hang.
+TEST(CoopValidate, AFileTheYamlParserLoopsOnIsRefusedNotAHang) {
+  const Result r = run("validate " + kSource + "/tests/data/yaml-parser-loop.yaml");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("malformed YAML: the parser did not finish within 5 s"), std::string::npos) << r.output;
+}

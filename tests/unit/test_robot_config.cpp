@@ -103,6 +103,11 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadFile{"Empty", "", "", "robot.yaml: empty file: a robot configuration is a YAML mapping"},
         BadFile{"NotYaml", "", "robot: [1", "robot.yaml: malformed YAML at line"},
+        // found by tests/fuzz: yaml-cpp 0.7 never returned from these
+        BadFile{"CommaAfterAnItem", "", "- robot\n,\n", "robot.yaml: malformed YAML at line 2: a ',' outside \\[ \\] or \\{ \\}"},
+        BadFile{"CommaAfterAList", "", "[1],\n", "robot.yaml: malformed YAML at line 1: a ',' outside"},
+        BadFile{"Tag", "", "robot: 1\n!1, 1]\n", "robot.yaml: line 2: '!': YAML tags, anchors, aliases and directives are not used"},
+        BadFile{"Alias", "robot: 1", "robot: *one", "line 5: '\\*': YAML tags"},
         // every missing key named, and nothing else (no "malformed YAML" for the keys that are not there)
         BadFile{"SectionsEmpty", "", "robot: 1\narm: {}\nbase: {}\nmocap: {}\n",
                 "^robot.yaml: arm.baud: missing required key\nrobot.yaml: arm.device: missing required key\nrobot.yaml: arm.joints: "

@@ -1,11 +1,15 @@
 #include "coop/config/yaml_file.hpp"
 
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <future>
 #include <limits>
+#include <memory>
 #include <sstream>
+#include <thread>
 
 namespace coop::config {
 namespace {
@@ -16,6 +20,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Checks done on the raw bytes before the YAML parser sees them: the parser recurses per nesting level
 // and has no depth limit of its own, so absurd nesting must be refused here.
+constexpr double kParseTimeoutS = 5.0;  // a configuration file parses in milliseconds (under 1 MB)
+
 std::optional<std::string> raw_text_problem(const std::string& text) {
   if (text.size() > kMaxFileBytes)
     return "file is " + std::to_string(text.size()) + " bytes; a configuration file must be under " + std::to_string(kMaxFileBytes);
@@ -46,6 +52,7 @@ std::optional<std::string> raw_text_problem(const std::string& text) {
   char quote = 0;
   bool comment = false, line_start = true;
   int lead = 0;
+  char previous = 0;  // the last character outside quotes, comments and blanks
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (c == '\n') {
@@ -55,6 +62,7 @@ std::optional<std::string> raw_text_problem(const std::string& text) {
       lead = 0;
       continue;
     }
+    bool first_on_line = false;
     if (line_start) {
       if (c == ' ' || c == '-' || c == '?' || c == '\t') {
         if (++lead > kMaxLineIndent)
@@ -62,8 +70,21 @@ std::optional<std::string> raw_text_problem(const std::string& text) {
                  std::to_string(kMaxLineIndent) + " columns";
       } else {
         line_start = false;
+        first_on_line = true;
       }
     }
+    // a ',' outside [ ] and { } where a node starts (a line's first, or after a closed [ ] or { }) is not
+    // YAML, and yaml-cpp 0.7's parser never returns from it (found by tests/fuzz: "- a\n,", "[1],")
+    if (c == ',' && depth == 0 && !quote && !comment && (first_on_line || previous == ']' || previous == '}'))
+      return "malformed YAML at line " + std::to_string(line) + ": a ',' outside [ ] or { }";
+    // tags, anchors, aliases and directives are no part of coop's formats, and after a tag yaml-cpp 0.7 hung
+    // on a ',' too ("!1, 1]": tests/fuzz)
+    const char before = i > 0 ? text[i - 1] : '\n';
+    const bool node_start = first_on_line || ((before == ' ' || before == '\t' || before == '[' || before == '{' || before == ',') &&
+                                              std::string(":-[{,?").find(previous) != std::string::npos);
+    if ((c == '!' || c == '&' || c == '*' || c == '%') && !quote && !comment && node_start)
+      return "line " + std::to_string(line) + ": '" + std::string(1, c) + "': YAML tags, anchors, aliases and directives are not used in this file";
+    if (!quote && !comment && c != ' ' && c != '\t' && c != '\r') previous = c;
     if (comment) continue;
     if (quote) {
       if (c == '\\' && quote == '"') {
@@ -130,9 +151,18 @@ std::string read_text_file(const std::string& path) {
 
 YAML::Node parse_document(const std::string& text, const std::string& file, const std::string& what) {
   if (auto bad = raw_text_problem(text)) throw FileError({{file, "", *bad}});
+  // yaml-cpp 0.7 loops for ever on some malformed input (tests/fuzz found several: ',' where a node starts,
+  // in and out of [ ]; raw_text_problem names the ones known). The parse runs on a thread of its own and a
+  // file it does not finish within kParseTimeoutS is refused: the process then ends (exit 2) with the thread.
+  auto parse = std::make_shared<std::packaged_task<std::vector<YAML::Node>()>>([copy = text] { return YAML::LoadAll(copy); });
+  auto result = parse->get_future();
+  std::thread([parse] { (*parse)(); }).detach();
+  if (result.wait_for(std::chrono::duration<double>(kParseTimeoutS)) != std::future_status::ready)
+    throw FileError({{file, "", "malformed YAML: the parser did not finish within " + format_number(kParseTimeoutS) +
+                                    " s (yaml-cpp 0.7 loops on some malformed input: look at the file's [ ], { } and commas)"}});
   std::vector<YAML::Node> docs;
   try {
-    docs = YAML::LoadAll(text);
+    docs = result.get();
   } catch (const YAML::Exception& e) {
     throw FileError({{file, "", "malformed YAML at line " + std::to_string(e.mark.line + 1) + ", column " +
                                     std::to_string(e.mark.column + 1) + ": " + e.msg}});
