@@ -15,8 +15,9 @@ targets=("$@")
 build=$src/build-fuzz
 command -v clang++-14 > /dev/null || { echo "run.sh: needs clang-14 (deploy/setup.sh installs it)" >&2; exit 2; }
 if [ ! -f "$build/CMakeCache.txt" ]; then
+  mkdir -p "$build"
   CC=clang-14 CXX=clang++-14 cmake -S "$src" -B "$build" -DCOOP_FUZZ=ON -DCOOP_BUILD_TESTS=OFF -DCOOP_BUILD_BENCH=OFF \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo > "$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 2; }
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 2; }
 fi
 cmake --build "$build" -j2 --target "${targets[@]/#/fuzz_}" > "$build/build.log" 2>&1 || { tail -30 "$build/build.log"; exit 2; }
 mkdir -p "$build/findings"
