@@ -61,6 +61,21 @@ Eigen::VectorXd to_eigen(const std::vector<double>& v) { return Eigen::Map<const
 
 }  // namespace
 
+std::vector<std::string> controller_names(const scenario::Scenario& sc) {
+  if (sc.scheme != scenario::Scheme::dnmpc) return {kCnmpcName};
+  std::vector<std::string> names;
+  for (const auto& a : sc.agents) names.push_back(participant_name(a.id));
+  return names;
+}
+
+void StartStatuses::take(NodeContext& ctx, const Reader<coop_ParticipantStatus>& reader) {
+  reader.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
+    if (!ctx.checker.status(s, participant_of(reader.handle(), info.publication_handle))) return;
+    lifecycle[text(s.name)] = s.state;
+    if (text(s.detail) == kRecorderMatched) recorded.insert(text(s.name));
+  });
+}
+
 ExitCode run(NodeContext& ctx, const Options& o) {
   const auto& sc = ctx.scenario;
   const bool realtime = sc.simulation.clock == scenario::Clock::realtime;
@@ -127,46 +142,28 @@ ExitCode run(NodeContext& ctx, const Options& o) {
   waitset.attach(actuator_reader);
   waitset.attach(ctx.stop_reader);
 
+  const auto controllers = controller_names(sc);
   std::vector<std::string> awaited = {kMocapName};
   for (const auto& a : sc.agents) awaited.push_back(actuator_name(a.id));
-  if (sc.scheme == scenario::Scheme::dnmpc) {
-    for (const auto& a : sc.agents) awaited.push_back(participant_name(a.id));
-  } else {
-    awaited.push_back(kCnmpcName);
-  }
-  std::map<std::string, coop_Lifecycle> lifecycle;
-  std::set<std::string> recorded;  // the controllers whose writers the recorder's readers matched
-  std::string waiting_for;         // what the start still waits for (said when it times out)
-  auto waiting = [&](const std::string& what) {
-    waiting_for = what;
-    return false;
-  };
-  std::vector<std::string> controllers;
-  if (sc.scheme == scenario::Scheme::dnmpc) {
-    for (const auto& a : sc.agents) controllers.push_back(participant_name(a.id));
-  } else {
-    controllers.push_back(kCnmpcName);
-  }
+  awaited.insert(awaited.end(), controllers.begin(), controllers.end());
+  StartStatuses starting;
+  auto& lifecycle = starting.lifecycle;
   try {
     ctx.wait_until_matched(
         [&] {
-          status_reader.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
-            if (!ctx.checker.status(s, participant_of(status_reader.handle(), info.publication_handle))) return;
-            lifecycle[text(s.name)] = s.state;
-            if (text(s.detail) == kRecorderMatched) recorded.insert(text(s.name));
-          });
+          starting.take(ctx, status_reader);
           for (const auto& a : awaited)
-            if (!lifecycle.count(a) || lifecycle[a] < coop_LIFECYCLE_READY) return false;
+            if (!lifecycle.count(a) || lifecycle[a] < coop_LIFECYCLE_READY) return starting.waiting(a + " READY");
           for (const auto& c : controllers)  // the recorder's readers matched their writers
-            if (!o.without_recorder && !recorded.count(c)) return waiting(c + "'s writers matched by the recorder");
-          waiting_for = "the endpoints of the recorder";
+            if (!o.without_recorder && !starting.recorded.count(c)) return starting.waiting(c + "'s writers matched by the recorder");
+          starting.waiting_for = "the endpoints of the recorder";
           // the capture counts cycles from its first frame after it started: a frame released before would be lost
           if (lifecycle[kMocapName] != coop_LIFECYCLE_RUNNING) return false;
           return o.without_recorder || (matched_subscriptions(state_writer.handle()) >= 1 && lifecycle[kRecorderName] == coop_LIFECYCLE_READY);
         },
         "the actuators, the motion capture and the controllers");
   } catch (const Error& e) {  // say which part of the start is missing
-    throw Error(std::string(e.what()) + " (still waiting for " + waiting_for + ")");
+    throw Error(std::string(e.what()) + " (still waiting for " + starting.waiting_for + ")");
   }
   ctx.report(coop_LIFECYCLE_RUNNING, 0);
   spdlog::info("coop-sim: running {} through the simulated devices ({} robots, {} steps, {} clock)", sc.name, robots.size(), sc.steps(),

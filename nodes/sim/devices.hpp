@@ -8,6 +8,11 @@
 // the world moves one period once every actuator has put its command of the cycle on the wire. Real time:
 // the devices move on the wall clock. After a Stop the world runs on until every robot is at rest (at most
 // 1 s) and DIR/devices.json records when each came to rest, with the injected fault.
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
 #include "coop/dds/node.hpp"
 
 namespace coop::sim_devices {
@@ -22,5 +27,23 @@ struct Options {
 };
 
 ExitCode run(dds::NodeContext& ctx, const Options& options);
+
+/// The run's controllers' participant names: an agent per robot (DNMPC), or the CNMPC.
+std::vector<std::string> controller_names(const scenario::Scenario& scenario);
+
+/// The team's statuses while the sim waits to start (either world): each participant's newest lifecycle
+/// state, the controllers whose writers the recorder's readers matched (their statuses say
+/// dds::kRecorderMatched), and what the start still waits for (said when it times out).
+struct StartStatuses {
+  std::map<std::string, coop_Lifecycle> lifecycle;
+  std::set<std::string> recorded;
+  std::string waiting_for;
+  void take(dds::NodeContext& ctx, const dds::Reader<coop_ParticipantStatus>& reader);
+  /// Notes what is missing; false (the start is not ready).
+  bool waiting(const std::string& what) {
+    waiting_for = what;
+    return false;
+  }
+};
 
 }  // namespace coop::sim_devices

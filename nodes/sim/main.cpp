@@ -195,33 +195,19 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
 
 
   // start: every controller reports READY (it sees everything it needs), and the sim sees them and the recorder
-  std::vector<std::string> controllers;
-  if (sc.scheme == scenario::Scheme::dnmpc) {
-    for (const auto& a : sc.agents) controllers.push_back(participant_name(a.id));
-  } else {
-    controllers.push_back(kCnmpcName);
-  }
+  const auto controllers = sim_devices::controller_names(sc);
   auto status_reader = make_reader(ctx.participant, ctx.topics.status(), qos::status);
-  std::map<std::string, coop_Lifecycle> lifecycle;
-  std::set<std::string> recorded;  // the controllers whose writers the recorder's readers matched
-  std::string waiting_for;         // what the start still waits for (said when it times out)
-  auto waiting = [&](const std::string& what) {
-    waiting_for = what;
-    return false;
-  };
+  sim_devices::StartStatuses starting;
+  auto& lifecycle = starting.lifecycle;
   try {
     ctx.wait_until_matched(
         [&] {
-          status_reader.take_each_with_info([&](const coop_ParticipantStatus& s, const dds_sample_info_t& info) {
-            if (!ctx.checker.status(s, participant_of(status_reader.handle(), info.publication_handle))) return;
-            lifecycle[text(s.name)] = s.state;
-            if (text(s.detail) == kRecorderMatched) recorded.insert(text(s.name));
-          });
+          starting.take(ctx, status_reader);
           for (const auto& c : controllers) {
-            if (!lifecycle.count(c) || lifecycle[c] != coop_LIFECYCLE_READY) return waiting(c + " READY");
-            if (!without_recorder && !recorded.count(c)) return waiting(c + "'s writers matched by the recorder");
+            if (!lifecycle.count(c) || lifecycle[c] != coop_LIFECYCLE_READY) return starting.waiting(c + " READY");
+            if (!without_recorder && !starting.recorded.count(c)) return starting.waiting(c + "'s writers matched by the recorder");
           }
-          waiting_for = "the controllers' and the recorder's endpoints";
+          starting.waiting_for = "the controllers' and the recorder's endpoints";
           return matched_publications(command_reader.handle()) >= static_cast<int>(controllers.size()) &&
                  matched_subscriptions(state_writer.handle()) >= static_cast<int>(controllers.size()) &&
                  (without_recorder || (matched_subscriptions(true_writer.handle()) >= 1 &&
@@ -230,7 +216,7 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
         },
         without_recorder ? "every controller" : "every controller and the recorder");
   } catch (const Error& e) {  // say which part of the start is missing
-    throw Error(std::string(e.what()) + " (still waiting for " + waiting_for + ")");
+    throw Error(std::string(e.what()) + " (still waiting for " + starting.waiting_for + ")");
   }
   ctx.report(coop_LIFECYCLE_RUNNING, 0);
   spdlog::info("coop-sim: running {} ({} agents, {} steps, {} clock)", sc.name, sc.agents.size(), sc.steps(),
