@@ -21,6 +21,7 @@ packages=(
                                            # iptables; aardvark-dns resolves the services by name)
   openssl python3                          # DDS Security's PKI (deploy/security/make-pki.sh) and its tests
   clang-14 libclang-rt-14-dev              # the libFuzzer targets (tests/fuzz/run.sh, not in ctest)
+  libfastrtps-dev fastddsgen               # the interop tests: a Fast DDS 2.9 peer (tests/interop, docs/interop.md)
 )
 
 sudo_cmd=()

@@ -2,8 +2,8 @@ add_subdirectory(service)
 add_subdirectory(dds)
 
 # The executables: thin shells around core/ and sim/, each linking only the modules it uses.
-add_executable(coop coop/main.cpp coop/dds_run.cpp coop/run_record.cpp coop/run_files.cpp coop/record.cpp coop/device_files.cpp)
-target_link_libraries(coop PRIVATE coop::inproc coop::report coop_dds CLI11::CLI11 coop_warnings)
+add_executable(coop coop/main.cpp coop/dds_run.cpp coop/run_record.cpp coop/run_files.cpp coop/record.cpp coop/device_files.cpp coop/echo.cpp)
+target_link_libraries(coop PRIVATE coop::inproc coop::report coop_dds CLI11::CLI11 nlohmann_json::nlohmann_json coop_warnings)
 add_dependencies(coop coop-sim coop-agent coop-cnmpc coop-mocap coop-actuator)
 # coop run --secure finds deploy/security/make-pki.sh in the source tree of its build (installed: share/coop)
 target_compile_definitions(coop PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -192,3 +192,15 @@ if(COOP_DEPLOY_TESTS)
   set_tests_properties(Compose.TheThesisAndTheLabsExperimentThroughDevicesConvergeAcrossContainers PROPERTIES
                        LABELS deploy SKIP_RETURN_CODE 77 TIMEOUT 900 FIXTURES_REQUIRED deploy_image RUN_SERIAL TRUE)
 endif()
+
+# Every IDL type @final, as idlc compiles it (XCDR2-only types silently stop interoperating with Fast DDS 2.x)
+find_program(COOP_IDLC idlc NO_CMAKE_FIND_ROOT_PATH REQUIRED)  # the host's, as idlc_generate finds it
+add_test(NAME Idl.EveryTypeIsFinalSoFastDdsTwoCanReadIt
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/interop/idl_final_check.sh ${COOP_IDLC} ${PROJECT_SOURCE_DIR}/idl/coop.idl)
+set_tests_properties(Idl.EveryTypeIsFinalSoFastDdsTwoCanReadIt PROPERTIES LABELS interop)
+
+# Fast DDS interop (tests/interop): not in the sanitizer build (Fast DDS's code is not ours, and the e-stop case
+# bounds the stop in time), nor cross-built (the sysroot has no Fast DDS).
+if(NOT COOP_SANITIZE AND NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(interop)
+endif()

@@ -19,6 +19,7 @@
 #include "coop/report/report.hpp"
 #include "coop/dds/node.hpp"
 #include "device_files.hpp"
+#include "echo.hpp"
 #include "dds_run.hpp"
 #include "record.hpp"
 #include "run_files.hpp"
@@ -313,6 +314,31 @@ int main(int argc, char** argv) {
                                                               "$COOP_SECURITY_DIR)")
       ->envname("COOP_SECURITY_DIR");
 
+  coop::echo::Options echo_options;
+  CLI::App* echo_cmd = app.add_subcommand(
+      "echo", "print a domain's samples as JSON lines, one per sample: {topic, sample: the IDL's fields}; with --scenario "
+              "each is also checked as the participants check it (valid, or dropped: why); the DDS profile from CYCLONEDDS_URI");
+  echo_cmd->add_option("--domain", echo_options.domain, "the DDS domain id")->required()->check(CLI::Range(0, 232));
+  echo_cmd->add_option("TOPIC", echo_options.topics, "coop_AgentState, coop_TrueState, coop_AgentCommand, ... (default: every topic)");
+  echo_cmd->add_option("--seconds", echo_options.seconds, "end after this long (default: at SIGINT / SIGTERM)")->check(CLI::PositiveNumber);
+  echo_cmd->add_option("--count", echo_options.count, "end after this many samples")->check(CLI::PositiveNumber);
+  echo_cmd->add_option("--scenario", echo_options.scenario_path, "check each sample against this mission's scenario file");
+  echo_cmd->add_option("--security-dir", echo_options.security_dir, "DDS Security with the deployment's PKI (identity coop; default "
+                                                                    "$COOP_SECURITY_DIR)")
+      ->envname("COOP_SECURITY_DIR");
+
+  int stop_domain = -1;
+  std::string stop_operator, stop_reason = "operator e-stop", stop_security_dir;
+  CLI::App* stop_cmd = app.add_subcommand(
+      "stop", "an operator's e-stop: publish a Stop (source operator:NAME) that stops the whole team on a domain (the DDS "
+              "profile from CYCLONEDDS_URI); exit 0 once a participant has it, 3 if none is there");
+  stop_cmd->add_option("--domain", stop_domain, "the run's DDS domain id")->required()->check(CLI::Range(0, 232));
+  stop_cmd->add_option("--operator", stop_operator, "who stops the team (in the Stop's source)")->required();
+  stop_cmd->add_option("--reason", stop_reason, "why (default: operator e-stop)");
+  stop_cmd->add_option("--security-dir", stop_security_dir, "DDS Security with the deployment's PKI (identity coop; default "
+                                                            "$COOP_SECURITY_DIR)")
+      ->envname("COOP_SECURITY_DIR");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -356,6 +382,30 @@ int main(int argc, char** argv) {
       dds_wait_for_acks(writer.handle(), DDS_SECS(2));
       std::printf("re-arm sent to %s by %s\n", rearm_robot < 0 ? "every robot" : ("robot " + std::to_string(rearm_robot)).c_str(),
                   rearm_operator.c_str());
+      return kExitOk;
+    }
+    if (echo_cmd->parsed()) return coop::echo::echo(echo_options);
+    if (stop_cmd->parsed()) {
+      const std::string source = coop::operator_stop_source(stop_operator);
+      if (stop_operator.empty() || source.size() >= sizeof(coop_Stop::source) || stop_reason.empty() ||
+          stop_reason.size() >= sizeof(coop_Stop::reason)) {
+        std::cerr << "coop stop: --operator must be 1.." << sizeof(coop_Stop::source) - 1 - coop::kOperatorSourcePrefix.size()
+                  << " characters and --reason 1.." << sizeof(coop_Stop::reason) - 1 << "\n";
+        return kExitBadInput;
+      }
+      coop::dds::Participant participant(static_cast<dds_domainid_t>(stop_domain),
+                                         coop::dds::Security::in(stop_security_dir, coop::kRecorderName));
+      const coop::dds::Topics topics(participant);
+      auto writer = coop::dds::make_writer(participant, topics.stop(), coop::dds::qos::stop);
+      const double deadline = coop::dds::monotonic_s() + 3.0;
+      while (coop::dds::matched_subscriptions(writer.handle()) < 1 && coop::dds::monotonic_s() < deadline) usleep(20000);
+      if (coop::dds::matched_subscriptions(writer.handle()) < 1) {
+        std::cerr << "coop stop: no participant on domain " << stop_domain << " within 3 s\n";
+        return kExitParticipantFailed;
+      }
+      coop::dds::write_stop(writer, source, 0, stop_reason);
+      dds_wait_for_acks(writer.handle(), DDS_SECS(2));
+      std::printf("Stop sent by %s: %s\n", source.c_str(), stop_reason.c_str());
       return kExitOk;
     }
     if (compare_cmd->parsed()) {

@@ -226,6 +226,19 @@ Feed rearm(std::uint32_t agent_id, const std::string& who) {
   };
 }
 
+/// The Mission of thesis() (its file's hash 42 here), with `edit` applied.
+Feed mission(std::function<void(coop_Mission&)> edit) {
+  return [=](dds::SampleChecker& c) {
+    coop_Mission m{};
+    set(m.scenario_name, thesis().name);
+    m.scenario_hash = 42;
+    m.agents = static_cast<std::uint32_t>(thesis().agents.size());
+    m.steps = static_cast<std::uint32_t>(thesis().steps());
+    edit(m);
+    return c.mission(m, 42);
+  };
+}
+
 struct Rule {
   std::string name;
   Feed feed;
@@ -330,6 +343,13 @@ const std::vector<Rule>& rules() {
       {"StopFromAnAgentNotInTheRun", stop("agent-3", "forged"), false, "unknown participant 'agent-3'"},
       {"StopFromAStranger", stop("mallory", "forged"), false, "unknown participant 'mallory'"},
       {"StopWithoutReason", stop("sim", ""), false, "no reason"},
+      {"StopFromAnOperator", stop("operator:lab-operator", "e-stop"), true, ""},
+      {"StopFromAnOperatorWithoutAName", stop("operator:", "e-stop"), false, "unknown participant 'operator:'"},
+      // Mission
+      {"MissionOfThisScenario", mission([](auto&) {}), true, ""},
+      {"MissionOfAnotherFile", mission([](auto& m) { m.scenario_hash = 43; }), false, "is another scenario file"},
+      {"MissionWithOtherSteps", mission([](auto& m) { m.steps += 1; }), false, "201 steps is not"},
+      {"MissionWithOtherAgents", mission([](auto& m) { m.agents = 3; }), false, "with 3 agents"},
       // ParticipantStatus
       {"StatusValid", status("agent-1", coop_LIFECYCLE_RUNNING), true, ""},
       {"StatusLastLifecycleState", status("sim", coop_LIFECYCLE_FAILED), true, ""},

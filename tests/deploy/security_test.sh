@@ -47,28 +47,7 @@ PY
 # counts the frames on lo that carry MARKER while COMMAND runs (AF_PACKET, this namespace only)
 sniff() {
   local marker=$1; shift
-  python3 - "$marker" "$work/sniff.count" <<'PY' &
-import socket, sys, time
-s = socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.ntohs(0x0003))
-s.bind(("lo", 0))
-s.settimeout(0.2)
-marker, out = sys.argv[1].encode(), sys.argv[2]
-frames = hits = 0
-end = time.time() + 60
-open(out + ".ready", "w").close()
-while time.time() < end:
-    try:
-        f = s.recv(65535)
-    except socket.timeout:
-        try:
-            open(out + ".stop")
-            break
-        except OSError:
-            continue
-    frames += 1
-    hits += marker in f
-open(out, "w").write("%d %d\n" % (frames, hits))
-PY
+  python3 "$src/tests/deploy/sniff.py" lo "$marker" "$work/sniff.count" &
   local sniffer=$!
   while [ ! -f "$work/sniff.count.ready" ]; do sleep 0.05; done
   "$@" || true

@@ -103,7 +103,7 @@ coop_CommandMode command_mode(const scenario::Scenario& sc, bool stop) {
 }
 
 SampleChecker::SampleChecker(const scenario::Scenario& sc)
-    : dynamic_(sc.model == scenario::Model::dynamic), horizon_(sc.horizon), window_(static_cast<std::uint32_t>(std::max(2 * sc.horizon, 20))) {
+    : mission_name_(sc.name), mission_steps_(static_cast<std::uint32_t>(sc.steps())), dynamic_(sc.model == scenario::Model::dynamic), horizon_(sc.horizon), window_(static_cast<std::uint32_t>(std::max(2 * sc.horizon, 20))) {
   const bool object_input = dynamic_ && sc.scheme == scenario::Scheme::cnmpc;  // the object's acceleration
   for (const auto& a : sc.agents) {
     dof_[static_cast<std::uint32_t>(a.id)] = a.dof();
@@ -288,7 +288,9 @@ bool SampleChecker::known_participant(const std::string& name) const {
 
 std::optional<std::string> SampleChecker::stop(const coop_Stop& s, WriterId participant) {
   const std::string source = text(s.source), reason = text(s.reason);
-  if (!known_participant(source)) return drop("Stop: from unknown participant '" + source + "'"), std::nullopt;
+  const bool from_operator = source.rfind(kOperatorSourcePrefix, 0) == 0 && source.size() > kOperatorSourcePrefix.size();
+  if (!from_operator && !known_participant(source))
+    return drop("Stop: from unknown participant '" + source + "' (an operator's is 'operator:<name>')"), std::nullopt;
   if (reason.empty()) return drop("Stop from " + source + ": no reason"), std::nullopt;
   const auto named = owner_.find("participant " + source);
   if (participant != kUnknownWriter && named != owner_.end() && named->second != participant) {
@@ -394,6 +396,15 @@ std::optional<ActuatorStatusSample> SampleChecker::actuator_status(const coop_Ac
   a.commands_taken = s.commands_taken;
   a.commands_rejected = s.commands_rejected;
   return a;
+}
+
+bool SampleChecker::mission(const coop_Mission& s, std::uint64_t scenario_file_hash) {
+  const std::string name = text(s.scenario_name);
+  if (s.scenario_hash != scenario_file_hash) return drop("Mission: " + name + " is another scenario file (its hash differs)");
+  if (name != mission_name_ || s.agents != dof_.size() || s.steps != mission_steps_)
+    return drop("Mission: " + name + " with " + std::to_string(s.agents) + " agents and " + std::to_string(s.steps) +
+                " steps is not " + mission_name_ + "'s");
+  return true;
 }
 
 bool SampleChecker::rearm(const coop_Rearm& s) {

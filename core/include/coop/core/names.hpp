@@ -36,6 +36,9 @@ inline std::string participant_name(int agent_id) { return "agent-" + std::to_st
 
 /// The name of robot `agent_id`'s actuator participant (its drivers, on its Pi): "actuator-<id>".
 inline std::string actuator_name(int agent_id) { return "actuator-" + std::to_string(agent_id); }
+/// The source of an operator's e-stop (`coop stop`, or any DDS program an operator uses): "operator:<name>".
+inline const std::string kOperatorSourcePrefix = "operator:";
+inline std::string operator_stop_source(const std::string& operator_name) { return kOperatorSourcePrefix + operator_name; }
 /// The name of the motion-capture participant.
 inline const std::string kMocapName = "mocap";
 

@@ -96,6 +96,7 @@ template <> inline const dds_topic_descriptor_t& descriptor<coop_PlantSample>() 
 template <class T>
 class Topic : public Entity {
  public:
+  using Sample = T;
   Topic(const Participant& p, const char* name, const Qos& qos)
       : Entity(check(dds_create_topic(p.handle(), &descriptor<T>(), name, qos.get(), nullptr),
                      std::string("create topic ") + name)) {}

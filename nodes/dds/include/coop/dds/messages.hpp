@@ -208,7 +208,8 @@ class SampleChecker {
   /// The dynamic model's plant sample: sizes by the scenario's agents (and the input each is commanded),
   /// finite values, non-negative scalars, cycles not backwards. A kinematic scenario has none.
   std::optional<PlantSampleView> plant(const coop_PlantSample& s, WriterId writer = kUnknownWriter);
-  /// A Stop from a participant of this run (sim, coop, cnmpc, agent-<id>) with a reason; its reason. Given
+  /// A Stop from a participant of this run (sim, coop, cnmpc, agent-<id>) or an operator ("operator:<name>",
+  /// an e-stop from outside the team) with a reason; its reason. Given
   /// the participant that sent it (participant_of), a Stop in the name of a participant whose statuses came
   /// from another is dropped (a Stop from a source not yet seen is taken: a Stop only ever stops the team).
   std::optional<std::string> stop(const coop_Stop& s, WriterId participant = kUnknownWriter);
@@ -219,6 +220,9 @@ class SampleChecker {
   /// position within 1 km; its cycle consistent with its frame numbers and not backwards.
   std::optional<MocapSample> mocap(const coop_MocapFrame& s, WriterId writer = kUnknownWriter);
   std::optional<ActuatorStatusSample> actuator_status(const coop_ActuatorStatus& s);
+  /// The mission a participant publishes: this scenario's (the FNV-1a hash of its file: scenario_hash), its
+  /// agents and steps.
+  bool mission(const coop_Mission& s, std::uint64_t scenario_file_hash);
   /// A re-arm for a robot of this run (or every robot).
   bool rearm(const coop_Rearm& s);
   /// How far ahead of the newest accepted cycle a state, command or plan may be: twice the horizon, at least
@@ -235,6 +239,8 @@ class SampleChecker {
   bool cycle_ok(const std::string& stream, std::uint32_t cycle, WriterId writer, bool windowed);
   bool owned(const std::string& stream, WriterId writer);
   bool known_participant(const std::string& name) const;
+  std::string mission_name_;
+  std::uint32_t mission_steps_;
   std::map<std::uint32_t, int> dof_;  // agent id -> n
   std::vector<int> dofs_, inputs_;     // in the scenario's order: n_i, and the size of the input it is commanded
   std::map<std::uint32_t, int> input_;  // agent id -> the size of its command's values
