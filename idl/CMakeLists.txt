@@ -3,3 +3,9 @@ idlc_generate(TARGET coop_idl_generated FILES coop.idl WARNINGS no-implicit-exte
 add_library(coop_idl STATIC)
 target_link_libraries(coop_idl PRIVATE coop_idl_generated PUBLIC CycloneDDS::ddsc)
 target_include_directories(coop_idl PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+
+# The ROS 2 mirror's types (coop_msgs::msg::dds_::<Name>_, keyless): only coop-ros2-mirror links them.
+idlc_generate(TARGET coop_msgs_idl_generated FILES coop_msgs.idl WARNINGS no-implicit-extensibility)
+add_library(coop_msgs_idl STATIC)
+target_link_libraries(coop_msgs_idl PRIVATE coop_msgs_idl_generated PUBLIC CycloneDDS::ddsc)
+target_include_directories(coop_msgs_idl PUBLIC ${CMAKE_CURRENT_BINARY_DIR})

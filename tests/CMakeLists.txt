@@ -198,6 +198,11 @@ find_program(COOP_IDLC idlc NO_CMAKE_FIND_ROOT_PATH REQUIRED)  # the host's, as 
 add_test(NAME Idl.EveryTypeIsFinalSoFastDdsTwoCanReadIt
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/interop/idl_final_check.sh ${COOP_IDLC} ${PROJECT_SOURCE_DIR}/idl/coop.idl)
 set_tests_properties(Idl.EveryTypeIsFinalSoFastDdsTwoCanReadIt PROPERTIES LABELS interop)
+# The ROS 2 mirror's types: the .msg files, idl/coop_msgs.idl and idl/coop.idl field for field
+add_test(NAME Ros2.TheMirrorTypesAreTheMsgFilesAndCoopsTypes
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/interop/msg_types.py check ${PROJECT_SOURCE_DIR}/deploy/ros2/coop_msgs/msg
+                 ${PROJECT_SOURCE_DIR}/idl/coop_msgs.idl ${PROJECT_SOURCE_DIR}/idl/coop.idl)
+set_tests_properties(Ros2.TheMirrorTypesAreTheMsgFilesAndCoopsTypes PROPERTIES LABELS interop)
 
 # Fast DDS interop (tests/interop): not in the sanitizer build (Fast DDS's code is not ours, and the e-stop case
 # bounds the stop in time), nor cross-built (the sysroot has no Fast DDS).

@@ -1,17 +1,14 @@
 #include "echo.hpp"
 
-#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <functional>
 #include <iostream>
-#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "coop/config/yaml_file.hpp"
 #include "coop/core/names.hpp"
-#include "coop/dds/messages.hpp"
+#include "coop/dds/observer.hpp"
 
 namespace coop::echo {
 namespace {
@@ -111,57 +108,45 @@ json fields(const coop_ActuatorStatus& s) {
 json fields(const coop_Rearm& s) { return {{"agent_id", s.agent_id}, {"operator_name", dds::text(s.operator_name)}}; }
 json fields(const coop_Stop& s) { return {{"source", dds::text(s.source)}, {"cycle", s.cycle}, {"reason", dds::text(s.reason)}}; }
 
-/// One topic's reader and how its samples are printed and checked.
-class Echoed {
+/// Prints each sample as a JSON line: {topic, sample, valid: true | dropped: why} (valid/dropped when checked).
+class JsonLines : public dds::SampleSink {
  public:
-  virtual ~Echoed() = default;
-  /// Prints every sample that came; how many.
-  virtual long take() = 0;
-};
-
-template <class T>
-class EchoedTopic : public Echoed {
- public:
-  /// Why the participants would drop a sample (empty: they take it), given its writer and the writer's participant.
-  using Check = std::function<std::string(const T&, dds::WriterId writer, dds::WriterId participant)>;
-  EchoedTopic(const dds::Participant& p, const dds::Topic<T>& topic, void (*qos)(const dds::Qos&), std::string name, Check check)
-      : reader_(p, topic, dds::qos::record(qos)), name_(std::move(name)), check_(std::move(check)) {}
-
-  long take() override {
-    return reader_.take_each_with_info([&](const T& s, const dds_sample_info_t& info) {
-      json line = {{"topic", name_}, {"sample", fields(s)}};
-      if (check_) {
-        const std::string dropped = check_(s, info.publication_handle, dds::participant_of(reader_.handle(), info.publication_handle));
-        if (dropped.empty())
-          line["valid"] = true;
-        else
-          line["dropped"] = dropped;
-      }
-      std::cout << line.dump() << '\n' << std::flush;
-    });
-  }
+  explicit JsonLines(bool checked) : checked_(checked) {}
+  void take(const std::string& t, const coop_AgentState& s, const std::string& d) override { print(t, fields(s), d); }
+  void take(const std::string& t, const coop_AgentCommand& s, const std::string& d) override { print(t, fields(s), d); }
+  void take(const std::string& t, const coop_ObjectPlan& s, const std::string& d) override { print(t, fields(s), d); }
+  void take(const std::string& t, const coop_PlantSample& s, const std::string& d) override { print(t, fields(s), d); }
+  void take(const std::string& t, const coop_Mission& s, const std::string& d) override { print(t, fields(s), d); }
+  void take(const std::string& t, const coop_ParticipantStatus& s, const std::string& d) override { print(t, fields(s), d); }
+  void take(const std::string& t, const coop_Stop& s, const std::string& d) override { print(t, fields(s), d); }
+  void take(const std::string& t, const coop_MocapFrame& s, const std::string& d) override { print(t, fields(s), d); }
+  void take(const std::string& t, const coop_ActuatorStatus& s, const std::string& d) override { print(t, fields(s), d); }
+  void take(const std::string& t, const coop_Rearm& s, const std::string& d) override { print(t, fields(s), d); }
 
  private:
-  dds::Reader<T> reader_;
-  std::string name_;
-  Check check_;
+  void print(const std::string& topic, json sample, const std::string& dropped) const {
+    json line = {{"topic", topic}, {"sample", std::move(sample)}};
+    if (checked_) {
+      if (dropped.empty())
+        line["valid"] = true;
+      else
+        line["dropped"] = dropped;
+    }
+    std::cout << line.dump() << '\n' << std::flush;
+  }
+  bool checked_;
 };
 
 }  // namespace
 
-const std::vector<std::string>& topic_names() {
-  static const std::vector<std::string> names = {"coop_AgentState",  "coop_TrueState",        "coop_AgentCommand", "coop_ObjectPlan",
-                                                 "coop_PlantSample", "coop_Mission",          "coop_ParticipantStatus",
-                                                 "coop_Stop",        "coop_MocapFrame",       "coop_ActuatorStatus", "coop_Rearm"};
-  return names;
-}
-
 int echo(const Options& o) {
   dds::install_stop_signals();
+  const auto& known = dds::Observer::topic_names();
   for (const auto& t : o.topics)
-    if (std::find(topic_names().begin(), topic_names().end(), t) == topic_names().end()) {
-      std::cerr << "coop echo: unknown topic '" << t << "' (known: ";
-      for (const auto& n : topic_names()) std::cerr << n << (n == topic_names().back() ? ")\n" : ", ");
+    if (std::find(known.begin(), known.end(), t) == known.end()) {
+      std::cerr << "coop echo: unknown topic '" << t << "' (known:";
+      for (const auto& n : known) std::cerr << " " << n;
+      std::cerr << ")\n";
       return code(ExitCode::bad_input);
     }
   std::optional<scenario::Scenario> sc;
@@ -177,51 +162,12 @@ int echo(const Options& o) {
   }
   dds::Participant participant(static_cast<dds_domainid_t>(o.domain), dds::Security::in(o.security_dir, kRecorderName));
   const dds::Topics topics(participant);
-  // one checker per topic, as each participant has its own (a state and a true state of one robot are two streams)
-  std::vector<std::unique_ptr<dds::SampleChecker>> checkers;
-  std::vector<std::unique_ptr<Echoed>> echoed;
-  using dds::SampleChecker;
-  using dds::WriterId;
-  // `taken(checker, sample, writer, participant)`: whether the participants take it (the checker says why not)
-  auto add = [&](const std::string& name, const auto& topic, void (*qos)(const dds::Qos&), auto taken) {
-    if (!o.topics.empty() && std::find(o.topics.begin(), o.topics.end(), name) == o.topics.end()) return;
-    using T = typename std::decay_t<decltype(topic)>::Sample;
-    typename EchoedTopic<T>::Check check;
-    if (sc) {
-      checkers.push_back(std::make_unique<SampleChecker>(*sc));
-      SampleChecker* c = checkers.back().get();
-      check = [c, taken](const T& s, WriterId w, WriterId p) { return taken(*c, s, w, p) ? std::string() : c->last_reason(); };
-    }
-    echoed.push_back(std::make_unique<EchoedTopic<T>>(participant, topic, qos, name, check));
-  };
-  add("coop_AgentState", topics.state(), dds::qos::state,
-      [](SampleChecker& c, const coop_AgentState& s, WriterId w, WriterId) { return c.state(s, w).has_value(); });
-  add("coop_TrueState", topics.true_state(), dds::qos::state,
-      [](SampleChecker& c, const coop_AgentState& s, WriterId w, WriterId) { return c.state(s, w).has_value(); });
-  add("coop_AgentCommand", topics.command(), dds::qos::command,
-      [](SampleChecker& c, const coop_AgentCommand& s, WriterId w, WriterId) { return c.command(s, w).has_value(); });
-  add("coop_ObjectPlan", topics.plan(), dds::qos::plan,
-      [](SampleChecker& c, const coop_ObjectPlan& s, WriterId w, WriterId) { return c.plan(s, w).has_value(); });
-  add("coop_PlantSample", topics.plant(), dds::qos::state,
-      [](SampleChecker& c, const coop_PlantSample& s, WriterId w, WriterId) { return c.plant(s, w).has_value(); });
-  add("coop_Mission", topics.mission(), dds::qos::latched,
-      [mission_hash](SampleChecker& c, const coop_Mission& s, WriterId, WriterId) { return c.mission(s, mission_hash); });
-  add("coop_ParticipantStatus", topics.status(), dds::qos::status,
-      [](SampleChecker& c, const coop_ParticipantStatus& s, WriterId, WriterId p) { return c.status(s, p); });
-  add("coop_Stop", topics.stop(), dds::qos::stop,
-      [](SampleChecker& c, const coop_Stop& s, WriterId, WriterId p) { return c.stop(s, p).has_value(); });
-  add("coop_MocapFrame", topics.mocap(), dds::qos::state,
-      [](SampleChecker& c, const coop_MocapFrame& s, WriterId w, WriterId) { return c.mocap(s, w).has_value(); });
-  add("coop_ActuatorStatus", topics.actuator_status(), dds::qos::state,
-      [](SampleChecker& c, const coop_ActuatorStatus& s, WriterId, WriterId) { return c.actuator_status(s).has_value(); });
-  add("coop_Rearm", topics.rearm(), dds::qos::rearm,
-      [](SampleChecker& c, const coop_Rearm& s, WriterId, WriterId) { return c.rearm(s); });
-
+  dds::Observer observer(participant, topics, o.topics, sc ? &*sc : nullptr, mission_hash);
+  JsonLines out(sc.has_value());
   const double end = o.seconds > 0.0 ? dds::monotonic_s() + o.seconds : 0.0;
   long printed = 0;
   while (!dds::stop_requested() && (end == 0.0 || dds::monotonic_s() < end) && (o.count == 0 || printed < o.count)) {
-    long taken = 0;
-    for (auto& e : echoed) taken += e->take();
+    const long taken = observer.take(out);
     printed += taken;
     if (taken == 0) usleep(2000);
   }

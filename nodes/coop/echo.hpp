@@ -17,9 +17,6 @@ struct Options {
   std::string security_dir;         ///< DDS Security (identity "coop"); empty: off
 };
 
-/// The topics it knows, in the order of docs/dds.md.
-const std::vector<std::string>& topic_names();
-
 int echo(const Options& options);
 
 }  // namespace coop::echo

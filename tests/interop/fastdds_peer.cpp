@@ -5,6 +5,9 @@
 //   coop_fastdds_peer DOMAIN echo SECONDS
 //   coop_fastdds_peer DOMAIN stop OPERATOR REASON AFTER_CYCLE   (once a true state of AFTER_CYCLE is seen)
 //   coop_fastdds_peer DOMAIN commands FILE                      (each line {"sample": {AgentCommand fields}})
+//   coop_fastdds_peer DOMAIN ros2-echo SECONDS                  (coop-ros2-mirror's rt/coop/* topics, read as ROS 2
+//                                                                reads them: types fastddsgen -typeros2 made from
+//                                                                deploy/ros2/coop_msgs/msg)
 // It refuses to start without FASTRTPS_DEFAULT_PROFILES_FILE (the loopback profile: without one Fast DDS
 // multicasts on every interface) unless --unpinned comes first (the tests' control case, in a namespace).
 // Exit 0 done, 2 bad arguments or input, 3 nobody matched.
@@ -34,6 +37,8 @@
 
 #include "coop.h"
 #include "coopPubSubTypes.h"
+#include "coop_msgs.h"
+#include "coop_msgsPubSubTypes.h"
 
 namespace fdds = eprosima::fastdds::dds;
 using nlohmann::json;
@@ -137,6 +142,62 @@ json fields(const coop::ActuatorStatus& s) {
 json fields(const coop::Rearm& s) { return {{"agent_id", s.agent_id()}, {"operator_name", text(s.operator_name())}}; }
 json fields(const coop::Stop& s) { return {{"source", text(s.source())}, {"cycle", s.cycle()}, {"reason", text(s.reason())}}; }
 
+// The ROS 2 mirror's types (coop_msgs::msg::dds_::<Name>_): the same fields by the same names.
+namespace ros = coop_msgs::msg;
+json fields(const ros::AgentState& s) {
+  return {{"agent_id", s.agent_id()}, {"cycle", s.cycle()}, {"stamp_s", s.stamp_s()},
+          {"q", s.q()},               {"qdot", s.qdot()},   {"flags", s.flags()}};
+}
+json fields(const ros::AgentCommand& s) {
+  return {{"agent_id", s.agent_id()}, {"cycle", s.cycle()},       {"stamp_s", s.stamp_s()}, {"mode", s.mode()},
+          {"values", s.values()},     {"expiry_s", s.expiry_s()}, {"sender", text(s.sender())}};
+}
+json fields(const ros::ObjectPlan& s) {
+  return {{"agent_id", s.agent_id()},
+          {"cycle", s.cycle()},
+          {"priority_rank", s.priority_rank()},
+          {"sampling_time_s", s.sampling_time_s()},
+          {"steps", s.steps()},
+          {"object_poses", s.object_poses()},
+          {"object_velocities", s.object_velocities()},
+          {"base_poses", s.base_poses()},
+          {"status", text(s.status())},
+          {"source", text(s.source())},
+          {"solver", text(s.solver())},
+          {"iterations", s.iterations()},
+          {"solve_time_ms", s.solve_time_ms()},
+          {"shifts", s.shifts()}};
+}
+json fields(const ros::ParticipantStatus& s) {
+  return {{"name", text(s.name())},           {"state", s.state()},
+          {"last_cycle", s.last_cycle()},     {"last_solve_ms", s.last_solve_ms()},
+          {"fallbacks", s.fallbacks()},       {"dropped_samples", s.dropped_samples()},
+          {"deadline_misses", s.deadline_misses()}, {"detail", text(s.detail())}};
+}
+json fields(const ros::Stop& s) { return {{"source", text(s.source())}, {"cycle", s.cycle()}, {"reason", text(s.reason())}}; }
+json fields(const ros::ActuatorStatus& s) {
+  return {{"agent_id", s.agent_id()},
+          {"state_cycle", s.state_cycle()},
+          {"command_cycle", s.command_cycle()},
+          {"applied", s.applied()},
+          {"rates_cycle", s.rates_cycle()},
+          {"applied_rates", s.applied_rates()},
+          {"stamp_s", s.stamp_s()},
+          {"safety", text(s.safety())},
+          {"frame_to_state_ms", s.frame_to_state_ms()},
+          {"command_to_wire_ms", s.command_to_wire_ms()},
+          {"arm_transactions", s.arm_transactions()},
+          {"arm_timeouts", s.arm_timeouts()},
+          {"arm_failed_reads", s.arm_failed_reads()},
+          {"arm_bad_checksums", s.arm_bad_checksums()},
+          {"arm_resync_bytes", s.arm_resync_bytes()},
+          {"base_transactions", s.base_transactions()},
+          {"base_missed_replies", s.base_missed_replies()},
+          {"commands_taken", s.commands_taken()},
+          {"commands_rejected", s.commands_rejected()},
+          {"detail", text(s.detail())}};
+}
+
 std::string hex(const fdds::InstanceHandle_t& h) {
   std::string out;
   char b[3];
@@ -223,37 +284,62 @@ bool matched(fdds::DataWriter* w, double timeout_s) {
   return false;
 }
 
-int echo(Peer& peer, double seconds) {
-  std::vector<std::function<int()>> takes;
-  auto add = [&](const std::string& name, auto type_tag, auto pubsub_tag) {
-    using T = decltype(type_tag);
-    fdds::DataReader* r = peer.reader(peer.topic<decltype(pubsub_tag)>(name));
+/// Reads topics (added with add<T, PubSubType>(name)) and prints each sample as a JSON line.
+class Echo {
+ public:
+  explicit Echo(Peer& peer) : peer_(peer) {}
+  template <class T, class PubSubType>
+  void add(const std::string& name) {
+    fdds::DataReader* r = peer_.reader(peer_.topic<PubSubType>(name));
     if (!r) throw std::runtime_error("cannot create a reader of " + name);
-    takes.push_back([r, name] {
+    takes_.push_back([r, name] {
       return take_each<T>(r, [&](const T& s, const fdds::SampleInfo& info) {
         std::cout << json{{"topic", name}, {"sample", fields(s)}, {"instance", hex(info.instance_handle)}}.dump() << '\n' << std::flush;
       });
     });
-  };
-  add("coop_AgentState", coop::AgentState{}, coop::AgentStatePubSubType{});
-  add("coop_TrueState", coop::AgentState{}, coop::AgentStatePubSubType{});
-  add("coop_AgentCommand", coop::AgentCommand{}, coop::AgentCommandPubSubType{});
-  add("coop_ObjectPlan", coop::ObjectPlan{}, coop::ObjectPlanPubSubType{});
-  add("coop_PlantSample", coop::PlantSample{}, coop::PlantSamplePubSubType{});
-  add("coop_Mission", coop::Mission{}, coop::MissionPubSubType{});
-  add("coop_ParticipantStatus", coop::ParticipantStatus{}, coop::ParticipantStatusPubSubType{});
-  add("coop_Stop", coop::Stop{}, coop::StopPubSubType{});
-  add("coop_MocapFrame", coop::MocapFrame{}, coop::MocapFramePubSubType{});
-  add("coop_ActuatorStatus", coop::ActuatorStatus{}, coop::ActuatorStatusPubSubType{});
-  add("coop_Rearm", coop::Rearm{}, coop::RearmPubSubType{});
-  std::fprintf(stderr, "coop_fastdds_peer: reading every coop topic for %.1f s\n", seconds);
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (!g_stop && std::chrono::steady_clock::now() < end) {
-    int n = 0;
-    for (auto& take : takes) n += take();
-    if (n == 0) std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
-  return 0;
+  int run(double seconds) {
+    std::fprintf(stderr, "coop_fastdds_peer: reading %zu topics for %.1f s\n", takes_.size(), seconds);
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (!g_stop && std::chrono::steady_clock::now() < end) {
+      int n = 0;
+      for (auto& take : takes_) n += take();
+      if (n == 0) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return 0;
+  }
+
+ private:
+  Peer& peer_;
+  std::vector<std::function<int()>> takes_;
+};
+
+int echo(Peer& peer, double seconds) {
+  Echo e(peer);
+  e.add<coop::AgentState, coop::AgentStatePubSubType>("coop_AgentState");
+  e.add<coop::AgentState, coop::AgentStatePubSubType>("coop_TrueState");
+  e.add<coop::AgentCommand, coop::AgentCommandPubSubType>("coop_AgentCommand");
+  e.add<coop::ObjectPlan, coop::ObjectPlanPubSubType>("coop_ObjectPlan");
+  e.add<coop::PlantSample, coop::PlantSamplePubSubType>("coop_PlantSample");
+  e.add<coop::Mission, coop::MissionPubSubType>("coop_Mission");
+  e.add<coop::ParticipantStatus, coop::ParticipantStatusPubSubType>("coop_ParticipantStatus");
+  e.add<coop::Stop, coop::StopPubSubType>("coop_Stop");
+  e.add<coop::MocapFrame, coop::MocapFramePubSubType>("coop_MocapFrame");
+  e.add<coop::ActuatorStatus, coop::ActuatorStatusPubSubType>("coop_ActuatorStatus");
+  e.add<coop::Rearm, coop::RearmPubSubType>("coop_Rearm");
+  return e.run(seconds);
+}
+
+int ros2_echo(Peer& peer, double seconds) {
+  Echo e(peer);
+  e.add<ros::AgentState, ros::AgentStatePubSubType>("rt/coop/agent_state");
+  e.add<ros::AgentState, ros::AgentStatePubSubType>("rt/coop/true_state");
+  e.add<ros::AgentCommand, ros::AgentCommandPubSubType>("rt/coop/agent_command");
+  e.add<ros::ObjectPlan, ros::ObjectPlanPubSubType>("rt/coop/object_plan");
+  e.add<ros::ParticipantStatus, ros::ParticipantStatusPubSubType>("rt/coop/participant_status");
+  e.add<ros::Stop, ros::StopPubSubType>("rt/coop/stop");
+  e.add<ros::ActuatorStatus, ros::ActuatorStatusPubSubType>("rt/coop/actuator_status");
+  return e.run(seconds);
 }
 
 int stop(Peer& peer, const std::string& operator_name, const std::string& reason, std::uint32_t after_cycle) {
@@ -334,7 +420,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const auto usage = [] {
-    std::fprintf(stderr, "usage: coop_fastdds_peer [--unpinned] DOMAIN echo SECONDS | stop OPERATOR REASON AFTER_CYCLE | "
+    std::fprintf(stderr, "usage: coop_fastdds_peer [--unpinned] DOMAIN echo SECONDS | ros2-echo SECONDS | stop OPERATOR REASON AFTER_CYCLE | "
                          "commands FILE\n");
     return 2;
   };
@@ -345,6 +431,7 @@ int main(int argc, char** argv) {
     Peer peer(std::stoi(args[0]));
     const std::string& mode = args[1];
     if (mode == "echo" && args.size() == 3) return echo(peer, std::stod(args[2]));
+    if (mode == "ros2-echo" && args.size() == 3) return ros2_echo(peer, std::stod(args[2]));
     if (mode == "stop" && args.size() == 5) return stop(peer, args[2], args[3], static_cast<std::uint32_t>(std::stoul(args[4])));
     if (mode == "commands" && args.size() == 3) return commands(peer, args[2]);
     return usage();

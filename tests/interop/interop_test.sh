@@ -10,10 +10,12 @@
 #   interop_test.sh BUILD_DIR estop     an operator's e-stop from Fast DDS stops the real-time team within 3 periods
 #   interop_test.sh BUILD_DIR leak      with both profiles no RTPS frame reaches a second interface; an unpinned
 #                                       Fast DDS does (the probe works)
+#   interop_test.sh BUILD_DIR ros2      coop-ros2-mirror's rt/coop/* topics, read by Fast DDS with the types ROS 2
+#                                       builds from deploy/ros2/coop_msgs: every valid sample, field for field
 # Needs root (unshare -n), python3 and the Fast DDS peer (exit 77 without).
 set -euo pipefail
-build=$(cd "${1:?usage: interop_test.sh BUILD_DIR echo|commands|estop|leak}" && pwd)
-what=${2:?usage: interop_test.sh BUILD_DIR echo|commands|estop|leak}
+build=$(cd "${1:?usage: interop_test.sh BUILD_DIR echo|commands|estop|leak|ros2}" && pwd)
+what=${2:?usage: interop_test.sh BUILD_DIR echo|commands|estop|leak|ros2}
 src=$(cd "$(dirname "$0")/../.." && pwd)
 say() { printf '[interop-test %s] %s\n' "$(date +%T)" "$*"; }
 fail() { say "FAILED: $*"; exit 1; }
@@ -40,6 +42,8 @@ export FASTRTPS_DEFAULT_PROFILES_FILE=$src/deploy/fastdds/loopback.xml
 cd "$work"  # Fast DDS also loads a DEFAULT_FASTRTPS_PROFILES.xml from the working directory: none here
 
 # the two listeners on DOMAIN (coop echo checking against SCENARIO, and Fast DDS): NAME.cyclone.jsonl, NAME.fastdds.jsonl
+# With mirror=1 also coop-ros2-mirror and a Fast DDS reader of its topics as ROS 2 reads them: NAME.ros2.jsonl
+mirror=0
 listen() {
   local name=$1 domain=$2 scenario=$3
   "$coop" echo --domain "$domain" --scenario "$scenario" --seconds 240 > "$name.cyclone.jsonl" 2> "$name.echo.log" &
@@ -47,12 +51,23 @@ listen() {
   "$peer" "$domain" echo 240 > "$name.fastdds.jsonl" 2> "$name.peer.log" &
   peer_pid=$!
   pids+=("$echo_pid" "$peer_pid")
+  listeners=("$echo_pid" "$peer_pid")
+  if [ "$mirror" = 1 ]; then
+    "$build/bin/coop-ros2-mirror" --scenario "$scenario" --domain "$domain" > "$name.mirror.log" 2>&1 &
+    mirror_pid=$!
+    "$peer" "$domain" ros2-echo 240 > "$name.ros2.jsonl" 2> "$name.ros2-peer.log" &
+    listeners+=($!)
+    pids+=("$mirror_pid" "${listeners[2]}")
+  fi
 }
 stop_listening() {
+  if [ "$mirror" = 1 ]; then  # the mirror ends by itself after the team's Stop
+    wait "$mirror_pid" || fail "coop-ros2-mirror ended badly: $(cat "$1.mirror.log")"
+    grep -q "coop-ros2-mirror: ended: .* 0 not (invalid)" "$1.mirror.log" || fail "the mirror: $(cat "$1.mirror.log")"
+  fi
   sleep 1  # the last samples on their way
-  kill -INT "$echo_pid" "$peer_pid"
-  wait "$echo_pid" || fail "coop echo ended badly: $(cat "$1.echo.log")"
-  wait "$peer_pid" || fail "the Fast DDS peer ended badly: $(cat "$1.peer.log")"
+  kill -INT "${listeners[@]}"
+  for p in "${listeners[@]}"; do wait "$p" || fail "a listener of the $1 run ended badly: $(cat "$1".*.log)"; done
 }
 
 # A run the listeners hear from its first cycle: the participants as their units start them, the recorder
@@ -86,11 +101,15 @@ observed_run() {
   stop_listening "$name"
 }
 
+# kinematic.yaml: the thesis' 5.2.2 with a horizon of 30 (its 3 makes plans of 256 bytes: not fragmented)
+long_horizon_scenario() {
+  sed 's/^horizon: .*/horizon: 30/' "$src/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml" > kinematic.yaml
+  grep -q '^horizon: 30' kinematic.yaml || fail "the scenario has no horizon to set"
+}
+
 case "$what" in
   echo)
-    # the kinematic run with a horizon of 30 (the thesis' 3 makes plans of 256 bytes: not fragmented)
-    sed 's/^horizon: .*/horizon: 30/' "$src/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml" > kinematic.yaml
-    grep -q '^horizon: 30' kinematic.yaml || fail "the scenario has no horizon to set"
+    long_horizon_scenario
     heard_run kinematic 210 kinematic.yaml
     heard_run dynamic 211 "$src/scenarios/thesis-5.1.2-dynamic-dnmpc.yaml"
     # the run through the devices (motion capture frames, actuator statuses) as coop run starts it: the listeners
@@ -193,6 +212,14 @@ PY
     say "control: $frames frames, $unpinned RTPS from Fast DDS without the profile"
     [ "$unpinned" -gt 0 ] || fail "the probe saw no RTPS frame from an unpinned Fast DDS: it does not work"
     [ "$pinned" -eq 0 ] || fail "$pinned RTPS frames left the loopback interface" ;;
+  ros2)
+    # coop-ros2-mirror beside a run heard from its first cycle, and beside a run through the devices (its actuator
+    # statuses; compared from cycle 100): what Fast DDS reads on rt/coop/*, as ROS 2 types, is what coop sent
+    mirror=1
+    long_horizon_scenario
+    heard_run kinematic 218 kinematic.yaml
+    observed_run devices 219 "$src/scenarios/thesis-6.3.2-experiment-dnmpc.yaml" --devices simulated
+    python3 "$src/tests/interop/same_samples.py" --ros2 100000 kinematic devices:100 || fail "ROS 2 did not read what coop sent" ;;
   *) fail "unknown case $what" ;;
 esac
 say "passed: $what"

@@ -3,6 +3,8 @@
 sample checked as the participants check it) with what the Fast DDS peer heard (NAME.fastdds.jsonl).
 
   same_samples.py CYCLES NAME[:FROM]...
+  same_samples.py --ros2 CYCLES NAME[:FROM]...   the same against coop-ros2-mirror's topics (NAME.ros2.jsonl, ROS 2
+                                                names, keyless: one instance per topic), the mirrored topics only
 
 Per run: every sample coop echo heard is valid; every topic it heard, Fast DDS heard; the samples of cycles
 FROM..FROM+CYCLES-1 (FROM: 0 unless given) are the same on both sides, field for field and as many (a multiset); Missions and Stops all the
@@ -28,8 +30,18 @@ def canon(sample):
     return json.dumps(sample, sort_keys=True)
 
 
-def check(name, first, cycles):
-    cyc, fast = load(name + ".cyclone.jsonl"), load(name + ".fastdds.jsonl")
+ROS2 = {"rt/coop/agent_state": "coop_AgentState", "rt/coop/true_state": "coop_TrueState",
+        "rt/coop/agent_command": "coop_AgentCommand", "rt/coop/object_plan": "coop_ObjectPlan",
+        "rt/coop/participant_status": "coop_ParticipantStatus", "rt/coop/stop": "coop_Stop",
+        "rt/coop/actuator_status": "coop_ActuatorStatus"}
+
+
+def check(name, first, cycles, ros2=False):
+    cyc, fast = load(name + ".cyclone.jsonl"), load(name + (".ros2.jsonl" if ros2 else ".fastdds.jsonl"))
+    if ros2:
+        cyc = [l for l in cyc if l["topic"] in ROS2.values()]
+        for l in fast:
+            l["topic"] = ROS2[l["topic"]]
     problems = []
     dropped = [l for l in cyc if "valid" not in l]
     if dropped:
@@ -64,7 +76,11 @@ def check(name, first, cycles):
                             "that coop echo did not" % (topic, first, first + cycles - 1, sum(missing.values()), list(missing)[:1][0][:160]
                                                         if missing else "-", sum(extra.values())))
         report.append("%s: %d samples equal (%d in all)" % (topic, sum(ec.values()), len(c[topic])))
-    for topic, key in KEYS.items():
+    for topic in ROS2.values() if ros2 else []:
+        handles = {l["instance"] for l in fast if l["topic"] == topic}
+        if len(handles) > 1:
+            problems.append("%s: the keyless mirror has %d instances" % (topic, len(handles)))
+    for topic, key in KEYS.items() if not ros2 else []:
         instances = collections.defaultdict(set)
         for l in fast:
             if l["topic"] == topic:
@@ -83,9 +99,13 @@ def check(name, first, cycles):
 
 
 if __name__ == "__main__":
-    n = int(sys.argv[1])
-    runs = [(a.split(":") + ["0"])[:2] for a in sys.argv[2:]]
-    results = [check(name, int(first), n) for name, first in runs]
+    args = sys.argv[1:]
+    ros2 = args[0] == "--ros2"
+    if ros2:
+        args = args[1:]
+    n = int(args[0])
+    runs = [(a.split(":") + ["0"])[:2] for a in args[1:]]
+    results = [check(name, int(first), n, ros2) for name, first in runs]
     largest = max(r[1] for r in results)
     if largest <= FRAGMENT_BYTES:
         print("[same-samples] no ObjectPlan was larger than a fragment (%d bytes): none crossed fragmented" % FRAGMENT_BYTES)
