@@ -4,11 +4,12 @@
 # the docs to /usr/share.
 include(GNUInstallDirs)
 
-install(TARGETS coop coop-sim coop-agent coop-cnmpc coop-mocap coop-actuator RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS coop coop-sim coop-agent coop-cnmpc coop-mocap coop-actuator coop-ros2-mirror RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 set(COOP_UNIT_DIR lib/systemd/system CACHE STRING "where the systemd units go, under the prefix")
 install(FILES systemd/coop-agent@.service systemd/coop-cnmpc.service systemd/coop-sim.service systemd/coop-recorder.service
-              systemd/coop-mocap.service systemd/coop-actuator@.service systemd/coop-mission.target
+              systemd/coop-mocap.service systemd/coop-actuator@.service systemd/coop-ros2-mirror.service
+              systemd/coop-mission.target
         DESTINATION ${COOP_UNIT_DIR})
 install(FILES systemd/coop-.service.d/10-coop.conf DESTINATION ${COOP_UNIT_DIR}/coop-.service.d)
 
@@ -19,6 +20,9 @@ set(coop_conffiles
     robots/robot-1.yaml robots/robot-2.yaml mocap.yaml scenarios/mission.yaml)
 install(FILES config/coop.env DESTINATION ${COOP_CONFIG_DIR})
 install(PROGRAMS security/make-pki.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/coop/security)
+# another DDS beside coop on one host (Fast DDS, ROS 2's rmw_fastrtps), and the ROS 2 package of the mirror's types
+install(FILES fastdds/loopback.xml DESTINATION ${CMAKE_INSTALL_DATADIR}/coop/fastdds)
+install(DIRECTORY ros2/coop_msgs DESTINATION ${CMAKE_INSTALL_DATADIR}/coop/ros2)
 install(FILES cyclonedds/lan-multicast.xml cyclonedds/wifi-unicast.xml cyclonedds/loopback.xml DESTINATION ${COOP_CONFIG_DIR}/cyclonedds)
 install(FILES ${PROJECT_SOURCE_DIR}/config/robots/lab-robot-1.yaml DESTINATION ${COOP_CONFIG_DIR}/robots RENAME robot-1.yaml)
 install(FILES ${PROJECT_SOURCE_DIR}/config/robots/lab-robot-2.yaml DESTINATION ${COOP_CONFIG_DIR}/robots RENAME robot-2.yaml)

@@ -124,6 +124,11 @@ foreach(node actuator mocap)
                    --forbid "${solver_libs}|libsundials" --forbid-symbols "SimArbotix|SimBaseBoard|SimQtmServer|SimulatedSerialDevice|SimulatedRobot")
   set_tests_properties(LinkDependencies.TheRobotSide_${node}_LinksNoSolverAndNoSimulatedDevice PROPERTIES LABELS unit)
 endforeach()
+# the ROS 2 mirror: DDS only (it plans nothing, simulates nothing, drives nothing)
+add_test(NAME LinkDependencies.TheRosTwoMirrorLinksDdsOnly
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/link/check_needed.sh $<TARGET_FILE:coop-ros2-mirror> --require "libddsc"
+                 --forbid "${solver_libs}|libsundials" --forbid-symbols "ArmDriver|BaseDriver|QtmClient|SimulatedRobot")
+set_tests_properties(LinkDependencies.TheRosTwoMirrorLinksDdsOnly PROPERTIES LABELS unit)
 set_tests_properties(LinkDependencies.TheSimulatedPlantLinksNoSolver LinkDependencies.TheControllersLinkTheSolverAndNoPlant
                      LinkDependencies.TheCentralizedControllerLinksTheSolverAndNoPlant PROPERTIES LABELS unit)
 

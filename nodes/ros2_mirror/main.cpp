@@ -13,7 +13,9 @@
 #include "coop/config/yaml_file.hpp"
 #include "coop/core/names.hpp"
 #include "coop/dds/observer.hpp"
+#include "coop/policy/service_watchdog.hpp"
 #include "coop/service/journal_log.hpp"
+#include "coop/service/systemd_notify.hpp"
 #include "coop_msgs.h"
 
 namespace coop::dds {
@@ -176,6 +178,14 @@ int main(int argc, char** argv) {
     for (const auto& p : e.problems()) std::cerr << p.to_string() << "\n";
     return code(ExitCode::bad_input);
   }
+  service::SystemdNotifier notifier;  // the coop-ros2-mirror unit: READY, WATCHDOG from the loop, STOPPING
+  try {
+    notifier = service::SystemdNotifier::from_environment();
+  } catch (const std::exception& e) {
+    spdlog::error("coop-ros2-mirror: {}", e.what());
+    return code(ExitCode::bad_input);
+  }
+  policy::ServiceWatchdog watchdog(notifier.watchdog_interval_s());
   try {
     Participant participant(static_cast<dds_domainid_t>(domain));
     const Topics topics(participant);
@@ -185,12 +195,18 @@ int main(int argc, char** argv) {
                       &sc, scenario_hash(scenario_path));
     Mirror mirror(participant);
     spdlog::info("coop-ros2-mirror: mirroring {} on domain {} to rt/coop/*", sc.name, domain);
+    if (!notifier.ready("mirroring " + sc.name + " on domain " + std::to_string(domain)))
+      spdlog::warn("coop-ros2-mirror: service manager: {}", notifier.last_error());
     double stopped_at = 0.0;
     while (!stop_requested()) {
+      const double now = monotonic_s();
+      watchdog.progress(now);
+      if (watchdog.ping_due(now) && !notifier.watchdog()) spdlog::warn("coop-ros2-mirror: service watchdog: {}", notifier.last_error());
       if (observer.take(mirror) == 0) usleep(2000);
       if (mirror.stopped() && stopped_at == 0.0) stopped_at = monotonic_s();
       if (stopped_at > 0.0 && monotonic_s() > stopped_at + 0.5) break;  // the team's last samples after its Stop
     }
+    notifier.stopping(mirror.stopped() ? "the team stopped" : "interrupted");
     mirror.flush(2.0);
     spdlog::info("coop-ros2-mirror: ended: {} samples mirrored, {} not (invalid)", mirror.mirrored(), mirror.dropped());
     return code(ExitCode::ok);

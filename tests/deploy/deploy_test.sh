@@ -107,7 +107,7 @@ lint() {
   local root=$work/root
   [ -d "$root/usr/lib/systemd/system" ] || fail "no root: run 'deploy_test.sh image' first"
   local units=(coop-agent@1.service coop-cnmpc.service coop-sim.service coop-recorder.service coop-mocap.service
-               coop-actuator@1.service coop-mission.target)
+               coop-actuator@1.service coop-ros2-mirror.service coop-mission.target)
   local out
   out=$(SYSTEMD_LOG_COLOR=0 systemd-analyze verify --man=no --root="$root" "${units[@]}" 2>&1 || true)
   if [ -n "$out" ]; then
