@@ -162,7 +162,12 @@ int echo(const Options& o) {
   }
   dds::Participant participant(static_cast<dds_domainid_t>(o.domain), dds::Security::in(o.security_dir, kRecorderName));
   const dds::Topics topics(participant);
-  dds::Observer observer(participant, topics, o.topics, sc ? &*sc : nullptr, mission_hash);
+  // under DDS Security the identity coop may read only its grant's topics (docs/security.md): by default those
+  const std::vector<std::string> granted = {"coop_AgentState",  "coop_TrueState", "coop_AgentCommand",      "coop_ObjectPlan",
+                                            "coop_PlantSample", "coop_Mission",   "coop_ParticipantStatus", "coop_Stop",
+                                            "coop_ActuatorStatus"};
+  const auto& wanted = o.topics.empty() && !o.security_dir.empty() ? granted : o.topics;
+  dds::Observer observer(participant, topics, wanted, sc ? &*sc : nullptr, mission_hash);
   JsonLines out(sc.has_value());
   const double end = o.seconds > 0.0 ? dds::monotonic_s() + o.seconds : 0.0;
   long printed = 0;

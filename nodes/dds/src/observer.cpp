@@ -51,10 +51,11 @@ Observer::Observer(const Participant& p, const Topics& t, const std::vector<std:
       for (const auto& n : topic_names()) known += (known.empty() ? "" : ", ") + n;
       throw Error("unknown topic '" + name + "' (known: " + known + ")");
     }
+  // `topic()`: the topic (made only when wanted: under access control only a granted one can be);
   // `taken(checker, sample, writer, participant)`: whether the participants take it (the checker says why not)
-  auto add = [&](const std::string& name, const auto& topic, void (*qos)(const Qos&), auto taken) {
+  auto add = [&](const std::string& name, auto topic, void (*qos)(const Qos&), auto taken) {
     if (!topics.empty() && std::find(topics.begin(), topics.end(), name) == topics.end()) return;
-    using T = typename std::decay_t<decltype(topic)>::Sample;
+    using T = typename std::decay_t<decltype(topic())>::Sample;
     typename TopicTap<T>::Check check;
     if (mission) {
       checkers_.push_back(std::make_unique<SampleChecker>(*mission));
@@ -63,29 +64,29 @@ Observer::Observer(const Participant& p, const Topics& t, const std::vector<std:
         return taken(*c, s, w, participant) ? std::string() : c->last_reason();
       };
     }
-    taps_.push_back(std::make_unique<TopicTap<T>>(p, topic, qos, name, check));
+    taps_.push_back(std::make_unique<TopicTap<T>>(p, topic(), qos, name, check));
   };
-  add("coop_AgentState", t.state(), qos::state,
+  add("coop_AgentState", [&t]() -> const auto& { return t.state(); }, qos::state,
       [](SampleChecker& c, const coop_AgentState& s, WriterId w, WriterId) { return c.state(s, w).has_value(); });
-  add("coop_TrueState", t.true_state(), qos::state,
+  add("coop_TrueState", [&t]() -> const auto& { return t.true_state(); }, qos::state,
       [](SampleChecker& c, const coop_AgentState& s, WriterId w, WriterId) { return c.state(s, w).has_value(); });
-  add("coop_AgentCommand", t.command(), qos::command,
+  add("coop_AgentCommand", [&t]() -> const auto& { return t.command(); }, qos::command,
       [](SampleChecker& c, const coop_AgentCommand& s, WriterId w, WriterId) { return c.command(s, w).has_value(); });
-  add("coop_ObjectPlan", t.plan(), qos::plan,
+  add("coop_ObjectPlan", [&t]() -> const auto& { return t.plan(); }, qos::plan,
       [](SampleChecker& c, const coop_ObjectPlan& s, WriterId w, WriterId) { return c.plan(s, w).has_value(); });
-  add("coop_PlantSample", t.plant(), qos::state,
+  add("coop_PlantSample", [&t]() -> const auto& { return t.plant(); }, qos::state,
       [](SampleChecker& c, const coop_PlantSample& s, WriterId w, WriterId) { return c.plant(s, w).has_value(); });
-  add("coop_Mission", t.mission(), qos::latched,
+  add("coop_Mission", [&t]() -> const auto& { return t.mission(); }, qos::latched,
       [mission_file_hash](SampleChecker& c, const coop_Mission& s, WriterId, WriterId) { return c.mission(s, mission_file_hash); });
-  add("coop_ParticipantStatus", t.status(), qos::status,
+  add("coop_ParticipantStatus", [&t]() -> const auto& { return t.status(); }, qos::status,
       [](SampleChecker& c, const coop_ParticipantStatus& s, WriterId, WriterId participant) { return c.status(s, participant); });
-  add("coop_Stop", t.stop(), qos::stop,
+  add("coop_Stop", [&t]() -> const auto& { return t.stop(); }, qos::stop,
       [](SampleChecker& c, const coop_Stop& s, WriterId, WriterId participant) { return c.stop(s, participant).has_value(); });
-  add("coop_MocapFrame", t.mocap(), qos::state,
+  add("coop_MocapFrame", [&t]() -> const auto& { return t.mocap(); }, qos::state,
       [](SampleChecker& c, const coop_MocapFrame& s, WriterId w, WriterId) { return c.mocap(s, w).has_value(); });
-  add("coop_ActuatorStatus", t.actuator_status(), qos::state,
+  add("coop_ActuatorStatus", [&t]() -> const auto& { return t.actuator_status(); }, qos::state,
       [](SampleChecker& c, const coop_ActuatorStatus& s, WriterId, WriterId) { return c.actuator_status(s).has_value(); });
-  add("coop_Rearm", t.rearm(), qos::rearm, [](SampleChecker& c, const coop_Rearm& s, WriterId, WriterId) { return c.rearm(s); });
+  add("coop_Rearm", [&t]() -> const auto& { return t.rearm(); }, qos::rearm, [](SampleChecker& c, const coop_Rearm& s, WriterId, WriterId) { return c.rearm(s); });
 }
 
 long Observer::take(SampleSink& sink) {
