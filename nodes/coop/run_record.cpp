@@ -63,6 +63,12 @@ void RunRecord::announce() {
     dds::write_status(status_writer_, kRecorderName, coop_LIFECYCLE_READY, 0, 0.0, 0, 0, "every stream matched");
     announced_ready_ = true;
   }
+  // every stream's cycle 0 is in: the sim may go on (dds::kRecorderHeardFirstCycle)
+  const std::size_t streams = 2 * sc_.agents.size() + static_cast<std::size_t>(controllers) + (dynamic_ ? 1 : 0);
+  if (announced_ready_ && !announced_first_cycle_ && first_cycle_.size() >= streams) {
+    dds::write_status(status_writer_, kRecorderName, coop_LIFECYCLE_RUNNING, 0, 0.0, 0, 0, dds::kRecorderHeardFirstCycle);
+    announced_first_cycle_ = true;
+  }
   if (announced_ready_ && !announced_finished_ && done()) {
     dds::write_status(status_writer_, kRecorderName, coop_LIFECYCLE_FINISHED, static_cast<std::uint32_t>(steps_), 0.0, 0, 0, "");
     announced_finished_ = true;
@@ -118,6 +124,7 @@ void RunRecord::take_samples() {
     // (the dynamic model's qdot is the joint velocities; what was applied comes with the plant's sample)
     if (const auto s = checker_.state(raw, info.publication_handle)) {
       heard_ = true;
+      if (s->cycle == 0) first_cycle_.insert("state " + std::to_string(s->agent_id));
       assembler_.state(s->cycle, index_.at(s->agent_id), s->q, dynamic_ ? Eigen::VectorXd() : s->qdot, s->stamp_s);
     }
   });
@@ -125,6 +132,7 @@ void RunRecord::take_samples() {
     plant_reader_.take_each_with_info([&](const coop_PlantSample& raw, const dds_sample_info_t& info) {
       const auto p = checker_.plant(raw, info.publication_handle);
       if (!p) return;
+      if (p->cycle == 0) first_cycle_.insert("plant");
       run::DynamicSample d;
       d.qd = p->joint_velocities;
       d.object_pose = p->object_pose;
@@ -139,11 +147,15 @@ void RunRecord::take_samples() {
       assembler_.plant(p->cycle, p->applied, std::move(d));
     });
   command_reader_.take_each_with_info([&](const coop_AgentCommand& raw, const dds_sample_info_t& info) {
-    if (const auto s = checker_.command(raw, info.publication_handle)) assembler_.command(s->cycle, index_.at(s->agent_id), dds::monotonic_s());
+    if (const auto s = checker_.command(raw, info.publication_handle)) {
+      if (s->cycle == 0) first_cycle_.insert("command " + std::to_string(s->agent_id));
+      assembler_.command(s->cycle, index_.at(s->agent_id), dds::monotonic_s());
+    }
   });
   plan_reader_.take_each_with_info([&](const coop_ObjectPlan& raw, const dds_sample_info_t& info) {
     if (const auto p = checker_.plan(raw, info.publication_handle)) {
       const std::string name = p->agent_id == dds::kCnmpcPlanId ? kCnmpcName : participant_name(static_cast<int>(p->agent_id));
+      if (p->cycle == 0) first_cycle_.insert("plan " + name);
       assembler_.plan(p->cycle, {name, p->status, p->source, p->solver, static_cast<int>(p->iterations), p->solve_time_ms,
                                  p->object_poses});
     }

@@ -5,6 +5,7 @@
 // `coop record` (the recorder unit of a deployment, whose participants are services).
 #include <functional>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -68,7 +69,8 @@ class RunRecord {
   dds::Reader<coop_Stop> stop_reader_;
   dds::Writer<coop_Stop> stop_writer_;
   dds::Writer<coop_ParticipantStatus> status_writer_;  // READY once every stream of the run is matched, FINISHED at its end
-  bool announced_ready_ = false, announced_finished_ = false;
+  bool announced_ready_ = false, announced_first_cycle_ = false, announced_finished_ = false;
+  std::set<std::string> first_cycle_;  // the streams of which a sample of cycle 0 came ("state 1", "plan agent-2", ...)
   dds::Reader<coop_ParticipantStatus> status_reader_;
   dds::Reader<coop_ActuatorStatus> actuator_reader_;
   dds::WaitSet waitset_;

@@ -73,6 +73,7 @@ void StartStatuses::take(NodeContext& ctx, const Reader<coop_ParticipantStatus>&
     if (!ctx.checker.status(s, participant_of(reader.handle(), info.publication_handle))) return;
     lifecycle[text(s.name)] = s.state;
     if (text(s.detail) == kRecorderMatched) recorded.insert(text(s.name));
+    if (text(s.name) == kRecorderName && text(s.detail) == kRecorderHeardFirstCycle) recorder_heard_first_cycle = true;
   });
 }
 

@@ -37,6 +37,7 @@ std::vector<std::string> controller_names(const scenario::Scenario& scenario);
 struct StartStatuses {
   std::map<std::string, coop_Lifecycle> lifecycle;
   std::set<std::string> recorded;
+  bool recorder_heard_first_cycle = false;  ///< the recorder's dds::kRecorderHeardFirstCycle came
   std::string waiting_for;
   void take(dds::NodeContext& ctx, const dds::Reader<coop_ParticipantStatus>& reader);
   /// Notes what is missing; false (the start is not ready).

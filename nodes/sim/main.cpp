@@ -7,6 +7,8 @@
 // cycle whose commands do not all arrive within its period a deadline miss, a command held no longer than
 // its expiry, a robot that held one command for 3 periods stopped (the watchdog). At the end it publishes the
 // final states and Stop("finished").
+#include <unistd.h>
+
 #include <map>
 #include <set>
 #include <memory>
@@ -262,6 +264,19 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
         return ExitCode::participant_failed;
       for (std::size_t i = 0; i < inputs.size(); ++i)
         if (!commands.have(i)) inputs[i] = team->stop_input(i);
+      // the record is whole from cycle 0: cycle 1 comes once the recorder has every stream's cycle 0
+      // (dds::kRecorderHeardFirstCycle), bounded by the lock-step timeout (then the record may miss cycles)
+      if (k == 0 && !without_recorder) {
+        const double deadline = monotonic_s() + ctx.options.lockstep_timeout_s;
+        while (!starting.recorder_heard_first_cycle && monotonic_s() < deadline) {
+          if (stopped(ctx, k)) return ExitCode::participant_failed;
+          starting.take(ctx, status_reader);
+          if (!starting.recorder_heard_first_cycle) usleep(1000);
+        }
+        if (!starting.recorder_heard_first_cycle)
+          spdlog::warn("coop-sim: the recorder did not confirm cycle 0 within {} s: its record may miss the first cycles",
+                       ctx.options.lockstep_timeout_s);
+      }
       if (!realtime) {
         team->advance(inputs, sc.sampling_time_s);
         applied = inputs;

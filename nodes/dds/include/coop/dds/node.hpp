@@ -114,6 +114,11 @@ struct ControllerEndpoints {
 
 /// A controller's READY status detail once the recorder's readers matched its writers (NodeContext::await_recorder).
 inline const std::string kRecorderMatched = "recorder matched";
+/// The recorder's status detail once it has every stream's sample of cycle 0 (the true states, each robot's
+/// command, each controller's plan, the dynamic plant's sample): the sim goes on to cycle 1 only then. A
+/// match is not yet a path: with DDS Security a reader matched before its keys arrived lost a writer's first
+/// 31 samples (the writer's history then held only the newest 32).
+inline const std::string kRecorderHeardFirstCycle = "recorder heard cycle 0";
 
 int matched_subscriptions(dds_entity_t writer);
 int matched_publications(dds_entity_t reader);
