@@ -143,7 +143,7 @@ Result run(const scenario::Scenario& sc, const Options& o, run::Recorder& record
 
   dds::Participant participant(o.domain, dds::Security::in(o.security_dir, kRecorderName));
   dds::Topics topics(participant);
-  RunRecord record(sc, participant, topics, recorder, progress, start);
+  RunRecord record(sc, dds::scenario_hash(o.scenario_path), participant, topics, recorder, progress, start);
 
   std::vector<std::string> common = {"--scenario", o.scenario_path, "--domain", std::to_string(o.domain),
                                      "--lockstep-timeout", std::to_string(o.lockstep_timeout_s)};

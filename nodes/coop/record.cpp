@@ -46,7 +46,7 @@ int record(const Options& o) {
   dds::Participant participant(static_cast<dds_domainid_t>(o.domain), dds::Security::in(o.security_dir, kRecorderName));
   dds::Topics topics(participant);
   run::Recorder recorder(sc);
-  dds_run::RunRecord record(sc, participant, topics, recorder, nullptr, start);
+  dds_run::RunRecord record(sc, dds::scenario_hash(o.scenario_path), participant, topics, recorder, nullptr, start);
   spdlog::info("coop record: waiting for {} on domain {} (scenario {})", sc.name, o.domain, o.scenario_path);
   if (!notifier.ready("recording " + sc.name + " on domain " + std::to_string(o.domain)))
     spdlog::warn("coop record: service manager: {}", notifier.last_error());

@@ -9,8 +9,9 @@
 
 namespace coop::dds_run {
 
-RunRecord::RunRecord(const scenario::Scenario& sc, dds::Participant& participant, const dds::Topics& topics, run::Recorder& recorder,
-                     std::function<void(const sim::Progress&)> progress, double start_s)
+RunRecord::RunRecord(const scenario::Scenario& sc, std::uint64_t scenario_file_hash, dds::Participant& participant,
+                     const dds::Topics& topics, run::Recorder& recorder, std::function<void(const sim::Progress&)> progress,
+                     double start_s)
     : sc_(sc),
       recorder_(recorder),
       progress_(std::move(progress)),
@@ -27,6 +28,8 @@ RunRecord::RunRecord(const scenario::Scenario& sc, dds::Participant& participant
       stop_writer_(dds::make_writer(participant, topics.stop(), dds::qos::stop)),
       status_writer_(dds::make_writer(participant, topics.status(), dds::qos::status)),
       status_reader_(dds::make_reader(participant, topics.status(), dds::qos::status)),
+      mission_reader_(dds::make_reader(participant, topics.mission(), dds::qos::latched)),
+      scenario_file_hash_(scenario_file_hash),
       actuator_reader_(participant, topics.actuator_status(), dds::qos::record(dds::qos::state)),
       waitset_(participant),
       checker_(sc),
@@ -45,9 +48,17 @@ void RunRecord::take() {
   take_samples();
   take_statuses();
   take_stops();
+  take_mission();
   take_actuators();
   record_complete_cycles();
   announce();
+}
+
+// the sim's mission is this one (the same scenario file): a record of another would be wrong throughout
+void RunRecord::take_mission() {
+  mission_reader_.take_each([&](const coop_Mission& m) {
+    if (!checker_.mission(m, scenario_file_hash_) && failure_.empty()) failure_ = "the sim runs another mission: " + checker_.last_reason();
+  });
 }
 
 // The sim starts the run when the recorder is READY: once this process's readers have matched the sim's true

@@ -20,9 +20,10 @@ namespace coop::dds_run {
 class RunRecord {
  public:
   /// The readers keep every sample until taken (qos::record): a recorder descheduled for many cycles loses none.
-  /// `start_s`: the run's start on dds::monotonic_s(), for the progress lines' wall time.
-  RunRecord(const scenario::Scenario& scenario, dds::Participant& participant, const dds::Topics& topics, run::Recorder& recorder,
-            std::function<void(const sim::Progress&)> progress, double start_s);
+  /// `start_s`: the run's start on dds::monotonic_s(), for the progress lines' wall time. `scenario_file_hash`
+  /// (dds::scenario_hash of its file): the sim's Mission must be this one, or the record fails naming it.
+  RunRecord(const scenario::Scenario& scenario, std::uint64_t scenario_file_hash, dds::Participant& participant,
+            const dds::Topics& topics, run::Recorder& recorder, std::function<void(const sim::Progress&)> progress, double start_s);
 
   /// Takes everything that has arrived and records every complete cycle.
   void take();
@@ -53,6 +54,7 @@ class RunRecord {
   void take_samples();
   void take_statuses();
   void take_stops();
+  void take_mission();
   void take_actuators();
   void announce();
 
@@ -72,6 +74,8 @@ class RunRecord {
   bool announced_ready_ = false, announced_first_cycle_ = false, announced_finished_ = false;
   std::set<std::string> first_cycle_;  // the streams of which a sample of cycle 0 came ("state 1", "plan agent-2", ...)
   dds::Reader<coop_ParticipantStatus> status_reader_;
+  dds::Reader<coop_Mission> mission_reader_;
+  std::uint64_t scenario_file_hash_;
   dds::Reader<coop_ActuatorStatus> actuator_reader_;
   dds::WaitSet waitset_;
   dds::SampleChecker checker_;

@@ -412,6 +412,38 @@ TEST(DdsRun, CoopRecordWithoutARunSaysSoAndExitsThree) {
   std::filesystem::remove_all(out);
 }
 
+TEST(DdsRun, ARecorderOfAnotherMissionEndsNamingIt) {
+  // the team runs one scenario file, the recorder was given another (30 s instead of 600 s): it must not record
+  // the run as its own; it ends with exit 3 naming the sim's mission
+  const std::string out = temp_dir("other-mission");
+  coop_test::write_scenario_variant(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml", "duration: 20.0", "duration: 600.0",
+                                    out + "/long.yaml");
+  coop_test::write_scenario_variant(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml", "duration: 20.0", "duration: 30.0",
+                                    out + "/other.yaml");
+  const std::vector<std::string> common{"--scenario", out + "/long.yaml", "--domain", "121"};
+  auto with = [&](std::vector<std::string> extra) {
+    extra.insert(extra.begin(), common.begin(), common.end());
+    return extra;
+  };
+  const std::vector<pid_t> team = {spawn_participant("coop-sim", with({}), out + "/sim.log"),
+                                   spawn_participant("coop-agent", with({"--agent", "1"}), out + "/agent-1.log"),
+                                   spawn_participant("coop-agent", with({"--agent", "2"}), out + "/agent-2.log")};
+  const pid_t recorder = spawn_participant(
+      "coop", {"record", "--scenario", out + "/other.yaml", "--domain", "121", "--runs-dir", out + "/runs", "--no-report"},
+      out + "/record.log");
+  int status = 0, code = -1;
+  for (int i = 0; i < 600 && code < 0; ++i) {
+    if (waitpid(recorder, &status, WNOHANG) == recorder) code = WIFEXITED(status) ? WEXITSTATUS(status) : -2;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (code < 0) kill(recorder, SIGKILL), waitpid(recorder, &status, 0);
+  for (pid_t p : team) kill(p, SIGKILL), waitpid(p, &status, 0);
+  const std::string log = read_file(out + "/record.log");
+  EXPECT_EQ(code, 3) << log;
+  EXPECT_NE(log.find("the sim runs another mission: Mission: thesis-5.2.2-kinematic-dnmpc is another scenario file"), std::string::npos)
+      << log;
+}
+
 TEST(DdsRun, WithoutCoopThePeersStopTheTeamWhenAnAgentIsLost) {
   // a deployment without `coop` as the parent: the participants notice the lost agent by its liveliness
   // (0.2 s lease), long before the sim's 10 s lock-step timeout would
