@@ -209,6 +209,25 @@ int validate(const std::vector<std::string>& files) {
   return all_valid ? kExitOk : kExitBadInput;
 }
 
+/// An operator's one sample (a re-arm, an e-stop) on `domain` as the identity coop: sent once a reader matched
+/// (within 3 s) and acknowledged (within 2 s); false, saying so, when no `reader_kind` is there.
+template <class T>
+bool publish_once(int domain, const std::string& security_dir, const coop::dds::Topic<T>& (coop::dds::Topics::*topic)() const,
+                  void (*qos)(const coop::dds::Qos&), const T& sample, const std::string& command, const std::string& reader_kind) {
+  coop::dds::Participant participant(static_cast<dds_domainid_t>(domain), coop::dds::Security::in(security_dir, coop::kRecorderName));
+  const coop::dds::Topics topics(participant);
+  auto writer = coop::dds::make_writer(participant, (topics.*topic)(), qos);
+  const double deadline = coop::dds::monotonic_s() + 3.0;
+  while (coop::dds::matched_subscriptions(writer.handle()) < 1 && coop::dds::monotonic_s() < deadline) usleep(20000);
+  if (coop::dds::matched_subscriptions(writer.handle()) < 1) {
+    std::cerr << command << ": no " << reader_kind << " on domain " << domain << " within 3 s\n";
+    return false;
+  }
+  writer.write(sample);
+  dds_wait_for_acks(writer.handle(), DDS_SECS(2));
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -365,24 +384,15 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (rearm_cmd->parsed()) {
-      coop::dds::Participant participant(static_cast<dds_domainid_t>(rearm_domain),
-                                         coop::dds::Security::in(rearm_security_dir, coop::kRecorderName));
-      const coop::dds::Topics topics(participant);
-      auto writer = coop::dds::make_writer(participant, topics.rearm(), coop::dds::qos::rearm);
-      const double deadline = coop::dds::monotonic_s() + 3.0;
-      while (coop::dds::matched_subscriptions(writer.handle()) < 1 && coop::dds::monotonic_s() < deadline) usleep(20000);
-      if (coop::dds::matched_subscriptions(writer.handle()) < 1) {
-        std::cerr << "coop rearm: no actuator on domain " << rearm_domain << " within 3 s\n";
-        return kExitParticipantFailed;
-      }
       coop_Rearm r{};
       r.agent_id = rearm_robot < 0 ? coop::dds::kEveryRobot : static_cast<std::uint32_t>(rearm_robot);
       coop::dds::copy_string(r.operator_name, rearm_operator);
-      writer.write(r);
-      dds_wait_for_acks(writer.handle(), DDS_SECS(2));
-      std::printf("re-arm sent to %s by %s\n", rearm_robot < 0 ? "every robot" : ("robot " + std::to_string(rearm_robot)).c_str(),
-                  rearm_operator.c_str());
-      return kExitOk;
+      const bool sent = publish_once(rearm_domain, rearm_security_dir, &coop::dds::Topics::rearm, coop::dds::qos::rearm, r,
+                                     "coop rearm", "actuator");
+      if (sent)
+        std::printf("re-arm sent to %s by %s\n", rearm_robot < 0 ? "every robot" : ("robot " + std::to_string(rearm_robot)).c_str(),
+                    rearm_operator.c_str());
+      return sent ? kExitOk : kExitParticipantFailed;
     }
     if (echo_cmd->parsed()) return coop::echo::echo(echo_options);
     if (stop_cmd->parsed()) {
@@ -393,20 +403,13 @@ int main(int argc, char** argv) {
                   << " characters and --reason 1.." << sizeof(coop_Stop::reason) - 1 << "\n";
         return kExitBadInput;
       }
-      coop::dds::Participant participant(static_cast<dds_domainid_t>(stop_domain),
-                                         coop::dds::Security::in(stop_security_dir, coop::kRecorderName));
-      const coop::dds::Topics topics(participant);
-      auto writer = coop::dds::make_writer(participant, topics.stop(), coop::dds::qos::stop);
-      const double deadline = coop::dds::monotonic_s() + 3.0;
-      while (coop::dds::matched_subscriptions(writer.handle()) < 1 && coop::dds::monotonic_s() < deadline) usleep(20000);
-      if (coop::dds::matched_subscriptions(writer.handle()) < 1) {
-        std::cerr << "coop stop: no participant on domain " << stop_domain << " within 3 s\n";
-        return kExitParticipantFailed;
-      }
-      coop::dds::write_stop(writer, source, 0, stop_reason);
-      dds_wait_for_acks(writer.handle(), DDS_SECS(2));
-      std::printf("Stop sent by %s: %s\n", source.c_str(), stop_reason.c_str());
-      return kExitOk;
+      coop_Stop stop{};
+      coop::dds::copy_string(stop.source, source);
+      coop::dds::copy_string(stop.reason, stop_reason);
+      const bool sent = publish_once(stop_domain, stop_security_dir, &coop::dds::Topics::stop, coop::dds::qos::stop, stop, "coop stop",
+                                     "participant");
+      if (sent) std::printf("Stop sent by %s: %s\n", source.c_str(), stop_reason.c_str());
+      return sent ? kExitOk : kExitParticipantFailed;
     }
     if (compare_cmd->parsed()) {
       const auto r = coop::report::write_comparison(compare_dirs, compare_out.empty() ? default_out_dir("compare") : compare_out);

@@ -412,6 +412,31 @@ TEST(DdsRun, CoopRecordWithoutARunSaysSoAndExitsThree) {
   std::filesystem::remove_all(out);
 }
 
+TEST(DdsRun, AnOperatorsStopEndsTheRunWithExitThreeNamingTheOperator) {
+  const std::string out = temp_dir("operator-stop");
+  coop_test::write_scenario_variant(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml", "duration: 20.0", "duration: 600.0",
+                                    out + "/long.yaml");
+  std::thread runner([&] {
+    const auto r = coop_test::run_coop("run " + out + "/long.yaml --quiet --no-report --domain 122 --out " + out + "/run");
+    EXPECT_EQ(r.exit_code, 3) << r.output;
+    EXPECT_NE(r.output.find("operator:lab-operator stopped the team: hands off"), std::string::npos) << r.output;
+  });
+  for (int i = 0; i < 400 && read_file(out + "/run/logs/sim.log").find("coop-sim: running") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const pid_t stop = spawn_participant("coop", {"stop", "--domain", "122", "--operator", "lab-operator", "--reason", "hands off"},
+                                       out + "/stop.log");
+  EXPECT_EQ(exit_codes_of({stop}, 30.0), std::vector<int>{0}) << read_file(out + "/stop.log");
+  runner.join();
+  EXPECT_NE(read_file(out + "/run/logs/sim.log").find("Stop from operator:lab-operator: hands off: stopping"), std::string::npos)
+      << read_file(out + "/run/logs/sim.log");
+  EXPECT_TRUE(processes("", {{"--domain", "122"}}).empty()) << "a participant was left running";
+  // no one is there: it says so
+  const pid_t alone = spawn_participant("coop", {"stop", "--domain", "122", "--operator", "lab-operator"}, out + "/alone.log");
+  EXPECT_EQ(exit_codes_of({alone}, 30.0), std::vector<int>{3});
+  EXPECT_NE(read_file(out + "/alone.log").find("coop stop: no participant on domain 122 within 3 s"), std::string::npos);
+  std::filesystem::remove_all(out);
+}
+
 TEST(DdsRun, ARecorderOfAnotherMissionEndsNamingIt) {
   // the team runs one scenario file, the recorder was given another (30 s instead of 600 s): it must not record
   // the run as its own; it ends with exit 3 naming the sim's mission

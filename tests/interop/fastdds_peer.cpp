@@ -58,15 +58,18 @@ json values(const std::array<double, N>& a) {
 }
 
 // The same fields as coop echo prints (nodes/coop/echo.cpp), by the IDL's names.
-json fields(const coop::AgentState& s) {
+template <class S>  // coop::AgentState and the ROS 2 mirror's coop_msgs::msg::AgentState: the same fields
+json state_fields(const S& s) {
   return {{"agent_id", s.agent_id()}, {"cycle", s.cycle()}, {"stamp_s", s.stamp_s()},
           {"q", s.q()},               {"qdot", s.qdot()},   {"flags", s.flags()}};
 }
-json fields(const coop::AgentCommand& s) {
+template <class S>  // coop::AgentCommand and the ROS 2 mirror's coop_msgs::msg::AgentCommand: the same fields
+json command_fields(const S& s) {
   return {{"agent_id", s.agent_id()}, {"cycle", s.cycle()},       {"stamp_s", s.stamp_s()}, {"mode", static_cast<int>(s.mode())},
           {"values", s.values()},     {"expiry_s", s.expiry_s()}, {"sender", text(s.sender())}};
 }
-json fields(const coop::ObjectPlan& s) {
+template <class S>  // coop::ObjectPlan and the ROS 2 mirror's coop_msgs::msg::ObjectPlan: the same fields
+json plan_fields(const S& s) {
   return {{"agent_id", s.agent_id()},
           {"cycle", s.cycle()},
           {"priority_rank", s.priority_rank()},
@@ -100,7 +103,8 @@ json fields(const coop::PlantSample& s) {
 json fields(const coop::Mission& s) {
   return {{"scenario_name", text(s.scenario_name())}, {"scenario_hash", s.scenario_hash()}, {"agents", s.agents()}, {"steps", s.steps()}};
 }
-json fields(const coop::ParticipantStatus& s) {
+template <class S>  // coop::ParticipantStatus and the ROS 2 mirror's coop_msgs::msg::ParticipantStatus: the same fields
+json status_fields(const S& s) {
   return {{"name", text(s.name())},           {"state", static_cast<int>(s.state())},
           {"last_cycle", s.last_cycle()},     {"last_solve_ms", s.last_solve_ms()},
           {"fallbacks", s.fallbacks()},       {"dropped_samples", s.dropped_samples()},
@@ -117,7 +121,8 @@ json fields(const coop::MocapFrame& s) {
           {"stamp_s", s.stamp_s()},
           {"bodies", bodies}};
 }
-json fields(const coop::ActuatorStatus& s) {
+template <class S>  // coop::ActuatorStatus and the ROS 2 mirror's coop_msgs::msg::ActuatorStatus: the same fields
+json actuator_fields(const S& s) {
   return {{"agent_id", s.agent_id()},
           {"state_cycle", s.state_cycle()},
           {"command_cycle", s.command_cycle()},
@@ -140,63 +145,24 @@ json fields(const coop::ActuatorStatus& s) {
           {"detail", text(s.detail())}};
 }
 json fields(const coop::Rearm& s) { return {{"agent_id", s.agent_id()}, {"operator_name", text(s.operator_name())}}; }
-json fields(const coop::Stop& s) { return {{"source", text(s.source())}, {"cycle", s.cycle()}, {"reason", text(s.reason())}}; }
+template <class S>  // coop::Stop and the ROS 2 mirror's coop_msgs::msg::Stop: the same fields
+json stop_fields(const S& s) {
+  return {{"source", text(s.source())}, {"cycle", s.cycle()}, {"reason", text(s.reason())}};
+}
 
-// The ROS 2 mirror's types (coop_msgs::msg::dds_::<Name>_): the same fields by the same names.
-namespace ros = coop_msgs::msg;
-json fields(const ros::AgentState& s) {
-  return {{"agent_id", s.agent_id()}, {"cycle", s.cycle()}, {"stamp_s", s.stamp_s()},
-          {"q", s.q()},               {"qdot", s.qdot()},   {"flags", s.flags()}};
-}
-json fields(const ros::AgentCommand& s) {
-  return {{"agent_id", s.agent_id()}, {"cycle", s.cycle()},       {"stamp_s", s.stamp_s()}, {"mode", s.mode()},
-          {"values", s.values()},     {"expiry_s", s.expiry_s()}, {"sender", text(s.sender())}};
-}
-json fields(const ros::ObjectPlan& s) {
-  return {{"agent_id", s.agent_id()},
-          {"cycle", s.cycle()},
-          {"priority_rank", s.priority_rank()},
-          {"sampling_time_s", s.sampling_time_s()},
-          {"steps", s.steps()},
-          {"object_poses", s.object_poses()},
-          {"object_velocities", s.object_velocities()},
-          {"base_poses", s.base_poses()},
-          {"status", text(s.status())},
-          {"source", text(s.source())},
-          {"solver", text(s.solver())},
-          {"iterations", s.iterations()},
-          {"solve_time_ms", s.solve_time_ms()},
-          {"shifts", s.shifts()}};
-}
-json fields(const ros::ParticipantStatus& s) {
-  return {{"name", text(s.name())},           {"state", s.state()},
-          {"last_cycle", s.last_cycle()},     {"last_solve_ms", s.last_solve_ms()},
-          {"fallbacks", s.fallbacks()},       {"dropped_samples", s.dropped_samples()},
-          {"deadline_misses", s.deadline_misses()}, {"detail", text(s.detail())}};
-}
-json fields(const ros::Stop& s) { return {{"source", text(s.source())}, {"cycle", s.cycle()}, {"reason", text(s.reason())}}; }
-json fields(const ros::ActuatorStatus& s) {
-  return {{"agent_id", s.agent_id()},
-          {"state_cycle", s.state_cycle()},
-          {"command_cycle", s.command_cycle()},
-          {"applied", s.applied()},
-          {"rates_cycle", s.rates_cycle()},
-          {"applied_rates", s.applied_rates()},
-          {"stamp_s", s.stamp_s()},
-          {"safety", text(s.safety())},
-          {"frame_to_state_ms", s.frame_to_state_ms()},
-          {"command_to_wire_ms", s.command_to_wire_ms()},
-          {"arm_transactions", s.arm_transactions()},
-          {"arm_timeouts", s.arm_timeouts()},
-          {"arm_failed_reads", s.arm_failed_reads()},
-          {"arm_bad_checksums", s.arm_bad_checksums()},
-          {"arm_resync_bytes", s.arm_resync_bytes()},
-          {"base_transactions", s.base_transactions()},
-          {"base_missed_replies", s.base_missed_replies()},
-          {"commands_taken", s.commands_taken()},
-          {"commands_rejected", s.commands_rejected()},
-          {"detail", text(s.detail())}};
-}
+namespace ros = coop_msgs::msg;  // the ROS 2 mirror's types (coop_msgs::msg::dds_::<Name>_)
+json fields(const coop::AgentState& s) { return state_fields(s); }
+json fields(const ros::AgentState& s) { return state_fields(s); }
+json fields(const coop::AgentCommand& s) { return command_fields(s); }
+json fields(const ros::AgentCommand& s) { return command_fields(s); }
+json fields(const coop::ObjectPlan& s) { return plan_fields(s); }
+json fields(const ros::ObjectPlan& s) { return plan_fields(s); }
+json fields(const coop::ParticipantStatus& s) { return status_fields(s); }
+json fields(const ros::ParticipantStatus& s) { return status_fields(s); }
+json fields(const coop::Stop& s) { return stop_fields(s); }
+json fields(const ros::Stop& s) { return stop_fields(s); }
+json fields(const coop::ActuatorStatus& s) { return actuator_fields(s); }
+json fields(const ros::ActuatorStatus& s) { return actuator_fields(s); }
 
 std::string hex(const fdds::InstanceHandle_t& h) {
   std::string out;
