@@ -123,18 +123,26 @@ class JsonLines : public dds::SampleSink {
   void take(const std::string& t, const coop_ActuatorStatus& s, const std::string& d) override { print(t, fields(s), d); }
   void take(const std::string& t, const coop_Rearm& s, const std::string& d) override { print(t, fields(s), d); }
 
+  long dropped() const { return dropped_; }
+  const std::string& last_dropped() const { return last_dropped_; }
+
  private:
-  void print(const std::string& topic, json sample, const std::string& dropped) const {
+  void print(const std::string& topic, json sample, const std::string& dropped) {
     json line = {{"topic", topic}, {"sample", std::move(sample)}};
     if (checked_) {
-      if (dropped.empty())
+      if (dropped.empty()) {
         line["valid"] = true;
-      else
+      } else {
         line["dropped"] = dropped;
+        ++dropped_;
+        last_dropped_ = dropped;
+      }
     }
     std::cout << line.dump() << '\n' << std::flush;
   }
   bool checked_;
+  long dropped_ = 0;
+  std::string last_dropped_;
 };
 
 }  // namespace
@@ -176,6 +184,12 @@ int echo(const Options& o) {
     printed += taken;
     if (taken == 0) usleep(2000);
   }
+  // the count, as the participants count what they drop (on stderr: stdout is the samples)
+  if (sc)
+    std::cerr << "coop echo: " << printed << " samples, " << out.dropped() << " dropped"
+              << (out.dropped() ? " (last: " + out.last_dropped() + ")" : std::string()) << "\n";
+  else
+    std::cerr << "coop echo: " << printed << " samples\n";
   return code(ExitCode::ok);
 }
 

@@ -209,8 +209,9 @@ int validate(const std::vector<std::string>& files) {
   return all_valid ? kExitOk : kExitBadInput;
 }
 
-/// An operator's one sample (a re-arm, an e-stop) on `domain` as the identity coop: sent once a reader matched
-/// (within 3 s) and acknowledged (within 2 s); false, saying so, when no `reader_kind` is there.
+/// An operator's one sample (a re-arm, an e-stop) on `domain` as the identity coop: sent once the readers there
+/// have matched (at least one within 3 s, then none new for 0.25 s: every participant hears it at once) and
+/// acknowledged (within 2 s); false, saying so, when no `reader_kind` is there.
 template <class T>
 bool publish_once(int domain, const std::string& security_dir, const coop::dds::Topic<T>& (coop::dds::Topics::*topic)() const,
                   void (*qos)(const coop::dds::Qos&), const T& sample, const std::string& command, const std::string& reader_kind) {
@@ -218,8 +219,15 @@ bool publish_once(int domain, const std::string& security_dir, const coop::dds::
   const coop::dds::Topics topics(participant);
   auto writer = coop::dds::make_writer(participant, (topics.*topic)(), qos);
   const double deadline = coop::dds::monotonic_s() + 3.0;
-  while (coop::dds::matched_subscriptions(writer.handle()) < 1 && coop::dds::monotonic_s() < deadline) usleep(20000);
-  if (coop::dds::matched_subscriptions(writer.handle()) < 1) {
+  int matched = 0;
+  double settled_at = 0.0;  // when the count last changed
+  while (coop::dds::monotonic_s() < deadline) {
+    const int now = coop::dds::matched_subscriptions(writer.handle());
+    if (now != matched) matched = now, settled_at = coop::dds::monotonic_s();
+    if (matched > 0 && coop::dds::monotonic_s() > settled_at + 0.25) break;
+    usleep(10000);
+  }
+  if (matched < 1) {
     std::cerr << command << ": no " << reader_kind << " on domain " << domain << " within 3 s\n";
     return false;
   }

@@ -4,10 +4,11 @@
 // cycles around the run's (it follows the true states) and far in the future, and Stops in the sim's name.
 // It prints how many readers its writers matched and what the middleware refused, and exits 0 when it
 // published, 3 when the middleware refused it (its participant, topic or writer), 2 on bad arguments.
-//   coop_intruder DOMAIN SECONDS AGENT_ID DOF HORIZON [SECURITY_DIR IDENTITY]
+//   [COOP_INTRUDER_AFTER_CYCLE=N] coop_intruder DOMAIN SECONDS AGENT_ID DOF HORIZON [SECURITY_DIR IDENTITY]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <thread>
 
@@ -44,6 +45,10 @@ int main(int argc, char** argv) {
       op.object_poses.push_back(coop::model::Pose5::Zero());
       op.base_poses.push_back(Eigen::Vector3d::Zero());
     }
+    // COOP_INTRUDER_AFTER_CYCLE=N: forge only once the run's true states of cycle N came (the team's streams
+    // are then bound to their own writers: a forgery before would be the first writer of its stream)
+    const char* after = std::getenv("COOP_INTRUDER_AFTER_CYCLE");
+    const std::uint32_t after_cycle = after && true_states ? static_cast<std::uint32_t>(std::stoul(after)) : 0;
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
     int most_matched = 0;
     std::uint32_t now = 0;  // the run's newest cycle heard
@@ -55,6 +60,10 @@ int main(int argc, char** argv) {
         });
       most_matched = std::max({most_matched, matched_subscriptions(command.handle()), matched_subscriptions(plan.handle()),
                                matched_subscriptions(stop.handle())});
+      if (now < after_cycle) {  // not yet: the team's own writers publish first
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        continue;
+      }
       for (std::uint32_t c : {now, now + 1, now + 2, now + 100, now + 100000}) {  // the next cycles, and far ahead
         write_command(command, agent, c, zero, "intruder", 1.0);
         write_plan(plan, agent, c, 1, 0.1, op, {}, 0);

@@ -287,9 +287,11 @@ TEST(DdsRun, WellFormedForgeriesFromAnotherWriterAreDroppedAndTheRunIsUnchanged)
     const auto r = run_thesis_522("--domain 119 " + slow, out + "/attacked");
     EXPECT_EQ(r.exit_code, 0) << r.output;
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));  // the team's writers first
+  // the team's writers first: the intruder forges from cycle 2 on (with a fixed delay instead, an ASan run whose
+  // team started late let the intruder's plans be the leader's stream's first)
   const std::string profile = std::string(COOP_SOURCE_DIR) + "/deploy/cyclonedds/loopback.xml";
-  const auto intruder = coop_test::run_coop_raw("CYCLONEDDS_URI=file://" + profile + " " + COOP_INTRUDER + " 119 1.2 1 6 3");
+  const auto intruder = coop_test::run_coop_raw("CYCLONEDDS_URI=file://" + profile + " COOP_INTRUDER_AFTER_CYCLE=2 " + COOP_INTRUDER +
+                                                " 119 3 1 6 3");
   runner.join();
   EXPECT_EQ(intruder.exit_code, 0) << intruder.output;
   EXPECT_EQ(intruder.output.find("matched at most 0 readers"), std::string::npos) << "the intruder reached the team: " << intruder.output;

@@ -141,6 +141,8 @@ PY
     sleep 1
     "$peer" 214 commands fastdds-commands.jsonl 2> peer.log || { cat peer.log; fail "the Fast DDS peer wrote no command"; }
     wait "$echo_pid" || fail "coop echo: $(cat echo2.log)"
+    grep -q "coop echo: 3 samples, 1 dropped (last: AgentCommand 1: 7 values, expected 6)" echo2.log ||
+      fail "coop echo did not count the malformed command: $(cat echo2.log)"
     python3 - fastdds-commands.jsonl taken.jsonl <<'PY' || fail "the Fast DDS commands were not taken as Cyclone's"
 import json, sys
 sent = [json.loads(l) for l in open(sys.argv[1])]
@@ -181,7 +183,7 @@ last = max(l["sample"]["cycle"] for l in heard if l["topic"] == "coop_TrueState"
 stops = [l for l in heard if l["topic"] == "coop_Stop" and l["sample"]["source"] == "operator:lab-operator"]
 assert stops and stops[0].get("valid") is True, "the operator's Stop was not taken: %s" % stops
 sim = [l["sample"] for l in heard if l["topic"] == "coop_ParticipantStatus" and l["sample"]["name"] == "sim"]
-assert sim and sim[-1]["state"] == 5 and sim[-1]["last_cycle"] <= sent + 3, "the sim's last status: %s" % sim[-1:]
+assert sim and sim[-1]["state"] == 3 and sim[-1]["last_cycle"] <= sent + 3, "the sim's last status (STOPPED): %s" % sim[-1:]
 print("[interop-test] e-stop sent at cycle %d, the plant's last cycle %d (%d periods)" % (sent, last, last - sent))
 assert last - sent <= 3, "the plant ran %d periods past the e-stop" % (last - sent)
 PY

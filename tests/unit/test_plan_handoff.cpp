@@ -139,3 +139,45 @@ TEST(PlanHandoff, ALeaderThatAvoidsNobodySolvesAtOnce) {
   h.state_arrived(0, 0.0);
   EXPECT_EQ(h.decide(0.0).verdict, Verdict::solve);
 }
+
+TEST(PlanHandoff, APlanOfALaterCycleIsKeptForItsCycleNeverUsedBefore) {
+  // on the real-time clock the leader's plan of cycle 4 may come before this agent's state of 4, while it
+  // still answers 3: cycle 3 is solved with the plans of 3, and the plans of 4 wait for cycle 4 (used at
+  // cycle 3 they were shifted by -1: a read before the plan's first pose)
+  auto h = handoff();
+  h.state_arrived(3, 0.0);
+  h.plan_arrived(3, plan_of(1, 30));
+  h.plan_arrived(4, plan_of(1, 40));
+  h.plan_arrived(3, plan_of(3, 300));
+  auto d = h.decide(0.001);
+  ASSERT_EQ(d.verdict, Verdict::solve);
+  EXPECT_EQ(d.plans.at(1).object_poses[0](0), 30.0);
+  EXPECT_EQ(d.plans.at(3).object_poses[0](0), 300.0);
+  h.state_arrived(4, 0.1);
+  h.plan_arrived(4, plan_of(3, 400));
+  d = h.decide(0.101);
+  ASSERT_EQ(d.verdict, Verdict::solve);
+  EXPECT_EQ(d.plans.at(1).object_poses[0](0), 40.0);
+  EXPECT_EQ(d.plans.at(3).object_poses[0](0), 400.0);
+}
+
+TEST(PlanHandoff, OnlyPlansOfLaterCyclesAreNoPlanYet) {
+  // a plan ahead of every state (a forged one that the sample checker's window let through): at cycle 0
+  // there is no plan of cycle 0 or older, so past the wait the robot holds still
+  auto h = handoff();
+  h.state_arrived(0, 0.0);
+  h.plan_arrived(2, plan_of(1, 20));
+  h.plan_arrived(2, plan_of(3, 20));
+  EXPECT_EQ(h.decide(1.0).verdict, Verdict::wait);  // the first plans' wait
+  const auto d = h.decide(30.1);
+  EXPECT_EQ(d.verdict, Verdict::hold_still) << d.why;
+  EXPECT_TRUE(d.plans.empty());
+}
+
+TEST(ObjectPlan, AShiftNeverReadsBeforeThePlansFirstPose) {
+  const ObjectPlan p = plan_of(1, 0);
+  const ObjectPlan shifted = p.shifted(-2);  // a caller's mistake: clamped, not read out of bounds
+  ASSERT_EQ(shifted.object_poses.size(), p.object_poses.size());
+  EXPECT_EQ(shifted.object_poses[0](0), 0.0);
+  EXPECT_EQ(shifted.object_poses[3](0), 1.0);
+}

@@ -12,7 +12,7 @@ ObjectPlan ObjectPlan::shifted(int by) const {
   p.priority_rank = priority_rank;
   const int n = static_cast<int>(object_poses.size());
   for (int k = 0; k < n; ++k) {
-    const int from = std::min(n - 1, k + by);  // the last pose held past the plan's end
+    const int from = std::clamp(k + by, 0, n - 1);  // the last pose held past the plan's end (by >= 0)
     p.object_poses.push_back(object_poses[from]);
     p.base_poses.push_back(base_poses[from]);
     if (!object_velocities.empty()) p.object_velocities.push_back(object_velocities[from]);

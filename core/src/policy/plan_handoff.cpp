@@ -18,7 +18,19 @@ bool PlanHandoff::state_arrived(std::uint32_t cycle, double t) {
 
 void PlanHandoff::plan_arrived(std::uint32_t cycle, const ObjectPlan& plan) {
   if (std::find(awaited_.begin(), awaited_.end(), plan.agent_id) == awaited_.end()) return;
-  newest_[plan.agent_id] = {cycle, plan};
+  auto& plans = received_[plan.agent_id];
+  plans[cycle] = plan;
+  // bounded: decide() drops the ones older than the one it used; this caps plans of cycles still to come
+  constexpr std::size_t kMostKept = 64;
+  while (plans.size() > kMostKept) plans.erase(plans.begin());
+}
+
+const std::pair<const std::uint32_t, ObjectPlan>* PlanHandoff::usable(int id, std::uint32_t k) const {
+  const auto agent = received_.find(id);
+  if (agent == received_.end()) return nullptr;
+  auto it = agent->second.upper_bound(k);
+  if (it == agent->second.begin()) return nullptr;
+  return &*std::prev(it);
 }
 
 PlanHandoff::Decision PlanHandoff::decide(double t) {
@@ -28,25 +40,29 @@ PlanHandoff::Decision PlanHandoff::decide(double t) {
   d.cycle = k;
   bool all_current = true, have_all = true;
   for (int id : awaited_) {
-    const auto it = newest_.find(id);
-    have_all = have_all && it != newest_.end();
-    all_current = all_current && it != newest_.end() && it->second.cycle == k;
+    const auto* plan = usable(id, k);
+    have_all = have_all && plan;
+    all_current = all_current && plan && plan->first == k;
   }
   const double wait_s = have_all ? settings_.plan_wait_s : settings_.startup_wait_s;
   if (!all_current && !(t - waiting_since_ > wait_s)) return d;  // still waiting
 
   bool too_old = false, missing = false;
   for (int id : awaited_) {
-    const auto it = newest_.find(id);
-    const long age = static_cast<long>(k) - (it != newest_.end() ? static_cast<long>(it->second.cycle) : -1L);
+    const auto* plan = usable(id, k);
+    const long age = static_cast<long>(k) - (plan ? static_cast<long>(plan->first) : -1L);  // >= 0
     if (age >= settings_.horizon) {
       too_old = true;
-      d.why = "the plan of " + participant_name(id) + " is " + (it == newest_.end() ? "missing" : "older") +
-              " than the horizon at cycle " + std::to_string(k);
-    } else if (it != newest_.end()) {
-      d.plans[id] = it->second.plan.shifted(static_cast<int>(age));
+      d.why = "the plan of " + participant_name(id) + " is " + (plan ? "older" : "missing") + " than the horizon at cycle " +
+              std::to_string(k);
+    } else if (plan) {
+      d.plans[id] = plan->second.shifted(static_cast<int>(age));
     } else {
       missing = true;
+    }
+    if (plan) {  // the older ones are of no more use
+      auto& plans = received_[id];
+      plans.erase(plans.begin(), plans.find(plan->first));
     }
   }
   if (!all_current) ++late_;

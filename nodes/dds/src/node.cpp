@@ -165,7 +165,9 @@ std::optional<std::string> NodeContext::lost_peer() {
   const auto& [peer, last_state] = it->second;
   // a lapsed lease (killed, hung, cut off), or a writer that went away before its participant finished
   if (st.not_alive_count_change > 0) return peer + " (its liveliness lapsed)";
-  if (st.alive_count_change < 0 && last_state != coop_LIFECYCLE_FINISHED) return peer + " (it ended before the run finished)";
+  // (a peer that ended STOPPED ended because the team was stopped: the Stop that says why is out already)
+  if (st.alive_count_change < 0 && last_state != coop_LIFECYCLE_FINISHED && last_state != coop_LIFECYCLE_STOPPED)
+    return peer + " (it ended before the run finished)";
   return std::nullopt;
 }
 
@@ -229,7 +231,12 @@ int run_node(const std::string& name, const NodeOptions& options, const std::fun
   try {
     ctx->report(coop_LIFECYCLE_STARTING, 0);
     const ExitCode exit = body(*ctx);
-    ctx->report(exit == ExitCode::ok ? coop_LIFECYCLE_FINISHED : coop_LIFECYCLE_FAILED, ctx->last_cycle);
+    // STOPPED: it ended because the team was stopped (a Stop came, or it lost a peer and said so): its peers do
+    // not count it as lost (a Stop is out already); FAILED: for a reason of its own
+    ctx->report(exit == ExitCode::ok                                 ? coop_LIFECYCLE_FINISHED
+                : !ctx->stop_reason.empty() && !stop_requested() ? coop_LIFECYCLE_STOPPED
+                                                                   : coop_LIFECYCLE_FAILED,
+                ctx->last_cycle);
     log_end(exit, exit == ExitCode::ok ? "finished" : stop_requested()           ? "interrupted by a signal"
                        : !ctx->stop_reason.empty() ? ctx->stop_reason
                                                    : "failed (see above)");

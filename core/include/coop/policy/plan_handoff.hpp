@@ -43,7 +43,8 @@ class PlanHandoff {
 
   /// This agent's state of `cycle` arrived at `t`: returns false (ignored) for a cycle already answered or older.
   bool state_arrived(std::uint32_t cycle, double t);
-  /// A plan of `cycle` from `plan.agent_id` arrived; one from an agent not awaited is ignored.
+  /// A plan of `cycle` from `plan.agent_id` arrived; one from an agent not awaited is ignored. It is used from
+  /// its cycle on (rule 3), never for an earlier one.
   void plan_arrived(std::uint32_t cycle, const ObjectPlan& plan);
   /// The cycle of the state waiting for an answer, if any.
   std::optional<std::uint32_t> pending() const { return pending_; }
@@ -53,13 +54,12 @@ class PlanHandoff {
   int late_handoffs() const { return late_; }
 
  private:
-  struct Received {
-    std::uint32_t cycle;
-    ObjectPlan plan;
-  };
+  /// The newest plan of `id` of cycle k or older (a plan of a later cycle is kept for its cycle, never used
+  /// before it: on the real-time clock a higher rank's next plan may come before this agent's next state).
+  const std::pair<const std::uint32_t, ObjectPlan>* usable(int id, std::uint32_t k) const;
   std::vector<int> awaited_;
   Settings settings_;
-  std::map<int, Received> newest_;
+  std::map<int, std::map<std::uint32_t, ObjectPlan>> received_;  // awaited id -> its plans by cycle (the newest few)
   std::optional<std::uint32_t> pending_;
   long last_answered_ = -1;
   double waiting_since_ = 0.0;
