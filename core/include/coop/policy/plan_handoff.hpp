@@ -4,7 +4,8 @@
 // and no clock of its own: the caller passes the time (s, any monotonic origin).
 //
 // Rules (docs/architecture.md, "Policies"), for the cycle k of the newest state not yet answered:
-//  1. Each awaited agent's newest plan is kept; a plan of cycle k from every awaited agent: solve with them.
+//  1. Each awaited agent's plans are kept by cycle, and at cycle k its newest of cycle k or older is the one
+//     used (one of a later cycle waits for its cycle); a plan of cycle k from every awaited agent: solve.
 //  2. The wait for them starts when the state of cycle k arrives; it lasts `startup_wait_s` until a plan from
 //     every awaited agent has arrived once (the first plans come from a cold solve), `plan_wait_s` after.
 //  3. Past the wait, each awaited plan is used moved on by its age (k - its cycle) and the handoff is late
