@@ -2,7 +2,6 @@
 
 #include <unistd.h>
 
-#include <algorithm>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -149,14 +148,10 @@ class JsonLines : public dds::SampleSink {
 
 int echo(const Options& o) {
   dds::install_stop_signals();
-  const auto& known = dds::Observer::topic_names();
-  for (const auto& t : o.topics)
-    if (std::find(known.begin(), known.end(), t) == known.end()) {
-      std::cerr << "coop echo: unknown topic '" << t << "' (known:";
-      for (const auto& n : known) std::cerr << " " << n;
-      std::cerr << ")\n";
-      return code(ExitCode::bad_input);
-    }
+  if (const std::string wrong = dds::Observer::unknown_topic(o.topics); !wrong.empty()) {  // before joining the domain
+    std::cerr << "coop echo: " << wrong << "\n";
+    return code(ExitCode::bad_input);
+  }
   std::optional<scenario::Scenario> sc;
   std::uint64_t mission_hash = 0;
   if (!o.scenario_path.empty()) {

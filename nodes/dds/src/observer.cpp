@@ -41,16 +41,21 @@ const std::vector<std::string>& Observer::topic_names() {
   return names;
 }
 
-Observer::~Observer() = default;
-
-Observer::Observer(const Participant& p, const Topics& t, const std::vector<std::string>& topics, const scenario::Scenario* mission,
-                   std::uint64_t mission_file_hash) {
+std::string Observer::unknown_topic(const std::vector<std::string>& topics) {
   for (const auto& name : topics)
     if (std::find(topic_names().begin(), topic_names().end(), name) == topic_names().end()) {
       std::string known;
       for (const auto& n : topic_names()) known += (known.empty() ? "" : ", ") + n;
-      throw Error("unknown topic '" + name + "' (known: " + known + ")");
+      return "unknown topic '" + name + "' (known: " + known + ")";
     }
+  return "";
+}
+
+Observer::~Observer() = default;
+
+Observer::Observer(const Participant& p, const Topics& t, const std::vector<std::string>& topics, const scenario::Scenario* mission,
+                   std::uint64_t mission_file_hash) {
+  if (const std::string wrong = unknown_topic(topics); !wrong.empty()) throw Error(wrong);
   // `topic()`: the topic (made only when wanted: under access control only a granted one can be);
   // `taken(checker, sample, writer, participant)`: whether the participants take it (the checker says why not)
   auto add = [&](const std::string& name, auto topic, void (*qos)(const Qos&), auto taken) {

@@ -33,6 +33,8 @@ class Observer {
  public:
   /// The topics' names, in docs/dds.md's order.
   static const std::vector<std::string>& topic_names();
+  /// What is wrong with a list of topic names: "unknown topic 'X' (known: ...)", or empty when each is known.
+  static std::string unknown_topic(const std::vector<std::string>& topics);
   /// Readers of `topics` (names from topic_names(); empty: every one). With a mission (its scenario and the
   /// FNV-1a hash of its file), each sample is checked. Throws Error naming an unknown topic.
   Observer(const Participant& p, const Topics& t, const std::vector<std::string>& topics,
