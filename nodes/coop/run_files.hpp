@@ -1,5 +1,5 @@
 #pragma once
-// A recorded run's folder (docs/formats.md): summary.json, trajectory.csv, scenario.yaml, and figures/ with
+// A recorded run's folder (docs/run-format.md): summary.json, trajectory.csv, scenario.yaml, and figures/ with
 // report.html; and the summary's lines on stdout. Shared by `coop run` and `coop record`.
 #include <string>
 
