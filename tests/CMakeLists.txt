@@ -161,9 +161,9 @@ add_test(NAME Netns.APartitionStopsBothHalvesOfTheTeamWithinThreePeriods COMMAND
 # the delay budget of the product's build: under the sanitizers each solve is 3-5x slower and the chain over
 # the slow link no longer fits the period (measured: cycle median 147 ms), so not there
 if(NOT COOP_SANITIZE)
-  add_test(NAME Netns.TheRealTimeClockRunsCleanOverALinkWith10msDelayAnd2PercentLoss
+  add_test(NAME Netns.TheRealTimeTeamHoldsOverALinkWith10msDelayAnd2PercentLoss
            COMMAND ${netns_test} impaired ${CMAKE_BINARY_DIR} 0.01 0.02 clean)
-  set_tests_properties(Netns.TheRealTimeClockRunsCleanOverALinkWith10msDelayAnd2PercentLoss PROPERTIES
+  set_tests_properties(Netns.TheRealTimeTeamHoldsOverALinkWith10msDelayAnd2PercentLoss PROPERTIES
                        LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 endif()
 set_tests_properties(Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOneProcess

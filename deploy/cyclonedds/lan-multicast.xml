@@ -14,5 +14,12 @@
       <SPDPInterval>1s</SPDPInterval>
       <LeaseDuration>3s</LeaseDuration>
     </Discovery>
+    <!-- a reliable writer's heartbeat every 10 ms while a sample is unacknowledged (Cyclone's default 100 ms):
+         a lost sample is repaired within a fraction of the 100 ms period instead of a period later
+         (docs/deploy.md, "Delay and loss": 10 ms one way and 2 % loss, 9-12 periods short of a command in 200
+         with the default, none with this) -->
+    <Internal>
+      <HeartbeatInterval min="5ms" minsched="5ms" max="100ms">10ms</HeartbeatInterval>
+    </Internal>
   </Domain>
 </CycloneDDS>

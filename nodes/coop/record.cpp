@@ -55,7 +55,8 @@ int record(const Options& o) {
   const double first_sample_deadline = start + o.start_timeout_s;
   std::optional<double> run_deadline;  // from the first sample: every cycle within the lock-step timeout
   std::optional<double> finished_at;
-  while (!record.done()) {
+  std::optional<double> done_at;
+  for (;;) {
     loop_turned();
     if (dds::stop_requested()) {
       failure = "interrupted";
@@ -67,6 +68,9 @@ int record(const Options& o) {
       break;
     }
     const double now = dds::monotonic_s();
+    // every cycle is in; the sim's last status (its deadline misses, counted to the end) follows by a few ms
+    if (record.done() && !done_at) done_at = now;
+    if (done_at && (record.sim_ended() || now > *done_at + 3.0)) break;
     if (record.heard() && !run_deadline) {
       spdlog::info("coop record: {} started", sc.name);
       notifier.status("recording " + sc.name);

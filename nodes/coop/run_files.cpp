@@ -45,8 +45,8 @@ void print(const run::Summary& s, const std::string& dir, bool report) {
               s.final_error_angle_rad, s.min_obstacle_clearance_m, s.max_grasp_error_position_m);
   for (const auto& [name, st] : s.solve_time_ms)
     std::printf("  %s solve: median %.2f ms, p90 %.2f ms, max %.2f ms\n", name.c_str(), st.median, st.p90, st.max);
-  std::printf("  %d steps in %.2f s of wall time; fallbacks %d, solver failures %d\n", s.steps, s.wall_time_s, s.fallbacks,
-              s.solver_failures);
+  std::printf("  %d steps in %.2f s of wall time; fallbacks %d, solver failures %d%s\n", s.steps, s.wall_time_s, s.fallbacks,
+              s.solver_failures, s.recoveries > 0 ? (", recoveries " + std::to_string(s.recoveries)).c_str() : "");
   for (const auto& f : failures) std::printf("  failed: %s\n", f.c_str());
   std::printf("  results in %s%s\n", dir.c_str(), report ? " (report.html)" : "");
   std::fflush(stdout);

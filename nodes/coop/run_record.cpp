@@ -116,6 +116,9 @@ void RunRecord::take_statuses() {  // the participants' counts of dropped sample
     if (checker_.status(s, dds::participant_of(status_reader_.handle(), info.publication_handle))) {
       dropped_by_[dds::text(s.name)] = s.dropped_samples;
       deadline_misses_ = std::max(deadline_misses_, s.deadline_misses);
+      if (dds::text(s.name) == kSimName && (s.state == coop_LIFECYCLE_FINISHED || s.state == coop_LIFECYCLE_STOPPED ||
+                                            s.state == coop_LIFECYCLE_FAILED))
+        sim_ended_ = true;
     }
   });
 }

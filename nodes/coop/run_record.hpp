@@ -35,6 +35,8 @@ class RunRecord {
   int next_cycle() const { return assembler_.next_cycle(); }
   /// A participant said "finished" (the last cycle is done).
   bool finished() const { return finished_; }
+  /// The sim's last status has come (FINISHED, STOPPED or FAILED): its final counts (deadline misses) are in.
+  bool sim_ended() const { return sim_ended_; }
   /// Whether any sample of the run has arrived.
   bool heard() const { return heard_; }
   /// Why the run failed as its participants said it (a Stop with another reason), or empty.
@@ -86,6 +88,7 @@ class RunRecord {
   std::vector<double> frame_to_state_ms_, command_to_wire_ms_;
   std::map<std::uint32_t, dds::ActuatorStatusSample> last_actuator_;  // agent id -> its newest status
   bool finished_ = false;
+  bool sim_ended_ = false;
   bool heard_ = false;
   std::string failure_;
 };

@@ -15,8 +15,8 @@
 #   netns_test.sh impaired BUILD_DIR DELAY_S LOSS [EXPECT]
 #                                    robot 2's link with a one-way delay and a loss (coop_link_emulator: this kernel
 #                                    has no netem), the real-time clock: prints converged, deadline misses, cycle
-#                                    times; EXPECT=clean fails on a deadline miss, a cycle (p90) longer than the
-#                                    period, a collision or a bound broken
+#                                    times; EXPECT=clean fails on more than one deadline miss in 40 periods, a cycle (p90) longer than the
+#                                    period, a collision, a bound broken or a step without a plan
 # Needs root and iproute2 (exit 77 without). Every namespace, link and process is the test's own and removed at
 # its end; the bridge has no route out.
 set -euo pipefail
@@ -237,15 +237,19 @@ s = json.load(open(sys.argv[1]))
 delay, loss, codes, expect = float(sys.argv[2]), float(sys.argv[3]), sys.argv[4], sys.argv[5]
 solves = s["solve_time_ms"]
 print("[netns-test] robot 2's link: %.0f ms one way, %.0f %% loss: exit codes %s; converged %s (at %s s); %d deadline misses; "
-      "cycle median %.1f / p90 %.1f / max %.1f ms; min clearance %.1f mm; bound violation %.1e"
+      "cycle median %.1f / p90 %.1f / max %.1f ms; min clearance %.1f mm; bound violation %.1e; %d steps without a plan; "
+      "grasp error %.1f mm / %.3f rad"
       % (delay * 1e3, loss * 100, codes, s["converged"], s.get("converged_at_s"), s["deadline_misses"],
-         s["cycle_time_ms"]["median"], s["cycle_time_ms"]["p90"], s["cycle_time_ms"]["max"], s["min_obstacle_clearance"] * 1e3, s["max_bound_violation"]))
-# clean: every cycle's commands in time, no collision, no bound broken, every participant ended well (the
+         s["cycle_time_ms"]["median"], s["cycle_time_ms"]["p90"], s["cycle_time_ms"]["max"], s["min_obstacle_clearance"] * 1e3, s["max_bound_violation"],
+         s["stops"], s["max_grasp_error"]["position"] * 1e3, s["max_grasp_error"]["angle"]))
+# clean: at most one period in 40 short of a command (2 % loss costs a period now and then: a sample and its
+# repair both lost; docs/deploy.md), no collision, no bound broken, every participant ended well (the
 # recorder's own exit is the task's verdict: the margin makes 5.2.2 converge later than its 20 s)
 participants_ok = codes.split()[1:] == ["0", "0", "0"] and codes.split()[0] in ("0", "1")
 # and the chain (state out, every command back) within the 0.1 s period at p90
-clean = (s["deadline_misses"] == 0 and s["cycle_time_ms"]["p90"] <= 100.0 and s["min_obstacle_clearance"] > 0
-         and s["max_bound_violation"] <= 1e-9 and participants_ok)
+# and every robot moved on a plan of its own at every step (no follower left standing: "stops")
+clean = (s["deadline_misses"] <= s["steps"] // 40 and s["cycle_time_ms"]["p90"] <= 100.0 and s["min_obstacle_clearance"] > 0
+         and s["max_bound_violation"] <= 1e-9 and s["stops"] == 0 and participants_ok)
 sys.exit(0 if expect != "clean" or clean else 1)
 PY
     ;;

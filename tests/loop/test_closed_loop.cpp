@@ -159,3 +159,41 @@ TEST(ClosedLoop, EverySolverDoesTheThesisTasks) {
     }
 }
 
+
+TEST(ClosedLoop, AFollowerWhoseCommandWasLostCatchesUpWithItsLeader) {
+  // On the real-time clock a command lost on the way expires and the sim stops that robot for a period (CI saw
+  // it over a link with 2 % loss): the follower stands while the leader moves on and dips under the obstacle.
+  // Its hard-coupled problem is then infeasible; the follower must catch up (its relaxed problem plans) and
+  // the team go on, not stand still (in one process) or drift apart (over DDS the leader went on alone).
+  auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml");
+  const auto models = sc.agent_models();
+  const auto& eps = *sc.coupling_tolerance;
+  control::TeamController team(sc);
+  std::vector<Eigen::VectorXd> q;
+  for (const auto& a : sc.agents) q.push_back(a.initial);
+  const auto spread = [&] { return (models[0].object_pose(q[0]) - models[1].object_pose(q[1])).head<3>().cwiseAbs().maxCoeff(); };
+  constexpr int kLost = 12;  // the follower's commands of cycles 12 and 13 never come (as the leader dips)
+  double lag = 0.0, worst_after = 0.0;
+  int stopped = 0, recovering = 0, last_recovery = -1;
+  for (int k = 0; k < 200; ++k) {
+    const control::TeamCommand cmd = team.step(q);
+    for (const auto& r : cmd.reports) {
+      stopped += r.source == policy::PlanSource::stopped;
+      if (r.source == policy::PlanSource::recovering) {
+        ++recovering;
+        last_recovery = k;
+      }
+    }
+    for (std::size_t i = 0; i < q.size(); ++i)
+      if (!(i == 1 && (k == kLost || k == kLost + 1))) q[i] += sc.sampling_time_s * cmd.inputs[i];
+    if (k == kLost + 1) lag = spread();
+    if (k > kLost + 10) worst_after = std::max(worst_after, spread());
+  }
+  EXPECT_GT(lag, eps.position_m) << "the lost commands put the follower outside the coupling bound";
+  EXPECT_EQ(stopped, 0) << "no robot stopped";
+  EXPECT_GE(last_recovery, kLost) << "the follower recovered by its relaxed problem";
+  EXPECT_LE(last_recovery, kLost + 10) << "and for a few periods only (" << recovering << " steps)";
+  EXPECT_LE(worst_after, eps.position_m * 1.001) << "within the coupling bound again";
+  const model::Pose5 goal = models[0].object_pose(sc.agents[0].goal);
+  EXPECT_LE((models[0].object_pose(q[0]) - goal).head<3>().norm(), sc.goal_tolerance.position_m) << "the team reached the goal";
+}

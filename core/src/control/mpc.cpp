@@ -40,6 +40,8 @@ void MpcController::set_initial_guess(const std::vector<VectorXd>& states, const
                 std::to_string(n) + " inputs");
   ipopt_.set_guess({states, inputs, {}, {}});
   started_ = true;
+  guess_ready_ = true;  // the next solve starts from it, not from the last solution moved on
+  primary_ready_ = false;  // the SQP's own iterate is older: Ipopt solves from the guess, then hands over
 }
 
 VectorXd MpcController::clamp_input(int stage, const VectorXd& u) const {

@@ -118,6 +118,16 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
       c.higher_ranked_bounds.push_back(*sc.agents[j].bound);
     }
   }
+  if (c.follower && !c.soft.coupling) {
+    AgentProblemConfig relaxed = c;
+    relaxed.soft.coupling = true;
+    auto problem = std::make_unique<AgentProblem>(std::move(relaxed));
+    recovery_problem_ = problem.get();
+    SolverSettings settings = solver_settings(sc);
+    settings.startup_time_budget_s = 0.0;  // it starts mid-run: the period's budget
+    recovery_ = std::make_unique<MpcController>(std::move(problem), settings);
+    recovery_bound_ = {kRecoveryBound * c.coupling.position_m, kRecoveryBound * c.coupling.angle_rad};
+  }
   auto problem = std::make_unique<AgentProblem>(std::move(c));
   problem_ = problem.get();
   mpc_ = std::make_unique<MpcController>(std::move(problem), solver_settings(sc));
@@ -125,10 +135,44 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
 
 const AgentProblem& DnmpcAgent::problem() const { return *problem_; }
 
+namespace {
+
+// a plan moved on by one step: the guess for the next step's solve
+std::pair<std::vector<VectorXd>, std::vector<VectorXd>> moved_on(const Plan& plan) {
+  std::vector<VectorXd> states(plan.states.begin() + 1, plan.states.end()), inputs(plan.inputs.begin() + 1, plan.inputs.end());
+  states.push_back(plan.states.back());
+  inputs.push_back(plan.inputs.back());
+  return {std::move(states), std::move(inputs)};
+}
+
+// the largest coupling violation (m or rad) at which the relaxed plan counts as meeting the hard bound
+constexpr double kCouplingMet = 1e-6;
+
+}  // namespace
+
+bool DnmpcAgent::may_recover(const VectorXd& state, const policy::ObjectPlan& leader) const {
+  const model::Pose5 off = model_.object_pose(state.head(model_.dof())) - leader.object_poses.front();
+  return off.head<3>().cwiseAbs().maxCoeff() <= recovery_bound_.position_m &&
+         off.tail<2>().cwiseAbs().maxCoeff() <= recovery_bound_.angle_rad;
+}
+
+const Plan& DnmpcAgent::recover(const VectorXd& state) {
+  ++recovery_steps_;
+  const Plan& plan = recovery_->step(state);
+  if (!plan.result.usable()) return plan;  // moved on or stopped, as any failed solve
+  if (plan.result.max_slack > kCouplingMet) {
+    recovery_->label_plan(policy::PlanSource::recovering);
+  } else {
+    hand_back_ = true;
+  }
+  return plan;
+}
+
 const Plan& DnmpcAgent::step(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher) {
   if (!is_leader()) {
     if (leader == nullptr) throw Error("DnmpcAgent " + std::to_string(id_) + ": a follower needs the leader's plan");
     problem_->set_leader_plan(leader->object_poses, leader->object_velocities);
+    if (recovery_problem_) recovery_problem_->set_leader_plan(leader->object_poses, leader->object_velocities);
   }
   if (higher.size() != avoided_.size())
     throw Error("DnmpcAgent " + std::to_string(id_) + ": expected " + std::to_string(avoided_.size()) +
@@ -137,8 +181,22 @@ const Plan& DnmpcAgent::step(const VectorXd& state, const policy::ObjectPlan* le
     std::vector<std::vector<Eigen::Vector3d>> bases;
     for (const policy::ObjectPlan* p : higher) bases.push_back(p->base_poses);
     problem_->set_higher_ranked_bases(bases);
+    if (recovery_problem_) recovery_problem_->set_higher_ranked_bases(bases);
   }
-  return mpc_->step(state);
+  if (hand_back_) {  // the recovery's last plan met the bound: the hard problem starts from it
+    const auto [states, inputs] = moved_on(recovery_->plan());
+    mpc_->set_initial_guess(states, inputs);
+    recovering_ = hand_back_ = false;
+  }
+  if (recovering_ && !may_recover(state, *leader)) recovering_ = false;  // drifted off: the hard problem's verdict
+  if (recovering_) return recover(state);
+  const Plan& plan = mpc_->step(state);
+  if (plan.result.usable() || !recovery_ || !may_recover(state, *leader)) return plan;
+  // the hard-coupled problem failed (the follower is too far from the leader's plan to meet the bound at
+  // the next stage, or its solver gave up): the relaxed one plans this step from where the hard one was
+  if (!plan.inputs.empty()) recovery_->set_initial_guess(plan.states, plan.inputs);
+  recovering_ = true;
+  return recover(state);
 }
 
 namespace {
@@ -163,7 +221,7 @@ policy::ObjectPlan DnmpcAgent::object_plan() const {
   p.priority_rank = rank_;
   const int n = model_.dof();
   Eigen::MatrixXd j(model::kPoseDim, n);
-  for (const VectorXd& x : mpc_->plan().states) {
+  for (const VectorXd& x : active().plan().states) {
     p.object_poses.push_back(model_.object_pose(x.head(n)));
     p.base_poses.push_back(x.head<3>());
     if (dynamic_) {

@@ -25,12 +25,13 @@ std::string to_string(PlanSource s) {
     case PlanSource::solved: return "solved";
     case PlanSource::fallback: return "fallback";
     case PlanSource::stopped: return "stopped";
+    case PlanSource::recovering: return "recovering";
   }
   return "?";
 }
 
 std::optional<PlanSource> parse_plan_source(const std::string& text) {
-  return parse_name(text, {PlanSource::solved, PlanSource::fallback, PlanSource::stopped});
+  return parse_name(text, {PlanSource::solved, PlanSource::fallback, PlanSource::stopped, PlanSource::recovering});
 }
 
 }  // namespace coop::policy

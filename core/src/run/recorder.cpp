@@ -172,6 +172,7 @@ Summary Recorder::summary(const std::string& transport, double wall_time_s) cons
       find(iters).push_back(solve.iterations);
       if (solve.status != ocp::SolveStatus::solved && solve.status != ocp::SolveStatus::acceptable) ++s.solver_failures;
       if (solve.source == policy::PlanSource::fallback) ++s.fallbacks;
+      if (solve.source == policy::PlanSource::recovering) ++s.recoveries;
       auto per = std::find_if(s.solver_steps.begin(), s.solver_steps.end(), [&](const auto& e) { return e.first == solve.name; });
       if (per == s.solver_steps.end()) per = s.solver_steps.insert(s.solver_steps.end(), {solve.name, {}});
       ++per->second[ocp::to_string(solve.solver)];
@@ -248,6 +249,7 @@ std::string Summary::to_json() const {
   for (const auto& [name, counts] : solver_steps) per_solver[name] = counts;
   j["solver_steps"] = per_solver;
   j["stops"] = stops;
+  j["recoveries"] = recoveries;
   j["dropped_samples"] = dropped_samples;
   j["peak_memory_mb"] = peak_memory_mb;
   if (device_path) {

@@ -57,8 +57,11 @@ class MpcController {
   ocp::SolverKind solver_kind() const { return kind_; }
   /// Steps whose SQP / RTI solve was replaced by Ipopt (start-up excluded).
   int ipopt_fallbacks() const { return ipopt_fallbacks_; }
-  /// Primal guess for the first solve (e.g. the state held still); otherwise the state is repeated.
+  /// Primal guess for the next solve (e.g. the state held still, or another controller's plan moved on to
+  /// the next step); without one the first solve starts from the state repeated.
   void set_initial_guess(const std::vector<VectorXd>& states, const std::vector<VectorXd>& inputs);
+  /// Labels this step's plan (a caller that knows more of it than the solver: DnmpcAgent's recovery).
+  void label_plan(policy::PlanSource source) { plan_.source = source; }
 
  private:
   void shift_plan();

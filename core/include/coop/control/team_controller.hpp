@@ -39,9 +39,15 @@ class DnmpcAgent {
   VectorXd stop_input(const VectorXd& state) const;
   /// The next step's work that needs neither the state nor the plans (MpcController::prepare): call it after
   /// a step's outputs are out, and the next step after the leader's plan comes is the feedback alone.
-  void prepare() { mpc_->prepare(); }
+  void prepare() { active().prepare(); }
   policy::ObjectPlan object_plan() const;
   const AgentProblem& problem() const;
+  /// A follower whose hard-coupled problem fails while it is at most this many coupling tolerances off the
+  /// leader's plan (e.g. it stood for a period whose command was lost) plans with the coupling relaxed until
+  /// it meets the bound again; farther off (a grasp lost, a wrong measurement) it stops.
+  static constexpr double kRecoveryBound = 3.0;
+  /// Steps planned by the recovery (the coupling relaxed) since the start.
+  int recovery_steps() const { return recovery_steps_; }
 
  private:
   int id_, rank_;
@@ -50,8 +56,22 @@ class DnmpcAgent {
   VectorXd input_min_, input_max_;
   std::vector<int> avoided_;
   model::AgentModel model_;
+  MpcController& active() { return recovering_ ? *recovery_ : *mpc_; }
+  const MpcController& active() const { return recovering_ ? *recovery_ : *mpc_; }
+  const Plan& recover(const VectorXd& state);
+  bool may_recover(const VectorXd& state, const policy::ObjectPlan& leader) const;
+
   std::unique_ptr<MpcController> mpc_;
   AgentProblem* problem_;  // owned by mpc_
+  // a follower with hard coupling: the same problem with the coupling as an exact L1 penalty, which is
+  // feasible from any state; it plans while the hard one cannot (a follower left behind), until its plan
+  // meets the coupling bound again
+  std::unique_ptr<MpcController> recovery_;
+  AgentProblem* recovery_problem_ = nullptr;  // owned by recovery_
+  PoseTolerance recovery_bound_;  // the farthest off the leader's plan (now) the follower recovers from
+  bool recovering_ = false;
+  bool hand_back_ = false;  // the recovery's last plan met the bound: the next step is the hard problem's
+  int recovery_steps_ = 0;
 };
 
 class CnmpcTeam {

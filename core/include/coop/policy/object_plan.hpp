@@ -15,7 +15,9 @@ namespace coop::policy {
 
 /// Where the input applied this period came from: this period's solve, the previous plan moved on (a
 /// fallback), or nothing left to apply (the robot is stopped).
-enum class PlanSource { solved, fallback, stopped };
+/// Where a step's plan came from: solved now; the last plan moved on (its solve failed); none (hold still);
+/// or, for a follower whose hard-coupled problem failed, solved with the coupling relaxed (it catches up).
+enum class PlanSource { solved, fallback, stopped, recovering };
 std::string to_string(PlanSource s);
 std::optional<PlanSource> parse_plan_source(const std::string& text);
 

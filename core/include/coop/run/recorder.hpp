@@ -87,6 +87,7 @@ struct Summary {
   std::vector<std::pair<std::string, Stats>> iterations;
   Stats cycle_time_ms;
   int solver_failures = 0, deadline_misses = 0, fallbacks = 0, stops = 0;
+  int recoveries = 0;  ///< follower steps planned with the coupling relaxed (a follower catching up)
   std::vector<std::pair<std::string, std::map<std::string, int>>> solver_steps;  ///< per controller: steps per solver
   int dropped_samples = 0;      ///< invalid DDS samples the participants dropped (dds transport)
   double peak_memory_mb = 0.0;  ///< the running process's peak resident set (0: not measured)

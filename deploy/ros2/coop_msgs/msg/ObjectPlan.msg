@@ -9,7 +9,7 @@ float64[<=1005] object_poses       # [x, y, z, roll, yaw] per step
 float64[<=1005] object_velocities  # the dynamic model's; empty for the kinematic
 float64[<=603] base_poses          # [x, y, yaw] per step
 string<=16 status                  # solved, acceptable, iteration_limit, time_limit, infeasible, failed
-string<=16 source                  # solved, fallback, stopped
+string<=16 source                  # solved, fallback, stopped, recovering
 string<=8 solver                   # ipopt, sqp, rti
 uint32 iterations
 float64 solve_time_ms
