@@ -163,7 +163,10 @@ add_test(NAME Netns.APartitionStopsBothHalvesOfTheTeamWithinThreePeriods COMMAND
 if(NOT COOP_SANITIZE)
   add_test(NAME Netns.TheRealTimeTeamHoldsOverALinkWith10msDelayAnd2PercentLoss
            COMMAND ${netns_test} impaired ${CMAKE_BINARY_DIR} 0.01 0.02 clean)
-  set_tests_properties(Netns.TheRealTimeTeamHoldsOverALinkWith10msDelayAnd2PercentLoss PROPERTIES
+  add_test(NAME Netns.OverALinkSlowerThanThePeriodTheTeamStopsNamingTheFollowerLeftBehind
+           COMMAND ${netns_test} impaired ${CMAKE_BINARY_DIR} 0.05 0 stops)
+  set_tests_properties(Netns.TheRealTimeTeamHoldsOverALinkWith10msDelayAnd2PercentLoss
+                       Netns.OverALinkSlowerThanThePeriodTheTeamStopsNamingTheFollowerLeftBehind PROPERTIES
                        LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 endif()
 set_tests_properties(Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOneProcess

@@ -64,6 +64,14 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
   // this agent's newest state not yet answered (handoff.pending() its cycle): q, or [q; q'] for the dynamic model
   Eigen::VectorXd pending_state;
   std::uint32_t last_cycle = 0;
+  // this robot stopped, and a Stop for the team saying why (every participant ends)
+  const auto stop_team = [&](std::uint32_t k, const std::string& why) {
+    spdlog::error("{}", why);
+    write_command(command_writer, my_id, k, agent.stop_input(pending_state), name, 0.0, coop_COMMAND_STOP);
+    write_stop(stop_writer, name, k, why);
+    dds_wait_for_acks(stop_writer.handle(), DDS_SECS(1));
+    return ExitCode::participant_failed;
+  };
   for (;;) {
     // read
     std::string reason;
@@ -100,20 +108,19 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
         write_command(command_writer, my_id, k, agent.stop_input(pending_state), name, 0.0, command_mode(sc, false));
         ctx.report(coop_LIFECYCLE_RUNNING, k, "", 0.0, late);
         break;
-      case policy::PlanHandoff::Verdict::stop: {
-        const std::string why = name + ": " + d.why;
-        spdlog::error("{}", why);
-        write_command(command_writer, my_id, k, agent.stop_input(pending_state), name, 0.0, coop_COMMAND_STOP);
-        write_stop(stop_writer, name, k, why);
-        dds_wait_for_acks(stop_writer.handle(), DDS_SECS(1));
-        return ExitCode::participant_failed;
-      }
+      case policy::PlanHandoff::Verdict::stop:
+        return stop_team(k, name + ": " + d.why);
       case policy::PlanHandoff::Verdict::solve:
       case policy::PlanHandoff::Verdict::solve_late: {
         const policy::ObjectPlan* leader = agent.is_leader() ? nullptr : &d.plans.at(leader_id);
         std::vector<const policy::ObjectPlan*> higher;
         for (int j : agent.avoided_agents()) higher.push_back(&d.plans.at(sc.agents[j].id));
         const control::Plan& plan = agent.step(pending_state, leader, higher);
+        if (!agent.is_leader() && plan.source == policy::PlanSource::stopped) {
+          // a follower with no plan left stands, and the leader would drag the object through the grasp: the
+          // team stops (in one process the team holds still instead, control::TeamController)
+          return stop_team(k, name + ": no plan left: it cannot follow the leader's plan (" + ocp::to_string(plan.result.status) + ")");
+        }
         const policy::ObjectPlan object_plan = agent.object_plan();
         policy::SolveReport report{name, plan.result, plan.source, object_plan.object_poses};
         if (d.verdict == policy::PlanHandoff::Verdict::solve_late) report.source = policy::PlanSource::fallback;  // flagged

@@ -63,13 +63,11 @@ int record(const Options& o) {
       break;
     }
     record.take();
-    if (!record.failure().empty()) {
-      failure = record.failure();
-      break;
-    }
     const double now = dds::monotonic_s();
-    // every cycle is in; the sim's last status (its deadline misses, counted to the end) follows by a few ms
-    if (record.done() && !done_at) done_at = now;
+    if (!record.failure().empty() && failure.empty()) failure = record.failure();
+    // every cycle is in, or the team stopped; the sim's last status (its deadline misses, counted to the end)
+    // follows by a few ms
+    if ((record.done() || !failure.empty()) && !done_at) done_at = now;
     if (done_at && (record.sim_ended() || now > *done_at + 3.0)) break;
     if (record.heard() && !run_deadline) {
       spdlog::info("coop record: {} started", sc.name);

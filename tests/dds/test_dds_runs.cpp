@@ -332,10 +332,16 @@ TEST(DdsRun, TransportDelayIsTheSameOverDdsAsInProcess) {
 
 TEST(DdsRun, CommandsLaterThanTheLockstepTimeoutAreDeadlineMissesAndTheRunGoesOn) {
   const std::string out = temp_dir("deadline");
-  // the follower waits 0.4 s for a plan that is 0.3 s late every 10th cycle; the sim waits only 0.1 s
-  const auto r = run_thesis_522("--domain 108 --lockstep-timeout 0.1 --plan-wait 0.4 --inject-leader-plan-delay 0.3", out);
+  // the follower waits 0.4 s for a plan that is 0.3 s late every 10th cycle; the sim waits only 0.1 s. Its robot
+  // then stands for periods, farther behind than the hard coupling's recovery reaches (the team would stop,
+  // agent-2 saying it cannot follow): the follower's coupling is soft here, so it always has a plan
+  coop_test::write_scenario_variant(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml", "simulation:",
+                                    "controller:\n  soft_constraints: {coupling: true}\nsimulation:", out + "/soft.yaml");
+  const auto r = coop_test::run_coop("run " + out + "/soft.yaml --quiet --no-report --domain 108 --lockstep-timeout 0.1 "
+                                     "--plan-wait 0.4 --inject-leader-plan-delay 0.3 --out " + out + "/run");
+  const std::string run_dir = out + "/run";
   EXPECT_NE(r.exit_code, 3) << r.output;  // the run ends normally, whatever became of the task
-  const auto s = summary_of(out);
+  const auto s = summary_of(run_dir);
   EXPECT_GE(s["deadline_misses"].get<int>(), 20);
   EXPECT_EQ(s["steps"].get<int>(), 200) << "every cycle recorded, missed commands as the zero the sim applied";
   EXPECT_LE(s["max_bound_violation"].get<double>(), 1e-9);

@@ -16,7 +16,8 @@
 #                                    robot 2's link with a one-way delay and a loss (coop_link_emulator: this kernel
 #                                    has no netem), the real-time clock: prints converged, deadline misses, cycle
 #                                    times; EXPECT=clean fails on more than one deadline miss in 40 periods, a cycle (p90) longer than the
-#                                    period, a collision, a bound broken or a step without a plan
+#                                    period, a collision, a bound broken or a step without a plan; EXPECT=stops
+#                                    asks that the team stop (exit 3), agent 2 saying it cannot follow
 # Needs root and iproute2 (exit 77 without). Every namespace, link and process is the test's own and removed at
 # its end; the bridge has no route out.
 set -euo pipefail
@@ -229,6 +230,16 @@ case "$mode" in
     make_realtime_variant
     start_team "$lan_profile" "$realtime" impaired
     wait_team 90
+    if [ "$expect" = stops ]; then
+      # the chain over the link longer than the period: robot 2's commands always late, the follower left
+      # behind for good; the team stops, naming it, rather than the leader dragging the object away
+      say "robot 2's link $link_delay s one way: exit codes (recorder, agent 1, agent 2, sim): ${codes[*]}"
+      [ "${codes[*]}" = "3 3 3 3" ] || fail "every participant ends with exit 3 (stopped): ${codes[*]}"
+      grep -q "Stop from agent-2: agent-2: no plan left: it cannot follow the leader's plan" "$work/impaired-sim.log" ||
+        fail "the sim does not say that agent 2 could not follow"
+      say "passed"
+      exit 0
+    fi
     run=$(ls -d "$work/runs-impaired"/thesis-5.2.2-kinematic-dnmpc-* 2> /dev/null || true)
     [ -n "$run" ] || fail "no run recorded (exit codes ${codes[*]})"
     python3 - "$run/summary.json" "$link_delay" "$link_loss" "${codes[*]}" "$expect" <<'PY' || fail "not clean at this delay and loss"

@@ -161,7 +161,14 @@ std::optional<std::string> NodeContext::lost_peer() {
   take_peer_statuses();
   if (st.not_alive_count_change <= 0 && st.alive_count_change >= 0) return std::nullopt;
   const auto it = peer_writers_.find(st.last_publication_handle);
-  if (it == peer_writers_.end()) return std::nullopt;  // not a participant of this run (or not yet seen)
+  if (it == peer_writers_.end()) {
+    // the status names only the last writer to lapse, and reading it clears the count: when that one is no
+    // peer (the recorder's, cut off with the rest) the others that lapsed with it are peers all the same
+    if (st.not_alive_count_change > 1)
+      return "(not named: " + std::to_string(st.not_alive_count_change) +
+             " status writers' liveliness lapsed at once, the last no peer's)";
+    return std::nullopt;  // not a participant of this run (or not yet seen)
+  }
   const auto& [peer, last_state] = it->second;
   // a lapsed lease (killed, hung, cut off), or a writer that went away before its participant finished
   if (st.not_alive_count_change > 0) return peer + " (its liveliness lapsed)";
