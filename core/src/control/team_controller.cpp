@@ -137,14 +137,6 @@ const AgentProblem& DnmpcAgent::problem() const { return *problem_; }
 
 namespace {
 
-// a plan moved on by one step: the guess for the next step's solve
-std::pair<std::vector<VectorXd>, std::vector<VectorXd>> moved_on(const Plan& plan) {
-  std::vector<VectorXd> states(plan.states.begin() + 1, plan.states.end()), inputs(plan.inputs.begin() + 1, plan.inputs.end());
-  states.push_back(plan.states.back());
-  inputs.push_back(plan.inputs.back());
-  return {std::move(states), std::move(inputs)};
-}
-
 // the largest coupling violation (m or rad) at which the relaxed plan counts as meeting the hard bound
 constexpr double kCouplingMet = 1e-6;
 
@@ -184,8 +176,9 @@ const Plan& DnmpcAgent::step(const VectorXd& state, const policy::ObjectPlan* le
     if (recovery_problem_) recovery_problem_->set_higher_ranked_bases(bases);
   }
   if (hand_back_) {  // the recovery's last plan met the bound: the hard problem starts from it
-    const auto [states, inputs] = moved_on(recovery_->plan());
-    mpc_->set_initial_guess(states, inputs);
+    const Plan& last = recovery_->plan();
+    const ocp::StageTrajectory next = ocp::StageTrajectory{last.states, last.inputs, {}, {}}.shifted();
+    mpc_->set_initial_guess(next.states, next.inputs);
     recovering_ = hand_back_ = false;
   }
   if (recovering_ && !may_recover(state, *leader)) recovering_ = false;  // drifted off: the hard problem's verdict
