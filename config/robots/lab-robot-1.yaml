@@ -31,7 +31,8 @@ base:
   missed_replies_for_fault: 3
 mocap:
   body: base-1                # the QTM 6DOF body of this base
-  timeout: 0.15               # s: the own pose older than this stops the robot (frames come once per 0.1 s cycle)
+  timeout: 0.25               # s: the own pose older than this stops the robot (frames come once per 0.1 s
+                              # cycle: one frame late or lost is no fault, two in a row are)
 limits:
   base_speed: 0.2             # m/s (thesis 6.3)
   base_yaw_rate: 0.7          # rad/s

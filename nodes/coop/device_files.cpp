@@ -36,7 +36,8 @@ std::string robot_config(const scenario::AgentSpec& a, double sampling_time_s, c
     << "base:\n  device: " << base_device << "\n  baud: 115200\n  wheel_radius: 0.05\n"
     << "  half_wheelbase: 0.15\n  half_track: 0.15\n  wheel_sign: [1, -1, 1, -1]\n  ttl: 0.3\n"
     << "  reply_timeout: " << number(reply_timeout_s.value_or(0.02)) << "\n"
-    << "mocap:\n  body: base-" << id << "\n  timeout: " << number(1.5 * sampling_time_s) << "\n";
+    // the capture's frames come once per period: one late or lost is no fault, two in a row are
+    << "mocap:\n  body: base-" << id << "\n  timeout: " << number(2.5 * sampling_time_s) << "\n";
   return y.str();
 }
 

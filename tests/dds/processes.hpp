@@ -32,6 +32,20 @@ inline std::string read_file(const std::string& path) {
   return ss.str();
 }
 
+/// The warnings and errors in every participant log of a run (DIR/logs/*.log), each line after its log's
+/// name: what a failed run's assertion prints, so a failure on a CI machine says what happened there.
+inline std::string warnings_in_logs(const std::string& run_dir) {
+  std::string out;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(run_dir + "/logs", ec)) {
+    std::istringstream lines(read_file(entry.path().string()));
+    for (std::string line; std::getline(lines, line);)
+      if (line.find("[warning]") != std::string::npos || line.find("[error]") != std::string::npos)
+        out += entry.path().filename().string() + ": " + line + "\n";
+  }
+  return out.empty() ? "(no warning or error in " + run_dir + "/logs)\n" : out;
+}
+
 inline nlohmann::json summary_of(const std::string& dir) {
   std::ifstream in(dir + "/summary.json");
   return nlohmann::json::parse(in);

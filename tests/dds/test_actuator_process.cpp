@@ -129,7 +129,7 @@ TEST(ActuatorProcess, DrivesOnFreshCommandsLatchesOnAStopAndMovesAgainOnlyAfterA
   const double x_latched = world.state()[0];
 
   // an operator re-arms: still at rest until a fresh command, then it drives
-  // (the capture goes on meanwhile: a pose older than 0.15 s would be a fault of its own)
+  // (the capture goes on meanwhile: a pose older than mocap.timeout would be a fault of its own)
   auto rearming = std::async(std::launch::async, [] {
     return coop_test::run_coop("rearm --domain " + std::to_string(kDomain) + " --robot 1 --operator tester");
   });

@@ -23,7 +23,7 @@ const std::string kScenarios = std::string(COOP_SOURCE_DIR) + "/scenarios/";
 
 // A converged run through the devices, its drivers clean: every command taken, no reply lost or corrupt.
 void expect_converged_through_the_devices(const coop_test::CommandResult& r, const std::string& out, int agents) {
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_EQ(r.exit_code, 0) << r.output << coop_test::warnings_in_logs(out);
   const auto s = summary_of(out);
   EXPECT_TRUE(s["converged"].get<bool>());
   EXPECT_EQ(s["transport"], "dds+devices");
@@ -140,8 +140,9 @@ INSTANTIATE_TEST_SUITE_P(
         DeviceFault{"ServoOverload", "--inject-device-fault servo-overload@2", "actuator-1 stopped the team: arm: servo 2: overload", 0.5, 140},
         DeviceFault{"ArmUnplugged", "--inject-device-fault arm-unplug@2", "actuator-1 stopped the team: arm: serial link lost", 0.2, 141},
         DeviceFault{"BaseBoardReboots", "--inject-device-fault base-reboot@2", "actuator-1 stopped the team: base: the board rebooted", 0.2, 142},
-        // a pose older than 1.5 periods, judged every driver period
-        DeviceFault{"MocapStalls", "--inject-device-fault mocap-stall@2", "stopped the team: mocap: no pose of body base-", 0.3, 143},
+        // a pose older than 2.5 periods (mocap.timeout 0.25 s), judged every driver period: the last pose came
+        // up to a period before the stall, so within 0.25 s + a driver period of it
+        DeviceFault{"MocapStalls", "--inject-device-fault mocap-stall@2", "stopped the team: mocap: no pose of body base-", 0.35, 143},
         DeviceFault{"BodyUntracked", "--inject-device-fault untracked@2", "actuator-1 stopped the team: mocap: body base-1 not tracked", 0.3, 144}),
     [](const ::testing::TestParamInfo<DeviceFault>& info) { return std::string(info.param.name); });
 

@@ -190,7 +190,8 @@ TEST(FaultMonitor, AnUntrackedOrOldPoseIsAFault) {
   FaultMonitor m{FaultSettings{}};
   EXPECT_EQ(m.pose_age(5.0, "base-1"), std::nullopt);  // no pose yet: the start is not a fault
   EXPECT_EQ(m.pose(1.0, "base-1", true), std::nullopt);
-  EXPECT_EQ(m.pose_age(1.14, "base-1"), std::nullopt);
-  EXPECT_EQ(m.pose_age(1.2, "base-1"), "mocap: no pose of body base-1 for 0.20 s (limit 0.15)");
+  EXPECT_EQ(m.pose_age(1.2, "base-1"), std::nullopt);  // the frame of the next period lost: no fault
+  EXPECT_EQ(m.pose_age(1.24, "base-1"), std::nullopt);
+  EXPECT_EQ(m.pose_age(1.3, "base-1"), "mocap: no pose of body base-1 for 0.30 s (limit 0.25)");
   EXPECT_EQ(m.pose(1.2, "base-1", false), "mocap: body base-1 not tracked");
 }

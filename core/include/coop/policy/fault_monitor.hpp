@@ -15,7 +15,7 @@ namespace coop::policy {
 struct FaultSettings {
   int failed_reads_for_fault = 3;
   double fault_temperature_c = 60.0;
-  double pose_timeout_s = 0.15;
+  double pose_timeout_s = 0.25;
 };
 
 struct ServoStatusReport {

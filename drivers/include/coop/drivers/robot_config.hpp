@@ -35,7 +35,7 @@ struct RobotConfig {
   int failed_reads_for_fault = 3;     ///< consecutive periods without a joint's position
   BaseSettings base;
   std::string base_body;          ///< the motion-capture body of the base
-  double mocap_timeout_s = 0.15;  ///< the own base pose older than this (or untracked) stops the robot
+  double mocap_timeout_s = 0.25;  ///< the own base pose older than this (or untracked) stops the robot: 2.5 periods of 0.1 s
   policy::ActuatorLimits limits;  ///< per joint of q = [x_B, y_B, psi_B, alpha_1..]
 };
 
