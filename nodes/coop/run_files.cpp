@@ -41,8 +41,9 @@ void print(const run::Summary& s, const std::string& dir, bool report) {
   std::printf("%s (%s %s, %d agents, %s): %s\n", s.scenario.c_str(), s.model.c_str(), s.scheme.c_str(), s.agents, s.transport.c_str(),
               failures.empty() ? "converged" : "FAILED");
   if (s.converged) std::printf("  converged at %.1f s", s.converged_at_s);
-  std::printf("  final object error %.2e m / %.2e rad, min clearance %.2e m, max grasp error %.2e m\n", s.final_error_position_m,
-              s.final_error_angle_rad, s.min_obstacle_clearance_m, s.max_grasp_error_position_m);
+  std::printf("  final object error %.2e m / %.2e rad, min clearance %.2e m (%.2e m between samples), max grasp error %.2e m\n",
+              s.final_error_position_m, s.final_error_angle_rad, s.min_obstacle_clearance_m, s.min_obstacle_clearance_between_samples_m,
+              s.max_grasp_error_position_m);
   for (const auto& [name, st] : s.solve_time_ms)
     std::printf("  %s solve: median %.2f ms, p90 %.2f ms, max %.2f ms\n", name.c_str(), st.median, st.p90, st.max);
   std::printf("  %d steps in %.2f s of wall time; fallbacks %d, solver failures %d%s\n", s.steps, s.wall_time_s, s.fallbacks,

@@ -97,9 +97,9 @@ TEST(ClosedLoop, LeaderInAnyPriorityOrder) {
   expect_task_done(run_scenario(sc));
 }
 
-TEST(ClosedLoop, EulerDiscretizationOfTheCnmpcAlsoConverges) {
+TEST(ClosedLoop, Rk4DiscretizationOfTheCnmpcAlsoConverges) {
   auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.1-kinematic-cnmpc.yaml");
-  sc.controller.rk4 = false;
+  sc.controller.rk4 = true;
   expect_task_done(run_scenario(sc));
 }
 

@@ -138,7 +138,7 @@ TEST(Sqp, MatchesIpoptOnTheThesisDnmpcProblemsAtTheStartAndBesideTheObstacle) {
     expect_same_plans(r.problems[1], r.q[1], r.guesses[1]);
     const control::AgentProblem& leader = r.problems[0];
     if (steps > 0) {
-      EXPECT_LT(min_obstacle_function(leader, lp), 1e-6) << "the obstacle row is active";
+      EXPECT_LT(min_obstacle_function(leader, lp), 2 * ocp::kHardRowTolerance) << "the obstacle row is active (at its bound, tightened by kHardRowTolerance)";
     }
   }
 }
@@ -198,7 +198,7 @@ TEST(Sqp, RealTimeIterationInTroubleIsReplacedByIpoptFromTheLastGoodPlan) {
   }
   EXPECT_EQ(troubled.ipopt_fallbacks(), 9) << "every step after the start-up";
 
-  rti.sqp.trouble_violation = 1e-4;
+  rti.sqp.trouble_violation = ocp::kHardRowTolerance;
   control::MpcController healthy(std::make_unique<control::AgentProblem>(problem), rti);
   q = sc.agents[0].initial;
   EXPECT_EQ(healthy.step(q).result.solver, ocp::SolverKind::ipopt) << "the start-up is Ipopt's";
@@ -207,6 +207,40 @@ TEST(Sqp, RealTimeIterationInTroubleIsReplacedByIpoptFromTheLastGoodPlan) {
     EXPECT_EQ(healthy.step(q).result.solver, ocp::SolverKind::rti);
   }
   EXPECT_EQ(healthy.ipopt_fallbacks(), 0);
+}
+
+// 5.2.1's CNMPC past its obstacle (Euler, the Gauss-Newton RTI): one QP a step leaves the obstacle row broken
+// by up to 1e-3 there, and each such step went to Ipopt; up to two more Newton steps bring every plan within
+// kHardRowTolerance of its rows and dynamics, and no step after the start-up is Ipopt's.
+TEST(RealTimeIteration, CorrectionsKeepEveryPlanWithinTheHardRowTolerancePastTheObstacle) {
+  const auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.1-kinematic-cnmpc.yaml");
+  control::CnmpcTeam team(sc);
+  std::vector<VectorXd> q0;
+  for (const auto& a : sc.agents) q0.push_back(a.initial);
+  VectorXd x0(team.problem().state_dim());
+  x0.head<model::kPoseDim>() = control::CnmpcTeam::mean_object_pose(sc.agent_models(), q0);
+  for (std::size_t i = 0; i < q0.size(); ++i) x0.segment(team.problem().agent_offset(static_cast<int>(i)), q0[i].size()) = q0[i];
+  auto fallbacks_over_the_pass = [&](int corrections, int& fallbacks) {
+    control::SolverSettings s = control::solver_settings(sc);
+    ASSERT_EQ(s.kind, ocp::SolverKind::rti);
+    s.sqp.rti_corrections = corrections;
+    control::MpcController mpc(std::make_unique<control::TeamProblem>(team.problem()), s);
+    VectorXd x = x0;
+    for (int k = 0; k < 25; ++k) {  // the object passes the obstacle at 1.0-2.0 s
+      const control::Plan& plan = mpc.step(x);
+      ASSERT_TRUE(plan.result.usable()) << "step " << k;
+      if (plan.result.solver == ocp::SolverKind::rti) {
+        EXPECT_TRUE(plan.result.trouble.empty()) << "step " << k;
+      }
+      x = plan.states[1];
+    }
+    fallbacks = mpc.ipopt_fallbacks();
+  };
+  int without = -1, with = -1;
+  fallbacks_over_the_pass(0, without);
+  fallbacks_over_the_pass(2, with);
+  EXPECT_GE(without, 5) << "one QP a step is not enough past the obstacle";
+  EXPECT_EQ(with, 0);
 }
 
 // The real-time iteration split as acados': a follower prepared before its leader's plan of the cycle is in

@@ -1,5 +1,7 @@
 #include "coop/control/constraint_terms.hpp"
 
+#include <cmath>
+
 #include "coop/core/error.hpp"
 
 namespace coop::control {
@@ -201,6 +203,18 @@ void StageConstraints::bounds(ocp::ConstraintBounds& b, int first_row) const {
       e.term->bounds(b, r);
       r += e.term->rows();
     }
+  tighten_hard_rows(b, first_row, r - first_row);
+}
+
+void tighten_hard_rows(ocp::ConstraintBounds& b, int first, int rows) {
+  constexpr double d = ocp::kHardRowTolerance;
+  for (int r = first; r < first + rows; ++r) {
+    if (b.soft[static_cast<std::size_t>(r)]) continue;
+    const bool lo = std::isfinite(b.lo(r)), hi = std::isfinite(b.hi(r));
+    if (lo && hi && b.hi(r) - b.lo(r) <= 4 * d) continue;  // a band narrower than the tightening stays as it is
+    if (lo) b.lo(r) += d;
+    if (hi) b.hi(r) -= d;
+  }
 }
 
 void StageConstraints::evaluate(int stage, const ocp::ConstVec& x, int first_row, Eigen::Ref<VectorXd> g,

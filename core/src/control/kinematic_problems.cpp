@@ -142,6 +142,7 @@ ocp::ConstraintBounds AgentProblem::constraint_bounds(int stage) const {
     b.hi(c) = eps;
     b.soft[c] = config_.soft.coupling;
   }
+  tighten_hard_rows(b, 0, v);
   constraints_.bounds(b, v);
   return b;
 }

@@ -286,7 +286,7 @@ CnmpcTeam::CnmpcTeam(const scenario::Scenario& sc) : dynamic_(sc.model == scenar
   if (sc.controller.singularity_margin > 0)  // the agents share one arm design in the thesis; take the first's scale
     c.min_arm_manipulability = models_[0].manipulability_for_margin(sc.controller.singularity_margin);
   c.soft = soft_of(sc);
-  c.integrator = sc.controller.rk4 ? Integrator::rk4 : Integrator::euler;
+  c.integrator = sc.controller.rk4.value_or(sc.model == scenario::Model::dynamic) ? Integrator::rk4 : Integrator::euler;
   c.torque_rows = torque_rows_of(sc);
   auto problem = std::make_unique<TeamProblem>(std::move(c));
   problem_ = problem.get();

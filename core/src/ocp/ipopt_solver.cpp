@@ -210,6 +210,8 @@ IpoptSolver::IpoptSolver(const StageProblem& problem, IpoptSettings settings)
   const IpoptSettings& s = impl_->settings;
   auto opts = app->Options();
   bool ok = opts->SetNumericValue("tol", s.tolerance) && opts->SetNumericValue("acceptable_tol", s.acceptable_tolerance) &&
+            opts->SetNumericValue("constr_viol_tol", kHardRowTolerance) &&
+            opts->SetNumericValue("acceptable_constr_viol_tol", kHardRowTolerance) &&
             opts->SetIntegerValue("max_iter", s.max_iterations) && opts->SetNumericValue("max_cpu_time", 1e6) &&
             opts->SetIntegerValue("print_level", s.print_level) && opts->SetStringValue("sb", "yes") &&
             opts->SetStringValue("linear_solver", s.linear_solver) &&

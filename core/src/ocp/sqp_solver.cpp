@@ -271,7 +271,7 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state) {
   build_qp_stage(0);
   qp_.x_init = initial_state - x_[0];
   qp_iterations_ = 0;
-  const int max_iterations = mode == SqpMode::real_time_iteration ? 1 : settings_.max_iterations;
+  const int max_iterations = mode == SqpMode::real_time_iteration ? 1 + settings_.rti_corrections : settings_.max_iterations;
   for (int it = 0; it < max_iterations; ++it) {
     if (it > 0) build_qp(initial_state);
     result.iterations = it + 1;
@@ -359,8 +359,10 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state) {
     if (mode == SqpMode::real_time_iteration) {
       const double violation = hard_violation(values_, x_);
       result.status = violation <= settings_.trouble_violation ? SolveStatus::solved : SolveStatus::failed;
-      if (!result.usable())
-        result.trouble = "the step breaks hard rows or the dynamics by " + std::to_string(violation);
+      if (result.usable()) break;
+      if (it + 1 < max_iterations) continue;  // a correction: one more full Newton step from here, linearized anew
+      result.trouble = "the step breaks hard rows or the dynamics by " + std::to_string(violation) + " after " +
+                       std::to_string(it + 1) + " iterations";
       break;
     }
     if (alpha == 1.0 && step <= settings_.step_tolerance && hard_violation(values_, x_) <= settings_.feasibility_tolerance) {

@@ -132,6 +132,27 @@ void Recorder::record(double t_s, const std::vector<VectorXd>& q, const std::vec
   steps_.push_back(std::move(r));
 }
 
+double Recorder::clearance_between(const StepRecord& a, const StepRecord& b) const {
+  double worst = std::numeric_limits<double>::infinity();
+  const double dt = b.t_s - a.t_s;
+  for (int j = 1; j < kRecordedSubsteps; ++j) {
+    const double s = static_cast<double>(j) / kRecordedSubsteps;
+    for (std::size_t i = 0; i < a.q.size(); ++i) {
+      VectorXd q;
+      if (a.dynamics && b.dynamics) {  // cubic Hermite through (q, q') at both ends
+        const double h00 = 2 * s * s * s - 3 * s * s + 1, h10 = s * s * s - 2 * s * s + s, h01 = -2 * s * s * s + 3 * s * s, h11 = s * s * s - s * s;
+        q = h00 * a.q[i] + h10 * dt * a.dynamics->qd[i] + h01 * b.q[i] + h11 * dt * b.dynamics->qd[i];
+      } else {
+        q = a.q[i] + s * (b.q[i] - a.q[i]);
+      }
+      const model::Pose5 pose = models_[i].object_pose(q);
+      for (const auto& obstacle : scenario_.obstacles)
+        worst = std::min(worst, model::object_obstacle_clearance_m(pose.head<3>(), scenario_.object.bounding_radius_m, obstacle));
+    }
+  }
+  return worst;
+}
+
 Summary Recorder::summary(const std::string& transport, double wall_time_s) const {
   Summary s;
   s.scenario = scenario_.name;
@@ -145,6 +166,12 @@ Summary Recorder::summary(const std::string& transport, double wall_time_s) cons
   s.sim_time_s = steps_.back().t_s;
   const auto& tol = scenario_.goal_tolerance;
   s.min_obstacle_clearance_m = std::numeric_limits<double>::infinity();
+  s.min_obstacle_clearance_between_samples_m = std::numeric_limits<double>::infinity();
+  if (!scenario_.obstacles.empty())
+    for (std::size_t k = 0; k + 1 < steps_.size(); ++k)
+      s.min_obstacle_clearance_between_samples_m = std::min(s.min_obstacle_clearance_between_samples_m, clearance_between(steps_[k], steps_[k + 1]));
+  for (const StepRecord& r : steps_)  // the path's smallest clearance: between the samples or at one
+    for (double c : r.obstacle_clearance_m) s.min_obstacle_clearance_between_samples_m = std::min(s.min_obstacle_clearance_between_samples_m, c);
   s.min_singularity_margin = std::numeric_limits<double>::infinity();
   std::vector<double> cycle;
   std::vector<std::pair<std::string, std::vector<double>>> times, iters;
@@ -233,6 +260,9 @@ std::string Summary::to_json() const {
   j["final_agent_errors"] = final_agent_errors;
   j["min_obstacle_clearance"] = std::isfinite(min_obstacle_clearance_m) ? nlohmann::ordered_json(min_obstacle_clearance_m)
                                                                         : nlohmann::ordered_json(nullptr);
+  j["min_obstacle_clearance_between_samples"] = std::isfinite(min_obstacle_clearance_between_samples_m)
+                                                   ? nlohmann::ordered_json(min_obstacle_clearance_between_samples_m)
+                                                   : nlohmann::ordered_json(nullptr);
   j["max_grasp_error"] = {{"position", max_grasp_error_position_m}, {"angle", max_grasp_error_angle_rad}};
   j["max_bound_violation"] = max_bound_violation;
   j["min_singularity_margin"] = finite_or(min_singularity_margin, 0.0);

@@ -182,7 +182,7 @@ class StageConstraints {
   void add_pose_chain(int slice);
 
   int rows() const;
-  /// Writes the terms' bounds from row `first_row` of `b`.
+  /// Writes the terms' bounds from row `first_row` of `b`, the hard rows tightened (tighten_hard_rows).
   void bounds(ocp::ConstraintBounds& b, int first_row) const;
   /// g and its Jacobian (columns: the stage's x) from row `first_row`.
   void evaluate(int stage, const ocp::ConstVec& x, int first_row, Eigen::Ref<VectorXd> g, Eigen::Ref<MatrixXd> jacobian) const;
@@ -204,5 +204,10 @@ class StageConstraints {
   std::vector<Entry> entries_;
   int pending_chain_ = -1;  // the slice whose pose weights wait for their chain (construction check)
 };
+
+/// Tightens rows [first, first + rows) of `b` that are hard by ocp::kHardRowTolerance (lower bounds up, upper
+/// bounds down): a plan that breaks them by at most the solvers' acceptance still keeps the rows as stated.
+/// These rows are nonlinear in the state; a linear row (a rate bound at stage 0) is met exactly and is not here.
+void tighten_hard_rows(ocp::ConstraintBounds& b, int first, int rows);
 
 }  // namespace coop::control

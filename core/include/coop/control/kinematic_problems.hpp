@@ -131,7 +131,7 @@ struct TeamProblemConfig {
   double object_radius_m = 0.0;
   double min_arm_manipulability = 0.0;
   SoftConstraints soft;
-  Integrator integrator = Integrator::rk4;
+  Integrator integrator = Integrator::euler;
   /// Order 2: empty, or one per agent: its torques (its law on q_i and the predicted q_i' = J_i^+ v_o) within
   /// its limits at every stage k < N (the first rows of those stages).
   std::vector<TorqueRows> torque_rows;

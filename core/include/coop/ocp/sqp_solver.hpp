@@ -31,7 +31,10 @@ struct SqpSettings {
   int max_iterations = 50;            ///< converged mode
   double step_tolerance = 1e-9;       ///< converged: inf-norm of the last full step
   double feasibility_tolerance = 1e-8;
-  double trouble_violation = 1e-4;    ///< a plan breaking hard rows / dynamics by more is trouble (units of the rows)
+  double trouble_violation = kHardRowTolerance;  ///< a plan breaking hard rows / dynamics by more is trouble (units of the rows)
+  /// Real-time iteration: full Newton steps after the first while its plan is trouble, before the step is
+  /// trouble (and the controller's Ipopt solves it); each costs one linearization and one QP.
+  int rti_corrections = 2;
   double hessian_floor = 1e-6;        ///< smallest eigenvalue of a stage's Hessian block in the QP
   double max_wall_time_s = 1.0;       ///< converged mode: budget of one solve
   SqpHessian hessian = SqpHessian::exact;

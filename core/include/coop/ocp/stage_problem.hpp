@@ -45,6 +45,11 @@ struct StageValues {
   }
 };
 
+/// How far an accepted plan may break a hard row or the dynamics (units of the rows): the real-time
+/// iteration's acceptance and Ipopt's constraint-violation tolerances. Problems tighten their nonlinear hard
+/// rows by it (control/constraint_terms.hpp), so a plan accepted at this tolerance still keeps the rows.
+constexpr double kHardRowTolerance = 1e-6;
+
 struct ConstraintBounds {
   VectorXd lo, hi;         ///< ng entries each; -inf / +inf for one-sided rows
   std::vector<bool> soft;  ///< ng entries; true: relaxed by the L1 penalty

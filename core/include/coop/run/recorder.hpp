@@ -80,6 +80,11 @@ struct Summary {
   double final_error_position_m = 0.0, final_error_angle_rad = 0.0;
   std::vector<double> final_agent_errors;  ///< |q_i - q_i,des| (2-norm over all joints)
   double min_obstacle_clearance_m = 0.0;   ///< +inf without obstacles
+  /// The same on the plant's whole path, the samples and between them (kRecordedSubsteps points per period: the joints
+  /// interpolated linearly, which is the kinematic plant's motion under the zero-order hold; the dynamic
+  /// model's by the cubic through q and q' at both ends). Reported, not judged: the controllers constrain
+  /// the samples only. +inf without obstacles.
+  double min_obstacle_clearance_between_samples_m = 0.0;
   double max_grasp_error_position_m = 0.0, max_grasp_error_angle_rad = 0.0;
   double max_bound_violation = 0.0;
   double min_singularity_margin = 0.0;
@@ -110,6 +115,9 @@ struct Summary {
   std::string to_json() const;
 };
 
+/// Points per sampling period at which Summary::min_obstacle_clearance_between_samples_m looks.
+constexpr int kRecordedSubsteps = 20;
+
 class Recorder {
  public:
   explicit Recorder(const scenario::Scenario& scenario);
@@ -138,6 +146,8 @@ class Recorder {
   std::vector<model::AgentModel> models_;
   model::Pose5 object_goal_;
   std::vector<StepRecord> steps_;
+  /// The smallest clearance of any agent's implied object on the path from sample a to sample b.
+  double clearance_between(const StepRecord& a, const StepRecord& b) const;
 };
 
 }  // namespace coop::run
