@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 
 #include "coop/control/team_controller.hpp"
 #include "coop/run/recorder.hpp"
@@ -17,8 +18,9 @@ namespace {
 constexpr coop::ocp::SolverKind kSolvers[] = {coop::ocp::SolverKind::ipopt, coop::ocp::SolverKind::sqp,
                                               coop::ocp::SolverKind::rti};
 
-void closed_loop(benchmark::State& state, const char* file) {
+void closed_loop(benchmark::State& state, const char* file, std::optional<bool> rk4 = std::nullopt) {
   auto sc = coop::scenario::load_scenario(std::string(COOP_SOURCE_DIR) + "/scenarios/" + file);
+  if (rk4) sc.controller.rk4 = rk4;
   sc.controller.solver = kSolvers[state.range(0)];
   sc.horizon = static_cast<int>(state.range(1));
   state.SetLabel(coop::ocp::to_string(sc.controller.solver) + " N=" + std::to_string(sc.agents.size()));
@@ -75,6 +77,8 @@ void short_horizon(benchmark::internal::Benchmark* b) {
 }
 
 void BM_Cnmpc521(benchmark::State& state) { closed_loop(state, "thesis-5.2.1-kinematic-cnmpc.yaml"); }
+// the same with the CNMPC's RK4 flow instead of the default Euler (docs/ocp.md: what each models)
+void BM_Cnmpc521Rk4(benchmark::State& state) { closed_loop(state, "thesis-5.2.1-kinematic-cnmpc.yaml", true); }
 void BM_Dnmpc522(benchmark::State& state) { closed_loop(state, "thesis-5.2.2-kinematic-dnmpc.yaml"); }
 void BM_CnmpcTeam4(benchmark::State& state) { closed_loop(state, "team-4-kinematic-cnmpc.yaml"); }
 void BM_DnmpcTeam4(benchmark::State& state) { closed_loop(state, "team-4-kinematic-dnmpc.yaml"); }
@@ -85,6 +89,7 @@ void BM_DynamicDnmpc512(benchmark::State& state) { closed_loop(state, "thesis-5.
 BENCHMARK(BM_DynamicCnmpc511)->Apply([](auto* b) { dynamic_horizons(b, 4); })->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_DynamicDnmpc512)->Apply([](auto* b) { dynamic_horizons(b, 5); })->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_Cnmpc521)->Apply(horizons)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_Cnmpc521Rk4)->Apply(horizons)->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_Dnmpc522)->Apply(horizons)->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_CnmpcTeam4)->Apply(short_horizon)->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_DnmpcTeam4)->Apply(short_horizon)->Iterations(1)->Unit(benchmark::kSecond);

@@ -34,7 +34,7 @@ add_dependencies(coop_cli_tests coop)
 gtest_discover_tests(coop_cli_tests PROPERTIES LABELS cli)
 
 # Closed-loop runs of the controllers in one process (seconds each).
-add_executable(coop_loop_tests loop/test_closed_loop.cpp loop/test_plant.cpp loop/test_dynamic_plant.cpp loop/test_dynamic_loop.cpp)
+add_executable(coop_loop_tests loop/test_closed_loop.cpp loop/test_nominal_runs.cpp loop/test_plant.cpp loop/test_dynamic_plant.cpp loop/test_dynamic_loop.cpp)
 target_link_libraries(coop_loop_tests PRIVATE coop::inproc GTest::gtest_main coop_warnings)
 target_compile_definitions(coop_loop_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(coop_loop_tests PROPERTIES LABELS loop DISCOVERY_TIMEOUT 30)

@@ -210,7 +210,7 @@ TEST(Sqp, RealTimeIterationInTroubleIsReplacedByIpoptFromTheLastGoodPlan) {
 }
 
 // 5.2.1's CNMPC past its obstacle (Euler, the Gauss-Newton RTI): one QP a step leaves the obstacle row broken
-// by up to 1e-3 there, and each such step went to Ipopt; up to two more Newton steps bring every plan within
+// by up to 1e-3 there, and 3 such steps went to Ipopt; up to two more Newton steps bring every plan within
 // kHardRowTolerance of its rows and dynamics, and no step after the start-up is Ipopt's.
 TEST(RealTimeIteration, CorrectionsKeepEveryPlanWithinTheHardRowTolerancePastTheObstacle) {
   const auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.1-kinematic-cnmpc.yaml");
@@ -239,7 +239,7 @@ TEST(RealTimeIteration, CorrectionsKeepEveryPlanWithinTheHardRowTolerancePastThe
   int without = -1, with = -1;
   fallbacks_over_the_pass(0, without);
   fallbacks_over_the_pass(2, with);
-  EXPECT_GE(without, 5) << "one QP a step is not enough past the obstacle";
+  EXPECT_GE(without, 3) << "one QP a step is not enough past the obstacle";
   EXPECT_EQ(with, 0);
 }
 

@@ -241,6 +241,16 @@ double SqpSolver::hard_violation(const std::vector<StageValues>& v, const std::v
   return worst;
 }
 
+bool SqpSolver::acceptable_plan(const std::vector<StageValues>& v, const std::vector<VectorXd>& x) const {
+  for (int k = 0; k <= horizon_; ++k) {
+    if (k < horizon_ && (v[k].next - x[k + 1]).lpNorm<Eigen::Infinity>() > (k == 0 ? settings_.trouble_violation : settings_.trouble_defect))
+      return false;
+    for (int r = 0; r < v[k].g.size(); ++r)
+      if (!bounds_[k].soft[r] && violation(v[k].g(r), bounds_[k].lo(r), bounds_[k].hi(r)) > settings_.trouble_violation) return false;
+  }
+  return true;
+}
+
 SolveResult SqpSolver::solve(const VectorXd& initial_state) {
   const SqpMode mode = settings_.mode;
   const auto t0 = std::chrono::steady_clock::now();
@@ -357,11 +367,10 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state) {
       row_mult_[k] += alpha * (qp_solution_.g_mult[k] - row_mult_[k]);
     }
     if (mode == SqpMode::real_time_iteration) {
-      const double violation = hard_violation(values_, x_);
-      result.status = violation <= settings_.trouble_violation ? SolveStatus::solved : SolveStatus::failed;
+      result.status = acceptable_plan(values_, x_) ? SolveStatus::solved : SolveStatus::failed;
       if (result.usable()) break;
       if (it + 1 < max_iterations) continue;  // a correction: one more full Newton step from here, linearized anew
-      result.trouble = "the step breaks hard rows or the dynamics by " + std::to_string(violation) + " after " +
+      result.trouble = "the step breaks hard rows or the dynamics by " + std::to_string(hard_violation(values_, x_)) + " after " +
                        std::to_string(it + 1) + " iterations";
       break;
     }

@@ -31,7 +31,11 @@ struct SqpSettings {
   int max_iterations = 50;            ///< converged mode
   double step_tolerance = 1e-9;       ///< converged: inf-norm of the last full step
   double feasibility_tolerance = 1e-8;
-  double trouble_violation = kHardRowTolerance;  ///< a plan breaking hard rows / dynamics by more is trouble (units of the rows)
+  /// A plan breaking a hard row (any stage) or the first stage's dynamics (where the applied input leads) by
+  /// more is trouble (units of the rows)
+  double trouble_violation = kHardRowTolerance;
+  /// ... or the dynamics of a later stage by more: the prediction's consistency, which moves no robot
+  double trouble_defect = 1e-4;
   /// Real-time iteration: full Newton steps after the first while its plan is trouble, before the step is
   /// trouble (and the controller's Ipopt solves it); each costs one linearization and one QP.
   int rti_corrections = 2;
@@ -76,6 +80,9 @@ class SqpSolver : public OcpSolver {
   double merit(const std::vector<StageValues>& v, const std::vector<VectorXd>& x, double weight) const;
   double merit_slope() const;
   double hard_violation(const std::vector<StageValues>& v, const std::vector<VectorXd>& x) const;
+  /// The RTI's acceptance: the hard rows and the first stage's dynamics within trouble_violation, the later
+  /// stages' dynamics within trouble_defect.
+  bool acceptable_plan(const std::vector<StageValues>& v, const std::vector<VectorXd>& x) const;
 
   const StageProblem& problem_;
   SqpSettings settings_;

@@ -1,0 +1,89 @@
+// Nominal runs (noise-free, delay-free, lock-step, in process, hard coupling) of every kinematic scenario in
+// scenarios/, with each solver: the controllers' prediction is the plant's motion and an accepted plan keeps its hard rows
+// (tightened by ocp::kHardRowTolerance), so no sample of the object is inside an obstacle and no follower's
+// grasp is outside its coupling bound, beyond round-off. The clearance between the samples is reported, not
+// judged here (docs/ocp.md says how far the path dips between them).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "coop/scenario/scenario.hpp"
+#include "loop_run.hpp"
+
+using namespace coop;
+
+namespace {
+
+struct NominalCase {
+  std::string file;
+  ocp::SolverKind solver;
+};
+
+void PrintTo(const NominalCase& c, std::ostream* os) { *os << c.file << " " << ocp::to_string(c.solver); }
+
+// Every kinematic scenario with the real-time iteration (the default); the converged solvers on every one but
+// the 4- and 8-agent teams (the same problems as the 3-agent team's, larger: seconds each with Ipopt).
+std::vector<NominalCase> cases() {
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(coop_test::kScenarios))
+    if (e.path().extension() == ".yaml" && scenario::load_scenario(e.path().string()).model == scenario::Model::kinematic)
+      files.push_back(e.path().filename().string());
+  std::sort(files.begin(), files.end());
+  std::vector<NominalCase> out;
+  for (const auto& f : files)
+    for (auto s : {ocp::SolverKind::rti, ocp::SolverKind::sqp, ocp::SolverKind::ipopt})
+      if (s == ocp::SolverKind::rti || (f.rfind("team-4", 0) != 0 && f.rfind("team-8", 0) != 0)) out.push_back({f, s});
+  return out;
+}
+
+class NominalRun : public ::testing::TestWithParam<NominalCase> {};
+
+TEST_P(NominalRun, NoSampleEntersAnObstacleAndNoGraspLeavesItsBound) {
+  scenario::Scenario sc = scenario::load_scenario(coop_test::kScenarios + GetParam().file);
+  sc.simulation.position_noise_std_m = 0.0;
+  sc.simulation.angle_noise_std_rad = 0.0;
+  sc.simulation.delay_s = 0.0;
+  sc.simulation.clock = scenario::Clock::lockstep;
+  sc.simulation.devices = scenario::Devices::none;
+  sc.controller.soft_coupling = false;  // the noisy experiments' remedy: a penalty, no bound (docs/ocp.md)
+  sc.controller.solver = GetParam().solver;
+  const auto r = coop_test::run_scenario(sc);
+  const auto& s = r.summary;
+  EXPECT_TRUE(s.converged);
+  EXPECT_EQ(s.stops, 0);
+  EXPECT_GE(s.min_obstacle_clearance_m, 0.0);
+  EXPECT_LE(s.min_obstacle_clearance_between_samples_m, s.min_obstacle_clearance_m);
+  EXPECT_LE(s.max_bound_violation, 1e-9);
+  if (sc.scheme == scenario::Scheme::dnmpc) {
+    ASSERT_TRUE(sc.coupling_tolerance);
+    // every follower couples to the leader's plan: two followers may stand on the bound's two sides, so with
+    // three or more agents the pairwise spread is bounded by twice it
+    double bound = sc.agents.size() > 2 ? 2.0 : 1.0;
+    if (GetParam().file == "thesis-6.3.2-experiment-dnmpc.yaml") {
+      // with hard coupling the leader's turn at ~5.5 s asks more of the follower than its rate bounds allow:
+      // its hard problem fails and the relaxed one plans it back (3 recovering steps), the grasp up to 1.8 cm.
+      // A leader that plans what its followers can follow removes this; until then this case says so.
+      EXPECT_GT(s.recoveries, 0) << "the follower kept up: this case now holds the bound (drop the exception)";
+      bound *= 3.0;  // DnmpcAgent's recovery reach: 3 coupling bounds
+    } else {
+      EXPECT_EQ(s.recoveries, 0);
+    }
+    EXPECT_LE(s.max_grasp_error_position_m, bound * sc.coupling_tolerance->position_m * 1.001);
+    EXPECT_LE(s.max_grasp_error_angle_rad, bound * sc.coupling_tolerance->angle_rad * 1.001);
+  } else {
+    // the CNMPC has no coupling row: the agents' implied objects part by the Euler flow's drift (0.7-1.0 mm
+    // measured on these runs), the object's orientation they agree on to round-off
+    EXPECT_LE(s.max_grasp_error_position_m, 2e-3);
+    EXPECT_LE(s.max_grasp_error_angle_rad, 1e-9);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryKinematicScenario, NominalRun, ::testing::ValuesIn(cases()), [](const auto& info) {
+  std::string name = info.param.file.substr(0, info.param.file.size() - 5) + "_" + ocp::to_string(info.param.solver);
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return name;
+});
+
+}  // namespace
