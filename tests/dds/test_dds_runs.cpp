@@ -160,14 +160,11 @@ TEST(DdsRun, DynamicDnmpcThesis512EqualsTheInprocRun) {
 TEST(DdsRun, DynamicCnmpcOnTheRealTimeClockTracksTheLockstepRun) {
   // 8 s of 5.1.1 on the wall clock against the same in lock-step; the plant is driven piecewise between the
   // commands' arrivals (each robot's inner loop on its held object acceleration, braking once one expires).
-  // Without the obstacle: passing it, the RTI hands a few steps to Ipopt (in lock-step too), and whether Ipopt
-  // (5-8 ms an iteration here) fits the 0.1 s period depends on the machine: on a slow one its plan ran out
-  // and the team braked (metres off; the fallback that fits the period is the open control-quality work).
-  // Without it the RTI plans every step and the run measures the clock and the hold alone.
+  // Past the obstacle: the RTI's corrections keep every step after the start-up its own (before them it
+  // handed a few steps there to Ipopt, 5-8 ms an iteration, which on a slow machine missed the 0.1 s period
+  // and the team braked, metres off).
   const std::string out = temp_dir("dynamic-realtime");
-  coop_test::write_scenario_variant(kScenarios + "thesis-5.1.1-dynamic-cnmpc.yaml", "duration: 40.0", "duration: 8.0", out + "/a.yaml");
-  coop_test::write_scenario_variant(out + "/a.yaml", "obstacles:\n  - {center: [2.5, -2.2071, 1.2], radius: 0.7071}", "obstacles: []",
-                                    out + "/short.yaml");
+  coop_test::write_scenario_variant(kScenarios + "thesis-5.1.1-dynamic-cnmpc.yaml", "duration: 40.0", "duration: 8.0", out + "/short.yaml");
   coop_test::write_scenario_variant(out + "/short.yaml", "  clock: lockstep", "  clock: realtime", out + "/realtime.yaml");
   const auto rt = coop_test::run_coop("run " + out + "/realtime.yaml --quiet --no-report --domain 162 --out " + out + "/rt");
   const auto ls = coop_test::run_coop("run " + out + "/short.yaml --quiet --no-report --domain 162 --out " + out + "/ls");
@@ -191,8 +188,11 @@ TEST(DdsRun, DynamicCnmpcOnTheRealTimeClockTracksTheLockstepRun) {
   }
   std::cout << "dynamic real time: wall " << s["wall_time_s"] << " s, cycle median " << s["cycle_time_ms"]["median"]
             << " ms, deadline misses " << s["deadline_misses"] << ", largest state difference to lock-step " << difference << "\n";
-  // 11-16 cm here (2-3 ms cycles; the object travels 5 m at up to 1.5 m/s); a wrong clock or hold is metres off
+  // 6-9 cm here (2-3 ms cycles; the object travels 5 m at up to 1.5 m/s); a wrong clock or hold is metres off
   EXPECT_LE(difference, 0.3) << "the real-time run follows the lock-step one";
+  // the commands act 1-2 ms after the state they answer: the object touches the obstacle by 0.2-0.4 mm here
+  // (exit 1), within its 1 mm margin; compensating that delay is the controllers' open work
+  EXPECT_GE(s["min_obstacle_clearance"].get<double>(), -1e-3);
   EXPECT_LE(s["final_object_error"]["position"].get<double>(), 0.1) << "and carries the object to its goal";
   if (!HasFailure()) std::filesystem::remove_all(out);
 }
