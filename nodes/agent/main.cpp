@@ -1,10 +1,11 @@
 // coop-agent: one robot's DNMPC as a DDS participant (docs/architecture.md: the DNMPC cycle). Read -> step -> write,
 // the handoff's rules in policy::PlanHandoff.
 // Each cycle: take this agent's state of cycle k; a follower waits for the plans of cycle k of the leader
-// and of the higher-ranked agents it avoids; solves; publishes its command and its ObjectPlan of cycle k.
+// and of the higher-ranked agents it couples to (every one) or avoids; solves; publishes its command and its ObjectPlan of cycle k.
 // A plan that is late past the wait bound is replaced by the newest one, shifted to cycle k, and flagged;
 // one older than the horizon stops the robot (zero command, Stop with the reason). Before the first plan of the
 // agents it follows has arrived it holds still (zero command), for less than the horizon. Never waits unboundedly.
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <thread>
@@ -30,10 +31,12 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
   int leader_id = -1;
   for (const auto& a : sc.agents)
     if (a.priority == 1) leader_id = a.id;
-  std::vector<int> awaited;  // plans this agent needs each cycle: the leader's and the avoided agents'
+  std::vector<int> awaited;  // plans this agent needs each cycle: the leader's, the coupled and the avoided agents'
   if (!agent.is_leader()) awaited.push_back(leader_id);
-  for (int j : agent.avoided_agents())
-    if (sc.agents[j].id != leader_id) awaited.push_back(sc.agents[j].id);
+  for (const auto* list : {&agent.coupled_agents(), &agent.avoided_agents()})
+    for (int j : *list)
+      if (sc.agents[j].id != leader_id && std::find(awaited.begin(), awaited.end(), sc.agents[j].id) == awaited.end())
+        awaited.push_back(sc.agents[j].id);
   // the plan wait applies once there is a plan to fall back to; the first plans come from a cold solve and get
   // the start-up timeout, as the sim's cycle 0 does
   const bool realtime = sc.simulation.clock == scenario::Clock::realtime;
@@ -113,9 +116,10 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
       case policy::PlanHandoff::Verdict::solve:
       case policy::PlanHandoff::Verdict::solve_late: {
         const policy::ObjectPlan* leader = agent.is_leader() ? nullptr : &d.plans.at(leader_id);
-        std::vector<const policy::ObjectPlan*> higher;
+        std::vector<const policy::ObjectPlan*> higher, coupled;
         for (int j : agent.avoided_agents()) higher.push_back(&d.plans.at(sc.agents[j].id));
-        const control::Plan& plan = agent.step(pending_state, leader, higher);
+        for (int j : agent.coupled_agents()) coupled.push_back(&d.plans.at(sc.agents[j].id));
+        const control::Plan& plan = agent.step(pending_state, leader, higher, coupled);
         if (!agent.is_leader() && plan.source == policy::PlanSource::stopped) {
           // a follower with no plan left stands, and the leader would drag the object through the grasp: the
           // team stops (in one process the team holds still instead, control::TeamController)

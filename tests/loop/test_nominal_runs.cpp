@@ -57,9 +57,8 @@ TEST_P(NominalRun, NoSampleEntersAnObstacleAndNoGraspLeavesItsBound) {
   EXPECT_LE(s.max_bound_violation, 1e-9);
   if (sc.scheme == scenario::Scheme::dnmpc) {
     ASSERT_TRUE(sc.coupling_tolerance);
-    // every follower couples to the leader's plan: two followers may stand on the bound's two sides, so with
-    // three or more agents the pairwise spread is bounded by twice it
-    double bound = sc.agents.size() > 2 ? 2.0 : 1.0;
+    // every follower couples to every higher-ranked agent's plan: each pair of agents within the bound
+    double bound = 1.0;
     if (GetParam().file == "thesis-6.3.2-experiment-dnmpc.yaml") {
       // with hard coupling the leader's turn at ~5.5 s asks more of the follower than its rate bounds allow:
       // its hard problem fails and the relaxed one plans it back (3 recovering steps), the grasp up to 1.8 cm.

@@ -206,7 +206,22 @@ std::unique_ptr<DifferentiableTerm> coupling_term() {
     auto* term = c.add(0, std::make_unique<control::CouplingTerm>(control::PoseTolerance{0.015, 0.05}, false, 3));
     std::vector<Pose5> plan(4);
     for (int k = 0; k < 4; ++k) plan[k] << 0.1 * k, -0.2, 0.3, 0.05 * k, -0.1;
-    term->set_leader_plan(plan);
+    term->set_plan(0, plan);
+    c.add_pose_chain(0);
+  });
+}
+
+// a third agent's grasp: coupled to the leader's plan and to the second agent's
+std::unique_ptr<DifferentiableTerm> coupling_to_two_plans_term() {
+  return constraint_term("coupling-two-plans", 3, [](control::StageConstraints& c) {
+    auto* term = c.add(0, std::make_unique<control::CouplingTerm>(control::PoseTolerance{0.015, 0.05}, false, 3, 2));
+    std::vector<Pose5> leader(4), second(4);
+    for (int k = 0; k < 4; ++k) {
+      leader[k] << 0.1 * k, -0.2, 0.3, 0.05 * k, -0.1;
+      second[k] << 0.1 * k + 0.01, -0.19, 0.31, 0.05 * k - 0.02, -0.12;
+    }
+    term->set_plan(0, leader);
+    term->set_plan(1, second);
     c.add_pose_chain(0);
   });
 }
@@ -230,7 +245,7 @@ std::unique_ptr<DifferentiableTerm> follower_constraints() {
     c.add(0, std::make_unique<control::ObjectObstacleTerm>(sample_obstacles(), 0.04, false));
     c.add(0, std::make_unique<control::ArmSingularityTerm>(1e-4));
     auto* coupling = c.add(0, std::make_unique<control::CouplingTerm>(control::PoseTolerance{0.015, 0.05}, true, 3));
-    coupling->set_leader_plan(std::vector<Pose5>(4, Pose5::Constant(0.1)));
+    coupling->set_plan(0, std::vector<Pose5>(4, Pose5::Constant(0.1)));
     c.add_pose_chain(0);
     c.add(0, std::make_unique<control::AgentAgentTerm>(sample_bound(1.0), std::vector<AgentBound>{sample_bound(0.8)}, 3));
     c.add(0, std::make_unique<control::AgentObstacleTerm>(sample_bound(1.0), sample_obstacles(), false));
@@ -248,6 +263,7 @@ COOP_REGISTER_TERM("control.arm-singularity", [] {
                          [](control::StageConstraints& c) { c.add(0, std::make_unique<control::ArmSingularityTerm>(1e-3)); });
 });
 COOP_REGISTER_TERM("control.coupling", coupling_term);
+COOP_REGISTER_TERM("control.coupling-two-plans", coupling_to_two_plans_term);
 COOP_REGISTER_TERM("control.agent-agent", agent_agent_constraint);
 COOP_REGISTER_TERM("control.agent-obstacle", [] {
   return constraint_term("agent-obstacle", 3, [](control::StageConstraints& c) {

@@ -1,5 +1,6 @@
 #include "coop/control/constraint_terms.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "coop/core/error.hpp"
@@ -68,39 +69,43 @@ void ArmSingularityTerm::add_hessian(const TermPoint& p, const ocp::ConstVec& mu
 
 // ----------------------------------------------------------------------------------------------- coupling
 
-CouplingTerm::CouplingTerm(PoseTolerance tolerance, bool soft, int horizon)
-    : tolerance_(tolerance), soft_(soft), leader_plan_(horizon + 1, model::Pose5::Zero()) {}
+CouplingTerm::CouplingTerm(PoseTolerance tolerance, bool soft, int horizon, int plans)
+    : tolerance_(tolerance), soft_(soft), plans_(static_cast<std::size_t>(std::max(plans, 1)), std::vector<model::Pose5>(horizon + 1, model::Pose5::Zero())) {}
 
-void CouplingTerm::set_leader_plan(const std::vector<model::Pose5>& poses) {
-  if (poses.size() != leader_plan_.size())
-    throw Error("the leader's plan has " + std::to_string(poses.size()) + " poses, expected " +
-                std::to_string(leader_plan_.size()));
-  leader_plan_ = poses;
+void CouplingTerm::set_plan(int which, const std::vector<model::Pose5>& poses) {
+  if (which < 0 || which >= plan_count())
+    throw Error("coupled plan " + std::to_string(which) + " of " + std::to_string(plan_count()));
+  auto& plan = plans_[static_cast<std::size_t>(which)];
+  if (poses.size() != plan.size())
+    throw Error(std::string(which == 0 ? "the leader's plan" : "a higher-ranked agent's plan") + " has " + std::to_string(poses.size()) +
+                " poses, expected " + std::to_string(plan.size()));
+  plan = poses;
 }
 
 void CouplingTerm::bounds(ocp::ConstraintBounds& b, int first) const {
-  for (int c = 0; c < model::kPoseDim; ++c) {
+  for (int r = 0; r < rows(); ++r) {
+    const int c = r % model::kPoseDim;
     const double eps = c < 3 ? tolerance_.position_m : tolerance_.angle_rad;
-    b.lo(first + c) = -eps;
-    b.hi(first + c) = eps;
+    b.lo(first + r) = -eps;
+    b.hi(first + r) = eps;
   }
   mark_soft(b, first, rows(), soft_);
 }
 
 void CouplingTerm::evaluate(const TermPoint& p, Eigen::Ref<VectorXd> g, Eigen::Ref<MatrixXd> jacobian) const {
-  for (int c = 0; c < model::kPoseDim; ++c) {
-    g(c) = p.pose(c) - leader_plan_[p.stage](c);
-    jacobian.row(c) = p.pose_jacobian.row(c);
-  }
+  refresh(p, g);
+  for (int r = 0; r < rows(); ++r) jacobian.row(r) = p.pose_jacobian.row(r % model::kPoseDim);
 }
 
 void CouplingTerm::refresh(const TermPoint& p, Eigen::Ref<VectorXd> g) const {
-  for (int c = 0; c < model::kPoseDim; ++c) g(c) = p.pose(c) - leader_plan_[p.stage](c);
+  for (std::size_t j = 0; j < plans_.size(); ++j)
+    for (int c = 0; c < model::kPoseDim; ++c)
+      g(static_cast<int>(j) * model::kPoseDim + c) = p.pose(c) - plans_[j][static_cast<std::size_t>(p.stage)](c);
 }
 
 void CouplingTerm::add_hessian(const TermPoint&, const ocp::ConstVec& mu, Eigen::Ref<MatrixXd>,
                                model::Pose5& pose_weights) const {
-  pose_weights += mu.head<model::kPoseDim>();
+  for (std::size_t j = 0; j < plans_.size(); ++j) pose_weights += mu.segment<model::kPoseDim>(static_cast<int>(j) * model::kPoseDim);
 }
 
 // -------------------------------------------------------------------------------------------- agent-agent

@@ -51,7 +51,7 @@ AgentProblem::AgentProblem(AgentProblemConfig config)
   if (config_.min_arm_manipulability > 0)
     constraints_.add(0, std::make_unique<ArmSingularityTerm>(config_.min_arm_manipulability));
   if (config_.follower)
-    coupling_ = constraints_.add(0, std::make_unique<CouplingTerm>(config_.coupling, config_.soft.coupling, config_.horizon));
+    coupling_ = constraints_.add(0, std::make_unique<CouplingTerm>(config_.coupling, config_.soft.coupling, config_.horizon, config_.coupled_plans));
   if (!config_.obstacles.empty() || config_.follower) constraints_.add_pose_chain(0);
   if (config_.bound) {
     agent_agent_ = constraints_.add(
@@ -61,7 +61,8 @@ AgentProblem::AgentProblem(AgentProblemConfig config)
 }
 
 AgentProblem::AgentProblem(const AgentProblem& other) : AgentProblem(other.config_) {
-  if (coupling_) coupling_->set_leader_plan(other.coupling_->leader_plan());
+  if (coupling_)
+    for (int j = 0; j < coupling_->plan_count(); ++j) coupling_->set_plan(j, other.coupling_->plan(j));
   leader_velocities_ = other.leader_velocities_;
   if (agent_agent_) agent_agent_->set_other_bases(other.agent_agent_->other_bases());
 }
@@ -74,11 +75,22 @@ void AgentProblem::set_leader_plan(const std::vector<model::Pose5>& poses, const
   for (const auto& v : velocities)
     if (!v.allFinite()) throw Error("AgentProblem: the leader's object velocities must be finite");
   try {
-    coupling_->set_leader_plan(poses);
+    coupling_->set_plan(0, poses);
   } catch (const Error& e) {
     throw Error(std::string("AgentProblem: ") + e.what());
   }
   leader_velocities_ = velocities;
+  ++plan_version_;
+}
+
+void AgentProblem::set_coupled_plan(int which, const std::vector<model::Pose5>& poses) {
+  if (!coupling_) throw Error("AgentProblem: a coupled plan for an agent that is not a follower");
+  if (which < 1) throw Error("AgentProblem: coupled plan 0 is the leader's (set_leader_plan)");
+  try {
+    coupling_->set_plan(which, poses);
+  } catch (const Error& e) {
+    throw Error(std::string("AgentProblem: ") + e.what());
+  }
   ++plan_version_;
 }
 

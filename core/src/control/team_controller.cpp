@@ -118,6 +118,14 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
       c.higher_ranked_bounds.push_back(*sc.agents[j].bound);
     }
   }
+  if (c.follower) {  // every higher-ranked agent but the leader, in rank order
+    std::vector<std::pair<int, int>> higher;  // (rank, index)
+    for (int j = 0; j < static_cast<int>(sc.agents.size()); ++j)
+      if (sc.agents[j].priority < rank_ && sc.agents[j].priority != 1) higher.emplace_back(sc.agents[j].priority, j);
+    std::sort(higher.begin(), higher.end());
+    for (const auto& [r, j] : higher) coupled_.push_back(j);
+    c.coupled_plans = 1 + static_cast<int>(coupled_.size());
+  }
   if (c.follower && !c.soft.coupling) {
     AgentProblemConfig relaxed = c;
     relaxed.soft.coupling = true;
@@ -160,11 +168,18 @@ const Plan& DnmpcAgent::recover(const VectorXd& state) {
   return plan;
 }
 
-const Plan& DnmpcAgent::step(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher) {
+const Plan& DnmpcAgent::step(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher,
+                             const std::vector<const policy::ObjectPlan*>& coupled) {
   if (!is_leader()) {
     if (leader == nullptr) throw Error("DnmpcAgent " + std::to_string(id_) + ": a follower needs the leader's plan");
-    problem_->set_leader_plan(leader->object_poses, leader->object_velocities);
-    if (recovery_problem_) recovery_problem_->set_leader_plan(leader->object_poses, leader->object_velocities);
+    if (coupled.size() != coupled_.size())
+      throw Error("DnmpcAgent " + std::to_string(id_) + ": expected " + std::to_string(coupled_.size()) +
+                  " coupled higher-ranked plans, got " + std::to_string(coupled.size()));
+    for (AgentProblem* p : {problem_, recovery_problem_}) {
+      if (!p) continue;
+      p->set_leader_plan(leader->object_poses, leader->object_velocities);
+      for (std::size_t j = 0; j < coupled.size(); ++j) p->set_coupled_plan(static_cast<int>(j) + 1, coupled[j]->object_poses);
+    }
   }
   if (higher.size() != avoided_.size())
     throw Error("DnmpcAgent " + std::to_string(id_) + ": expected " + std::to_string(avoided_.size()) +
@@ -348,9 +363,10 @@ TeamCommand TeamController::step(const std::vector<VectorXd>& q, const std::vect
     DnmpcAgent& agent = *agents_[r];
     const int index = order_[r];
     states[index] = dynamic_ ? VectorXd((VectorXd(2 * q[index].size()) << q[index], qd[index]).finished()) : q[index];
-    std::vector<const policy::ObjectPlan*> higher;
+    std::vector<const policy::ObjectPlan*> higher, coupled;
     for (int j : agent.avoided_agents()) higher.push_back(&plans[j]);
-    const Plan& plan = agent.step(states[index], leader, higher);
+    for (int j : agent.coupled_agents()) coupled.push_back(&plans[j]);
+    const Plan& plan = agent.step(states[index], leader, higher, coupled);
     plans[index] = agent.object_plan();
     if (agent.is_leader()) leader = &plans[index];
     cmd.inputs[index] = agent.command(plan, states[index]);

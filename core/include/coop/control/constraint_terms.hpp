@@ -96,28 +96,30 @@ class ArmSingularityTerm : public ConstraintTerm {
   double min_;
 };
 
-/// A DNMPC follower's grasp: |k_i(q_k) - x_o1(k)| <= eps componentwise (5 rows), x_o1 the leader's plan of
-/// this cycle (a parameter, set between solves).
+/// A DNMPC follower's grasp: |k_i(q_k) - x_oj(k)| <= eps componentwise (5 rows per plan), x_oj the object
+/// plans of this cycle it couples to: the leader's first, then the other higher-ranked agents' (parameters,
+/// set between solves). Coupled to every higher-ranked plan, every pair of agents is within eps.
 class CouplingTerm : public ConstraintTerm {
  public:
-  CouplingTerm(PoseTolerance tolerance, bool soft, int horizon);
+  CouplingTerm(PoseTolerance tolerance, bool soft, int horizon, int plans = 1);
   std::string name() const override { return "coupling"; }
   bool has_value_parameters() const override { return true; }  ///< the leader's plan moves g, not dg/dq
   void refresh(const TermPoint& p, Eigen::Ref<VectorXd> g) const override;
   bool uses_pose() const override { return true; }
-  int rows() const override { return model::kPoseDim; }
+  int rows() const override { return model::kPoseDim * static_cast<int>(plans_.size()); }
   void bounds(ocp::ConstraintBounds& b, int first) const override;
   void evaluate(const TermPoint& p, Eigen::Ref<VectorXd> g, Eigen::Ref<MatrixXd> jacobian) const override;
   void add_hessian(const TermPoint& p, const ocp::ConstVec& mu, Eigen::Ref<MatrixXd> hessian,
                    model::Pose5& pose_weights) const override;
-  /// The leader's object poses k = 0 .. N.
-  void set_leader_plan(const std::vector<model::Pose5>& object_poses);
-  const std::vector<model::Pose5>& leader_plan() const { return leader_plan_; }
+  /// Plan `which`'s object poses k = 0 .. N (0: the leader's).
+  void set_plan(int which, const std::vector<model::Pose5>& object_poses);
+  int plan_count() const { return static_cast<int>(plans_.size()); }
+  const std::vector<model::Pose5>& plan(int which) const { return plans_.at(static_cast<std::size_t>(which)); }
 
  private:
   PoseTolerance tolerance_;
   bool soft_;
-  std::vector<model::Pose5> leader_plan_;
+  std::vector<std::vector<model::Pose5>> plans_;
 };
 
 /// This agent's bounding ellipsoid against each higher-ranked agent's predicted one (a parameter, set between

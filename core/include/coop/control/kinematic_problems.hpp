@@ -6,7 +6,8 @@
 //   Path and terminal constraints (k >= 1; x_0 is the measurement):
 //     obstacles   h_o(k_i(x)) >= 0                  object sphere vs each obstacle (leader and followers)
 //     singularity w(x) >= w_min                      arm manipulability (when w_min > 0; else bounds only)
-//     coupling    |k_i(x_k) - x_o1(k)| <= eps        componentwise, followers only: x_o1 is the leader's plan
+//     coupling    |k_i(x_k) - x_oj(k)| <= eps        componentwise, followers only: x_o1 is the leader's plan, and
+//                                                   x_oj those of the other higher-ranked agents (coupled_plans)
 //     agents      h(A_i(x_k), A_j(k)) >= 0           against each higher-ranked agent's predicted base
 //     agent-obst  h(A_i(x_k), O) >= 0                when the agent has a bounding ellipsoid
 // TeamProblem (CNMPC):  x = [x_o, q_1 .. q_N], u = object twist,
@@ -54,6 +55,9 @@ struct AgentProblemConfig {
   std::vector<model::Ellipsoid> obstacles;
   double object_radius_m = 0.0;
   bool follower = false;                        ///< couples to the leader's object plan
+  /// Followers: how many object plans the grasp couples to, the leader's and then the other higher-ranked
+  /// agents' in rank order (1: the leader's alone)
+  int coupled_plans = 1;
   PoseTolerance coupling;
   PoseTolerance velocity_coupling;              ///< order 2 followers: |J_i(q) q' - v_o1(k)| (m/s, rad/s)
   double min_arm_manipulability = 0.0;          ///< 0: singularity avoided by the state bounds only
@@ -74,6 +78,9 @@ class AgentProblem : public ocp::StageProblem {
 
   /// The leader's predicted object poses k = 0 .. N for this cycle (followers), and for order 2 their rates.
   void set_leader_plan(const std::vector<model::Pose5>& object_poses, const std::vector<model::Pose5>& object_velocities = {});
+  /// Coupled plan `which` >= 1 (a higher-ranked agent's but the leader's, config().coupled_plans): its object
+  /// poses k = 0 .. N for this cycle.
+  void set_coupled_plan(int which, const std::vector<model::Pose5>& object_poses);
   /// Each higher-ranked agent's predicted base [xB, yB, psiB], k = 0 .. N.
   void set_higher_ranked_bases(const std::vector<std::vector<Eigen::Vector3d>>& bases);
 

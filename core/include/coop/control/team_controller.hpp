@@ -28,11 +28,16 @@ class DnmpcAgent {
   bool is_leader() const { return rank_ == 1; }
   /// Higher-ranked agents whose bases this one avoids (their indices in the scenario), in rank order.
   const std::vector<int>& avoided_agents() const { return avoided_; }
+  /// Higher-ranked agents but the leader whose object plans this follower's grasp couples to as well as the
+  /// leader's (their indices in the scenario), in rank order: every higher-ranked one, so that every pair of
+  /// agents is within the coupling bound (with the leader's plan alone two followers could part by twice it).
+  const std::vector<int>& coupled_agents() const { return coupled_; }
 
   /// One period: `state` is this agent's measured state (q, or [q; q'] for the dynamic model); `leader` the
-  /// leader's plan of this period (followers); `higher` the plans of avoided_agents() (same order). Returns
-  /// this agent's plan.
-  const Plan& step(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher);
+  /// leader's plan of this period (followers); `higher` the plans of avoided_agents(), `coupled` those of
+  /// coupled_agents() (same order). Returns this agent's plan.
+  const Plan& step(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher,
+                   const std::vector<const policy::ObjectPlan*>& coupled = {});
   /// The input to apply for `plan` at `state`: its first input, or (stopped) the stop input.
   VectorXd command(const Plan& plan, const VectorXd& state) const;
   /// The stop input at `state`: zero rates (kinematic), or the braking q'' = -q'/h within the bounds (dynamic).
@@ -54,7 +59,7 @@ class DnmpcAgent {
   bool dynamic_;
   double sampling_time_s_;
   VectorXd input_min_, input_max_;
-  std::vector<int> avoided_;
+  std::vector<int> avoided_, coupled_;
   model::AgentModel model_;
   MpcController& active() { return recovering_ ? *recovery_ : *mpc_; }
   const MpcController& active() const { return recovering_ ? *recovery_ : *mpc_; }
