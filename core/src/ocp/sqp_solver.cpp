@@ -334,7 +334,10 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state) {
       // a step this small that the merit function cannot tell from rounding: as close as double gets
       const SolveStatus at_rounding =
           step <= 1e3 * settings_.step_tolerance && feasible ? SolveStatus::acceptable : SolveStatus::failed;
-      if (slope >= 0.0) {  // the convexified QP always gives descent, but for rounding at a tiny step
+      // the convexified QP always gives descent, but for rounding at a tiny step; and a descent the merit
+      // function cannot resolve (below one ulp of it: seen on aarch64, whose fused multiply-adds round
+      // otherwise) leaves the line search accepting steps by chance, for ever
+      if (slope >= 0.0 || -slope <= std::numeric_limits<double>::epsilon() * std::abs(phi0)) {
         result.status = at_rounding;
         break;
       }
