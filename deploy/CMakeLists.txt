@@ -4,7 +4,10 @@
 # the docs to /usr/share.
 include(GNUInstallDirs)
 
-install(TARGETS coop coop-sim coop-agent coop-cnmpc coop-mocap coop-actuator coop-ros2-mirror RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(coop_programs coop coop-sim coop-agent coop-cnmpc coop-mocap coop-actuator coop-ros2-mirror)
+install(TARGETS ${coop_programs} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# what the package holds, as one target (the arm64 cross-build builds it and the unit tests only)
+add_custom_target(coop_programs DEPENDS ${coop_programs})
 
 set(COOP_UNIT_DIR lib/systemd/system CACHE STRING "where the systemd units go, under the prefix")
 install(FILES systemd/coop-agent@.service systemd/coop-cnmpc.service systemd/coop-sim.service systemd/coop-recorder.service

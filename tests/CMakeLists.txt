@@ -132,6 +132,10 @@ set_tests_properties(LinkDependencies.TheRosTwoMirrorLinksDdsOnly PROPERTIES LAB
 set_tests_properties(LinkDependencies.TheSimulatedPlantLinksNoSolver LinkDependencies.TheControllersLinkTheSolverAndNoPlant
                      LinkDependencies.TheCentralizedControllerLinksTheSolverAndNoPlant PROPERTIES LABELS unit)
 
+# everything `ctest -L unit` runs, as one target (the arm64 cross-build builds it and the packaged programs only)
+add_custom_target(unit_tests DEPENDS coop_unit_tests coop_service_tests coop_driver_tests coop_sample_checker_tests
+                  coop_alloc_tests coop-sim coop-agent coop-cnmpc coop-actuator coop-mocap coop-ros2-mirror)
+
 # The deployment (tests/deploy/deploy_test.sh, docs/deploy.md): the .deb installed by apt into a fresh Debian 12
 # root, its units linted there, the root booted with systemd as PID 1 in podman. Root, podman and debootstrap
 # needed (skipped otherwise: exit 77). Off for the sanitizer build (the same units, a slower package).
@@ -157,7 +161,14 @@ set(netns_test ${CMAKE_CURRENT_SOURCE_DIR}/deploy/netns_test.sh)
 add_test(NAME Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOneProcess COMMAND ${netns_test} lan ${CMAKE_BINARY_DIR})
 add_test(NAME Netns.TheWifiProfileDiscoversByUnicastWhereMulticastIsDropped COMMAND ${netns_test} wifi ${CMAKE_BINARY_DIR})
 add_test(NAME Netns.ARobotsLinkCutStopsTheTeamWithinThreePeriodsAndTheNextMissionRuns COMMAND ${netns_test} linkcut ${CMAKE_BINARY_DIR})
-add_test(NAME Netns.APartitionStopsBothHalvesOfTheTeamWithinThreePeriods COMMAND ${netns_test} partition ${CMAKE_BINARY_DIR})
+# the partition's team is the 3-robot DNMPC on the real-time clock: under the sanitizers its chain of three
+# solves no longer fits the period (solve median 2.4-3.7 ms, max 55-60 ms), and a follower's time-limited solve
+# stopped the team before the split (measured); the sanitizers' build checks the lost-peer path in linkcut
+if(NOT COOP_SANITIZE)
+  add_test(NAME Netns.APartitionStopsBothHalvesOfTheTeamWithinThreePeriods COMMAND ${netns_test} partition ${CMAKE_BINARY_DIR})
+  set_tests_properties(Netns.APartitionStopsBothHalvesOfTheTeamWithinThreePeriods
+                       PROPERTIES LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+endif()
 # the delay budget of the product's build: under the sanitizers each solve is 3-5x slower and the chain over
 # the slow link no longer fits the period (measured: cycle median 147 ms), so not there
 if(NOT COOP_SANITIZE)
@@ -172,7 +183,6 @@ endif()
 set_tests_properties(Netns.TheThesisDnmpcAcrossThreeHostsOnALanEqualsTheRunInOneProcess
                      Netns.TheWifiProfileDiscoversByUnicastWhereMulticastIsDropped
                      Netns.ARobotsLinkCutStopsTheTeamWithinThreePeriodsAndTheNextMissionRuns
-                     Netns.APartitionStopsBothHalvesOfTheTeamWithinThreePeriods
                      PROPERTIES LABELS netns SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 
 # DDS Security on every participant (tests/deploy/security_test.sh, deploy/security/): each case in a network

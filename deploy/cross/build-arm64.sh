@@ -4,7 +4,7 @@
 # 1. installs the cross toolchain, qemu-user-static and mmdebstrap (Debian's packages);
 # 2. makes OUTDIR/sysroot from Debian's arm64 packages with mmdebstrap (kept while the package list is the same;
 #    host multiarch refuses Ipopt, yaml-cpp and SUNDIALS for arm64, a separate sysroot does not);
-# 3. builds everything but the benchmarks in OUTDIR/build with deploy/cross/aarch64-linux-gnu.cmake;
+# 3. builds the packaged programs and the unit tests in OUTDIR/build with deploy/cross/aarch64-linux-gnu.cmake;
 # 4. packages OUTDIR/coop_<version>_arm64.deb;
 # 5. runs the unit tests (ctest -L unit) through qemu-aarch64, in a network namespace of their own.
 # qemu is 9-34x slower than native depending on the code: its timings say nothing about a Pi.
@@ -52,11 +52,14 @@ if [ "$(cat "$sysroot/.packages" 2>/dev/null || true)" != "$packages" ]; then
 fi
 say "sysroot: $sysroot ($(du -sh "$sysroot" | cut -f1))"
 
-say "configure and build (every target but the benchmarks)"
+say "configure and build (the packaged programs and the unit tests)"
+# the package's install step must not build `all` (CMAKE_SKIP_INSTALL_ALL_DEPENDENCY): the tests of other
+# labels never run here, and building them was a fifth of the cross-build
 cmake -S "$src" -B "$out/build" -DCMAKE_TOOLCHAIN_FILE="$src/deploy/cross/aarch64-linux-gnu.cmake" -DCOOP_ARM64_SYSROOT="$sysroot" \
-  -DCMAKE_BUILD_TYPE=Release -DCOOP_BUILD_BENCH=OFF -DCOOP_DEPLOY_TESTS=OFF > "$out/configure.log" 2>&1 \
-  || { tail -30 "$out/configure.log"; exit 1; }
-cmake --build "$out/build" -j"$(nproc)" > "$out/build.log" 2>&1 || { grep -E "error|Error" "$out/build.log" | head -30; exit 1; }
+  -DCMAKE_BUILD_TYPE=Release -DCOOP_BUILD_BENCH=OFF -DCOOP_DEPLOY_TESTS=OFF -DCMAKE_SKIP_INSTALL_ALL_DEPENDENCY=ON \
+  > "$out/configure.log" 2>&1 || { tail -30 "$out/configure.log"; exit 1; }
+cmake --build "$out/build" -j"$(nproc)" --target coop_programs unit_tests > "$out/build.log" 2>&1 \
+  || { grep -E "error|Error" "$out/build.log" | head -30; exit 1; }
 file "$out/build/bin/coop-agent" | grep -q "ARM aarch64" || { echo "build-arm64: coop-agent is not an arm64 program" >&2; exit 1; }
 
 say "package"
