@@ -7,6 +7,7 @@
 #include <cstdlib>
 
 #include "coop/control/team_controller.hpp"
+#include "coop/ocp/symmetric_eigen.hpp"
 
 // Every heap allocation of the process is counted, whoever makes it (operator new, Eigen's aligned malloc,
 // the C library): malloc and friends are interposed here, or, under AddressSanitizer (which owns malloc),
@@ -95,6 +96,27 @@ TEST(NoAllocation, CounterSeesAllocations) {
   EXPECT_GE(g_allocations.load() - before, 2) << "the counting allocator is in place";
 }
 
+// The SQP's Hessian regularization clips eigenvalues: Eigen's SelfAdjointEigenSolver allocated in every
+// compute (the NoAllocation SQP case with a dense terminal weight caught it); ocp::SymmetricEigen does not, and
+// agrees with it.
+TEST(NoAllocation, SymmetricEigenAllocatesNothingAndAgreesWithEigensSolver) {
+  for (int n : {1, 2, 17, 50, 120}) {  // 50 and 120: past the blocked back-transformation's 48 rows
+    SCOPED_TRACE(n);
+    Eigen::MatrixXd a = Eigen::MatrixXd::Random(n, n);
+    a = (a + a.transpose()).eval();
+    ocp::SymmetricEigen eigen(n);
+    const long before = g_allocations.load();
+    eigen.compute(a);
+    EXPECT_EQ(g_allocations.load() - before, 0);
+    ASSERT_TRUE(eigen.ok());
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> reference(a);
+    EXPECT_LT((eigen.eigenvalues() - reference.eigenvalues()).norm(), 1e-12 * n);
+    const Eigen::MatrixXd& v = eigen.eigenvectors();
+    EXPECT_LT((v * eigen.eigenvalues().asDiagonal() * v.transpose() - a).norm(), 1e-12 * n);
+    EXPECT_LT((v.transpose() * v - Eigen::MatrixXd::Identity(n, n)).norm(), 1e-12 * n);
+  }
+}
+
 TEST(NoAllocation, DnmpcFollowerStepsAllocateNothing) {
   const auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml");
   control::DnmpcAgent leader(sc, 0);
@@ -113,6 +135,7 @@ TEST(NoAllocation, DnmpcLeaderWithObstacleAndSingularityRowsAllocatesNothing) {
   auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml");
   sc.controller.singularity_margin = 0.1;
   sc.controller.soft_obstacles = true;
+  sc.controller.terminal_cost = scenario::TerminalCost::riccati;  // a dense terminal weight
   for (auto kind : {ocp::SolverKind::rti, ocp::SolverKind::sqp}) {
     SCOPED_TRACE(ocp::to_string(kind));
     control::MpcController mpc(std::make_unique<control::AgentProblem>(control::DnmpcAgent(sc, 0).problem()),
@@ -121,17 +144,21 @@ TEST(NoAllocation, DnmpcLeaderWithObstacleAndSingularityRowsAllocatesNothing) {
   }
 }
 
+// with the file's diagonal P and with the dense Riccati terminal weight (controller.terminal_cost)
 TEST(NoAllocation, CnmpcStepsAllocateNothing) {
-  const auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.1-kinematic-cnmpc.yaml");
-  control::CnmpcTeam team(sc);
-  VectorXd x(team.problem().state_dim());
-  std::vector<VectorXd> q;
-  for (const auto& a : sc.agents) q.push_back(a.initial);
-  x.head<model::kPoseDim>() = control::CnmpcTeam::mean_object_pose(sc.agent_models(), q);
-  for (std::size_t i = 0; i < q.size(); ++i) x.segment(team.problem().agent_offset(static_cast<int>(i)), q[i].size()) = q[i];
-  for (auto kind : {ocp::SolverKind::rti, ocp::SolverKind::sqp}) {
-    SCOPED_TRACE(ocp::to_string(kind));
-    control::MpcController mpc(std::make_unique<control::TeamProblem>(team.problem()), settings_for(sc, kind));
-    EXPECT_EQ(allocations_per_step(mpc, x, 3, 20, 15), 0);
+  auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.1-kinematic-cnmpc.yaml");
+  for (auto terminal : {scenario::TerminalCost::diagonal_P, scenario::TerminalCost::riccati}) {
+    sc.controller.terminal_cost = terminal;
+    control::CnmpcTeam team(sc);
+    VectorXd x(team.problem().state_dim());
+    std::vector<VectorXd> q;
+    for (const auto& a : sc.agents) q.push_back(a.initial);
+    x.head<model::kPoseDim>() = control::CnmpcTeam::mean_object_pose(sc.agent_models(), q);
+    for (std::size_t i = 0; i < q.size(); ++i) x.segment(team.problem().agent_offset(static_cast<int>(i)), q[i].size()) = q[i];
+    for (auto kind : {ocp::SolverKind::rti, ocp::SolverKind::sqp}) {
+      SCOPED_TRACE(ocp::to_string(kind) + (terminal == scenario::TerminalCost::riccati ? std::string(" riccati") : std::string()));
+      control::MpcController mpc(std::make_unique<control::TeamProblem>(team.problem()), settings_for(sc, kind));
+      EXPECT_EQ(allocations_per_step(mpc, x, 3, 20, 15), 0);
+    }
   }
 }

@@ -18,12 +18,16 @@ namespace {
 struct NominalCase {
   std::string file;
   ocp::SolverKind solver;
+  scenario::TerminalCost terminal_cost = scenario::TerminalCost::diagonal_P;
 };
 
-void PrintTo(const NominalCase& c, std::ostream* os) { *os << c.file << " " << ocp::to_string(c.solver); }
+bool riccati(const NominalCase& c) { return c.terminal_cost == scenario::TerminalCost::riccati; }
 
-// Every kinematic scenario with the real-time iteration (the default); the converged solvers on every one but
-// the 4- and 8-agent teams (the same problems as the 3-agent team's, larger: seconds each with Ipopt).
+void PrintTo(const NominalCase& c, std::ostream* os) { *os << c.file << " " << ocp::to_string(c.solver) << (riccati(c) ? " riccati" : ""); }
+
+// Every kinematic scenario with the real-time iteration (the default), with the file's P and with the Riccati
+// terminal cost; the converged solvers on every one but the 4- and 8-agent teams (the same problems as the
+// 3-agent team's, larger: seconds each with Ipopt).
 std::vector<NominalCase> cases() {
   std::vector<std::string> files;
   for (const auto& e : std::filesystem::directory_iterator(coop_test::kScenarios))
@@ -34,6 +38,7 @@ std::vector<NominalCase> cases() {
   for (const auto& f : files)
     for (auto s : {ocp::SolverKind::rti, ocp::SolverKind::sqp, ocp::SolverKind::ipopt})
       if (s == ocp::SolverKind::rti || (f.rfind("team-4", 0) != 0 && f.rfind("team-8", 0) != 0)) out.push_back({f, s});
+  for (const auto& f : files) out.push_back({f, ocp::SolverKind::rti, scenario::TerminalCost::riccati});
   return out;
 }
 
@@ -48,6 +53,7 @@ TEST_P(NominalRun, NoSampleEntersAnObstacleAndNoGraspLeavesItsBound) {
   sc.simulation.devices = scenario::Devices::none;
   sc.controller.soft_coupling = false;  // the noisy experiments' remedy: a penalty, no bound (docs/ocp.md)
   sc.controller.solver = GetParam().solver;
+  sc.controller.terminal_cost = GetParam().terminal_cost;
   const auto r = coop_test::run_scenario(sc);
   const auto& s = r.summary;
   EXPECT_TRUE(s.converged);
@@ -59,7 +65,7 @@ TEST_P(NominalRun, NoSampleEntersAnObstacleAndNoGraspLeavesItsBound) {
     ASSERT_TRUE(sc.coupling_tolerance);
     // every follower couples to every higher-ranked agent's plan: each pair of agents within the bound
     double bound = 1.0;
-    if (GetParam().file == "thesis-6.3.2-experiment-dnmpc.yaml") {
+    if (GetParam().file == "thesis-6.3.2-experiment-dnmpc.yaml" && !riccati(GetParam())) {
       // with hard coupling the leader's turn at ~5.5 s asks more of the follower than its rate bounds allow:
       // its hard problem fails and the relaxed one plans it back (3 recovering steps), the grasp up to 1.8 cm.
       // A leader that plans what its followers can follow removes this; until then this case says so.
@@ -79,10 +85,51 @@ TEST_P(NominalRun, NoSampleEntersAnObstacleAndNoGraspLeavesItsBound) {
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryKinematicScenario, NominalRun, ::testing::ValuesIn(cases()), [](const auto& info) {
-  std::string name = info.param.file.substr(0, info.param.file.size() - 5) + "_" + ocp::to_string(info.param.solver);
+  std::string name = info.param.file.substr(0, info.param.file.size() - 5) + "_" + ocp::to_string(info.param.solver) +
+                     (riccati(info.param) ? "_riccati" : "");
   for (char& c : name)
     if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
   return name;
 });
+
+// The Riccati terminal cost (controller.terminal_cost: riccati) on the thesis' runs, nominal: the horizon's
+// tail charged the LQR's cost-to-go instead of the thesis' P. Measured (docs/ocp.md, "Terminal cost"): 5.2.2
+// converges at 7.1 s instead of 17.2 s and ends 0.04 mm from the goal instead of 6.9 mm; 5.1.2 at 5.6 s
+// instead of 21.0 s; 5.2.1 at 5.9 s instead of 7.7 s.
+struct TerminalCostCase {
+  std::string file;
+  double converged_at_P_s, converged_at_riccati_s;  // as measured, each to within a sample
+};
+
+class TerminalCost : public ::testing::TestWithParam<TerminalCostCase> {};
+
+TEST_P(TerminalCost, TheRiccatiWeightConvergesSoonerThanTheThesisP) {
+  scenario::Scenario sc = scenario::load_scenario(coop_test::kScenarios + GetParam().file);
+  sc.simulation.position_noise_std_m = 0.0;
+  sc.simulation.angle_noise_std_rad = 0.0;
+  sc.simulation.delay_s = 0.0;
+  const auto given = coop_test::run_scenario(sc);
+  sc.controller.terminal_cost = scenario::TerminalCost::riccati;
+  const auto lqr = coop_test::run_scenario(sc);
+  ASSERT_TRUE(given.summary.converged);
+  ASSERT_TRUE(lqr.summary.converged);
+  const double h = sc.sampling_time_s;
+  EXPECT_NEAR(given.summary.converged_at_s, GetParam().converged_at_P_s, 1.01 * h);
+  EXPECT_NEAR(lqr.summary.converged_at_s, GetParam().converged_at_riccati_s, 1.01 * h);
+  EXPECT_LE(lqr.summary.final_error_position_m, given.summary.final_error_position_m + 1e-6);
+  EXPECT_GE(lqr.summary.min_obstacle_clearance_m, 0.0);
+  EXPECT_EQ(lqr.summary.stops, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(ThesisRuns, TerminalCost,
+                         ::testing::Values(TerminalCostCase{"thesis-5.2.2-kinematic-dnmpc.yaml", 17.2, 7.1},
+                                           TerminalCostCase{"thesis-5.2.1-kinematic-cnmpc.yaml", 7.7, 5.9},
+                                           TerminalCostCase{"thesis-5.1.2-dynamic-dnmpc.yaml", 21.0, 5.6}),
+                         [](const auto& info) {
+                           std::string name = info.param.file.substr(7, info.param.file.size() - 12);
+                           for (char& c : name)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return name;
+                         });
 
 }  // namespace

@@ -4,7 +4,10 @@
 
 #include <random>
 
+#include <Eigen/Eigenvalues>
+
 #include "coop/control/kinematic_problems.hpp"
+#include "coop/control/terminal_cost.hpp"
 #include "coop/core/error.hpp"
 #include "coop/control/mpc.hpp"
 #include "coop/model/rotation.hpp"
@@ -419,4 +422,103 @@ TEST(MpcController, RefusesANonFiniteState) {
   VectorXd x = start(false);
   x(2) = NAN;
   EXPECT_THROW(controller.step(x), coop::Error);
+}
+
+// The Riccati terminal cost (controller.terminal_cost: riccati, control/terminal_cost.hpp).
+namespace {
+
+// |A'PA - P + Q - A'PB (R + B'PB)^-1 B'PA| relative to |P|
+double riccati_residual(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q, const MatrixXd& R, const MatrixXd& P) {
+  const MatrixXd K = (R + B.transpose() * P * B).ldlt().solve(B.transpose() * P * A);
+  return (A.transpose() * P * A - P + Q - A.transpose() * P * B * K).norm() / P.norm();
+}
+
+}  // namespace
+
+TEST(RiccatiTerminalCost, AKinematicAgentsWeightIsTheScalarRiccatiRootOfEachJoint) {
+  // q+ = q + h u per joint: p = q/2 + sqrt(q^2/4 + q r / h^2), the positive root of p^2 h^2 = q (r + h^2 p)
+  const auto c = agent_config(false);
+  const control::AgentProblem p(c);
+  const MatrixXd W = control::riccati_terminal_weight(p, p.goal_state(), c.Q, c.R, c.P);
+  const double h = c.sampling_time_s;
+  for (int j = 0; j < 6; ++j) {
+    const double q = c.Q(j), r = c.R(j);
+    EXPECT_NEAR(W(j, j), q / 2 + std::sqrt(q * q / 4 + q * r / (h * h)), 1e-9 * W(j, j)) << "joint " << j;
+    for (int k = 0; k < 6; ++k) {
+      if (k == j) continue;
+      EXPECT_NEAR(W(j, k), 0.0, 1e-9) << j << "," << k;
+    }
+  }
+}
+
+TEST(RiccatiTerminalCost, ADynamicAgentsWeightSolvesTheRiccatiEquationAndItsGainStabilizes) {
+  // the double integrator per joint, q+ = q + h q' + h^2/2 u, q'+ = q' + h u
+  const auto c = dynamic_agent_config(false);
+  const control::AgentProblem p(c);
+  const MatrixXd W = control::riccati_terminal_weight(p, p.goal_state(), c.Q, c.R, c.P);
+  const double h = c.sampling_time_s;
+  MatrixXd A = MatrixXd::Identity(12, 12), B = MatrixXd::Zero(12, 6);
+  A.topRightCorner(6, 6).diagonal().setConstant(h);
+  B.topRows(6).diagonal().setConstant(0.5 * h * h);
+  B.bottomRows(6).diagonal().setConstant(h);
+  const MatrixXd Q = c.Q.asDiagonal(), R = c.R.asDiagonal();
+  EXPECT_LT(riccati_residual(A, B, Q, R, W), 1e-12);
+  const MatrixXd K = (R + B.transpose() * W * B).ldlt().solve(B.transpose() * W * A);
+  const Eigen::VectorXcd poles = (A - B * K).eigenvalues();
+  EXPECT_LT(poles.cwiseAbs().maxCoeff(), 1.0);
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<MatrixXd>(W).eigenvalues().minCoeff(), 0.0);
+}
+
+TEST(RiccatiTerminalCost, TheTeamsWeightIsTheRiccatiOneWhereTheTwistReachesAndPWhereItDoesNot) {
+  // x = [x_o, q_1, q_2] (17), u the object's twist (5): at the goal A = I, B = h [I; J_1^+; J_2^+]; the twist
+  // reaches a 5-dimensional subspace, the arms' self-motion (and any state the grasp would not allow) it does not
+  auto c = team_config(control::Integrator::euler);
+  const control::TeamProblem p(c);
+  const MatrixXd W = control::riccati_terminal_weight(p, p.goal_state(), c.Q, c.R, c.P);
+  auto data = p.make_data(0);
+  auto values = ocp::StageValues::sized(17, 5, p.constraint_dim(0), false);
+  p.evaluate(0, p.goal_state(), VectorXd::Zero(5), *data, values);
+  EXPECT_LT((values.next_x - MatrixXd::Identity(17, 17)).norm(), 1e-12);
+  const MatrixXd T = control::reachable_subspace(values.next_x, values.next_u);
+  ASSERT_EQ(T.cols(), 5);
+  EXPECT_LT((T.transpose() * T - MatrixXd::Identity(5, 5)).norm(), 1e-12);
+  const MatrixXd Pr = T.transpose() * W * T;
+  EXPECT_LT(riccati_residual(MatrixXd::Identity(5, 5), T.transpose() * values.next_u, T.transpose() * c.Q.asDiagonal() * T,
+                             MatrixXd(c.R.asDiagonal()), Pr), 1e-12);
+  // off the reachable subspace: the file's P
+  const MatrixXd off = MatrixXd::Identity(17, 17) - T * T.transpose();
+  EXPECT_LT((off * W * off - off * c.P.asDiagonal() * off).norm(), 1e-9);
+  EXPECT_LT((off * W * T).norm(), 1e-9);
+  // and the problems take it: the NLP's derivatives with a dense terminal weight against central differences
+  c.terminal_weight = W;
+  control::TeamProblem weighted(std::move(c));
+  VectorXd x0(17);
+  x0 << 0, -0.28126, 0.25256, M_PI / 2, 0, start(false), start(true);
+  check_derivatives(weighted, x0, 8);
+}
+
+TEST(RiccatiTerminalCost, AnInputFreeUnstableModeOrAZeroInputWeightIsANamedError) {
+  const MatrixXd A = MatrixXd::Constant(1, 1, 1.1), none = MatrixXd::Zero(1, 1), one = MatrixXd::Identity(1, 1);
+  try {
+    control::solve_discrete_riccati(A, none, one, one);
+    FAIL() << "an unstable mode no input reaches has no Riccati solution";
+  } catch (const coop::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no stabilizing solution"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(control::solve_discrete_riccati(one, one, one, none), coop::Error);
+  auto c = agent_config(false);
+  c.R(2) = 0.0;
+  const control::AgentProblem p(c);
+  try {
+    control::riccati_terminal_weight(p, p.goal_state(), c.Q, c.R, c.P);
+    FAIL() << "R = 0 leaves the LQR's input free";
+  } catch (const coop::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("R entry must be > 0"), std::string::npos) << e.what();
+  }
+  auto t = team_config(control::Integrator::euler);
+  t.terminal_weight = MatrixXd::Identity(16, 16);
+  EXPECT_THROW(control::TeamProblem{t}, coop::Error) << "a weight of the wrong size";
+  t.terminal_weight = MatrixXd::Identity(17, 17);
+  t.terminal_weight(0, 1) = 1.0;
+  EXPECT_THROW(control::TeamProblem{t}, coop::Error) << "an unsymmetric weight";
 }

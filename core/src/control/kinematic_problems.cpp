@@ -1,5 +1,7 @@
 #include "coop/control/kinematic_problems.hpp"
 
+#include "coop/control/terminal_cost.hpp"
+
 #include <array>
 #include <limits>
 #include <type_traits>
@@ -46,6 +48,9 @@ AgentProblem::AgentProblem(AgentProblemConfig config)
     throw Error("AgentProblem: obstacles need an object radius > 0");
   if (config_.torque_rows && (config_.order != 2 || config_.torque_rows->rows() != n_))
     throw Error("AgentProblem: torque rows need order 2 and one limit per joint");
+  check_terminal_weight(config_.terminal_weight, config_.order * n_, "AgentProblem");
+  goal_state_.setZero(config_.order * n_);
+  goal_state_.head(n_) = config_.goal;
   // the rows of every stage k >= 1, in this order (x_0 is the measurement: no rows)
   constraints_.add(0, std::make_unique<ObjectObstacleTerm>(config_.obstacles, config_.object_radius_m, config_.soft.obstacles));
   if (config_.min_arm_manipulability > 0)
@@ -177,13 +182,12 @@ void AgentProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstV
   const double h = config_.sampling_time_s;
   const VectorXd& w = terminal ? config_.P : config_.Q;
   // |x - [q_des; 0]|^2_w, without temporaries (a stage evaluation allocates nothing)
-  const auto e = x.head(n_) - config_.goal;
-  out.cost = e.dot(w.head(n_).cwiseProduct(e));
-  out.cost_grad.head(n_) = 2.0 * w.head(n_).cwiseProduct(e);
-  if (config_.order == 2) {
-    const auto rate = x.tail(n_);
-    out.cost += rate.dot(w.tail(n_).cwiseProduct(rate));
-    out.cost_grad.segment(n_, n_) = 2.0 * w.tail(n_).cwiseProduct(rate);
+  if (terminal && config_.terminal_weight.size() > 0) {
+    out.cost = terminal_weight_cost(config_.terminal_weight, x, goal_state_, out.cost_grad.head(state_dim()));
+  } else {
+    const auto e = x - goal_state_;
+    out.cost = e.dot(w.cwiseProduct(e));
+    out.cost_grad.head(state_dim()) = 2.0 * w.cwiseProduct(e);
   }
   if (!terminal) {
     out.next_x.setIdentity();
@@ -221,7 +225,8 @@ void AgentProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const o
   const bool terminal = stage == config_.horizon;
   const int nx = state_dim();
   hess.setZero();
-  hess.topLeftCorner(nx, nx).diagonal() = 2.0 * sigma * (terminal ? config_.P : config_.Q);
+  if (terminal && config_.terminal_weight.size() > 0) hess.topLeftCorner(nx, nx) = (2.0 * sigma) * config_.terminal_weight;
+  else hess.topLeftCorner(nx, nx).diagonal() = 2.0 * sigma * (terminal ? config_.P : config_.Q);
   if (!terminal) hess.bottomRightCorner(n_, n_).diagonal() = 2.0 * sigma * config_.R;
   if (stage == 0) return;
   const int v = velocity_coupling_rows();
@@ -393,6 +398,7 @@ TeamProblem::TeamProblem(TeamProblemConfig config) : config_(std::move(config)) 
   }
   check_size(config_.Q, nx_, "Q");
   check_size(config_.P, nx_, "P");
+  check_terminal_weight(config_.terminal_weight, nx_, "TeamProblem");
   check_size(config_.R, model::kPoseDim, "R");
   check_size(config_.input_min, model::kPoseDim, "input_min");
   check_size(config_.input_max, model::kPoseDim, "input_max");
@@ -413,6 +419,9 @@ TeamProblem::TeamProblem(TeamProblemConfig config) : config_(std::move(config)) 
   }
   // the rows of every stage k >= 1 after the joint-rate rows: every agent's implied object against the
   // obstacles (as the plant is judged), then every agent's singularity
+  goal_state_.setZero(nx_);  // the object at its goal (and at rest), every agent at its own
+  goal_state_.head(model::kPoseDim) = config_.object_goal;
+  for (int i = 0; i < agents; ++i) goal_state_.segment(offsets_[i], config_.agents[i].dof()) = config_.agent_goals[i];
   std::vector<StageConstraints::Slice> slices;
   for (int i = 0; i < agents; ++i) slices.push_back({&config_.agents[i], offsets_[i]});
   constraints_ = std::make_unique<StageConstraints>(std::move(slices));
@@ -508,15 +517,13 @@ void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVe
   const bool accelerating = config_.order == 2;
   const double h = config_.sampling_time_s;
   const VectorXd& w = terminal ? config_.P : config_.Q;
-  out.cost = 0.0;
-  auto add_cost = [&](int o, int n, const auto& goal) {  // |x_seg - goal|^2_w over one segment of the state
-    const auto e = x.segment(o, n) - goal;
-    out.cost += e.dot(w.segment(o, n).cwiseProduct(e));
-    out.cost_grad.segment(o, n) = 2.0 * w.segment(o, n).cwiseProduct(e);
-  };
-  add_cost(0, m, config_.object_goal);
-  if (accelerating) add_cost(m, m, model::Pose5::Zero());  // the object at rest at the goal
-  for (std::size_t i = 0; i < config_.agents.size(); ++i) add_cost(offsets_[i], config_.agents[i].dof(), config_.agent_goals[i]);
+  if (terminal && config_.terminal_weight.size() > 0) {
+    out.cost = terminal_weight_cost(config_.terminal_weight, x, goal_state_, out.cost_grad.head(nx_));
+  } else {  // |x - x_des|^2_w, without temporaries
+    const auto e = x - goal_state_;
+    out.cost = e.dot(w.cwiseProduct(e));
+    out.cost_grad.head(nx_) = 2.0 * w.cwiseProduct(e);
+  }
   out.g_jac.setZero();
   int r = 0;
   if (!terminal) {
@@ -570,7 +577,8 @@ void TeamProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const oc
   constexpr int m = model::kPoseDim;
   const bool accelerating = config_.order == 2;
   hess.setZero();
-  hess.topLeftCorner(nx_, nx_).diagonal() = 2.0 * sigma * (terminal ? config_.P : config_.Q);
+  if (terminal && config_.terminal_weight.size() > 0) hess.topLeftCorner(nx_, nx_) = (2.0 * sigma) * config_.terminal_weight;
+  else hess.topLeftCorner(nx_, nx_).diagonal() = 2.0 * sigma * (terminal ? config_.P : config_.Q);
   int r = 0;
   if (!terminal) {
     hess.bottomRightCorner(m, m).diagonal() = 2.0 * sigma * config_.R;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "coop/control/terminal_cost.hpp"
 #include "coop/core/error.hpp"
 #include "coop/core/names.hpp"
 
@@ -125,6 +126,10 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
     std::sort(higher.begin(), higher.end());
     for (const auto& [r, j] : higher) coupled_.push_back(j);
     c.coupled_plans = 1 + static_cast<int>(coupled_.size());
+  }
+  if (sc.controller.terminal_cost == scenario::TerminalCost::riccati) {
+    const AgentProblem linearized(c);
+    c.terminal_weight = riccati_terminal_weight(linearized, linearized.goal_state(), c.Q, c.R, c.P);
   }
   if (c.follower && !c.soft.coupling) {
     AgentProblemConfig relaxed = c;
@@ -303,6 +308,10 @@ CnmpcTeam::CnmpcTeam(const scenario::Scenario& sc) : dynamic_(sc.model == scenar
   c.soft = soft_of(sc);
   c.integrator = sc.controller.rk4.value_or(sc.model == scenario::Model::dynamic) ? Integrator::rk4 : Integrator::euler;
   c.torque_rows = torque_rows_of(sc);
+  if (sc.controller.terminal_cost == scenario::TerminalCost::riccati) {
+    const TeamProblem linearized(c);
+    c.terminal_weight = riccati_terminal_weight(linearized, linearized.goal_state(), c.Q, c.R, c.P);
+  }
   auto problem = std::make_unique<TeamProblem>(std::move(c));
   problem_ = problem.get();
   mpc_ = std::make_unique<MpcController>(std::move(problem), solver_settings(sc));

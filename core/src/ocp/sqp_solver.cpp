@@ -75,8 +75,8 @@ SqpSolver::SqpSolver(const StageProblem& problem, SqpSettings settings)
   zero_dyn_.setZero(nx_);
   // the decompositions' storage, once (computed on identities: a copy of a size-only constructed one reads
   // an unset status)
-  eigen_big_.compute(MatrixXd::Identity(w, w));
-  eigen_terminal_.compute(MatrixXd::Identity(nx_, nx_));
+  eigen_big_ = SymmetricEigen(w);
+  eigen_terminal_ = SymmetricEigen(nx_);
   llt_big_.compute(MatrixXd::Identity(w, w));
   llt_terminal_.compute(MatrixXd::Identity(nx_, nx_));
   shifted_big_.setZero(w, w);

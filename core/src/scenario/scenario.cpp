@@ -433,7 +433,7 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
   if (root["controller"]) {
     const YAML::Node c = root["controller"];
     ControllerSpec& spec = sc.controller;
-    std::set<std::string> keys = {"integrator", "obstacle_margin", "state_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver"};
+    std::set<std::string> keys = {"integrator", "obstacle_margin", "state_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver", "terminal_cost"};
     if (sc.model == Model::dynamic) keys.insert({"inner_loop", "null_space_gain", "model_scale", "tracking_bandwidth", "torque_rows", "torque_headroom"});
     if (r.check_map(c, "controller", keys, {})) {
       if (c["inner_loop"]) {
@@ -468,6 +468,20 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
         }
       if (c["integrator"])
         if (auto v = r.choice<bool>(c["integrator"], "controller.integrator", {{"rk4", true}, {"euler", false}})) spec.rk4 = *v;
+      if (c["terminal_cost"])
+        if (auto v = r.choice<TerminalCost>(c["terminal_cost"], "controller.terminal_cost",
+                                            {{"P", TerminalCost::diagonal_P}, {"riccati", TerminalCost::riccati}})) {
+          spec.terminal_cost = *v;
+          // the LQR behind it weighs every input: R > 0
+          if (*v == TerminalCost::riccati && sc.scheme == Scheme::cnmpc && sc.cnmpc && (sc.cnmpc->R.array() <= 0.0).any())
+            r.problem("controller.terminal_cost", "riccati needs every cnmpc.R entry > 0");
+          if (*v == TerminalCost::riccati && sc.scheme == Scheme::dnmpc)
+            for (std::size_t i = 0; i < sc.agents.size(); ++i)
+              if (sc.agents[i].R.size() > 0 && (sc.agents[i].R.array() <= 0.0).any()) {
+                r.problem("controller.terminal_cost", "riccati needs every R entry > 0, agents[" + std::to_string(i) + "].R has one <= 0");
+                break;
+              }
+        }
       if (c["obstacle_margin"])
         if (auto v = r.non_negative(c["obstacle_margin"], "controller.obstacle_margin")) spec.obstacle_margin_m = *v;
       if (c["state_margin"])

@@ -2,7 +2,7 @@
 // The thesis' kinematic OCPs as StageProblems (model.md; thesis 3.1.2 and 3.2.2).
 //
 // AgentProblem (DNMPC, one agent i):  x = q_i, u = qdot_i, x_{k+1} = x_k + h u_k (exact for q' = u),
-//   l_k = |x_k - q_des|^2_Q + |u_k|^2_R,  l_N = |x_N - q_des|^2_P.
+//   l_k = |x_k - q_des|^2_Q + |u_k|^2_R,  l_N = |x_N - q_des|^2_P (or _W: config terminal_weight).
 //   Path and terminal constraints (k >= 1; x_0 is the measurement):
 //     obstacles   h_o(k_i(x)) >= 0                  object sphere vs each obstacle (leader and followers)
 //     singularity w(x) >= w_min                      arm manipulability (when w_min > 0; else bounds only)
@@ -12,7 +12,7 @@
 //     agent-obst  h(A_i(x_k), O) >= 0                when the agent has a bounding ellipsoid
 // TeamProblem (CNMPC):  x = [x_o, q_1 .. q_N], u = object twist,
 //   x_o' = u (exact), q_i' = J_i^+(q_i) u (RK4 or Euler over one step, selectable),
-//   l_k = |x_k - x_des|^2_Q + |u_k|^2_R,  l_N = |x_N - x_des|^2_P.
+//   l_k = |x_k - x_des|^2_Q + |u_k|^2_R,  l_N = |x_N - x_des|^2_P (or _W: config terminal_weight).
 //   Constraints: joint rates J_i^+(q_i(k)) u_k within agent i's input bounds (k < N); obstacles on every
 //   agent's implied object pose k_i(q_i) (as the plant is judged; x_o may drift from them within the
 //   horizon) and singularity per agent (k >= 1).
@@ -51,6 +51,9 @@ struct AgentProblemConfig {
   VectorXd goal;                                ///< q_des, n (order 2: the goal state is [q_des; 0])
   VectorXd Q, P;                                ///< order x n
   VectorXd R;                                   ///< n
+  /// Empty: the terminal cost is |x_N - x_des|^2_diag(P); else its weight, order n square (e.g. the Riccati
+  /// one, control/terminal_cost.hpp)
+  MatrixXd terminal_weight;
   VectorXd state_min, state_max, input_min, input_max;
   std::vector<model::Ellipsoid> obstacles;
   double object_radius_m = 0.0;
@@ -75,6 +78,8 @@ class AgentProblem : public ocp::StageProblem {
   AgentProblem(const AgentProblem& other);
   AgentProblem& operator=(const AgentProblem&) = delete;
   const AgentProblemConfig& config() const { return config_; }
+  /// x_des: [q_des] (order 1), [q_des; 0] (order 2)
+  const VectorXd& goal_state() const { return goal_state_; }
 
   /// The leader's predicted object poses k = 0 .. N for this cycle (followers), and for order 2 their rates.
   void set_leader_plan(const std::vector<model::Pose5>& object_poses, const std::vector<model::Pose5>& object_velocities = {});
@@ -111,6 +116,7 @@ class AgentProblem : public ocp::StageProblem {
  private:
   AgentProblemConfig config_;
   int n_;
+  VectorXd goal_state_;
   StageConstraints constraints_;
   CouplingTerm* coupling_ = nullptr;       // in constraints_ (followers)
   AgentAgentTerm* agent_agent_ = nullptr;  // in constraints_ (with a bound and agents to avoid)
@@ -131,6 +137,7 @@ struct TeamProblemConfig {
   std::vector<VectorXd> agent_goals;
   VectorXd Q, P;                 ///< 5 order + sum n_i
   VectorXd R;                    ///< 5
+  MatrixXd terminal_weight;      ///< empty: diag(P); else the terminal cost's weight, nx square
   VectorXd input_min, input_max; ///< 5: the object's twist (order 1) or acceleration (order 2)
   std::vector<VectorXd> state_min, state_max;  ///< per agent, n_i each
   std::vector<VectorXd> rate_min, rate_max;    ///< order 1: per agent, n_i each, rows J_i^+ u within them (k < N)
@@ -150,6 +157,8 @@ class TeamProblem : public ocp::StageProblem {
   TeamProblem(const TeamProblem& other) : TeamProblem(other.config_) {}  ///< terms of its own
   TeamProblem& operator=(const TeamProblem&) = delete;
   const TeamProblemConfig& config() const { return config_; }
+  /// x_des: [x_o,des; (0;) q_1,des .. q_N,des]
+  const VectorXd& goal_state() const { return goal_state_; }
   int agent_offset(int agent) const { return offsets_[agent]; }
 
   int state_dim() const override { return nx_; }
@@ -196,6 +205,7 @@ class TeamProblem : public ocp::StageProblem {
  private:
   TeamProblemConfig config_;
   int nx_;
+  VectorXd goal_state_;
   std::vector<int> offsets_;
   std::unique_ptr<StageConstraints> constraints_;
 };

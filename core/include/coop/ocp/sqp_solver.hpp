@@ -17,6 +17,7 @@
 #include "coop/ocp/ocp_solver.hpp"
 #include "coop/ocp/solve_result.hpp"
 #include "coop/ocp/stage_problem.hpp"
+#include "coop/ocp/symmetric_eigen.hpp"
 
 namespace coop::ocp {
 
@@ -100,7 +101,7 @@ class SqpSolver : public OcpSolver {
   std::vector<StageValues> values_, trial_values_;
   std::vector<std::unique_ptr<StageData>> data_;  // the problem's per-stage data (iterate and trial alike)
   std::vector<MatrixXd> hessians_;
-  Eigen::SelfAdjointEigenSolver<MatrixXd> eigen_big_, eigen_terminal_;
+  SymmetricEigen eigen_big_, eigen_terminal_;  // allocation-free (Eigen's solver allocates per compute)
   Eigen::LLT<MatrixXd> llt_big_, llt_terminal_;
   MatrixXd shifted_big_, shifted_terminal_;
   VectorXd clipped_big_, clipped_terminal_;

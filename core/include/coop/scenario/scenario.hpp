@@ -74,10 +74,15 @@ struct InnerLoop {
 };
 
 /// Controller options (optional key `controller`; docs/scenario.md).
+/// The controllers' terminal cost: the file's diagonal P, or the Riccati weight of the linearization at the
+/// goal (control/terminal_cost.hpp)
+enum class TerminalCost { diagonal_P, riccati };
+
 struct ControllerSpec {
   /// CNMPC discretization of q' = J^+ u: rk4 or euler; unset: euler for the kinematic model (exactly what its
   /// plant does under the zero-order hold), rk4 for the dynamic one (its twist grows over the step)
   std::optional<bool> rk4;
+  TerminalCost terminal_cost = TerminalCost::diagonal_P;
   double obstacle_margin_m = 0.0;   ///< added to the object's radius in the controllers (noise, delay)
   double state_margin = 0.0;        ///< the controllers keep the agents' finite state bounds tightened by this (m, rad)
   double singularity_margin = 0.0;  ///< > 0: constrain AgentModel::singularity_margin >= this (else bounds only)
