@@ -79,6 +79,10 @@ case("invalid-utf8.yaml", base.encode() + b"# \xc3\x28\n", "not a text file: inv
 case("absurd-flow-nesting.yaml", "name: " + "[" * 100000 + "]" * 100000 + "\n", "nesting too deep")
 case("absurd-block-nesting.yaml", "name:\n" + "".join(" " * i + "- \n" for i in range(1, 400)), "nesting too deep")
 case("absurd-compact-nesting.yaml", "agents:\n" + "- " * 50000 + "x\n", "nesting too deep")
+case("terminal-cost-unknown.yaml", base + "controller:\n  terminal_cost: lqr\n", "controller.terminal_cost: must be one of")
+case("terminal-cost-riccati-zero-input-weight.yaml",
+     edit(base, "R: [100, 100, 1, 10, 10, 10]", "R: [100, 100, 0, 10, 10, 10]") + "controller:\n  terminal_cost: riccati\n",
+     "controller.terminal_cost: riccati needs every R entry > 0, agents[0].R")
 case("two-documents.yaml", base + "---\n" + base, "more than one YAML document")
 case("not-a-mapping.yaml", "- 1\n- 2\n", "expected a mapping")
 
