@@ -42,15 +42,21 @@ std::vector<NominalCase> cases() {
   return out;
 }
 
-class NominalRun : public ::testing::TestWithParam<NominalCase> {};
-
-TEST_P(NominalRun, NoSampleEntersAnObstacleAndNoGraspLeavesItsBound) {
-  scenario::Scenario sc = scenario::load_scenario(coop_test::kScenarios + GetParam().file);
+// a scenario of scenarios/ without noise or delay, lock-step, the plant alone
+scenario::Scenario nominal(const std::string& file) {
+  scenario::Scenario sc = scenario::load_scenario(coop_test::kScenarios + file);
   sc.simulation.position_noise_std_m = 0.0;
   sc.simulation.angle_noise_std_rad = 0.0;
   sc.simulation.delay_s = 0.0;
   sc.simulation.clock = scenario::Clock::lockstep;
   sc.simulation.devices = scenario::Devices::none;
+  return sc;
+}
+
+class NominalRun : public ::testing::TestWithParam<NominalCase> {};
+
+TEST_P(NominalRun, NoSampleEntersAnObstacleAndNoGraspLeavesItsBound) {
+  scenario::Scenario sc = nominal(GetParam().file);
   sc.controller.soft_coupling = false;  // the noisy experiments' remedy: a penalty, no bound (docs/ocp.md)
   sc.controller.solver = GetParam().solver;
   sc.controller.terminal_cost = GetParam().terminal_cost;
@@ -104,10 +110,7 @@ struct TerminalCostCase {
 class TerminalCost : public ::testing::TestWithParam<TerminalCostCase> {};
 
 TEST_P(TerminalCost, TheRiccatiWeightConvergesSoonerThanTheThesisP) {
-  scenario::Scenario sc = scenario::load_scenario(coop_test::kScenarios + GetParam().file);
-  sc.simulation.position_noise_std_m = 0.0;
-  sc.simulation.angle_noise_std_rad = 0.0;
-  sc.simulation.delay_s = 0.0;
+  scenario::Scenario sc = nominal(GetParam().file);
   const auto given = coop_test::run_scenario(sc);
   sc.controller.terminal_cost = scenario::TerminalCost::riccati;
   const auto lqr = coop_test::run_scenario(sc);
