@@ -7,6 +7,7 @@ add_executable(coop_unit_tests
   unit/test_qp.cpp
   unit/test_sqp.cpp
   unit/test_scenario.cpp
+  unit/test_state_estimator.cpp
   unit/test_terms.cpp
   unit/test_command_hold.cpp
   unit/test_actuator_safety.cpp

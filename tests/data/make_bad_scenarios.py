@@ -83,6 +83,11 @@ case("terminal-cost-unknown.yaml", base + "controller:\n  terminal_cost: lqr\n",
 case("terminal-cost-riccati-zero-input-weight.yaml",
      edit(base, "R: [100, 100, 1, 10, 10, 10]", "R: [100, 100, 0, 10, 10, 10]") + "controller:\n  terminal_cost: riccati\n",
      "controller.terminal_cost: riccati needs every R entry > 0, agents[0].R")
+case("measurement-delay-not-whole-periods.yaml", base + "controller:\n  measurement_delay: 0.15\n",
+     "controller.measurement_delay: 0.15 s is not a whole number of sampling periods")
+case("estimator-unknown-key.yaml", base + "controller:\n  estimator: {gain: 0.5}\n", "controller.estimator.gain: unknown key")
+case("estimator-negative-noise.yaml", base + "controller:\n  estimator: {process_std: {position: -0.001, angle: 0.001}}\n",
+     "controller.estimator.process_std.position")
 case("two-documents.yaml", base + "---\n" + base, "more than one YAML document")
 case("not-a-mapping.yaml", "- 1\n- 2\n", "expected a mapping")
 

@@ -1,6 +1,8 @@
 #include "coop/control/team_controller.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <functional>
 
 #include "coop/control/terminal_cost.hpp"
 #include "coop/core/error.hpp"
@@ -67,6 +69,49 @@ VectorXd clamp(const VectorXd& v, const VectorXd& lo, const VectorXd& hi) {
   VectorXd out(v.size());
   for (int i = 0; i < v.size(); ++i) out(i) = std::isfinite(v(i)) ? std::clamp(v(i), lo(i), hi(i)) : 0.0;
   return out;
+}
+
+// x+ = F(x, u) by stage 0 of `problem`: the controller's own prediction model, for its estimator
+std::function<VectorXd(const VectorXd&, const VectorXd&)> stage_dynamics(const ocp::StageProblem& problem) {
+  return [&problem](const VectorXd& x, const VectorXd& u) {
+    auto data = problem.make_data(0);
+    auto values = ocp::StageValues::sized(problem.state_dim(), problem.input_dim(), problem.constraint_dim(0), false);
+    problem.evaluate(0, x, u, *data, values);
+    return VectorXd(values.next);
+  };
+}
+
+// one agent's q: [xB, yB] positions, then angles (the measurement's convention, sim/measurement_noise.hpp)
+VectorXd per_coordinate(int dof, const scenario::Tolerance& t) {
+  VectorXd v = VectorXd::Constant(dof, t.angle_rad);
+  v.head(2).setConstant(t.position_m);
+  return v;
+}
+
+// The estimator the scenario asks for, or none. `q_slots`: where each agent's q is in the controller's state
+// (the rest is taken as measured: rates, or derived by `derive`).
+std::unique_ptr<StateEstimator> make_estimator(const scenario::Scenario& sc, const ocp::StageProblem& problem,
+                                               const std::vector<std::pair<int, int>>& q_slots,
+                                               std::function<void(VectorXd&)> derive) {
+  const auto& spec = sc.controller;
+  const int delay = static_cast<int>(std::lround(spec.measurement_delay_s / sc.sampling_time_s));
+  if (!spec.estimator && delay == 0) return nullptr;
+  StateEstimatorConfig c;
+  c.predict = stage_dynamics(problem);
+  c.input_dim = problem.input_dim();
+  c.delay_periods = delay;
+  c.derive = std::move(derive);
+  if (spec.estimator) {
+    const scenario::Tolerance measured =
+        spec.estimator->measurement_std.value_or(scenario::Tolerance{sc.simulation.position_noise_std_m, sc.simulation.angle_noise_std_rad});
+    c.measurement_std.setZero(problem.state_dim());
+    c.process_std.setZero(problem.state_dim());
+    for (const auto& [offset, dof] : q_slots) {
+      c.measurement_std.segment(offset, dof) = per_coordinate(dof, measured);
+      c.process_std.segment(offset, dof) = per_coordinate(dof, spec.estimator->process_std);
+    }
+  }
+  return std::make_unique<StateEstimator>(std::move(c));
 }
 
 }  // namespace
@@ -144,6 +189,7 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
   auto problem = std::make_unique<AgentProblem>(std::move(c));
   problem_ = problem.get();
   mpc_ = std::make_unique<MpcController>(std::move(problem), solver_settings(sc));
+  estimator_ = make_estimator(sc, *problem_, {{0, model_.dof()}}, {});
 }
 
 const AgentProblem& DnmpcAgent::problem() const { return *problem_; }
@@ -173,8 +219,16 @@ const Plan& DnmpcAgent::recover(const VectorXd& state) {
   return plan;
 }
 
-const Plan& DnmpcAgent::step(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher,
+const Plan& DnmpcAgent::step(const VectorXd& measured, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher,
                              const std::vector<const policy::ObjectPlan*>& coupled) {
+  planned_from_ = estimator_ ? estimator_->estimate(measured) : measured;
+  const Plan& plan = plan_from(planned_from_, leader, higher, coupled);
+  if (estimator_) estimator_->applied(command(plan, planned_from_));
+  return plan;
+}
+
+const Plan& DnmpcAgent::plan_from(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher,
+                                  const std::vector<const policy::ObjectPlan*>& coupled) {
   if (!is_leader()) {
     if (leader == nullptr) throw Error("DnmpcAgent " + std::to_string(id_) + ": a follower needs the leader's plan");
     if (coupled.size() != coupled_.size())
@@ -315,6 +369,14 @@ CnmpcTeam::CnmpcTeam(const scenario::Scenario& sc) : dynamic_(sc.model == scenar
   auto problem = std::make_unique<TeamProblem>(std::move(c));
   problem_ = problem.get();
   mpc_ = std::make_unique<MpcController>(std::move(problem), solver_settings(sc));
+  std::vector<std::pair<int, int>> q_slots;
+  for (std::size_t i = 0; i < models_.size(); ++i) q_slots.emplace_back(problem_->agent_offset(static_cast<int>(i)), models_[i].dof());
+  // the object's pose is the mean of the agents' implied ones, of their estimated joints
+  estimator_ = make_estimator(sc, *problem_, q_slots, [models = models_, q_slots](VectorXd& x) {
+    std::vector<VectorXd> q;
+    for (const auto& [o, n] : q_slots) q.push_back(x.segment(o, n));
+    x.head<model::kPoseDim>() = mean_object_pose(models, q);
+  });
 }
 
 std::vector<VectorXd> CnmpcTeam::step(const std::vector<VectorXd>& q, const std::vector<VectorXd>& qd) {
@@ -328,15 +390,20 @@ std::vector<VectorXd> CnmpcTeam::step(const std::vector<VectorXd>& q, const std:
     x.segment<model::kPoseDim>(TeamProblem::object_velocity_offset()) = v;
   }
   for (std::size_t i = 0; i < q.size(); ++i) x.segment(problem_->agent_offset(static_cast<int>(i)), q[i].size()) = q[i];
+  if (estimator_) x = estimator_->estimate(x);
   const Plan& plan = mpc_->step(x);
+  const bool stopped = plan.source == policy::PlanSource::stopped;
   if (dynamic_) {  // every agent is commanded the object's acceleration
-    const VectorXd u = plan.source == policy::PlanSource::stopped ? braking(v, sampling_time_s_, input_min_, input_max_) : plan.inputs[0];
+    v = x.segment<model::kPoseDim>(TeamProblem::object_velocity_offset());
+    const VectorXd u = stopped ? braking(v, sampling_time_s_, input_min_, input_max_) : plan.inputs[0];
+    if (estimator_) estimator_->applied(u);
     return std::vector<VectorXd>(q.size(), u);
   }
+  if (estimator_) estimator_->applied(stopped ? VectorXd::Zero(model::kPoseDim) : plan.inputs[0]);
   std::vector<VectorXd> rates;
   for (std::size_t i = 0; i < q.size(); ++i) {
-    const VectorXd w = plan.source == policy::PlanSource::stopped ? VectorXd::Zero(q[i].size())
-                                                           : problem_->joint_rates(static_cast<int>(i), q[i], plan.inputs[0]);
+    const int o = problem_->agent_offset(static_cast<int>(i)), n = static_cast<int>(q[i].size());
+    const VectorXd w = stopped ? VectorXd::Zero(n) : problem_->joint_rates(static_cast<int>(i), x.segment(o, n), plan.inputs[0]);
     rates.push_back(clamp(w, rate_min_[i], rate_max_[i]));
   }
   return rates;

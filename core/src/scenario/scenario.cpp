@@ -433,7 +433,7 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
   if (root["controller"]) {
     const YAML::Node c = root["controller"];
     ControllerSpec& spec = sc.controller;
-    std::set<std::string> keys = {"integrator", "obstacle_margin", "state_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver", "terminal_cost"};
+    std::set<std::string> keys = {"integrator", "obstacle_margin", "state_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver", "terminal_cost", "estimator", "measurement_delay"};
     if (sc.model == Model::dynamic) keys.insert({"inner_loop", "null_space_gain", "model_scale", "tracking_bandwidth", "torque_rows", "torque_headroom"});
     if (r.check_map(c, "controller", keys, {})) {
       if (c["inner_loop"]) {
@@ -481,6 +481,35 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
                 r.problem("controller.terminal_cost", "riccati needs every R entry > 0, agents[" + std::to_string(i) + "].R has one <= 0");
                 break;
               }
+        }
+      if (c["estimator"]) {
+        const YAML::Node e = c["estimator"];
+        if (r.check_map(e, "controller.estimator", {"measurement_std", "process_std"}, {})) {
+          EstimatorSpec est;
+          auto read_std = [&](const char* key, Tolerance& out) {  // {position, angle}, both >= 0
+            const std::string path = std::string("controller.estimator.") + key;
+            if (!r.check_map(e[key], path, {"position", "angle"}, {"position", "angle"})) return false;
+            if (!e[key]["position"] || !e[key]["angle"]) return false;  // named missing above
+            const auto p = r.non_negative(e[key]["position"], path + ".position");
+            const auto a = r.non_negative(e[key]["angle"], path + ".angle");
+            if (!p || !a) return false;
+            out = {*p, *a};
+            return true;
+          };
+          if (e["measurement_std"]) {
+            Tolerance t;
+            if (read_std("measurement_std", t)) est.measurement_std = t;
+          }
+          if (e["process_std"]) read_std("process_std", est.process_std);
+          spec.estimator = est;
+        }
+      }
+      if (c["measurement_delay"])
+        if (auto v = r.non_negative(c["measurement_delay"], "controller.measurement_delay")) {
+          const double periods = *v / sc.sampling_time_s;
+          if (sc.sampling_time_s > 0 && std::abs(periods - std::round(periods)) > 1e-6)
+            r.problem("controller.measurement_delay", format_number(*v) + " s is not a whole number of sampling periods");
+          else spec.measurement_delay_s = *v;
         }
       if (c["obstacle_margin"])
         if (auto v = r.non_negative(c["obstacle_margin"], "controller.obstacle_margin")) spec.obstacle_margin_m = *v;

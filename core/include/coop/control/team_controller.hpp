@@ -15,6 +15,7 @@
 
 #include "coop/control/kinematic_problems.hpp"
 #include "coop/control/mpc.hpp"
+#include "coop/control/state_estimator.hpp"
 #include "coop/scenario/scenario.hpp"
 
 namespace coop::control {
@@ -35,9 +36,13 @@ class DnmpcAgent {
 
   /// One period: `state` is this agent's measured state (q, or [q; q'] for the dynamic model); `leader` the
   /// leader's plan of this period (followers); `higher` the plans of avoided_agents(), `coupled` those of
-  /// coupled_agents() (same order). Returns this agent's plan.
+  /// coupled_agents() (same order). Returns this agent's plan. With controller.estimator or
+  /// controller.measurement_delay the plan starts from the estimate (planned_from()), and the plan's command
+  /// counts as the input applied over the period.
   const Plan& step(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher,
                    const std::vector<const policy::ObjectPlan*>& coupled = {});
+  /// The state the last step planned from: the measurement, or the estimator's estimate.
+  const VectorXd& planned_from() const { return planned_from_; }
   /// The input to apply for `plan` at `state`: its first input, or (stopped) the stop input.
   VectorXd command(const Plan& plan, const VectorXd& state) const;
   /// The stop input at `state`: zero rates (kinematic), or the braking q'' = -q'/h within the bounds (dynamic).
@@ -64,6 +69,8 @@ class DnmpcAgent {
   MpcController& active() { return recovering_ ? *recovery_ : *mpc_; }
   const MpcController& active() const { return recovering_ ? *recovery_ : *mpc_; }
   const Plan& recover(const VectorXd& state);
+  const Plan& plan_from(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher,
+                        const std::vector<const policy::ObjectPlan*>& coupled);
   bool may_recover(const VectorXd& state, const policy::ObjectPlan& leader) const;
 
   std::unique_ptr<MpcController> mpc_;
@@ -77,6 +84,8 @@ class DnmpcAgent {
   bool recovering_ = false;
   bool hand_back_ = false;  // the recovery's last plan met the bound: the next step is the hard problem's
   int recovery_steps_ = 0;
+  std::unique_ptr<StateEstimator> estimator_;  // null: the measurement as it is
+  VectorXd planned_from_;
 };
 
 class CnmpcTeam {
@@ -105,6 +114,7 @@ class CnmpcTeam {
   std::vector<VectorXd> rate_min_, rate_max_;
   std::unique_ptr<MpcController> mpc_;
   TeamProblem* problem_;  // owned by mpc_
+  std::unique_ptr<StateEstimator> estimator_;  // null: the measurement as it is
 };
 
 /// Commands of one period for the whole team, with what each controller did.

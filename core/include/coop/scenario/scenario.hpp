@@ -78,11 +78,21 @@ struct InnerLoop {
 /// goal (control/terminal_cost.hpp)
 enum class TerminalCost { diagonal_P, riccati };
 
+/// A Kalman filter on each controller's measured state (control/state_estimator.hpp).
+struct EstimatorSpec {
+  std::optional<Tolerance> measurement_std;  ///< per coordinate of q (positions m, angles rad); unset: simulation.noise
+  Tolerance process_std{5e-4, 5e-4};         ///< the plant's deviation from the prediction, per period
+};
+
 struct ControllerSpec {
   /// CNMPC discretization of q' = J^+ u: rk4 or euler; unset: euler for the kinematic model (exactly what its
   /// plant does under the zero-order hold), rk4 for the dynamic one (its twist grows over the step)
   std::optional<bool> rk4;
   TerminalCost terminal_cost = TerminalCost::diagonal_P;
+  std::optional<EstimatorSpec> estimator;  ///< unset: the controllers plan from the measurement as it is
+  /// The measurement delay the controllers compensate (s, whole periods): they predict the state forward over
+  /// it with the inputs they applied. 0: none
+  double measurement_delay_s = 0.0;
   double obstacle_margin_m = 0.0;   ///< added to the object's radius in the controllers (noise, delay)
   double state_margin = 0.0;        ///< the controllers keep the agents' finite state bounds tightened by this (m, rad)
   double singularity_margin = 0.0;  ///< > 0: constrain AgentModel::singularity_margin >= this (else bounds only)
