@@ -2,7 +2,8 @@
 // scenarios/, with each solver: the controllers' prediction is the plant's motion and an accepted plan keeps its hard rows
 // (tightened by ocp::kHardRowTolerance), so no sample of the object is inside an obstacle and no follower's
 // grasp is outside its coupling bound, beyond round-off. The clearance between the samples is reported, not
-// judged here (docs/ocp.md says how far the path dips between them).
+// judged here (docs/ocp.md says how far the path dips between them). Against the same runs: the Riccati
+// terminal cost, the delay compensation and the state estimator.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -134,5 +135,56 @@ INSTANTIATE_TEST_SUITE_P(ThesisRuns, TerminalCost,
                              if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
                            return name;
                          });
+
+// Delay compensation (controller.measurement_delay): the kinematic plant moves exactly by the controllers'
+// prediction, so a delayed run with its delay compensated is the delay-free run; uncompensated, the thesis'
+// runs enter the obstacle (docs/ocp.md: 5.2.2 by 4.7 and 9.5 mm, 5.2.1 by 2.7 and 7.1 mm).
+TEST(DelayCompensation, ACompensatedDelayOfOneOrTwoPeriodsIsTheDelayFreeRun) {
+  for (const char* file : {"thesis-5.2.2-kinematic-dnmpc.yaml", "thesis-5.2.1-kinematic-cnmpc.yaml"}) {
+    SCOPED_TRACE(file);
+    const auto free = coop_test::run_scenario(nominal(file));
+    for (double delay : {0.1, 0.2}) {
+      SCOPED_TRACE(delay);
+      scenario::Scenario sc = nominal(file);
+      sc.simulation.delay_s = delay;
+      const auto raw = coop_test::run_scenario(sc);
+      EXPECT_LT(raw.summary.min_obstacle_clearance_m, -2e-3) << "the control: uncompensated, the delay costs clearance";
+      sc.controller.measurement_delay_s = delay;
+      const auto compensated = coop_test::run_scenario(sc);
+      EXPECT_EQ(compensated.summary.converged_at_s, free.summary.converged_at_s);
+      const auto& a = compensated.recorder->steps();
+      const auto& b = free.recorder->steps();
+      ASSERT_EQ(a.size(), b.size());
+      double worst = 0.0;
+      for (std::size_t k = 0; k < a.size(); ++k) worst = std::max(worst, (a[k].object_pose - b[k].object_pose).cwiseAbs().maxCoeff());
+      EXPECT_LT(worst, 1e-8);
+    }
+  }
+}
+
+// The estimator (controller.estimator) under 2 mm / 2 mrad of measurement noise, 5.2.2 with its hard coupling,
+// three seeds: measured (docs/ocp.md) the penetration 3.08 -> 0.89 mm summed, the grasp beyond its bound
+// 9.6 -> 3.0 mm summed; held here to at most half the raw run's.
+TEST(StateEstimation, TheFilterHalvesWhatNoiseCostsInClearanceAndGrasp) {
+  double raw_penetration = 0.0, filtered_penetration = 0.0, raw_excess = 0.0, filtered_excess = 0.0;
+  for (std::uint64_t seed : {1, 2, 3}) {
+    scenario::Scenario sc = nominal("thesis-5.2.2-kinematic-dnmpc.yaml");
+    sc.simulation.position_noise_std_m = 0.002;
+    sc.simulation.angle_noise_std_rad = 0.002;
+    sc.simulation.seed = seed;
+    const double bound = sc.coupling_tolerance->position_m;
+    const auto raw = coop_test::run_scenario(sc);
+    sc.controller.estimator = scenario::EstimatorSpec{};
+    const auto filtered = coop_test::run_scenario(sc);
+    raw_penetration += std::max(0.0, -raw.summary.min_obstacle_clearance_m);
+    filtered_penetration += std::max(0.0, -filtered.summary.min_obstacle_clearance_m);
+    raw_excess += std::max(0.0, raw.summary.max_grasp_error_position_m - bound);
+    filtered_excess += std::max(0.0, filtered.summary.max_grasp_error_position_m - bound);
+  }
+  EXPECT_GT(raw_penetration, 2e-3) << "the control: noise costs clearance";
+  EXPECT_GT(raw_excess, 5e-3) << "the control: noise spreads the grasp";
+  EXPECT_LT(filtered_penetration, 0.5 * raw_penetration);
+  EXPECT_LT(filtered_excess, 0.5 * raw_excess);
+}
 
 }  // namespace
