@@ -81,6 +81,18 @@ std::function<VectorXd(const VectorXd&, const VectorXd&)> stage_dynamics(const o
   };
 }
 
+// the scenario indices of the agents ranked above `rank` that `pick` takes, in rank order
+template <class Pick>
+std::vector<int> higher_ranked(const scenario::Scenario& sc, int rank, Pick pick) {
+  std::vector<std::pair<int, int>> higher;  // (rank, index)
+  for (int j = 0; j < static_cast<int>(sc.agents.size()); ++j)
+    if (sc.agents[j].priority < rank && pick(sc.agents[j])) higher.emplace_back(sc.agents[j].priority, j);
+  std::sort(higher.begin(), higher.end());
+  std::vector<int> out;
+  for (const auto& [r, j] : higher) out.push_back(j);
+  return out;
+}
+
 // one agent's q: [xB, yB] positions, then angles (the measurement's convention, sim/measurement_noise.hpp)
 VectorXd per_coordinate(int dof, const scenario::Tolerance& t) {
   VectorXd v = VectorXd::Constant(dof, t.angle_rad);
@@ -154,22 +166,12 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
   c.soft = soft_of(sc);
   if (auto rows = torque_rows_of(sc); !rows.empty()) c.torque_rows = rows[index];
   c.bound = spec.bound;
-  if (spec.bound) {
-    std::vector<std::pair<int, int>> higher;  // (rank, index)
-    for (int j = 0; j < static_cast<int>(sc.agents.size()); ++j)
-      if (sc.agents[j].priority < rank_ && sc.agents[j].bound) higher.emplace_back(sc.agents[j].priority, j);
-    std::sort(higher.begin(), higher.end());
-    for (const auto& [r, j] : higher) {
-      avoided_.push_back(j);
-      c.higher_ranked_bounds.push_back(*sc.agents[j].bound);
-    }
+  if (spec.bound) {  // every higher-ranked agent with a bound, in rank order
+    avoided_ = higher_ranked(sc, rank_, [&](const scenario::AgentSpec& a) { return a.bound.has_value(); });
+    for (int j : avoided_) c.higher_ranked_bounds.push_back(*sc.agents[j].bound);
   }
   if (c.follower) {  // every higher-ranked agent but the leader, in rank order
-    std::vector<std::pair<int, int>> higher;  // (rank, index)
-    for (int j = 0; j < static_cast<int>(sc.agents.size()); ++j)
-      if (sc.agents[j].priority < rank_ && sc.agents[j].priority != 1) higher.emplace_back(sc.agents[j].priority, j);
-    std::sort(higher.begin(), higher.end());
-    for (const auto& [r, j] : higher) coupled_.push_back(j);
+    coupled_ = higher_ranked(sc, rank_, [](const scenario::AgentSpec& a) { return a.priority != 1; });
     c.coupled_plans = 1 + static_cast<int>(coupled_.size());
   }
   if (sc.controller.terminal_cost == scenario::TerminalCost::riccati) {
