@@ -130,7 +130,7 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
         if (d.verdict == policy::PlanHandoff::Verdict::solve_late) report.source = policy::PlanSource::fallback;  // flagged
         // write
         if (ctx.options.sends_command(k))
-          write_command(command_writer, my_id, k, agent.command(plan, pending_state), name, kCommandHoldPeriods * sc.sampling_time_s,
+          write_command(command_writer, my_id, k, agent.command(plan, agent.planned_from()), name, kCommandHoldPeriods * sc.sampling_time_s,
                         command_mode(sc, plan.source == policy::PlanSource::stopped));
         if (ctx.options.inject_plan_delay_s > 0 && k % 10 == 5)
           std::this_thread::sleep_for(std::chrono::duration<double>(ctx.options.inject_plan_delay_s));

@@ -447,7 +447,7 @@ TeamCommand TeamController::step(const std::vector<VectorXd>& q, const std::vect
     const Plan& plan = agent.step(states[index], leader, higher, coupled);
     plans[index] = agent.object_plan();
     if (agent.is_leader()) leader = &plans[index];
-    cmd.inputs[index] = agent.command(plan, states[index]);
+    cmd.inputs[index] = agent.command(plan, agent.planned_from());
     cmd.reports.push_back({participant_name(agent.id()), plan.result, plan.source, plans[index].object_poses});
   }
   // one robot that stops holds the object still: the others must not drag it (the DDS agents do the same
