@@ -28,10 +28,15 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 using config::Reader;
 using config::format_number;
 
-std::optional<Tolerance> read_tolerance(Reader& r, const YAML::Node& node, const std::string& path) {
+// {position, angle}: both > 0 (tolerances), or >= 0 with `zero_allowed` (noise levels)
+std::optional<Tolerance> read_tolerance(Reader& r, const YAML::Node& node, const std::string& path, bool zero_allowed = false) {
   if (!r.check_map(node, path, {"position", "angle"}, {"position", "angle"})) return std::nullopt;
-  auto p = r.positive(node["position"], Reader::join(path, "position"));
-  auto a = r.positive(node["angle"], Reader::join(path, "angle"));
+  if (!node["position"] || !node["angle"]) return std::nullopt;  // check_map named it (reading it would not parse)
+  const auto read = [&](const char* key) {
+    return zero_allowed ? r.non_negative(node[key], Reader::join(path, key)) : r.positive(node[key], Reader::join(path, key));
+  };
+  auto p = read("position");
+  auto a = read("angle");
   if (!p || !a) return std::nullopt;
   return Tolerance{*p, *a};
 }
@@ -486,21 +491,9 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
         const YAML::Node e = c["estimator"];
         if (r.check_map(e, "controller.estimator", {"measurement_std", "process_std"}, {})) {
           EstimatorSpec est;
-          auto read_std = [&](const char* key, Tolerance& out) {  // {position, angle}, both >= 0
-            const std::string path = std::string("controller.estimator.") + key;
-            if (!r.check_map(e[key], path, {"position", "angle"}, {"position", "angle"})) return false;
-            if (!e[key]["position"] || !e[key]["angle"]) return false;  // named missing above
-            const auto p = r.non_negative(e[key]["position"], path + ".position");
-            const auto a = r.non_negative(e[key]["angle"], path + ".angle");
-            if (!p || !a) return false;
-            out = {*p, *a};
-            return true;
-          };
-          if (e["measurement_std"]) {
-            Tolerance t;
-            if (read_std("measurement_std", t)) est.measurement_std = t;
-          }
-          if (e["process_std"]) read_std("process_std", est.process_std);
+          if (e["measurement_std"]) est.measurement_std = read_tolerance(r, e["measurement_std"], "controller.estimator.measurement_std", true);
+          if (e["process_std"])
+            if (auto v = read_tolerance(r, e["process_std"], "controller.estimator.process_std", true)) est.process_std = *v;
           spec.estimator = est;
         }
       }
