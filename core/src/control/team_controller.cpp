@@ -81,6 +81,14 @@ std::function<VectorXd(const VectorXd&, const VectorXd&)> stage_dynamics(const o
   };
 }
 
+// controller.terminal_cost: riccati: the terminal weight of the problem `config` makes, from its own
+// linearization at its goal (control/terminal_cost.hpp)
+template <class Problem, class Config>
+void set_riccati_weight(Config& config) {
+  const Problem linearized(config);
+  config.terminal_weight = riccati_terminal_weight(linearized, linearized.goal_state(), config.Q, config.R, config.P);
+}
+
 // the scenario indices of the agents ranked above `rank` that `pick` takes, in rank order
 template <class Pick>
 std::vector<int> higher_ranked(const scenario::Scenario& sc, int rank, Pick pick) {
@@ -93,10 +101,10 @@ std::vector<int> higher_ranked(const scenario::Scenario& sc, int rank, Pick pick
   return out;
 }
 
-// one agent's q: [xB, yB] positions, then angles (the measurement's convention, sim/measurement_noise.hpp)
+// one agent's q: the base's positions, then angles (model::kBasePositions)
 VectorXd per_coordinate(int dof, const scenario::Tolerance& t) {
   VectorXd v = VectorXd::Constant(dof, t.angle_rad);
-  v.head(2).setConstant(t.position_m);
+  v.head(model::kBasePositions).setConstant(t.position_m);
   return v;
 }
 
@@ -174,10 +182,7 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
     coupled_ = higher_ranked(sc, rank_, [](const scenario::AgentSpec& a) { return a.priority != 1; });
     c.coupled_plans = 1 + static_cast<int>(coupled_.size());
   }
-  if (sc.controller.terminal_cost == scenario::TerminalCost::riccati) {
-    const AgentProblem linearized(c);
-    c.terminal_weight = riccati_terminal_weight(linearized, linearized.goal_state(), c.Q, c.R, c.P);
-  }
+  if (sc.controller.terminal_cost == scenario::TerminalCost::riccati) set_riccati_weight<AgentProblem>(c);
   if (c.follower && !c.soft.coupling) {
     AgentProblemConfig relaxed = c;
     relaxed.soft.coupling = true;
@@ -364,10 +369,7 @@ CnmpcTeam::CnmpcTeam(const scenario::Scenario& sc) : dynamic_(sc.model == scenar
   c.soft = soft_of(sc);
   c.integrator = sc.controller.rk4.value_or(sc.model == scenario::Model::dynamic) ? Integrator::rk4 : Integrator::euler;
   c.torque_rows = torque_rows_of(sc);
-  if (sc.controller.terminal_cost == scenario::TerminalCost::riccati) {
-    const TeamProblem linearized(c);
-    c.terminal_weight = riccati_terminal_weight(linearized, linearized.goal_state(), c.Q, c.R, c.P);
-  }
+  if (sc.controller.terminal_cost == scenario::TerminalCost::riccati) set_riccati_weight<TeamProblem>(c);
   auto problem = std::make_unique<TeamProblem>(std::move(c));
   problem_ = problem.get();
   mpc_ = std::make_unique<MpcController>(std::move(problem), solver_settings(sc));

@@ -457,7 +457,7 @@ ReportResult write_report(const std::string& run_dir) {
     LinePlot states("Agent " + std::to_string(a.id) + ": states", "t (s)", "m, rad");
     for (int j = 0; j < a.dof(); ++j) {
       const auto& col = s.column(p + "_" + joint[j]);
-      (j < 2 ? pos_err : ang_err).add({joint[j] + " - goal", t, minus(col, a.goal(j)), false});
+      (j < model::kBasePositions ? pos_err : ang_err).add({joint[j] + " - goal", t, minus(col, a.goal(j)), false});
       states.add({joint[j], t, col, false});
     }
     fw.add(p + "_position_error", "Agent " + std::to_string(a.id) + ": errors of the base position", pos_err.svg());

@@ -21,6 +21,8 @@ namespace coop::model {
 
 constexpr int kPoseDim = 5;                           ///< [x, y, z, roll, yaw]
 constexpr int kBaseDof = 3;                           ///< [xB, yB, psiB]
+/// q's first kBasePositions entries (xB, yB) are positions (m), the rest angles (rad): psiB and the joints
+constexpr int kBasePositions = 2;
 using Pose5 = Eigen::Matrix<double, kPoseDim, 1>;     ///< m, m, m, rad, rad
 using PoseJacobian = Eigen::Matrix<double, kPoseDim, Eigen::Dynamic>;
 

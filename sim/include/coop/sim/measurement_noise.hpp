@@ -6,6 +6,7 @@
 #include <random>
 #include <vector>
 
+#include "coop/model/agent.hpp"
 #include "coop/scenario/scenario.hpp"
 
 namespace coop::sim {
@@ -20,7 +21,7 @@ class MeasurementNoise {
     std::normal_distribution<double> position(0.0, position_std_m_), angle(0.0, angle_std_rad_);
     for (auto& x : q)
       for (int j = 0; j < x.size(); ++j)
-        x(j) += j < 2 ? (position_std_m_ > 0 ? position(rng_) : 0.0) : (angle_std_rad_ > 0 ? angle(rng_) : 0.0);
+        x(j) += j < model::kBasePositions ? (position_std_m_ > 0 ? position(rng_) : 0.0) : (angle_std_rad_ > 0 ? angle(rng_) : 0.0);
     return q;
   }
 
