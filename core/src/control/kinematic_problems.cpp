@@ -49,6 +49,11 @@ AgentProblem::AgentProblem(AgentProblemConfig config)
   if (config_.torque_rows && (config_.order != 2 || config_.torque_rows->rows() != n_))
     throw Error("AgentProblem: torque rows need order 2 and one limit per joint");
   check_terminal_weight(config_.terminal_weight, config_.order * n_, "AgentProblem");
+  if (!config_.follower_rates.empty()) {
+    if (config_.order != 1 || config_.follower)
+      throw Error("AgentProblem: follower-rate rows are for an order-1 leader (its input is its joint rates)");
+    follower_rates_.emplace(config_.model, config_.follower_rates);
+  }
   goal_state_.setZero(config_.order * n_);
   goal_state_.head(n_) = config_.goal;
   // the rows of every stage k >= 1, in this order (x_0 is the measurement: no rows)
@@ -142,7 +147,7 @@ void AgentProblem::set_higher_ranked_bases(const std::vector<std::vector<Eigen::
 }
 
 int AgentProblem::constraint_dim(int stage) const {
-  return (stage == 0 ? 0 : velocity_coupling_rows() + constraints_.rows()) + torque_rows(stage);
+  return (stage == 0 ? 0 : velocity_coupling_rows() + constraints_.rows()) + torque_rows(stage) + follower_rate_rows(stage);
 }
 
 ocp::ConstraintBounds AgentProblem::constraint_bounds(int stage) const {
@@ -150,6 +155,16 @@ ocp::ConstraintBounds AgentProblem::constraint_bounds(int stage) const {
   if (const int t = torque_rows(stage); t > 0) {
     b.lo.tail(t) = config_.torque_rows->torque_min();
     b.hi.tail(t) = config_.torque_rows->torque_max();
+  }
+  if (const int f = follower_rate_rows(stage); f > 0) {
+    int row = constraint_dim(stage) - f;
+    for (const FollowerRates& follower : config_.follower_rates) {
+      const auto nj = follower.rate_min.size();
+      b.lo.segment(row, nj) = follower.rate_min;
+      b.hi.segment(row, nj) = follower.rate_max;
+      row += static_cast<int>(nj);
+    }
+    tighten_hard_rows(b, constraint_dim(stage) - f, f);
   }
   if (stage == 0) return b;
   const int v = velocity_coupling_rows();
@@ -213,13 +228,17 @@ void AgentProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstV
     config_.torque_rows->evaluate(x.head(n_), x.tail(n_), u, out.g.tail(t), out.g_jac.block(r, 0, t, n_), out.g_jac.block(r, n_, t, n_),
                                   out.g_jac.block(r, 2 * n_, t, n_));
   }
+  if (const int f = follower_rate_rows(stage); f > 0) {
+    const int r = constraint_dim(stage) - f;
+    follower_rates_->evaluate(x, u, out.g.tail(f), out.g_jac.block(r, 0, f, n_), out.g_jac.block(r, n_, f, n_));
+  }
   if (stage == 0) return;
   const int v = velocity_coupling_rows();
   if (v > 0) velocity_coupling(config_.model, x, leader_velocities_.at(stage), out.g.head(v), out.g_jac.topRows(v), true);
   constraints_.evaluate(stage, x, v, out.g, out.g_jac);
 }
 
-void AgentProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec&, double sigma,
+void AgentProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, double sigma,
                                       const ocp::ConstVec&, const ocp::ConstVec& mu, ocp::StageData&,
                                       MatrixXd& hess) const {
   const bool terminal = stage == config_.horizon;
@@ -228,6 +247,7 @@ void AgentProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const o
   if (terminal && config_.terminal_weight.size() > 0) hess.topLeftCorner(nx, nx) = (2.0 * sigma) * config_.terminal_weight;
   else hess.topLeftCorner(nx, nx).diagonal() = 2.0 * sigma * (terminal ? config_.P : config_.Q);
   if (!terminal) hess.bottomRightCorner(n_, n_).diagonal() = 2.0 * sigma * config_.R;
+  if (const int f = follower_rate_rows(stage); f > 0) follower_rates_->add_hessian(x, u, mu.tail(f), hess);
   if (stage == 0) return;
   const int v = velocity_coupling_rows();
   if (v > 0 && !mu.head(v).isZero(0.0)) {

@@ -182,6 +182,13 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
     coupled_ = higher_ranked(sc, rank_, [](const scenario::AgentSpec& a) { return a.priority != 1; });
     c.coupled_plans = 1 + static_cast<int>(coupled_.size());
   }
+  if (!c.follower && sc.controller.follower_rate_share > 0.0) {  // every follower's rates for the planned twist
+    const auto models = sc.agent_models();
+    for (std::size_t j = 0; j < sc.agents.size(); ++j)
+      if (static_cast<int>(j) != index)
+        c.follower_rates.push_back(follower_rates(model_, spec.initial, models[j], sc.agents[j].initial, sc.agents[j].input_min,
+                                                  sc.agents[j].input_max, sc.controller.follower_rate_share));
+  }
   if (sc.controller.terminal_cost == scenario::TerminalCost::riccati) set_riccati_weight<AgentProblem>(c);
   if (c.follower && !c.soft.coupling) {
     AgentProblemConfig relaxed = c;

@@ -438,7 +438,7 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
   if (root["controller"]) {
     const YAML::Node c = root["controller"];
     ControllerSpec& spec = sc.controller;
-    std::set<std::string> keys = {"integrator", "obstacle_margin", "state_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver", "terminal_cost", "estimator", "measurement_delay"};
+    std::set<std::string> keys = {"integrator", "obstacle_margin", "state_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver", "terminal_cost", "estimator", "measurement_delay", "follower_rate_share"};
     if (sc.model == Model::dynamic) keys.insert({"inner_loop", "null_space_gain", "model_scale", "tracking_bandwidth", "torque_rows", "torque_headroom"});
     if (r.check_map(c, "controller", keys, {})) {
       if (c["inner_loop"]) {
@@ -503,6 +503,13 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
           if (sc.sampling_time_s > 0 && std::abs(periods - std::round(periods)) > 1e-6)
             r.problem("controller.measurement_delay", format_number(*v) + " s is not a whole number of sampling periods");
           else spec.measurement_delay_s = *v;
+        }
+      if (c["follower_rate_share"])
+        if (auto v = r.non_negative(c["follower_rate_share"], "controller.follower_rate_share")) {
+          if (sc.model != Model::kinematic || sc.scheme != Scheme::dnmpc)
+            r.problem("controller.follower_rate_share", "is for the kinematic DNMPC (a leader planning its followers' joint rates)");
+          else if (*v > 1.0) r.problem("controller.follower_rate_share", format_number(*v) + " would ask more than a follower's rate bounds: it must be at most 1");
+          else spec.follower_rate_share = *v;
         }
       if (c["obstacle_margin"])
         if (auto v = r.non_negative(c["obstacle_margin"], "controller.obstacle_margin")) spec.obstacle_margin_m = *v;

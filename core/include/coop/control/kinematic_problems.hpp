@@ -10,6 +10,8 @@
 //                                                   x_oj those of the other higher-ranked agents (coupled_plans)
 //     agents      h(A_i(x_k), A_j(k)) >= 0           against each higher-ranked agent's predicted base
 //     agent-obst  h(A_i(x_k), O) >= 0                when the agent has a bounding ellipsoid
+//   and at stages k < N (a leader, when configured): each follower's joint rates for the planned object twist
+//   J_i(x_k) u_k within its share of the follower's bounds (control/follower_rates.hpp)
 // TeamProblem (CNMPC):  x = [x_o, q_1 .. q_N], u = object twist,
 //   x_o' = u (exact), q_i' = J_i^+(q_i) u (RK4 or Euler over one step, selectable),
 //   l_k = |x_k - x_des|^2_Q + |u_k|^2_R,  l_N = |x_N - x_des|^2_P (or _W: config terminal_weight).
@@ -24,6 +26,7 @@
 #include <vector>
 
 #include "coop/control/constraint_terms.hpp"
+#include "coop/control/follower_rates.hpp"
 #include "coop/control/torque_rows.hpp"
 #include "coop/model/agent.hpp"
 #include "coop/model/geometry.hpp"
@@ -69,6 +72,9 @@ struct AgentProblemConfig {
   std::vector<model::AgentBound> higher_ranked_bounds;  ///< one per higher-ranked agent to avoid
   /// Order 2: the agent's torques within its limits at every stage k < N (the rows after all others).
   std::optional<TorqueRows> torque_rows;
+  /// Order 1 leaders: the joint rates each follower needs for the object twist planned at every stage k < N,
+  /// within its share of the follower's bounds (control/follower_rates.hpp; the rows after all others).
+  std::vector<FollowerRates> follower_rates;
 };
 
 class AgentProblem : public ocp::StageProblem {
@@ -108,6 +114,8 @@ class AgentProblem : public ocp::StageProblem {
   int velocity_coupling_rows() const { return config_.order == 2 && config_.follower ? model::kPoseDim : 0; }
   /// The torque rows of a stage (k < N, with config().torque_rows), after every other row.
   int torque_rows(int stage) const { return config_.torque_rows && stage < config_.horizon ? n_ : 0; }
+  /// The follower-rate rows of a stage (k < N, with config().follower_rates), after every other row.
+  int follower_rate_rows(int stage) const { return follower_rates_ && stage < config_.horizon ? follower_rates_->rows() : 0; }
   /// The leader's plan moves the coupling rows' values only; the other agents' bases move derivatives.
   unsigned long value_parameter_version() const override { return plan_version_; }
   unsigned long derivative_parameter_version() const override { return bases_version_; }
@@ -122,6 +130,7 @@ class AgentProblem : public ocp::StageProblem {
   AgentAgentTerm* agent_agent_ = nullptr;  // in constraints_ (with a bound and agents to avoid)
   unsigned long plan_version_ = 0, bases_version_ = 0;
   std::vector<model::Pose5> leader_velocities_;  // order-2 followers: v_o1(k), k = 0 .. N
+  std::optional<FollowerRateRows> follower_rates_;
 };
 
 enum class Integrator { rk4, euler };

@@ -93,6 +93,9 @@ struct ControllerSpec {
   /// The measurement delay the controllers compensate (s, whole periods): they predict the state forward over
   /// it with the inputs they applied. 0: none
   double measurement_delay_s = 0.0;
+  /// Kinematic DNMPC: the share of each follower's rate bounds the leader's plan may ask of it (its
+  /// follower-rate rows, control/follower_rates.hpp); 0: none (the thesis' leader, which ignores its followers)
+  double follower_rate_share = 0.0;
   double obstacle_margin_m = 0.0;   ///< added to the object's radius in the controllers (noise, delay)
   double state_margin = 0.0;        ///< the controllers keep the agents' finite state bounds tightened by this (m, rad)
   double singularity_margin = 0.0;  ///< > 0: constrain AgentModel::singularity_margin >= this (else bounds only)

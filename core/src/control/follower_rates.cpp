@@ -1,0 +1,157 @@
+#include "coop/control/follower_rates.hpp"
+
+#include <array>
+#include <cmath>
+#include <string>
+#include <type_traits>
+#include <utility>
+
+#include "coop/core/error.hpp"
+#include "coop/core/limits.hpp"
+#include "coop/model/dual2.hpp"
+
+namespace coop::control {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+FollowerRates follower_rates(const model::AgentModel& leader, const VectorXd& leader_start, const model::AgentModel& follower,
+                             const VectorXd& follower_start, const VectorXd& input_min, const VectorXd& input_max, double share) {
+  leader.check_state(leader_start);
+  follower.check_state(follower_start);
+  const int n = follower.dof();
+  if (input_min.size() != n || input_max.size() != n)
+    throw Error("follower rates: the follower's input bounds need " + std::to_string(n) + " entries");
+  if (!(share > 0.0 && share <= 1.0)) throw Error("follower rates: the share of the follower's rates must be in (0, 1]");
+  for (int c = 0; c < n; ++c)
+    if (!(input_min(c) <= 0.0 && input_max(c) >= 0.0))
+      throw Error("follower rates: the follower's input bounds must hold 0 (joint " + std::to_string(c) + ")");
+  FollowerRates f;
+  f.heading_offset_rad = follower_start(2) - leader_start(2);
+  VectorXd at_origin = follower_start;
+  at_origin.head(model::kBaseDof).setZero();
+  MatrixXd jacobian(model::kPoseDim, n);
+  follower.object_pose_jacobian(at_origin, jacobian);
+  try {
+    f.base_frame_rates = model::weighted_pseudo_inverse(jacobian, MatrixXd::Identity(n, n));
+  } catch (const Error& e) {
+    throw Error(std::string("follower rates: the follower's arm is singular at its start: ") + e.what());
+  }
+  // an infinite bound asks nothing of the leader: it stays infinite
+  f.rate_min = share * input_min;
+  f.rate_max = share * input_max;
+  return f;
+}
+
+namespace {
+
+// The rows of every follower at the leader's q, u for any scalar type D (double, Dual1T, Dual2T): v = J_1(q) u
+// once, then each follower's rates S(psi_j) B_j T(psi_j)^T v, handed row by row to `emit(row, value)`.
+template <class D, class Emit>
+void rows_generic(const model::AgentModel& leader, const std::vector<FollowerRates>& followers, const D* q, const D* u, Emit&& emit) {
+  constexpr int m = model::kPoseDim;
+  const int n = leader.dof();
+  std::array<D, m * limits::kMaxJoints> jac;
+  leader.object_pose_jacobian_generic(q, jac.data());
+  std::array<D, m> v;
+  for (int c = 0; c < m; ++c) {
+    D acc = jac[c] * u[0];
+    for (int k = 1; k < n; ++k) acc += jac[k * m + c] * u[k];
+    v[c] = acc;
+  }
+  int row = 0;
+  for (const FollowerRates& f : followers) {
+    using std::cos;
+    using std::sin;
+    const D psi = q[2] + f.heading_offset_rad;
+    const D c = cos(psi), s = sin(psi);
+    const std::array<D, m> body = {c * v[0] + s * v[1], c * v[1] - s * v[0], v[2], v[3], v[4]};
+    std::array<D, limits::kMaxJoints> rates;
+    const int nj = static_cast<int>(f.base_frame_rates.rows());
+    for (int r = 0; r < nj; ++r) {
+      D acc = body[0] * f.base_frame_rates(r, 0);
+      for (int k = 1; k < m; ++k) acc += body[k] * f.base_frame_rates(r, k);
+      rates[r] = acc;
+    }
+    emit(row, c * rates[0] - s * rates[1]);
+    emit(row + 1, s * rates[0] + c * rates[1]);
+    for (int r = 2; r < nj; ++r) emit(row + r, rates[r]);
+    row += nj;
+  }
+}
+
+// AD over the inputs rows depend on, [psi, a_1..a_m, u_1..u_n] (N = 2n - 2; xB, yB enter no J): local index
+// -> index in [q; u].
+int global_index(int local, int links) {
+  const int n = model::kBaseDof + links;
+  return local <= links ? local + 2 : n + (local - links - 1);
+}
+
+template <int N, bool kHessian, class Out>
+void rows_ad(const model::AgentModel& leader, const std::vector<FollowerRates>& followers, const Eigen::Ref<const VectorXd>& q,
+             const Eigen::Ref<const VectorXd>& u, Out&& out) {
+  using D = std::conditional_t<kHessian, model::Dual2T<N>, model::Dual1T<N>>;
+  const int links = leader.links(), n = leader.dof();
+  std::array<D, limits::kMaxJoints> qd, ud;
+  qd[0] = D(q(0), N);
+  qd[1] = D(q(1), N);
+  for (int i = 2; i < n; ++i) qd[i] = D::variable(q(i), i - 2, N);
+  for (int i = 0; i < n; ++i) ud[i] = D::variable(u(i), links + 1 + i, N);
+  rows_generic(leader, followers, qd.data(), ud.data(), out);
+}
+
+template <bool kHessian, class Out, int... kLinks>
+void dispatch(const model::AgentModel& leader, const std::vector<FollowerRates>& followers, const Eigen::Ref<const VectorXd>& q,
+              const Eigen::Ref<const VectorXd>& u, Out&& out, std::integer_sequence<int, kLinks...>) {
+  const int links = leader.links();
+  const bool found = ((links == kLinks + 1 ? (rows_ad<2 * (kLinks + 1) + 4, kHessian>(leader, followers, q, u, out), true) : false) || ...);
+  if (!found) throw Error("follower rates: a leader with " + std::to_string(links) + " arm links");
+}
+
+}  // namespace
+
+FollowerRateRows::FollowerRateRows(const model::AgentModel& leader, std::vector<FollowerRates> followers)
+    : leader_(leader), followers_(std::move(followers)) {
+  if (leader.links() > limits::kMaxLinksDnmpc)
+    throw Error("follower rates: a leader arm of at most " + std::to_string(limits::kMaxLinksDnmpc) + " links");
+  for (const auto& f : followers_) {
+    const auto nj = f.base_frame_rates.rows();
+    if (f.base_frame_rates.cols() != model::kPoseDim || nj < model::kBaseDof || nj > limits::kMaxJoints || f.rate_min.size() != nj ||
+        f.rate_max.size() != nj)
+      throw Error("follower rates: a follower's rates need B of n_j x 5 (3 <= n_j <= " + std::to_string(limits::kMaxJoints) +
+                  ") and n_j bounds");
+    rows_ += static_cast<int>(nj);
+  }
+}
+
+void FollowerRateRows::evaluate(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& u, Eigen::Ref<VectorXd> r,
+                                Eigen::Ref<MatrixXd> jacobian_q, Eigen::Ref<MatrixXd> jacobian_u) const {
+  const int links = leader_.links();
+  jacobian_q.setZero();
+  jacobian_u.setZero();
+  auto out = [&](int row, const auto& d) {
+    r(row) = d.value();
+    const auto& g = d.gradient();
+    for (int i = 0; i < g.size(); ++i) {
+      const int k = global_index(i, links);
+      if (k < leader_.dof()) jacobian_q(row, k) = g(i);
+      else jacobian_u(row, k - leader_.dof()) = g(i);
+    }
+  };
+  dispatch<false>(leader_, followers_, q, u, out, std::make_integer_sequence<int, limits::kMaxLinksDnmpc>{});
+}
+
+void FollowerRateRows::add_hessian(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& u,
+                                   const Eigen::Ref<const VectorXd>& mu, Eigen::Ref<MatrixXd> hessian) const {
+  if (mu.isZero(0.0)) return;
+  const int links = leader_.links();
+  auto out = [&](int row, const auto& d) {
+    if (mu(row) == 0.0) return;
+    const auto& h = d.hessian();
+    for (int i = 0; i < h.rows(); ++i)
+      for (int j = 0; j < h.cols(); ++j) hessian(global_index(i, links), global_index(j, links)) += mu(row) * h(i, j);
+  };
+  dispatch<true>(leader_, followers_, q, u, out, std::make_integer_sequence<int, limits::kMaxLinksDnmpc>{});
+}
+
+}  // namespace coop::control
