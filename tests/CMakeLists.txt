@@ -8,6 +8,7 @@ add_executable(coop_unit_tests
   unit/test_sqp.cpp
   unit/test_scenario.cpp
   unit/test_state_estimator.cpp
+  unit/test_follower_rates.cpp
   unit/test_terms.cpp
   unit/test_command_hold.cpp
   unit/test_actuator_safety.cpp

@@ -85,6 +85,11 @@ case("terminal-cost-riccati-zero-input-weight.yaml",
      "controller.terminal_cost: riccati needs every R entry > 0, agents[0].R")
 case("measurement-delay-not-whole-periods.yaml", base + "controller:\n  measurement_delay: 0.15\n",
      "controller.measurement_delay: 0.15 s is not a whole number of sampling periods")
+case("follower-rate-share-above-one.yaml", base + "controller:\n  follower_rate_share: 1.5\n",
+     "controller.follower_rate_share: 1.5 would ask more than a follower's rate bounds")
+case("follower-rate-share-negative.yaml", base + "controller:\n  follower_rate_share: -0.5\n", "controller.follower_rate_share")
+case("follower-rate-share-with-cnmpc.yaml", cnmpc_base + "controller:\n  follower_rate_share: 0.8\n",
+     "controller.follower_rate_share: is for the kinematic DNMPC")
 case("estimator-unknown-key.yaml", base + "controller:\n  estimator: {gain: 0.5}\n", "controller.estimator.gain: unknown key")
 case("estimator-negative-noise.yaml", base + "controller:\n  estimator: {process_std: {position: -0.001, angle: 0.001}}\n",
      "controller.estimator.process_std.position")

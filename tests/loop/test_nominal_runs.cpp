@@ -20,15 +20,23 @@ struct NominalCase {
   std::string file;
   ocp::SolverKind solver;
   scenario::TerminalCost terminal_cost = scenario::TerminalCost::diagonal_P;
+  double follower_rate_share = -1.0;  // < 0: the file's
 };
 
 bool riccati(const NominalCase& c) { return c.terminal_cost == scenario::TerminalCost::riccati; }
+bool followable(const NominalCase& c) { return c.follower_rate_share > 0; }
 
-void PrintTo(const NominalCase& c, std::ostream* os) { *os << c.file << " " << ocp::to_string(c.solver) << (riccati(c) ? " riccati" : ""); }
+void PrintTo(const NominalCase& c, std::ostream* os) {
+  *os << c.file << " " << ocp::to_string(c.solver) << (riccati(c) ? " riccati" : "") << (followable(c) ? " followable" : "");
+}
+
+// The share of their rates the leader's plan may ask of the followers in the "followable" cases.
+constexpr double kFollowerRateShare = 0.8;
 
 // Every kinematic scenario with the real-time iteration (the default), with the file's P and with the Riccati
 // terminal cost; the converged solvers on every one but the 4- and 8-agent teams (the same problems as the
-// 3-agent team's, larger: seconds each with Ipopt).
+// 3-agent teams', larger: seconds each with Ipopt); and every DNMPC whose file leaves the leader blind to its
+// followers with the leader's follower-rate rows (controller.follower_rate_share).
 std::vector<NominalCase> cases() {
   std::vector<std::string> files;
   for (const auto& e : std::filesystem::directory_iterator(coop_test::kScenarios))
@@ -38,8 +46,13 @@ std::vector<NominalCase> cases() {
   std::vector<NominalCase> out;
   for (const auto& f : files)
     for (auto s : {ocp::SolverKind::rti, ocp::SolverKind::sqp, ocp::SolverKind::ipopt})
-      if (s == ocp::SolverKind::rti || (f.rfind("team-4", 0) != 0 && f.rfind("team-8", 0) != 0)) out.push_back({f, s});
+      if (s == ocp::SolverKind::rti || (f.find("team-4") == std::string::npos && f.find("team-8") == std::string::npos)) out.push_back({f, s});
   for (const auto& f : files) out.push_back({f, ocp::SolverKind::rti, scenario::TerminalCost::riccati});
+  for (const auto& f : files) {
+    const auto sc = scenario::load_scenario(coop_test::kScenarios + f);
+    if (sc.scheme == scenario::Scheme::dnmpc && sc.controller.follower_rate_share == 0.0)
+      out.push_back({f, ocp::SolverKind::rti, scenario::TerminalCost::diagonal_P, kFollowerRateShare});
+  }
   return out;
 }
 
@@ -61,6 +74,7 @@ TEST_P(NominalRun, NoSampleEntersAnObstacleAndNoGraspLeavesItsBound) {
   sc.controller.soft_coupling = false;  // the noisy experiments' remedy: a penalty, no bound (docs/ocp.md)
   sc.controller.solver = GetParam().solver;
   sc.controller.terminal_cost = GetParam().terminal_cost;
+  if (followable(GetParam())) sc.controller.follower_rate_share = GetParam().follower_rate_share;
   const auto r = coop_test::run_scenario(sc);
   const auto& s = r.summary;
   EXPECT_TRUE(s.converged);
@@ -72,10 +86,10 @@ TEST_P(NominalRun, NoSampleEntersAnObstacleAndNoGraspLeavesItsBound) {
     ASSERT_TRUE(sc.coupling_tolerance);
     // every follower couples to every higher-ranked agent's plan: each pair of agents within the bound
     double bound = 1.0;
-    if (GetParam().file == "thesis-6.3.2-experiment-dnmpc.yaml" && !riccati(GetParam())) {
-      // with hard coupling the leader's turn at ~5.5 s asks more of the follower than its rate bounds allow:
-      // its hard problem fails and the relaxed one plans it back (3 recovering steps), the grasp up to 1.8 cm.
-      // A leader that plans what its followers can follow removes this; until then this case says so.
+    if (GetParam().file == "thesis-6.3.2-experiment-dnmpc.yaml" && !riccati(GetParam()) && sc.controller.follower_rate_share == 0.0) {
+      // with hard coupling the thesis' leader's turn at ~5.5 s asks more of the follower than its rate bounds
+      // allow: its hard problem fails and the relaxed one plans it back (3 recovering steps), the grasp up to
+      // 1.8 cm. The leader's follower-rate rows remove this (the case "followable" holds the bound).
       EXPECT_GT(s.recoveries, 0) << "the follower kept up: this case now holds the bound (drop the exception)";
       bound *= 3.0;  // DnmpcAgent's recovery reach: 3 coupling bounds
     } else {
@@ -93,7 +107,7 @@ TEST_P(NominalRun, NoSampleEntersAnObstacleAndNoGraspLeavesItsBound) {
 
 INSTANTIATE_TEST_SUITE_P(EveryKinematicScenario, NominalRun, ::testing::ValuesIn(cases()), [](const auto& info) {
   std::string name = info.param.file.substr(0, info.param.file.size() - 5) + "_" + ocp::to_string(info.param.solver) +
-                     (riccati(info.param) ? "_riccati" : "");
+                     (riccati(info.param) ? "_riccati" : "") + (followable(info.param) ? "_followable" : "");
   for (char& c : name)
     if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
   return name;
@@ -185,6 +199,29 @@ TEST(StateEstimation, TheFilterHalvesWhatNoiseCostsInClearanceAndGrasp) {
   EXPECT_GT(raw_excess, 5e-3) << "the control: noise spreads the grasp";
   EXPECT_LT(filtered_penetration, 0.5 * raw_penetration);
   EXPECT_LT(filtered_excess, 0.5 * raw_excess);
+}
+
+// The leader's follower-rate rows (controller.follower_rate_share) on the curve around the column: without
+// them the leader swings the object round its own base at 0.45 rad/s, the far follower would need 0.25 m/s of
+// its 0.2, its hard problem fails and the team stops within 0.5 s (exit 1); with them (the file's 0.8) every
+// team converges at 9.1 s, no follower ever recovering, every grasp within its bound (docs/ocp.md, "A leader
+// its followers can follow").
+TEST(FollowerRateRows, TheCurveStopsTheTeamWithoutThemAndConvergesWithThem) {
+  for (const char* file : {"curve-team-2-kinematic-dnmpc.yaml", "curve-team-3-kinematic-dnmpc.yaml"}) {
+    SCOPED_TRACE(file);
+    scenario::Scenario sc = nominal(file);
+    ASSERT_EQ(sc.controller.follower_rate_share, kFollowerRateShare);
+    const auto with_rows = coop_test::run_scenario(sc);
+    EXPECT_TRUE(with_rows.summary.converged);
+    EXPECT_NEAR(with_rows.summary.converged_at_s, 9.1, 0.15);
+    EXPECT_EQ(with_rows.summary.recoveries, 0);
+    EXPECT_EQ(with_rows.summary.stops, 0);
+    sc.controller.follower_rate_share = 0.0;
+    const auto without = coop_test::run_scenario(sc);
+    EXPECT_FALSE(without.summary.converged);
+    EXPECT_GT(without.summary.stops, 200) << "the control: the thesis' leader asks what its follower cannot do";
+    EXPECT_GT(without.summary.final_error_position_m, 0.7) << "the team never got under way";
+  }
 }
 
 }  // namespace

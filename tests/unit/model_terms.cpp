@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "coop/control/constraint_terms.hpp"
+#include "coop/control/follower_rates.hpp"
 #include "coop/model/agent.hpp"
 #include "coop/model/geometry.hpp"
 #include "coop/model/rotation.hpp"
@@ -252,6 +253,46 @@ std::unique_ptr<DifferentiableTerm> follower_constraints() {
   });
 }
 
+// A leader's follower-rate rows on [q; u] (its joints and rates): a 2-link and a 3-link follower (the second
+// with its grasp turned round), each a heading apart from the leader.
+std::unique_ptr<DifferentiableTerm> follower_rate_rows(int links) {
+  const AgentModel leader = sample_agent(links, false);
+  const AgentModel first = sample_agent(2, false), second = sample_agent(3, true);
+  Eigen::VectorXd q1(leader.dof()), qa(first.dof()), qb(second.dof());
+  q1.setConstant(0.3);
+  qa << 0.1, -0.6, 0.4, 0.5, -0.7;
+  qb << 0.2, 0.5, -2.8, -0.4, 0.6, 0.9;
+  auto bounds = [](const AgentModel& a) { return std::pair{Eigen::VectorXd::Constant(a.dof(), -0.7), Eigen::VectorXd::Constant(a.dof(), 0.7)}; };
+  std::vector<control::FollowerRates> followers;
+  for (const auto& [model, q] : {std::pair{first, qa}, std::pair{second, qb}}) {
+    const auto [lo, hi] = bounds(model);
+    followers.push_back(control::follower_rates(leader, q1, model, q, lo, hi, 0.8));
+  }
+  auto rows = std::make_shared<control::FollowerRateRows>(leader, followers);
+  const int n = leader.dof(), m = rows->rows();
+  Eigen::VectorXd lo(2 * n), hi(2 * n);
+  lo << agent_box(links, -1.0), Eigen::VectorXd::Constant(n, -1.0);
+  hi << agent_box(links, 1.0), Eigen::VectorXd::Constant(n, 1.0);
+  return std::make_unique<FunctionTerm>(
+      "control.follower-rates/" + std::to_string(links) + "-link", m, lo, hi,
+      [rows, n, m](const Eigen::VectorXd& x, Eigen::VectorXd& f) {
+        Eigen::MatrixXd jq(m, n), ju(m, n);
+        f.resize(m);
+        rows->evaluate(x.head(n), x.tail(n), f, jq, ju);
+      },
+      [rows, n, m](const Eigen::VectorXd& x, Eigen::MatrixXd& j) {
+        Eigen::VectorXd f(m);
+        j.resize(m, 2 * n);
+        rows->evaluate(x.head(n), x.tail(n), f, j.leftCols(n), j.rightCols(n));
+      },
+      [rows, n](const Eigen::VectorXd& x, const Eigen::VectorXd& w, Eigen::MatrixXd& h) {
+        h.setZero(2 * n, 2 * n);
+        rows->add_hessian(x.head(n), x.tail(n), w, h);
+      });
+}
+
+COOP_REGISTER_TERM("control.follower-rates/1-link", [] { return follower_rate_rows(1); });
+COOP_REGISTER_TERM("control.follower-rates/3-link", [] { return follower_rate_rows(3); });
 COOP_REGISTER_TERM("control.object-obstacle", [] {
   return constraint_term("object-obstacle", 3, [](control::StageConstraints& c) {
     c.add(0, std::make_unique<control::ObjectObstacleTerm>(sample_obstacles(), 0.04, false));

@@ -80,6 +80,41 @@ void rows_generic(const model::AgentModel& leader, const std::vector<FollowerRat
   }
 }
 
+// mu' r(q, u), the rows weighted, for any scalar type D: (S' mu_j)' B_j (T' v) per follower, so that the
+// Hessian is one scalar's (contracted before the AD, not one AD result per row).
+template <class D>
+D weighted_rows_generic(const model::AgentModel& leader, const std::vector<FollowerRates>& followers, const D* q, const D* u,
+                        const Eigen::Ref<const VectorXd>& mu) {
+  constexpr int m = model::kPoseDim;
+  const int n = leader.dof();
+  std::array<D, m * limits::kMaxJoints> jac;
+  leader.object_pose_jacobian_generic(q, jac.data());
+  std::array<D, m> v;
+  for (int c = 0; c < m; ++c) {
+    D acc = jac[c] * u[0];
+    for (int k = 1; k < n; ++k) acc += jac[k * m + c] * u[k];
+    v[c] = acc;
+  }
+  D total = model::zero_like(q[0]);
+  int row = 0;
+  for (const FollowerRates& f : followers) {
+    using std::cos;
+    using std::sin;
+    const D psi = q[2] + f.heading_offset_rad;
+    const D c = cos(psi), s = sin(psi);
+    const D a0 = c * mu(row) + s * mu(row + 1), a1 = c * mu(row + 1) - s * mu(row);
+    const std::array<D, m> body = {c * v[0] + s * v[1], c * v[1] - s * v[0], v[2], v[3], v[4]};
+    const int nj = static_cast<int>(f.base_frame_rates.rows());
+    for (int k = 0; k < m; ++k) {
+      double rest = 0.0;
+      for (int r = 2; r < nj; ++r) rest += f.base_frame_rates(r, k) * mu(row + r);
+      total += (a0 * f.base_frame_rates(0, k) + a1 * f.base_frame_rates(1, k) + rest) * body[k];
+    }
+    row += nj;
+  }
+  return total;
+}
+
 // AD over the inputs rows depend on, [psi, a_1..a_m, u_1..u_n] (N = 2n - 2; xB, yB enter no J): local index
 // -> index in [q; u].
 int global_index(int local, int links) {
@@ -87,9 +122,10 @@ int global_index(int local, int links) {
   return local <= links ? local + 2 : n + (local - links - 1);
 }
 
+// kHessian: out(mu' r) once, with second-order duals; else out(row, r_row) per row, first-order.
 template <int N, bool kHessian, class Out>
 void rows_ad(const model::AgentModel& leader, const std::vector<FollowerRates>& followers, const Eigen::Ref<const VectorXd>& q,
-             const Eigen::Ref<const VectorXd>& u, Out&& out) {
+             const Eigen::Ref<const VectorXd>& u, const Eigen::Ref<const VectorXd>& mu, Out&& out) {
   using D = std::conditional_t<kHessian, model::Dual2T<N>, model::Dual1T<N>>;
   const int links = leader.links(), n = leader.dof();
   std::array<D, limits::kMaxJoints> qd, ud;
@@ -97,14 +133,16 @@ void rows_ad(const model::AgentModel& leader, const std::vector<FollowerRates>& 
   qd[1] = D(q(1), N);
   for (int i = 2; i < n; ++i) qd[i] = D::variable(q(i), i - 2, N);
   for (int i = 0; i < n; ++i) ud[i] = D::variable(u(i), links + 1 + i, N);
-  rows_generic(leader, followers, qd.data(), ud.data(), out);
+  if constexpr (kHessian) out(weighted_rows_generic(leader, followers, qd.data(), ud.data(), mu));
+  else rows_generic(leader, followers, qd.data(), ud.data(), out);
 }
 
 template <bool kHessian, class Out, int... kLinks>
 void dispatch(const model::AgentModel& leader, const std::vector<FollowerRates>& followers, const Eigen::Ref<const VectorXd>& q,
-              const Eigen::Ref<const VectorXd>& u, Out&& out, std::integer_sequence<int, kLinks...>) {
+              const Eigen::Ref<const VectorXd>& u, const Eigen::Ref<const VectorXd>& mu, Out&& out, std::integer_sequence<int, kLinks...>) {
   const int links = leader.links();
-  const bool found = ((links == kLinks + 1 ? (rows_ad<2 * (kLinks + 1) + 4, kHessian>(leader, followers, q, u, out), true) : false) || ...);
+  const bool found =
+      ((links == kLinks + 1 ? (rows_ad<2 * (kLinks + 1) + 4, kHessian>(leader, followers, q, u, mu, out), true) : false) || ...);
   if (!found) throw Error("follower rates: a leader with " + std::to_string(links) + " arm links");
 }
 
@@ -138,20 +176,19 @@ void FollowerRateRows::evaluate(const Eigen::Ref<const VectorXd>& q, const Eigen
       else jacobian_u(row, k - leader_.dof()) = g(i);
     }
   };
-  dispatch<false>(leader_, followers_, q, u, out, std::make_integer_sequence<int, limits::kMaxLinksDnmpc>{});
+  dispatch<false>(leader_, followers_, q, u, u, out, std::make_integer_sequence<int, limits::kMaxLinksDnmpc>{});
 }
 
 void FollowerRateRows::add_hessian(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& u,
                                    const Eigen::Ref<const VectorXd>& mu, Eigen::Ref<MatrixXd> hessian) const {
   if (mu.isZero(0.0)) return;
   const int links = leader_.links();
-  auto out = [&](int row, const auto& d) {
-    if (mu(row) == 0.0) return;
+  auto out = [&](const auto& d) {
     const auto& h = d.hessian();
     for (int i = 0; i < h.rows(); ++i)
-      for (int j = 0; j < h.cols(); ++j) hessian(global_index(i, links), global_index(j, links)) += mu(row) * h(i, j);
+      for (int j = 0; j < h.cols(); ++j) hessian(global_index(i, links), global_index(j, links)) += h(i, j);
   };
-  dispatch<true>(leader_, followers_, q, u, out, std::make_integer_sequence<int, limits::kMaxLinksDnmpc>{});
+  dispatch<true>(leader_, followers_, q, u, mu, out, std::make_integer_sequence<int, limits::kMaxLinksDnmpc>{});
 }
 
 }  // namespace coop::control

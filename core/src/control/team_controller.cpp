@@ -185,9 +185,12 @@ DnmpcAgent::DnmpcAgent(const scenario::Scenario& sc, int index)
   if (!c.follower && sc.controller.follower_rate_share > 0.0) {  // every follower's rates for the planned twist
     const auto models = sc.agent_models();
     for (std::size_t j = 0; j < sc.agents.size(); ++j)
-      if (static_cast<int>(j) != index)
-        c.follower_rates.push_back(follower_rates(model_, spec.initial, models[j], sc.agents[j].initial, sc.agents[j].input_min,
-                                                  sc.agents[j].input_max, sc.controller.follower_rate_share));
+      if (static_cast<int>(j) != index) try {
+          c.follower_rates.push_back(follower_rates(model_, spec.initial, models[j], sc.agents[j].initial, sc.agents[j].input_min,
+                                                    sc.agents[j].input_max, sc.controller.follower_rate_share));
+        } catch (const Error& e) {
+          throw Error("controller.follower_rate_share: agent " + std::to_string(sc.agents[j].id) + ": " + e.what());
+        }
   }
   if (sc.controller.terminal_cost == scenario::TerminalCost::riccati) set_riccati_weight<AgentProblem>(c);
   if (c.follower && !c.soft.coupling) {
