@@ -45,10 +45,9 @@ FollowerRates follower_rates(const model::AgentModel& leader, const VectorXd& le
 
 namespace {
 
-// The rows of every follower at the leader's q, u for any scalar type D (double, Dual1T, Dual2T): v = J_1(q) u
-// once, then each follower's rates S(psi_j) B_j T(psi_j)^T v, handed row by row to `emit(row, value)`.
-template <class D, class Emit>
-void rows_generic(const model::AgentModel& leader, const std::vector<FollowerRates>& followers, const D* q, const D* u, Emit&& emit) {
+// v = J_1(q) u, the object twist the leader's rates give, for any scalar type D.
+template <class D>
+std::array<D, model::kPoseDim> object_twist(const model::AgentModel& leader, const D* q, const D* u) {
   constexpr int m = model::kPoseDim;
   const int n = leader.dof();
   std::array<D, m * limits::kMaxJoints> jac;
@@ -59,25 +58,47 @@ void rows_generic(const model::AgentModel& leader, const std::vector<FollowerRat
     for (int k = 1; k < n; ++k) acc += jac[k * m + c] * u[k];
     v[c] = acc;
   }
+  return v;
+}
+
+// T(psi)' v: the twist in a base frame of heading psi (c = cos psi, s = sin psi).
+template <class D>
+std::array<D, model::kPoseDim> in_base_frame(const D& c, const D& s, const std::array<D, model::kPoseDim>& v) {
+  return {c * v[0] + s * v[1], c * v[1] - s * v[0], v[2], v[3], v[4]};
+}
+
+// Calls visit(f, row, c, s, body) for each follower f, its first row, c and s of its heading and the leader's
+// twist v = J_1(q) u in its base frame (T(psi_j)' v), for any scalar type D.
+template <class D, class Visit>
+void visit_followers(const model::AgentModel& leader, const std::vector<FollowerRates>& followers, const D* q, const D* u, Visit&& visit) {
+  const std::array<D, model::kPoseDim> v = object_twist(leader, q, u);
   int row = 0;
   for (const FollowerRates& f : followers) {
     using std::cos;
     using std::sin;
     const D psi = q[2] + f.heading_offset_rad;
     const D c = cos(psi), s = sin(psi);
-    const std::array<D, m> body = {c * v[0] + s * v[1], c * v[1] - s * v[0], v[2], v[3], v[4]};
+    visit(f, row, c, s, in_base_frame(c, s, v));
+    row += static_cast<int>(f.base_frame_rates.rows());
+  }
+}
+
+// The rows of every follower at the leader's q, u for any scalar type D (double, Dual1T, Dual2T): each
+// follower's rates S(psi_j) B_j T(psi_j)' v, handed row by row to `emit(row, value)`.
+template <class D, class Emit>
+void rows_generic(const model::AgentModel& leader, const std::vector<FollowerRates>& followers, const D* q, const D* u, Emit&& emit) {
+  visit_followers(leader, followers, q, u, [&](const FollowerRates& f, int row, const D& c, const D& s, const auto& body) {
     std::array<D, limits::kMaxJoints> rates;
     const int nj = static_cast<int>(f.base_frame_rates.rows());
     for (int r = 0; r < nj; ++r) {
       D acc = body[0] * f.base_frame_rates(r, 0);
-      for (int k = 1; k < m; ++k) acc += body[k] * f.base_frame_rates(r, k);
+      for (int k = 1; k < model::kPoseDim; ++k) acc += body[k] * f.base_frame_rates(r, k);
       rates[r] = acc;
     }
     emit(row, c * rates[0] - s * rates[1]);
     emit(row + 1, s * rates[0] + c * rates[1]);
     for (int r = 2; r < nj; ++r) emit(row + r, rates[r]);
-    row += nj;
-  }
+  });
 }
 
 // mu' r(q, u), the rows weighted, for any scalar type D: (S' mu_j)' B_j (T' v) per follower, so that the
@@ -85,33 +106,16 @@ void rows_generic(const model::AgentModel& leader, const std::vector<FollowerRat
 template <class D>
 D weighted_rows_generic(const model::AgentModel& leader, const std::vector<FollowerRates>& followers, const D* q, const D* u,
                         const Eigen::Ref<const VectorXd>& mu) {
-  constexpr int m = model::kPoseDim;
-  const int n = leader.dof();
-  std::array<D, m * limits::kMaxJoints> jac;
-  leader.object_pose_jacobian_generic(q, jac.data());
-  std::array<D, m> v;
-  for (int c = 0; c < m; ++c) {
-    D acc = jac[c] * u[0];
-    for (int k = 1; k < n; ++k) acc += jac[k * m + c] * u[k];
-    v[c] = acc;
-  }
   D total = model::zero_like(q[0]);
-  int row = 0;
-  for (const FollowerRates& f : followers) {
-    using std::cos;
-    using std::sin;
-    const D psi = q[2] + f.heading_offset_rad;
-    const D c = cos(psi), s = sin(psi);
+  visit_followers(leader, followers, q, u, [&](const FollowerRates& f, int row, const D& c, const D& s, const auto& body) {
     const D a0 = c * mu(row) + s * mu(row + 1), a1 = c * mu(row + 1) - s * mu(row);
-    const std::array<D, m> body = {c * v[0] + s * v[1], c * v[1] - s * v[0], v[2], v[3], v[4]};
     const int nj = static_cast<int>(f.base_frame_rates.rows());
-    for (int k = 0; k < m; ++k) {
+    for (int k = 0; k < model::kPoseDim; ++k) {
       double rest = 0.0;
       for (int r = 2; r < nj; ++r) rest += f.base_frame_rates(r, k) * mu(row + r);
       total += (a0 * f.base_frame_rates(0, k) + a1 * f.base_frame_rates(1, k) + rest) * body[k];
     }
-    row += nj;
-  }
+  });
   return total;
 }
 
