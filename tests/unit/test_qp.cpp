@@ -64,7 +64,9 @@ class QpAsStageProblem : public StageProblem {
 
 /// A random QP that is feasible by construction: bounds and rows are placed around a trajectory that keeps
 /// the dynamics; the cost pulls away from it, so that some of them are active at the solution.
-OcpQp random_qp(std::mt19937& rng, int nx, int nu, int n, int ng, bool with_soft) {
+/// With `blocks` > 0, each general row r touches one block of the state (block r % blocks of nx / blocks
+/// entries) and the input: a team's rows, each on one agent's joints.
+OcpQp random_qp(std::mt19937& rng, int nx, int nu, int n, int ng, bool with_soft, int blocks = 0) {
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
   auto rnd = [&](int r, int c) { return MatrixXd(MatrixXd::NullaryExpr(r, c, [&] { return uni(rng); })); };
   auto margin = [&] { return 0.1 + 0.3 * (1.0 + uni(rng)); };
@@ -95,6 +97,11 @@ OcpQp random_qp(std::mt19937& rng, int nx, int nu, int n, int ng, bool with_soft
     qp.z_lo[k](0) = -kInf;  // one-sided and free entries too
     if (m > 2) qp.z_hi[k](2) = kInf;
     qp.G[k] = rnd(ng, m);
+    for (int r = 0; r < ng && blocks > 0; ++r) {
+      const int width = nx / blocks, first = (r % blocks) * width;
+      for (int j = 0; j < nx; ++j)
+        if (j < first || j >= first + width) qp.G[k](r, j) = 0.0;
+    }
     const VectorXd gz = qp.G[k] * z;
     for (int r = 0; r < ng; ++r) {
       qp.g_lo[k](r) = gz(r) - margin();
@@ -213,6 +220,25 @@ TEST(RiccatiIpm, SoftRowsGiveWayByTheirL1PenaltyAsInIpopt) {
     OcpQpSolution sol(qp.dims);
     RiccatiIpm(qp.dims).solve(qp, sol);
     EXPECT_GE(sol.max_slack, 0.3 - 1e-9) << "the contradicting rows are 0.3 apart";
+  }
+}
+
+// The rows by their nonzeros (OcpQpSettings::sparse_rows, what a team's block rows take) against the dense
+// products: the same iterates to round-off, and Ipopt's solution.
+TEST(RiccatiIpm, RowsByTheirNonzerosGiveTheDenseSolution) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 5; ++trial) {
+    const OcpQp qp = random_qp(rng, 12, 2, 4, 6, false, 3);
+    OcpQpSettings dense;
+    dense.sparse_rows = false;
+    OcpQpSolution a(qp.dims), b(qp.dims);
+    RiccatiIpm by_rows(qp.dims), by_matrix(qp.dims, dense);
+    const QpStatus sa = by_rows.solve(qp, a), sb = by_matrix.solve(qp, b);
+    ASSERT_EQ(sb, QpStatus::solved) << "dense, trial " << trial << ": " << b.residuals.to_string();
+    ASSERT_EQ(sa, QpStatus::solved) << "by rows, trial " << trial << ": " << a.residuals.to_string();
+    EXPECT_EQ(a.iterations, b.iterations);
+    for (int k = 0; k <= qp.dims.horizon; ++k) EXPECT_LE((a.z[k] - b.z[k]).lpNorm<Eigen::Infinity>(), 1e-10) << "stage " << k;
+    if (trial % 2 == 0) expect_same_as_ipopt(qp, 1e-6);
   }
 }
 

@@ -72,6 +72,28 @@ void RiccatiIpm::Pattern::build(const MatrixXd& m) {
       }
 }
 
+void RiccatiIpm::RowPattern::build(const MatrixXd& g, int width, bool allowed) {
+  start.clear();
+  col.clear();
+  val.clear();
+  sparse = false;
+  if (!allowed || g.rows() == 0) return;
+  Eigen::Index nnz = 0;
+  for (Eigen::Index j = 0; j < width; ++j)
+    for (Eigen::Index i = 0; i < g.rows(); ++i) nnz += g(i, j) != 0.0;
+  if (nnz * 2 > g.rows() * static_cast<Eigen::Index>(width)) return;
+  sparse = true;
+  start.push_back(0);
+  for (Eigen::Index i = 0; i < g.rows(); ++i) {
+    for (Eigen::Index j = 0; j < width; ++j)
+      if (g(i, j) != 0.0) {
+        col.push_back(static_cast<int>(j));
+        val.push_back(g(i, j));
+      }
+    start.push_back(static_cast<int>(col.size()));
+  }
+}
+
 std::string QpResiduals::to_string() const {
   char text[160];
   std::snprintf(text, sizeof text, "stationarity %.1e, equalities %.1e, inequalities %.1e, complementarity %.1e",
@@ -161,6 +183,9 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     s.Rbar.setZero(nu, nu);
     s.Sbar.setZero(nu, nx);
     s.K.setZero(nu, nx);
+    s.g_pattern.start.reserve(ng + 1);
+    s.g_pattern.col.reserve(static_cast<std::size_t>(ng) * nz);
+    s.g_pattern.val.reserve(static_cast<std::size_t>(ng) * nz);
     s.a_pattern.entries.reserve(nx * nx);
     s.b_pattern.entries.reserve(nx * nu);
     s.llt.compute(MatrixXd::Identity(nu, nu));  // its storage, once (a copy of LLT(nu) reads an unset status)
@@ -198,8 +223,51 @@ double RiccatiIpm::row_value(int k, const Row& r, const VectorXd& z) const {
 }
 
 void RiccatiIpm::general_rows(const OcpQp& qp, int k, const VectorXd& z) {
+  if (dims_.ng[k] > 0) g_times(qp, k, z, st_[k].gv);
+}
+
+void RiccatiIpm::g_times(const OcpQp& qp, int k, const VectorXd& v, VectorXd& out) const {
+  const Stage& s = st_[k];
+  const RowPattern& p = s.g_pattern;
+  if (!p.sparse) {
+    out.noalias() = qp.G[k].leftCols(s.g_width) * v.head(s.g_width);
+    return;
+  }
+  for (int r = 0; r < dims_.ng[k]; ++r) {
+    double acc = 0.0;
+    for (int a = p.start[r]; a < p.start[r + 1]; ++a) acc += p.val[a] * v(p.col[a]);
+    out(r) = acc;
+  }
+}
+
+template <class Out>
+void RiccatiIpm::g_transpose_subtract(const OcpQp& qp, int k, const VectorXd& v, Out&& out) const {
+  const Stage& s = st_[k];
+  const RowPattern& p = s.g_pattern;
+  if (!p.sparse) {
+    out.head(s.g_width).noalias() -= qp.G[k].leftCols(s.g_width).transpose() * v;
+    return;
+  }
+  for (int r = 0; r < dims_.ng[k]; ++r)
+    for (int a = p.start[r]; a < p.start[r + 1]; ++a) out(p.col[a]) -= p.val[a] * v(r);
+}
+
+void RiccatiIpm::add_g_gram(const OcpQp& qp, int k, const VectorXd& w, MatrixXd& out) {
   Stage& s = st_[k];
-  if (dims_.ng[k] > 0) s.gv.noalias() = qp.G[k].leftCols(s.g_width) * z.head(s.g_width);
+  const RowPattern& p = s.g_pattern;
+  const int width = s.g_width;
+  if (!p.sparse) {
+    s.WG.leftCols(width).noalias() = w.asDiagonal() * qp.G[k].leftCols(width);
+    out.topLeftCorner(width, width).noalias() += qp.G[k].leftCols(width).transpose() * s.WG.leftCols(width);
+    return;
+  }
+  for (int r = 0; r < dims_.ng[k]; ++r) {
+    if (w(r) == 0.0) continue;
+    for (int a = p.start[r]; a < p.start[r + 1]; ++a) {
+      const double wa = w(r) * p.val[a];
+      for (int b = p.start[r]; b < p.start[r + 1]; ++b) out(p.col[a], p.col[b]) += wa * p.val[b];
+    }
+  }
 }
 
 double RiccatiIpm::row_direction(int k, const Row& r, const VectorXd& dz) const {
@@ -248,7 +316,6 @@ void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
     if (k > 0) s.r_z.head(nx) -= sol.pi[k];
     dual_scale_ = std::max(dual_scale_, qp.h[k].lpNorm<Eigen::Infinity>());
     s.wg.setZero();  // here: sum of sigma * lambda per G row
-    const int w = s.g_width;
     general_rows(qp, k, z);
     for (std::size_t i = 0; i < s.rows.size(); ++i) {
       const Row& r = s.rows[i];
@@ -265,7 +332,7 @@ void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
         comp += s.s(i) * s.nu(i);
       }
     }
-    if (dims_.ng[k] > 0) s.r_z.head(w).noalias() -= qp.G[k].leftCols(w).transpose() * s.wg;
+    if (dims_.ng[k] > 0) g_transpose_subtract(qp, k, s.wg, s.r_z);
     const int first = k == 0 ? nx : 0;  // stationarity in x_0 is not asked for: x_0 is fixed
     dual_residual_ = std::max(dual_residual_, s.r_z.tail(s.r_z.size() - first).lpNorm<Eigen::Infinity>());
   }
@@ -287,11 +354,7 @@ bool RiccatiIpm::factorize(const OcpQp& qp) {
       if (r.general) s.wg(r.idx) += s.w(i);
       else s.Ht(r.idx, r.idx) += s.w(i);
     }
-    if (dims_.ng[k] > 0) {
-      const int w = s.g_width;
-      s.WG.leftCols(w).noalias() = s.wg.asDiagonal() * qp.G[k].leftCols(w);
-      s.Ht.topLeftCorner(w, w).noalias() += qp.G[k].leftCols(w).transpose() * s.WG.leftCols(w);
-    }
+    if (dims_.ng[k] > 0) add_g_gram(qp, k, s.wg, s.Ht);
     scale = std::max(scale, qp.H[k].diagonal().cwiseAbs().maxCoeff());
   }
   // An indefinite Hessian (the SQP's exact one) can leave R + B'PB indefinite: then the Newton system is
@@ -356,7 +419,7 @@ void RiccatiIpm::newton_direction(const OcpQp& qp) {
       if (r.general) s.wg(r.idx) += y;
       else s.q(r.idx) -= y;
     }
-    if (dims_.ng[k] > 0) s.q.head(s.g_width).noalias() -= qp.G[k].leftCols(s.g_width).transpose() * s.wg;
+    if (dims_.ng[k] > 0) g_transpose_subtract(qp, k, s.wg, s.q);
   }
   // backward pass on the vectors
   st_[n].p = st_[n].q;
@@ -392,7 +455,7 @@ void RiccatiIpm::newton_direction(const OcpQp& qp) {
   // the eliminated rows
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
-    if (dims_.ng[k] > 0) s.gz.noalias() = qp.G[k].leftCols(s.g_width) * s.dz.head(s.g_width);
+    if (dims_.ng[k] > 0) g_times(qp, k, s.dz, s.gz);
     for (std::size_t i = 0; i < s.rows.size(); ++i) {
       const Row& r = s.rows[i];
       s.dlam(i) = s.w(i) * (s.rhs(i) - row_direction(k, r, s.dz));
@@ -434,6 +497,7 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
     }
     s.g_width = static_cast<int>(qp.G[k].cols());
     while (s.g_width > 0 && qp.G[k].col(s.g_width - 1).isZero(0.0)) --s.g_width;
+    s.g_pattern.build(qp.G[k], s.g_width, settings_.sparse_rows);
   }
   sol.z[0].head(nx) = qp.x_init;
   for (auto& p : sol.pi) p.setZero();

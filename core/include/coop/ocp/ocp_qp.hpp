@@ -58,6 +58,10 @@ struct OcpQpSettings {
   double acceptable_tolerance = 1e-8;
   int stall_iterations = 5;  ///< iterations without a better error that count as a stall
   double fraction_to_boundary = 0.995;
+  /// Use the general rows by their nonzeros when G is at most half full (a team's rows each touch one agent's
+  /// joints and the input): the weighted G' W G of every Newton step then costs sum of nnz_i^2 instead of
+  /// ng nz^2. Off: always dense (the tests compare the two).
+  bool sparse_rows = true;
 };
 
 enum class QpStatus { solved, iteration_limit, numerical_failure };
@@ -101,6 +105,14 @@ class RiccatiIpm {
     bool sparse = false;
     void build(const MatrixXd& m);
   };
+  // The general rows G by row: row r's nonzeros are col/val[start[r] .. start[r+1]) (when sparse; capacity
+  // reserved: no allocation).
+  struct RowPattern {
+    std::vector<int> start, col;
+    std::vector<double> val;
+    bool sparse = false;
+    void build(const MatrixXd& g, int width, bool allowed);
+  };
 
  private:
   struct Row {
@@ -113,6 +125,7 @@ class RiccatiIpm {
   struct Stage {
     std::vector<Row> rows;  // capacity reserved: no allocation when rebuilt
     Pattern a_pattern, b_pattern;
+    RowPattern g_pattern;
     int g_width = 0;  // G's columns after these are zero (the rows of the state only): the products skip them
     VectorXd gv;      // G z at the iterate
     VectorXd t, lam, s, nu, dt, dlam, ds, dnu, w, rhs, r_t, r_s, r_lt, r_ns, c;
@@ -132,6 +145,11 @@ class RiccatiIpm {
   void save_best(const OcpQpSolution& sol);
   void restore_best(OcpQpSolution& sol);
   void general_rows(const OcpQp& qp, int k, const VectorXd& z);  // stage k's gv = G z
+  // out = G v, out -= G' v, Ht += G' diag(w) G over stage k's general rows (by their pattern)
+  void g_times(const OcpQp& qp, int k, const VectorXd& v, VectorXd& out) const;
+  template <class Out>
+  void g_transpose_subtract(const OcpQp& qp, int k, const VectorXd& v, Out&& out) const;
+  void add_g_gram(const OcpQp& qp, int k, const VectorXd& w, MatrixXd& out);
   double row_value(int k, const Row& r, const VectorXd& z) const;  // c of a row at z (general rows: from gv)
   double row_direction(int k, const Row& r, const VectorXd& dz) const;  // a' dz (general rows: from gz)
 
