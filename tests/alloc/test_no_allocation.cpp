@@ -144,10 +144,14 @@ TEST(NoAllocation, DnmpcLeaderWithObstacleAndSingularityRowsAllocatesNothing) {
   }
 }
 
-// with the file's diagonal P and with the dense Riccati terminal weight (controller.terminal_cost)
+// 5.2.1 with the file's diagonal P and with the dense Riccati terminal weight (controller.terminal_cost); the
+// 8-agent team with its P, whose QP keeps the Riccati recursion's P in block form (OcpQpDims::state_blocks)
 TEST(NoAllocation, CnmpcStepsAllocateNothing) {
-  auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.1-kinematic-cnmpc.yaml");
+  for (const char* file : {"thesis-5.2.1-kinematic-cnmpc.yaml", "team-8-kinematic-cnmpc.yaml"})
   for (auto terminal : {scenario::TerminalCost::diagonal_P, scenario::TerminalCost::riccati}) {
+    auto sc = scenario::load_scenario(kScenarios + file);
+    SCOPED_TRACE(file);
+    if (terminal == scenario::TerminalCost::riccati && sc.agents.size() > 2) continue;
     sc.controller.terminal_cost = terminal;
     control::CnmpcTeam team(sc);
     VectorXd x(team.problem().state_dim());

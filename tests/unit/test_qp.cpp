@@ -76,12 +76,20 @@ OcpQp random_qp(std::mt19937& rng, int nx, int nu, int n, int ng, bool with_soft
   VectorXd x = qp.x_init;
   for (int k = 0; k <= n; ++k) {
     const int m = qp.nz(k);
-    const MatrixXd L = rnd(m, m);
+    MatrixXd L = rnd(m, m);
+    if (blocks > 0) {  // L x-block diagonal and no x-u block: H's state part block diagonal, its cross part dense
+      for (int i = 0; i < nx; ++i)
+        for (int j = 0; j < m; ++j)
+          if (j >= nx || (i / (nx / blocks)) != (j / (nx / blocks))) L(i, j) = 0.0;
+    }
     qp.H[k] = L * L.transpose() + 0.1 * MatrixXd::Identity(m, m);
     qp.h[k] = 3.0 * rnd(m, 1);
     VectorXd z(m);
     if (k < n) {
       qp.A[k] = MatrixXd::Identity(nx, nx) + 0.3 * rnd(nx, nx);
+      for (int i = 0; i < nx && blocks > 0; ++i)
+        for (int j = 0; j < nx; ++j)
+          if ((i / (nx / blocks)) != (j / (nx / blocks))) qp.A[k](i, j) = 0.0;
       qp.B[k] = rnd(nx, nu);
       qp.b[k] = 0.1 * rnd(nx, 1);
       const VectorXd u = 0.3 * rnd(nu, 1);
@@ -239,6 +247,28 @@ TEST(RiccatiIpm, RowsByTheirNonzerosGiveTheDenseSolution) {
     EXPECT_EQ(a.iterations, b.iterations);
     for (int k = 0; k <= qp.dims.horizon; ++k) EXPECT_LE((a.z[k] - b.z[k]).lpNorm<Eigen::Infinity>(), 1e-10) << "stage " << k;
     if (trial % 2 == 0) expect_same_as_ipopt(qp, 1e-6);
+  }
+}
+
+// The recursion with P = D + U M U' (OcpQpDims::state_blocks: a team's block-arrow stages) against the dense
+// one: the same solution, at a horizon where the rank passes its limit and P turns dense part-way.
+TEST(RiccatiIpm, BlockArrowStagesGiveTheDenseSolution) {
+  std::mt19937 rng(17);
+  for (int horizon : {3, 12}) {
+    const OcpQp qp = random_qp(rng, 24, 2, horizon, 8, false, 6);
+    OcpQpDims blocked = qp.dims;
+    blocked.state_blocks.assign(6, 4);
+    OcpQp qb = qp;
+    qb.dims = blocked;
+    OcpQpSolution a(blocked), b(qp.dims);
+    RiccatiIpm by_blocks(blocked), dense(qp.dims);
+    ASSERT_EQ(by_blocks.solve(qb, a), QpStatus::solved) << a.residuals.to_string();
+    ASSERT_EQ(dense.solve(qp, b), QpStatus::solved);
+    EXPECT_EQ(a.iterations, b.iterations);
+    for (int k = 0; k <= horizon; ++k) {
+      EXPECT_LE((a.z[k] - b.z[k]).lpNorm<Eigen::Infinity>(), 1e-9) << "horizon " << horizon << ", stage " << k;
+      if (k > 0) EXPECT_LE((a.pi[k] - b.pi[k]).lpNorm<Eigen::Infinity>(), 1e-8) << "horizon " << horizon << ", stage " << k;
+    }
   }
 }
 

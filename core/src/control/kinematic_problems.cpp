@@ -454,6 +454,12 @@ TeamProblem::TeamProblem(TeamProblemConfig config) : config_(std::move(config)) 
       constraints_->add(i, std::make_unique<ArmSingularityTerm>(config_.min_arm_manipulability));
 }
 
+std::vector<int> TeamProblem::state_blocks() const {
+  std::vector<int> blocks = {config_.order * model::kPoseDim};
+  for (const auto& a : config_.agents) blocks.push_back(a.dof());
+  return blocks;
+}
+
 std::unique_ptr<ocp::StageData> TeamProblem::make_data(int) const {
   auto data = std::make_unique<StageData>();
   for (const auto& agent : config_.agents) {

@@ -158,6 +158,21 @@ OcpQpSolution::OcpQpSolution(const OcpQpDims& d) {
 RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(dims), settings_(settings) {
   check_dims(dims, "RiccatiIpm");
   const int n = dims.horizon, nx = dims.nx, nu = dims.nu;
+  if (dims.state_blocks.size() > 1) {
+    block_start_.push_back(0);
+    for (int b : dims.state_blocks) {
+      if (b < 1) throw Error("RiccatiIpm: state blocks must be positive");
+      block_start_.push_back(block_start_.back() + b);
+    }
+    if (block_start_.back() != nx) throw Error("RiccatiIpm: the state blocks must sum to nx");
+    block_of_.resize(nx);
+    for (std::size_t b = 0; b + 1 < block_start_.size(); ++b)
+      for (int i = block_start_[b]; i < block_start_[b + 1]; ++i) block_of_[i] = static_cast<int>(b);
+  }
+  rank_scratch_a_.setZero(nx);
+  rank_scratch_b_.setZero(nx);
+  // U M U' pays while its rank is small against nx (measured: docs/ocp.md)
+  max_rank_ = nx / 4;
   st_.resize(n + 1);
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
@@ -178,6 +193,10 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     s.Ht.setZero(nz, nz);
     s.WG.setZero(ng, nz);
     s.P.setZero(nx, nx);
+    for (MatrixXd* m : {&s.U, &s.M, &s.V}) m->setZero(nx, nx);
+    s.BU.setZero(nu, nx);
+    s.BUM.setZero(nu, nx);
+    s.Rinv.setZero(nu, nu);
     s.PA.setZero(nx, nx);
     s.PB.setZero(nx, nu);
     s.Rbar.setZero(nu, nu);
@@ -369,12 +388,135 @@ bool RiccatiIpm::factorize(const OcpQp& qp) {
   return false;
 }
 
+bool RiccatiIpm::block_structured(const OcpQp& qp) const {
+  if (block_start_.empty() || !settings_.sparse_rows) return false;
+  const int nx = dims_.nx;
+  const std::vector<int>& block_of = block_of_;
+  for (int k = 0; k <= dims_.horizon; ++k) {
+    for (int j = 0; j < nx; ++j)
+      for (int i = 0; i < nx; ++i)
+        if (block_of[i] != block_of[j] && (qp.H[k](i, j) != 0.0 || (k < dims_.horizon && qp.A[k](i, j) != 0.0))) return false;
+    const Stage& s = st_[k];
+    if (dims_.ng[k] == 0) continue;
+    if (!s.g_pattern.sparse) return false;
+    for (int r = 0; r < dims_.ng[k]; ++r) {
+      int block = -1;
+      for (int a = s.g_pattern.start[r]; a < s.g_pattern.start[r + 1]; ++a) {
+        const int c = s.g_pattern.col[a];
+        if (c >= nx) continue;
+        if (block >= 0 && block_of[c] != block) return false;
+        block = block_of[c];
+      }
+    }
+  }
+  return true;
+}
+
+bool RiccatiIpm::factor_rbar(Stage& s) {
+  s.llt.compute(s.Rbar);
+  if (s.llt.info() == Eigen::Success) return true;
+  // near convergence the active rows' weights reach 1e12 and rounding can cost R + B'PB its definiteness:
+  // one retry with a relative shift of the diagonal
+  s.Rbar.diagonal().array() += 1e-10 * (1.0 + s.Rbar.diagonal().cwiseAbs().maxCoeff());
+  s.llt.compute(s.Rbar);
+  return s.llt.info() == Eigen::Success;
+}
+
+void RiccatiIpm::apply_p(const Stage& s, const Eigen::Ref<const VectorXd>& v, Eigen::Ref<VectorXd> out) const {
+  if (!s.low_rank) {
+    out.noalias() += s.P * v;
+    return;
+  }
+  for (std::size_t b = 0; b + 1 < block_start_.size(); ++b) {
+    const int o = block_start_[b], w = block_start_[b + 1] - o;
+    out.segment(o, w).noalias() += s.P.block(o, o, w, w) * v.segment(o, w);
+  }
+  if (s.rank == 0) return;
+  const int r = s.rank;
+  // U (M (U' v)), through scratch of the solver's (no allocation)
+  rank_scratch_a_.head(r).noalias() = s.U.leftCols(r).transpose() * v;
+  rank_scratch_b_.head(r).noalias() = s.M.topLeftCorner(r, r) * rank_scratch_a_.head(r);
+  out.noalias() += s.U.leftCols(r) * rank_scratch_b_.head(r);
+}
+
+// P_{k+1} = D + U M U' (D block diagonal): Sbar = S + B'D A + (B'U) M (A'U)', Rbar = R + B'D B + (B'U) M (B'U)',
+// and P_k = Q + A'D A + (A'U) M (A'U)' - Sbar' Rbar^-1 Sbar, i.e. D_k = Q + A'D A (block diagonal), U_k =
+// [A'U, Sbar'], M_k = diag(M, -Rbar^-1): the rank grows by nu per stage. Past max_rank_, P_k is made dense.
+bool RiccatiIpm::riccati_stage_blocks(const OcpQp& qp, int k, double delta) {
+  const int nx = dims_.nx, nu = dims_.nu;
+  Stage& s = st_[k];
+  const Stage& next = st_[k + 1];
+  const MatrixXd& D = next.P;
+  const int r = next.rank;
+  s.Rbar = s.Ht.bottomRightCorner(nu, nu);
+  s.Rbar.diagonal().array() += delta;
+  s.Sbar = s.Ht.bottomLeftCorner(nu, nx);
+  if (k > 0) s.P.setZero();
+  for (std::size_t b = 0; b + 1 < block_start_.size(); ++b) {
+    const int o = block_start_[b], w = block_start_[b + 1] - o;
+    auto DA = s.PA.block(o, o, w, w);
+    DA.noalias() = D.block(o, o, w, w) * qp.A[k].block(o, o, w, w);
+    s.Sbar.middleCols(o, w).noalias() += qp.B[k].middleRows(o, w).transpose() * DA;
+    s.PB.middleRows(o, w).noalias() = D.block(o, o, w, w) * qp.B[k].middleRows(o, w);
+    s.Rbar.noalias() += qp.B[k].middleRows(o, w).transpose() * s.PB.middleRows(o, w);
+    if (k > 0) {
+      s.P.block(o, o, w, w) = s.Ht.block(o, o, w, w);
+      s.P.block(o, o, w, w).noalias() += qp.A[k].block(o, o, w, w).transpose() * DA;
+    }
+    if (r > 0) s.V.block(o, 0, w, r).noalias() = qp.A[k].block(o, o, w, w).transpose() * next.U.block(o, 0, w, r);
+  }
+  if (r > 0) {
+    s.BU.leftCols(r).noalias() = qp.B[k].transpose() * next.U.leftCols(r);
+    s.BUM.leftCols(r).noalias() = s.BU.leftCols(r) * next.M.topLeftCorner(r, r);
+    s.Sbar.noalias() += s.BUM.leftCols(r) * s.V.leftCols(r).transpose();
+    s.Rbar.noalias() += s.BUM.leftCols(r) * s.BU.leftCols(r).transpose();
+  }
+  if (!factor_rbar(s)) return false;
+  s.K = s.Sbar;
+  s.llt.solveInPlace(s.K);
+  s.K = -s.K;
+  if (k == 0) return true;
+  s.P.diagonal().array() += delta;
+  const int rank = r + nu;
+  if (rank <= max_rank_) {
+    s.low_rank = true;
+    s.rank = rank;
+    s.U.leftCols(r) = s.V.leftCols(r);
+    s.U.middleCols(r, nu) = s.Sbar.transpose();
+    s.M.topLeftCorner(rank, rank).setZero();
+    s.M.topLeftCorner(r, r) = next.M.topLeftCorner(r, r);
+    s.Rinv.setIdentity();
+    s.llt.solveInPlace(s.Rinv);
+    s.M.block(r, r, nu, nu) = -s.Rinv;
+    return true;
+  }
+  // dense from here: P = D + (A'U) M (A'U)' + Sbar' K
+  s.low_rank = false;
+  s.rank = 0;
+  if (r > 0) {
+    s.U.leftCols(r).noalias() = s.V.leftCols(r) * next.M.topLeftCorner(r, r);
+    s.P.noalias() += s.U.leftCols(r) * s.V.leftCols(r).transpose();
+  }
+  s.P.noalias() += s.Sbar.transpose() * s.K;
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < i; ++j) s.P(i, j) = s.P(j, i) = 0.5 * (s.P(i, j) + s.P(j, i));
+  return true;
+}
+
 bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
   const int n = dims_.horizon, nx = dims_.nx, nu = dims_.nu;
   st_[n].P = st_[n].Ht;
   st_[n].P.diagonal().array() += delta;
+  st_[n].low_rank = blocks_;  // block diagonal (checked), rank 0
+  st_[n].rank = 0;
   for (int k = n - 1; k >= 0; --k) {
     Stage& s = st_[k];
+    if (st_[k + 1].low_rank) {
+      if (!riccati_stage_blocks(qp, k, delta)) return false;
+      continue;
+    }
+    s.low_rank = false;
+    s.rank = 0;
     const MatrixXd& P = st_[k + 1].P;
     times(P, qp.A[k], s.a_pattern, s.PA);
     times(P, qp.B[k], s.b_pattern, s.PB);
@@ -383,14 +525,7 @@ bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
     add_transpose_times(qp.B[k], s.b_pattern, s.PB, s.Rbar);
     s.Sbar = s.Ht.bottomLeftCorner(nu, nx);
     add_transpose_times(qp.B[k], s.b_pattern, s.PA, s.Sbar);
-    s.llt.compute(s.Rbar);
-    if (s.llt.info() != Eigen::Success) {
-      // near convergence the active rows' weights reach 1e12 and rounding can cost R + B'PB its definiteness:
-      // one retry with a relative shift of the diagonal
-      s.Rbar.diagonal().array() += 1e-10 * (1.0 + s.Rbar.diagonal().cwiseAbs().maxCoeff());
-      s.llt.compute(s.Rbar);
-      if (s.llt.info() != Eigen::Success) return false;
-    }
+    if (!factor_rbar(s)) return false;
     s.K = s.Sbar;
     s.llt.solveInPlace(s.K);
     s.K = -s.K;
@@ -426,8 +561,8 @@ void RiccatiIpm::newton_direction(const OcpQp& qp) {
   for (int k = n - 1; k >= 0; --k) {
     Stage& s = st_[k];
     const Stage& next = st_[k + 1];
-    s.v.noalias() = next.P * s.r_dyn;
-    s.v += next.p;
+    s.v = next.p;
+    apply_p(next, s.r_dyn, s.v);
     s.rbar = s.q.tail(nu);
     add_transpose_times_vector(qp.B[k], s.b_pattern, s.v, s.rbar);
     s.kff = s.rbar;
@@ -450,7 +585,7 @@ void RiccatiIpm::newton_direction(const OcpQp& qp) {
     add_times_vector(qp.A[k], s.a_pattern, s.dz.head(nx), next.dz.head(nx));
     add_times_vector(qp.B[k], s.b_pattern, s.dz.tail(nu), next.dz.head(nx));
     next.dpi = next.p;
-    next.dpi.noalias() += next.P * next.dz.head(nx);
+    apply_p(next, next.dz.head(nx), next.dpi);
   }
   // the eliminated rows
   for (int k = 0; k <= n; ++k) {
@@ -499,6 +634,7 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
     while (s.g_width > 0 && qp.G[k].col(s.g_width - 1).isZero(0.0)) --s.g_width;
     s.g_pattern.build(qp.G[k], s.g_width, settings_.sparse_rows);
   }
+  blocks_ = block_structured(qp);
   sol.z[0].head(nx) = qp.x_init;
   for (auto& p : sol.pi) p.setZero();
   // a cold interior start: slacks of the rows at least 0.1 (soft rows take up what the start violates)

@@ -14,7 +14,7 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 OcpQpDims dims_of(const StageProblem& p) {
-  OcpQpDims d{p.state_dim(), p.input_dim(), p.horizon(), {}};
+  OcpQpDims d{p.state_dim(), p.input_dim(), p.horizon(), {}, p.state_blocks()};
   for (int k = 0; k <= p.horizon(); ++k) d.ng.push_back(p.constraint_dim(k));
   return d;
 }

@@ -172,6 +172,10 @@ class TeamProblem : public ocp::StageProblem {
 
   int state_dim() const override { return nx_; }
   int input_dim() const override { return model::kPoseDim; }
+  /// The object's block, then each agent's joints: the stages are block-arrow in them (each agent's flow and
+  /// rows on its own joints and the shared input). The dynamic model's agent flows also take the object's
+  /// velocity, so its QP finds A not block diagonal and stays dense.
+  std::vector<int> state_blocks() const override;
   int horizon() const override { return config_.horizon; }
   int constraint_dim(int stage) const override;
   ocp::ConstraintBounds constraint_bounds(int stage) const override;

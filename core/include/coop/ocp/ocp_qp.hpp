@@ -30,6 +30,11 @@ using Eigen::VectorXd;
 struct OcpQpDims {
   int nx = 0, nu = 0, horizon = 0;
   std::vector<int> ng;  ///< general rows per stage, k = 0 .. N
+  /// Optional: the state's blocks (sizes summing to nx; a team's object and agents). When every A_k and the
+  /// state part of every H_k are block diagonal in them and every general row's state part lies in one block,
+  /// the Riccati recursion keeps P = D + U M U' (D block diagonal, U of rank nu per stage to go) while the
+  /// rank is small: the cost of a stage grows linearly with nx instead of with nx^2 (docs/ocp.md).
+  std::vector<int> state_blocks;
 };
 
 /// The QP's data, sized by the dimensions; the caller fills it in place.
@@ -132,6 +137,11 @@ class RiccatiIpm {
     VectorXd r_z, q, dz, gz, wg;  // gz: G dz scratch; wg: per G row summed weight
     VectorXd r_dyn, dpi, p, v, rbar, kff, tmp_x, tmp_u;
     MatrixXd Ht, WG, P, PA, PB, Rbar, Sbar, K;
+    // block form of P (blocks_): P = D + U M U' with D in P (its diagonal blocks; zero elsewhere), `rank`
+    // columns of U; rank 0 and !low_rank: P is dense
+    MatrixXd U, M, V, BU, BUM, Rinv;
+    int rank = 0;
+    bool low_rank = false;
     Eigen::LLT<MatrixXd> llt;
     VectorXd best_t, best_lam, best_s, best_nu;
   };
@@ -139,6 +149,10 @@ class RiccatiIpm {
   void residuals(const OcpQp& qp, const OcpQpSolution& sol);
   bool factorize(const OcpQp& qp);
   bool riccati(const OcpQp& qp, double delta);  // the recursion on Ht + delta I
+  bool riccati_stage_blocks(const OcpQp& qp, int k, double delta);  // stage k from P_{k+1} = D + U M U'
+  bool factor_rbar(Stage& s);
+  void apply_p(const Stage& s, const Eigen::Ref<const VectorXd>& v, Eigen::Ref<VectorXd> out) const;  // out += P v
+  bool block_structured(const OcpQp& qp) const;  // the data have the blocks' structure (dims_.state_blocks)
   void newton_direction(const OcpQp& qp);  // uses r_lt, r_ns of each stage
   double max_step() const;
   double kkt_error() const { return std::max({residual_, dual_residual_ / dual_scale_, mu_}); }
@@ -160,6 +174,11 @@ class RiccatiIpm {
                                                                               // max(1, |h|, rho)) residuals
   double equality_residual_ = 0.0, inequality_residual_ = 0.0;  // residual_ = the larger
   int num_comp_ = 0;
+  std::vector<int> block_start_;  // dims_.state_blocks as offsets, nx at the end (empty: none)
+  std::vector<int> block_of_;     // each state's block
+  mutable VectorXd rank_scratch_a_, rank_scratch_b_;  // apply_p's U' v and M U' v
+  bool blocks_ = false;           // this solve keeps P in block form
+  int max_rank_ = 0;              // beyond this rank P is made dense
   std::vector<VectorXd> best_z_, best_pi_;
 };
 

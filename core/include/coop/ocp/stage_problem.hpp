@@ -80,6 +80,11 @@ class StageProblem {
   virtual int state_dim() const = 0;
   virtual int input_dim() const = 0;
   virtual int horizon() const = 0;
+  /// Optional: the state's blocks (sizes summing to state_dim()) in which the dynamics and the stage
+  /// Hessians' state parts are block diagonal and each row's state part lies in one block (a team's object
+  /// and agents); the QP then keeps the Riccati recursion's P in block form (OcpQpDims::state_blocks). The
+  /// QP checks the structure at each solve and uses the dense recursion where it does not hold.
+  virtual std::vector<int> state_blocks() const { return {}; }
   /// Rows of g_k, k = 0 .. N (k = N: terminal). Fixed for the problem's life (the sparsity is frozen).
   virtual int constraint_dim(int stage) const = 0;
   virtual ConstraintBounds constraint_bounds(int stage) const = 0;
