@@ -133,9 +133,12 @@ inactive() { [ "$(show "$1" ActiveState)" = inactive ] || [ "$(show "$1" ActiveS
 active() { [ "$(show "$1" ActiveState)" = active ]; }
 all_active() { local u; for u in "$@"; do active "$u" || return 1; done; }
 restarted() {  # restarted UNIT RESTARTS_BEFORE PID_BEFORE: systemd started it again, as a new process
+  # NRestarts is systemd's own count of automatic restarts. The new process may already have ended by the
+  # time it is polled (the team it rejoins stopped on the lost peer): then MainPID is 0, which is not a
+  # failure to restart; a running one must be a new process
   local pid
   pid=$(show "$1" MainPID)
-  [ "$(show "$1" NRestarts)" -gt "$2" ] && [ "$pid" != 0 ] && [ "$pid" != "$3" ]
+  [ "$(show "$1" NRestarts)" -gt "$2" ] && [ "$pid" != "$3" ]
 }
 journal_has() { in_c journalctl -u "$1" --no-pager -o cat | grep -qF "$2"; }
 expect_journal() { journal_has "$1" "$2" || { in_c journalctl -u "$1" --no-pager -o short-precise | tail -25; fail "$1's journal lacks \"$2\""; }; }

@@ -209,6 +209,32 @@ TEST(Sqp, RealTimeIterationInTroubleIsReplacedByIpoptFromTheLastGoodPlan) {
   EXPECT_EQ(healthy.ipopt_fallbacks(), 0);
 }
 
+// On the real-time clock a failed real-time step leaves Ipopt what is left of the step's budget; with less
+// than a quarter of it left (here: a budget of 1 us, which the step itself uses up) the step is the previous
+// plan moved on, without an Ipopt solve that would take the period and miss its deadline.
+TEST(Sqp, AFailedRealTimeStepWithoutTimeLeftMovesThePlanOnInsteadOfCallingIpopt) {
+  const auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml");
+  const control::AgentProblem problem = control::DnmpcAgent(sc, 0).problem();
+  control::SolverSettings rti = control::solver_settings(sc);
+  rti.kind = ocp::SolverKind::rti;
+  rti.sqp.trouble_violation = -1.0;  // every plan is "trouble"
+  rti.ipopt.max_wall_time_s = 1e-6;
+  rti.startup_time_budget_s = 30.0;  // the cold start is not on the period's clock
+  control::MpcController controller(std::make_unique<control::AgentProblem>(problem), rti);
+  const VectorXd q = sc.agents[0].initial;
+  const control::Plan first = controller.step(q);
+  ASSERT_EQ(first.result.solver, ocp::SolverKind::ipopt);
+  ASSERT_EQ(first.source, policy::PlanSource::solved);
+  const VectorXd q1 = q + sc.sampling_time_s * first.inputs[0];
+  const control::Plan& moved_on = controller.step(q1);
+  EXPECT_EQ(moved_on.result.solver, ocp::SolverKind::rti) << "no Ipopt solve after the failed step";
+  EXPECT_FALSE(moved_on.result.usable());
+  EXPECT_EQ(moved_on.source, policy::PlanSource::fallback);
+  EXPECT_EQ(moved_on.shifts, 1);
+  EXPECT_LE((moved_on.inputs[0] - first.inputs[1]).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(controller.ipopt_fallbacks(), 1);
+}
+
 // 5.2.1's CNMPC past its obstacle (Euler, the Gauss-Newton RTI): one QP a step leaves the obstacle row broken
 // by up to 1e-3 there, and 3 such steps went to Ipopt; up to two more Newton steps bring every plan within
 // kHardRowTolerance of its rows and dynamics, and no step after the start-up is Ipopt's.

@@ -104,8 +104,23 @@ const Plan& MpcController::step(const VectorXd& state) {
     ipopt_.set_guess(last_good_);
     ipopt_.shift();
     guess_ready_ = true;
+    // the fallback has what is left of the step's budget: a whole period's Ipopt solve after a failed real-time
+    // step would miss the deadline. Too little left: the previous plan moved on (the thesis' candidate), and
+    // Ipopt starts the next step from it
+    const double left = time_budget_s_ - spent_s;
+    if (left < kFallbackBudgetShare * time_budget_s_) {
+      shift_plan();
+      plan_.result = r;
+      if (!last_good_.states.empty()) {
+        last_good_ = last_good_.shifted();
+        ipopt_.set_guess(last_good_.shifted());
+      }
+      return plan_;
+    }
+    ipopt_.set_time_budget(left);
   }
   ocp::SolveResult result = solve_with_ipopt(state);
+  if (spent_s > 0.0) ipopt_.set_time_budget(time_budget_s_);
   result.solve_time_s += spent_s;
   if (primary_ && result.usable()) load_primary_from_ipopt();
   plan_.result = result;

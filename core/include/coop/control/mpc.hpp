@@ -4,7 +4,8 @@
 // The SQP starts from an Ipopt solution: at start-up, and whenever it reports trouble (QP not solved, no
 // descent, a plan that breaks the constraints), that step is solved with Ipopt from the last good plan and
 // the SQP resumes from Ipopt's solution. When Ipopt fails too or runs out of its time budget, the previous
-// plan shifted by one step is returned (the thesis' feasible candidate, (3.114)) and flagged; once no
+// plan shifted by one step is returned (the thesis' feasible candidate, (3.114)) and flagged (also when a
+// failed real-time step leaves under a quarter of the time budget: Ipopt gets what is left); once no
 // planned input is left, the command is zero (stop). A returned input is always finite and inside its bounds.
 #include <memory>
 #include <vector>
@@ -62,6 +63,9 @@ class MpcController {
   void set_initial_guess(const std::vector<VectorXd>& states, const std::vector<VectorXd>& inputs);
   /// Labels this step's plan (a caller that knows more of it than the solver: DnmpcAgent's recovery).
   void label_plan(policy::PlanSource source) { plan_.source = source; }
+  /// After a failed real-time step Ipopt gets what is left of the step's time budget; with less than this
+  /// share of it left, the step returns the previous plan moved on instead (Ipopt starts the next step).
+  static constexpr double kFallbackBudgetShare = 0.25;
 
  private:
   void shift_plan();
