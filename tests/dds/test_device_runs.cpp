@@ -31,8 +31,19 @@ void expect_converged_through_the_devices(const coop_test::CommandResult& r, con
   EXPECT_GT(s["min_obstacle_clearance"].get<double>(), 0.0);
   const auto& d = s["device_path"];
   ASSERT_EQ(d["counters"].size(), static_cast<std::size_t>(agents));
+  // the commands robot i's controller sent: one per cycle it planned (agent-i's, or the cnmpc's for every robot)
+  const auto sent = [&](const std::string& actuator) {
+    const std::string agent = "agent-" + actuator.substr(actuator.find('-') + 1);
+    const auto& steps = s["solver_steps"].contains(agent) ? s["solver_steps"][agent] : s["solver_steps"]["cnmpc"];
+    int n = 0;
+    for (const auto& [solver, count] : steps.items()) n += count.get<int>();
+    return n;
+  };
   for (const auto& [name, c] : d["counters"].items()) {
-    EXPECT_GE(c["commands_taken"].get<int>(), s["steps"].get<int>()) << name;  // real time: also the final cycle's
+    // every command sent is taken (real time: also the final cycle's); on the real-time clock a controller that
+    // wakes late plans from the newest state and skips a cycle now and then (2 of 300 seen on a loaded host)
+    EXPECT_GE(c["commands_taken"].get<int>(), sent(name)) << name;
+    EXPECT_GE(sent(name) * 100, s["steps"].get<int>() * 99) << name;
     EXPECT_EQ(c["commands_rejected"].get<int>(), 0) << name;
     // a reply later than its 15 ms timeout happens on a loaded 2-core host: rare, counted, never a fault here
     EXPECT_LE(c["arm_timeouts"].get<int>() * 100, c["arm_transactions"].get<int>()) << name;
