@@ -123,30 +123,26 @@ D weighted_rows_generic(const model::AgentModel& leader, const std::vector<Follo
 // -> index in [q; u].
 int global_index(int local, int links) {
   const int n = model::kBaseDof + links;
-  return local <= links ? local + 2 : n + (local - links - 1);
+  return local <= links ? local + model::kBasePositions : n + (local - links - 1);
 }
 
-// kHessian: out(mu' r) once, with second-order duals; else out(row, r_row) per row, first-order.
-template <int N, bool kHessian, class Out>
-void rows_ad(const model::AgentModel& leader, const std::vector<FollowerRates>& followers, const Eigen::Ref<const VectorXd>& q,
-             const Eigen::Ref<const VectorXd>& u, const Eigen::Ref<const VectorXd>& mu, Out&& out) {
+// body(q, u) on the leader's q and u as duals (second-order with kHessian, else first-order) over N inputs
+template <int N, bool kHessian, class Body>
+void with_duals(const model::AgentModel& leader, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& u, Body&& body) {
   using D = std::conditional_t<kHessian, model::Dual2T<N>, model::Dual1T<N>>;
   const int links = leader.links(), n = leader.dof();
   std::array<D, limits::kMaxJoints> qd, ud;
-  qd[0] = D(q(0), N);
-  qd[1] = D(q(1), N);
-  for (int i = 2; i < n; ++i) qd[i] = D::variable(q(i), i - 2, N);
+  for (int i = 0; i < model::kBasePositions; ++i) qd[i] = D(q(i), N);
+  for (int i = model::kBasePositions; i < n; ++i) qd[i] = D::variable(q(i), i - model::kBasePositions, N);
   for (int i = 0; i < n; ++i) ud[i] = D::variable(u(i), links + 1 + i, N);
-  if constexpr (kHessian) out(weighted_rows_generic(leader, followers, qd.data(), ud.data(), mu));
-  else rows_generic(leader, followers, qd.data(), ud.data(), out);
+  body(qd.data(), ud.data());
 }
 
-template <bool kHessian, class Out, int... kLinks>
-void dispatch(const model::AgentModel& leader, const std::vector<FollowerRates>& followers, const Eigen::Ref<const VectorXd>& q,
-              const Eigen::Ref<const VectorXd>& u, const Eigen::Ref<const VectorXd>& mu, Out&& out, std::integer_sequence<int, kLinks...>) {
+template <bool kHessian, class Body, int... kLinks>
+void dispatch(const model::AgentModel& leader, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& u, Body&& body,
+              std::integer_sequence<int, kLinks...>) {
   const int links = leader.links();
-  const bool found =
-      ((links == kLinks + 1 ? (rows_ad<2 * (kLinks + 1) + 4, kHessian>(leader, followers, q, u, mu, out), true) : false) || ...);
+  const bool found = ((links == kLinks + 1 ? (with_duals<2 * (kLinks + 1) + 4, kHessian>(leader, q, u, body), true) : false) || ...);
   if (!found) throw Error("follower rates: a leader with " + std::to_string(links) + " arm links");
 }
 
@@ -180,19 +176,20 @@ void FollowerRateRows::evaluate(const Eigen::Ref<const VectorXd>& q, const Eigen
       else jacobian_u(row, k - leader_.dof()) = g(i);
     }
   };
-  dispatch<false>(leader_, followers_, q, u, u, out, std::make_integer_sequence<int, limits::kMaxLinksDnmpc>{});
+  dispatch<false>(leader_, q, u, [&](const auto* qd, const auto* ud) { rows_generic(leader_, followers_, qd, ud, out); },
+                  std::make_integer_sequence<int, limits::kMaxLinksDnmpc>{});
 }
 
 void FollowerRateRows::add_hessian(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& u,
                                    const Eigen::Ref<const VectorXd>& mu, Eigen::Ref<MatrixXd> hessian) const {
   if (mu.isZero(0.0)) return;
   const int links = leader_.links();
-  auto out = [&](const auto& d) {
-    const auto& h = d.hessian();
+  auto body = [&](const auto* qd, const auto* ud) {
+    const auto h = weighted_rows_generic(leader_, followers_, qd, ud, mu).hessian();
     for (int i = 0; i < h.rows(); ++i)
       for (int j = 0; j < h.cols(); ++j) hessian(global_index(i, links), global_index(j, links)) += h(i, j);
   };
-  dispatch<true>(leader_, followers_, q, u, mu, out, std::make_integer_sequence<int, limits::kMaxLinksDnmpc>{});
+  dispatch<true>(leader_, q, u, body, std::make_integer_sequence<int, limits::kMaxLinksDnmpc>{});
 }
 
 }  // namespace coop::control

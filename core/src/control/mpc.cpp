@@ -87,6 +87,7 @@ const Plan& MpcController::step(const VectorXd& state) {
     throw Error("MpcController::step: the state must have " + std::to_string(problem_->state_dim()) +
                 " finite entries");
   double spent_s = 0.0;  // on a real-time solve that was then replaced
+  bool budget_cut = false;  // Ipopt's budget is what the real-time solve left
   if (primary_ready_) {
     prepare();
     prepared_ = false;
@@ -118,9 +119,10 @@ const Plan& MpcController::step(const VectorXd& state) {
       return plan_;
     }
     ipopt_.set_time_budget(left);
+    budget_cut = true;
   }
   ocp::SolveResult result = solve_with_ipopt(state);
-  if (spent_s > 0.0) ipopt_.set_time_budget(time_budget_s_);
+  if (budget_cut) ipopt_.set_time_budget(time_budget_s_);
   result.solve_time_s += spent_s;
   if (primary_ && result.usable()) load_primary_from_ipopt();
   plan_.result = result;

@@ -55,6 +55,12 @@ void add_transpose_times_vector(const MatrixXd& m, const Pattern& p, const V& v,
   for (const auto& e : p.entries) out(e.col) += e.value * v(e.row);
 }
 
+// P is symmetric up to rounding: make it exactly so
+void make_symmetric(MatrixXd& p) {
+  for (Eigen::Index i = 0; i < p.rows(); ++i)
+    for (Eigen::Index j = 0; j < i; ++j) p(i, j) = p(j, i) = 0.5 * (p(i, j) + p(j, i));
+}
+
 }  // namespace
 
 void RiccatiIpm::Pattern::build(const MatrixXd& m) {
@@ -498,8 +504,7 @@ bool RiccatiIpm::riccati_stage_blocks(const OcpQp& qp, int k, double delta) {
     s.P.noalias() += s.U.leftCols(r) * s.V.leftCols(r).transpose();
   }
   s.P.noalias() += s.Sbar.transpose() * s.K;
-  for (int i = 0; i < nx; ++i)
-    for (int j = 0; j < i; ++j) s.P(i, j) = s.P(j, i) = 0.5 * (s.P(i, j) + s.P(j, i));
+  make_symmetric(s.P);
   return true;
 }
 
@@ -534,8 +539,7 @@ bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
       s.P.diagonal().array() += delta;
       add_transpose_times(qp.A[k], s.a_pattern, s.PA, s.P);
       s.P.noalias() += s.Sbar.transpose() * s.K;
-      for (int i = 0; i < nx; ++i)  // symmetric up to rounding: make it exactly so
-        for (int j = 0; j < i; ++j) s.P(i, j) = s.P(j, i) = 0.5 * (s.P(i, j) + s.P(j, i));
+      make_symmetric(s.P);
     }
   }
   return true;
