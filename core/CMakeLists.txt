@@ -29,7 +29,7 @@ coop_module(ocp SOURCES src/ocp/solve_result.cpp src/ocp/ocp_solver.cpp src/ocp/
 coop_module(ipopt SOURCES src/ocp/ipopt_solver.cpp PUBLIC coop::ocp PRIVATE PkgConfig::IPOPT)
 coop_module(config SOURCES src/config/yaml_file.cpp PUBLIC yaml-cpp)
 coop_module(scenario SOURCES src/scenario/scenario.cpp PUBLIC coop::model coop::ocp coop::config)
-coop_module(policy SOURCES src/policy/service_watchdog.cpp src/policy/actuator_safety.cpp src/policy/fault_monitor.cpp src/policy/command_hold.cpp src/policy/object_plan.cpp src/policy/plan_handoff.cpp PUBLIC coop::model coop::ocp)
+coop_module(policy SOURCES src/policy/service_watchdog.cpp src/policy/actuator_safety.cpp src/policy/fault_monitor.cpp src/policy/command_hold.cpp src/policy/command_latency.cpp src/policy/object_plan.cpp src/policy/plan_handoff.cpp PUBLIC coop::model coop::ocp)
 coop_module(control SOURCES src/control/constraint_terms.cpp src/control/kinematic_problems.cpp src/control/terminal_cost.cpp src/control/follower_rates.cpp src/control/state_estimator.cpp src/control/torque_rows.cpp src/control/mpc.cpp src/control/team_controller.cpp
             PUBLIC coop::ocp coop::ipopt coop::scenario coop::policy)
 coop_module(run SOURCES src/run/recorder.cpp src/run/cycle_assembler.cpp PUBLIC coop::scenario coop::policy PRIVATE nlohmann_json::nlohmann_json)

@@ -11,6 +11,7 @@ add_executable(coop_unit_tests
   unit/test_follower_rates.cpp
   unit/test_terms.cpp
   unit/test_command_hold.cpp
+  unit/test_command_latency.cpp
   unit/test_actuator_safety.cpp
   unit/test_plan_handoff.cpp
   unit/test_cycle_assembler.cpp

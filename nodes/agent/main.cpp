@@ -67,6 +67,10 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
   // this agent's newest state not yet answered (handoff.pending() its cycle): q, or [q; q'] for the dynamic model
   Eigen::VectorXd pending_state;
   std::uint32_t last_cycle = 0;
+  // the real-time clock's command latency, from the pending state's arrival to its command
+  const bool compensates = control::compensates_latency(sc);
+  policy::CommandLatency latency = control::command_latency(sc);
+  double state_arrival = 0.0;
   // this robot stopped, and a Stop for the team saying why (every participant ends)
   const auto stop_team = [&](std::uint32_t k, const std::string& why) {
     spdlog::error("{}", why);
@@ -90,8 +94,10 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
     state_reader.take_each_with_info([&](const coop_AgentState& raw, const dds_sample_info_t& info) {
       if (raw.agent_id != my_id) return;
       const auto s = ctx.checker.state(raw, info.publication_handle);
-      if (s && handoff.state_arrived(s->cycle, monotonic_s()))
+      if (s && handoff.state_arrived(s->cycle, monotonic_s())) {
         pending_state = dynamic ? Eigen::VectorXd((Eigen::VectorXd(2 * s->q.size()) << s->q, s->qdot).finished()) : s->q;
+        state_arrival = monotonic_s();
+      }
     });
     plan_reader.take_each_with_info([&](const coop_ObjectPlan& raw, const dds_sample_info_t& info) {
       const auto& from = handoff.awaited();
@@ -132,13 +138,16 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
         if (ctx.options.sends_command(k))
           write_command(command_writer, my_id, k, agent.command(plan, agent.planned_from()), name, kCommandHoldPeriods * sc.sampling_time_s,
                         command_mode(sc, plan.source == policy::PlanSource::stopped));
+        if (k > 0) latency.record(state_arrival, monotonic_s());  // cycle 0's commands start the clock: no latency
         if (ctx.options.inject_plan_delay_s > 0 && k % 10 == 5)
           std::this_thread::sleep_for(std::chrono::duration<double>(ctx.options.inject_plan_delay_s));
         write_plan(plan_writer, my_id, k, static_cast<std::uint32_t>(agent.rank()), sc.sampling_time_s, object_plan, report,
                    plan.shifts);
         ctx.report(coop_LIFECYCLE_RUNNING, k, "", plan.result.solve_time_s * 1e3, late);
         // the next cycle's preparation (RTI: shift and linearize), while the state and the plans are on their way:
-        // when they come, only the feedback step is left on the chain
+        // when they come, only the feedback step is left on the chain. On the real-time clock it plans over the
+        // command latency measured so far (the state predicted to the instant the command acts)
+        if (compensates) agent.plan_latency(latency.estimate_s());
         agent.prepare();
         break;
       }

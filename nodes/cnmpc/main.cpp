@@ -23,6 +23,9 @@ ExitCode run_cnmpc(NodeContext& ctx) {
   for (std::size_t i = 0; i < sc.agents.size(); ++i) index[static_cast<std::uint32_t>(sc.agents[i].id)] = i;
   const bool dynamic = sc.model == scenario::Model::dynamic;
   std::map<std::uint32_t, std::map<std::uint32_t, dds::StateSample>> by_cycle;  // cycle -> agent -> state
+  std::map<std::uint32_t, double> first_arrival;                                // cycle -> its first state's arrival
+  const bool compensates = control::compensates_latency(sc);
+  policy::CommandLatency latency = control::command_latency(sc);
   long last_done = -1;
   for (;;) {
     std::string reason;
@@ -37,7 +40,10 @@ ExitCode run_cnmpc(NodeContext& ctx) {
     if (stop_requested()) return ExitCode::participant_failed;
     state_reader.take_each_with_info([&](const coop_AgentState& raw, const dds_sample_info_t& info) {
       const auto s = ctx.checker.state(raw, info.publication_handle);
-      if (s && static_cast<long>(s->cycle) > last_done) by_cycle[s->cycle][s->agent_id] = *s;
+      if (s && static_cast<long>(s->cycle) > last_done) {
+        by_cycle[s->cycle][s->agent_id] = *s;
+        first_arrival.emplace(s->cycle, monotonic_s());
+      }
     });
     bool solved = false;
     for (auto it = by_cycle.begin(); it != by_cycle.end() && !solved;) {
@@ -53,13 +59,18 @@ ExitCode run_cnmpc(NodeContext& ctx) {
       for (std::size_t i = 0; i < sc.agents.size() && ctx.options.sends_command(k); ++i)
         write_command(command_writer, static_cast<std::uint32_t>(sc.agents[i].id), k, inputs[i], kCnmpcName,
                       kCommandHoldPeriods * sc.sampling_time_s, command_mode(sc, plan.source == policy::PlanSource::stopped));
+      if (k > 0) latency.record(first_arrival.at(k), monotonic_s());  // cycle 0's commands start the clock: no latency
       const policy::ObjectPlan object_plan = team.object_plan();
       write_plan(plan_writer, kCnmpcPlanId, k, 0, sc.sampling_time_s, object_plan,
                  {kCnmpcName, plan.result, plan.source, object_plan.object_poses}, plan.shifts);
       ctx.report(coop_LIFECYCLE_RUNNING, k, "", plan.result.solve_time_s * 1e3);
-      team.prepare();  // the next cycle's preparation while its states are on their way
+      // the next cycle's preparation while its states are on their way, over the command latency measured so far
+      // (the real-time clock: the states predicted to the instant the commands act)
+      if (compensates) team.plan_latency(latency.estimate_s());
+      team.prepare();
       last_done = k;
       by_cycle.erase(by_cycle.begin(), std::next(it));
+      first_arrival.erase(first_arrival.begin(), first_arrival.upper_bound(k));
       solved = true;
     }
     if (!solved) waitset.wait(0.05);

@@ -3,13 +3,15 @@
 // (tightened by ocp::kHardRowTolerance), so no sample of the object is inside an obstacle and no follower's
 // grasp is outside its coupling bound, beyond round-off. The clearance between the samples is reported, not
 // judged here (docs/ocp.md says how far the path dips between them). Against the same runs: the Riccati
-// terminal cost, the delay compensation and the state estimator.
+// terminal cost, the delay compensation, the command latency's compensation and the state estimator.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <string>
 
+#include "coop/control/team_controller.hpp"
 #include "coop/scenario/scenario.hpp"
+#include "coop/sim/kinematic_plant.hpp"
 #include "loop_run.hpp"
 
 using namespace coop;
@@ -225,3 +227,83 @@ TEST(FollowerRateRows, TheCurveStopsTheTeamWithoutThemAndConvergesWithThem) {
 }
 
 }  // namespace
+
+namespace {
+
+// The real-time clock's command latency, made repeatable: agent i's command acts latency_s[i] after the sample
+// it answers, the plant holding its command before until then (as the sim's CommandHold does with commands
+// that arrive within their period; a DNMPC follower's after its leader's). With
+// controller.latency_compensation each controller plans over its own (the state predicted to the instant its
+// command acts, the first stage the rest of the period: stage 1 is the next sample, DnmpcAgent::plan_latency).
+run::Summary run_with_latency(const std::string& file, const std::vector<double>& latency_s, bool compensated) {
+  scenario::Scenario sc = nominal(file);
+  sc.simulation.clock = scenario::Clock::realtime;  // the clock the compensation is for (the solves' budget: a period)
+  sc.controller.latency_compensation = compensated;
+  sc.controller.soft_coupling = false;
+  control::TeamController controller(sc);
+  if (compensated) controller.plan_latency(latency_s);
+  sim::KinematicPlant plant(sc);
+  run::Recorder recorder(sc);
+  std::vector<Eigen::VectorXd> in_force;  // from the period's start until each agent's command acts
+  for (const auto& a : sc.agents) in_force.push_back(Eigen::VectorXd::Zero(a.dof()));
+  std::vector<double> acts = latency_s;  // the instants within a period at which a command changes
+  acts.push_back(sc.sampling_time_s);
+  std::sort(acts.begin(), acts.end());
+  for (int k = 0; k < sc.steps(); ++k) {
+    const std::vector<Eigen::VectorXd> q = plant.states();
+    const control::TeamCommand cmd = controller.step(q);
+    recorder.record(k * sc.sampling_time_s, q, cmd.inputs, cmd.reports, 0.0);
+    double t = 0.0;
+    for (double next : acts) {  // piecewise, each agent's command before its latency, its new one after
+      if (next <= t) continue;
+      for (std::size_t i = 0; i < in_force.size(); ++i)
+        if (latency_s[i] <= t) in_force[i] = cmd.inputs[i];
+      plant.advance(in_force, next - t);
+      t = next;
+    }
+    in_force = cmd.inputs;
+  }
+  recorder.record(sc.steps() * sc.sampling_time_s, plant.states(), {}, std::vector<policy::SolveReport>{}, 0.0);
+  return recorder.summary("inproc", 0.0);
+}
+
+}  // namespace
+
+class CommandLatencyRun : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(CommandLatencyRun, CompensatedTheSamplesKeepTheNominalRunsGuarantees) {
+  // 2 ms for the CNMPC's commands (all at once); a DNMPC's chain 2 ms for the leader and 1.5 ms more for each
+  // rank after it (the 8-agent DNMPC's last follower acted 8.6 ms late over DDS here)
+  const scenario::Scenario sc = nominal(GetParam());
+  std::vector<double> latency(sc.agents.size(), 0.002);
+  if (sc.scheme == scenario::Scheme::dnmpc)
+    for (std::size_t i = 0; i < sc.agents.size(); ++i) latency[i] = 0.002 + 0.0015 * (sc.agents[i].priority - 1);
+  const run::Summary raw = run_with_latency(GetParam(), latency, false);
+  const run::Summary compensated = run_with_latency(GetParam(), latency, true);
+  std::printf("%s: clearance %.3g m raw, %.3g m compensated; grasp %.5g m raw, %.5g m compensated\n", GetParam().c_str(),
+              raw.min_obstacle_clearance_m, compensated.min_obstacle_clearance_m, raw.max_grasp_error_position_m,
+              compensated.max_grasp_error_position_m);
+  EXPECT_LT(raw.min_obstacle_clearance_m, 0.0) << "the latency no longer matters here: pick a case where it does";
+  EXPECT_TRUE(compensated.converged);
+  EXPECT_EQ(compensated.stops, 0);
+  EXPECT_GE(compensated.min_obstacle_clearance_m, 0.0);
+  EXPECT_LE(compensated.max_bound_violation, 1e-9);
+  if (sc.scheme == scenario::Scheme::dnmpc) {
+    ASSERT_TRUE(sc.coupling_tolerance);
+    EXPECT_EQ(compensated.recoveries, 0);
+    EXPECT_GT(raw.max_grasp_error_position_m, sc.coupling_tolerance->position_m * 1.001);
+    EXPECT_LE(compensated.max_grasp_error_position_m, sc.coupling_tolerance->position_m * 1.001);
+    EXPECT_LE(compensated.max_grasp_error_angle_rad, sc.coupling_tolerance->angle_rad * 1.001);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(ZeroMarginRuns, CommandLatencyRun,
+                         ::testing::Values("thesis-5.2.1-kinematic-cnmpc.yaml", "thesis-5.2.2-kinematic-dnmpc.yaml",
+                                           "team-3-kinematic-cnmpc.yaml", "team-3-kinematic-dnmpc.yaml",
+                                           "team-8-kinematic-cnmpc.yaml", "team-8-kinematic-dnmpc.yaml"),
+                         [](const auto& info) {
+                           std::string name = info.param.substr(0, info.param.size() - 5);
+                           for (char& c : name)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return name;
+                         });

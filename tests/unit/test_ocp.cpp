@@ -357,7 +357,7 @@ TEST(OcpDerivatives, DynamicRk4FlowKeepsTheObjectOnItsAcceleratingTwist) {
   const VectorXd v = (VectorXd(5) << 0.1, 0.02, -0.02, 0.01, 0.0).finished();
   const VectorXd u = (VectorXd(5) << 0.5, -0.2, 0.1, 0.2, 0.0).finished();
   auto data = p.make_data(0);
-  const auto& f = p.flow(*data, 0, q, v, u);
+  const auto& f = p.flow(*data, 0, 0, q, v, u);
   const model::Pose5 expected = a.object_pose(q) + 0.1 * v + 0.005 * u;
   EXPECT_LT((a.object_pose(f.next) - expected).cwiseAbs().maxCoeff(), 1e-6);
 }
@@ -382,7 +382,7 @@ TEST(OcpDerivatives, Rk4FlowKeepsTheObjectOnItsTwist) {
   const VectorXd q = start(false);
   const VectorXd u = (VectorXd(5) << 0.2, 0.04, -0.04, 0.02, 0.0).finished();
   auto data = p.make_data(0);
-  const auto& f = p.flow(*data, 0, q, VectorXd(), u);
+  const auto& f = p.flow(*data, 0, 0, q, VectorXd(), u);
   const model::Pose5 moved = a.object_pose(f.next);
   const model::Pose5 expected = a.object_pose(q) + 0.1 * u;
   EXPECT_LT((moved - expected).cwiseAbs().maxCoeff(), 1e-6);

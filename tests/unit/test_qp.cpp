@@ -70,7 +70,7 @@ OcpQp random_qp(std::mt19937& rng, int nx, int nu, int n, int ng, bool with_soft
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
   auto rnd = [&](int r, int c) { return MatrixXd(MatrixXd::NullaryExpr(r, c, [&] { return uni(rng); })); };
   auto margin = [&] { return 0.1 + 0.3 * (1.0 + uni(rng)); };
-  OcpQpDims d{nx, nu, n, std::vector<int>(n + 1, ng)};
+  OcpQpDims d{nx, nu, n, std::vector<int>(n + 1, ng), {}};
   OcpQp qp(d);
   qp.x_init = 0.5 * rnd(nx, 1);
   VectorXd x = qp.x_init;
@@ -267,7 +267,9 @@ TEST(RiccatiIpm, BlockArrowStagesGiveTheDenseSolution) {
     EXPECT_EQ(a.iterations, b.iterations);
     for (int k = 0; k <= horizon; ++k) {
       EXPECT_LE((a.z[k] - b.z[k]).lpNorm<Eigen::Infinity>(), 1e-9) << "horizon " << horizon << ", stage " << k;
-      if (k > 0) EXPECT_LE((a.pi[k] - b.pi[k]).lpNorm<Eigen::Infinity>(), 1e-8) << "horizon " << horizon << ", stage " << k;
+      if (k > 0) {
+        EXPECT_LE((a.pi[k] - b.pi[k]).lpNorm<Eigen::Infinity>(), 1e-8) << "horizon " << horizon << ", stage " << k;
+      }
     }
   }
 }

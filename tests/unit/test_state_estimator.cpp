@@ -75,6 +75,38 @@ TEST(StateEstimator, ADelayOfWholePeriodsIsPredictedAwayByTheInputsApplied) {
   }
 }
 
+TEST(StateEstimator, TheCommandLatencyIsPredictedAwayByTheInputInForce) {
+  // the real-time clock's hold: the command of period k acts from t_k + latency_k until the next one acts, so
+  // at t_k + latency_k the plant is x(t_k) + latency_k u_{k-1}: the estimate is that state, with a whole period
+  // of measurement delay too
+  for (int delay : {0, 1}) {
+    SCOPED_TRACE(delay);
+    auto c = integrator(2, -1.0, 0.0, delay);
+    c.sampling_time_s = kPeriod;
+    control::StateEstimator est(c);
+    VectorXd x = (VectorXd(2) << 0.3, -0.1).finished();  // at t_k
+    VectorXd in_force = VectorXd::Zero(2);
+    std::deque<VectorXd> line;
+    for (int k = 0; k < 40; ++k) {
+      const double latency = 0.001 + 0.0005 * (k % 7);  // 1 to 4 ms, varying
+      line.push_back(x);
+      if (static_cast<int>(line.size()) > delay + 1) line.pop_front();
+      const VectorXd acts_on = x + latency * in_force;  // the state when this period's command acts
+      EXPECT_LT((est.estimate(line.front(), latency) - acts_on).cwiseAbs().maxCoeff(), 1e-14) << "period " << k;
+      est.applied(input_at(k));
+      x = acts_on + (kPeriod - latency) * input_at(k);  // to t_{k+1}: this command until then ...
+      in_force = input_at(k);                           // ... and into the next period until its command acts
+    }
+  }
+  control::StateEstimator est(integrator(2, -1.0, 0.0, 0));  // no sampling time: no latency to move by
+  EXPECT_THROW(est.estimate(VectorXd::Zero(2), 0.001), coop::Error);
+  auto c = integrator(2, -1.0, 0.0, 0);
+  c.sampling_time_s = kPeriod;
+  control::StateEstimator bounded(c);
+  EXPECT_THROW(bounded.estimate(VectorXd::Zero(2), kPeriod), coop::Error);  // a whole period is a delay, not a latency
+  EXPECT_THROW(bounded.estimate(VectorXd::Zero(2), -0.001), coop::Error);
+}
+
 TEST(StateEstimator, NoisyMeasurementsAreFilteredToTheSteadyStateErrorOfTheGain) {
   // sigma_v = 2 mm; the filter assumes sigma_w = 0.5 mm per period, the true motion is the prediction's. With
   // the steady gain K the error e+ = (1 - K) e - K v has the variance K r / (2 - K): 0.70 mm against the raw 2 mm

@@ -34,7 +34,7 @@ void check_size(const VectorXd& v, int n, const char* what) {
 // ------------------------------------------------------------------------------------------------ agent
 
 AgentProblem::AgentProblem(AgentProblemConfig config)
-    : config_(std::move(config)), n_(config_.model.dof()), constraints_({{&config_.model, 0}}) {
+    : config_(std::move(config)), n_(config_.model.dof()), constraints_({{&config_.model, 0}}), first_step_s_(config_.sampling_time_s) {
   if (config_.order != 1 && config_.order != 2) throw Error("AgentProblem: order must be 1 (q' = u) or 2 (q'' = u)");
   for (const auto& [v, name] : {std::pair<const VectorXd&, const char*>{config_.goal, "goal"}, {config_.R, "R"},
                                 {config_.state_min, "state_min"}, {config_.state_max, "state_max"},
@@ -75,6 +75,24 @@ AgentProblem::AgentProblem(const AgentProblem& other) : AgentProblem(other.confi
     for (int j = 0; j < coupling_->plan_count(); ++j) coupling_->set_plan(j, other.coupling_->plan(j));
   leader_velocities_ = other.leader_velocities_;
   if (agent_agent_) agent_agent_->set_other_bases(other.agent_agent_->other_bases());
+  set_first_step(other.first_step_s_);
+}
+
+namespace {
+
+void check_first_step(const char* who, double step_s, double sampling_time_s) {
+  if (!(step_s > 0.0 && step_s <= sampling_time_s))
+    throw Error(std::string(who) + ": the first step must be in (0, the sampling time " + std::to_string(sampling_time_s) + " s], got " +
+                std::to_string(step_s) + " s");
+}
+
+}  // namespace
+
+void AgentProblem::set_first_step(double step_s) {
+  check_first_step("AgentProblem", step_s, config_.sampling_time_s);
+  if (step_s == first_step_s_) return;
+  first_step_s_ = step_s;
+  ++bases_version_;
 }
 
 void AgentProblem::set_leader_plan(const std::vector<model::Pose5>& poses, const std::vector<model::Pose5>& velocities) {
@@ -194,7 +212,7 @@ void AgentProblem::input_bounds(int, VectorXd& lo, VectorXd& hi) const {
 void AgentProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageData&,
                             ocp::StageValues& out) const {
   const bool terminal = stage == config_.horizon;
-  const double h = config_.sampling_time_s;
+  const double h = stage == 0 ? first_step_s_ : config_.sampling_time_s;
   const VectorXd& w = terminal ? config_.P : config_.Q;
   // |x - [q_des; 0]|^2_w, without temporaries (a stage evaluation allocates nothing)
   if (terminal && config_.terminal_weight.size() > 0) {
@@ -404,7 +422,7 @@ void dispatch_flow(const model::AgentModel& agent, double h, Integrator integrat
 
 }  // namespace
 
-TeamProblem::TeamProblem(TeamProblemConfig config) : config_(std::move(config)) {
+TeamProblem::TeamProblem(TeamProblemConfig config) : config_(std::move(config)), first_step_s_(config_.sampling_time_s) {
   const int agents = static_cast<int>(config_.agents.size());
   if (agents < 1) throw Error("TeamProblem: needs at least one agent");
   if (config_.horizon < 1) throw Error("TeamProblem: horizon must be >= 1");
@@ -479,16 +497,25 @@ std::unique_ptr<ocp::StageData> TeamProblem::make_data(int) const {
   return data;
 }
 
-const TeamProblem::AgentFlow& TeamProblem::flow(ocp::StageData& data, int agent, const ocp::ConstVec& q, const ocp::ConstVec& v,
+void TeamProblem::set_first_step(double step_s) {
+  check_first_step("TeamProblem", step_s, config_.sampling_time_s);
+  if (step_s == first_step_s_) return;
+  first_step_s_ = step_s;
+  ++first_step_version_;
+}
+
+const TeamProblem::AgentFlow& TeamProblem::flow(ocp::StageData& data, int stage, int agent, const ocp::ConstVec& q, const ocp::ConstVec& v,
                                                 const ocp::ConstVec& u, bool hessians) const {
   AgentFlow& f = static_cast<StageData&>(data).flows.at(agent);
-  if (f.q == q && f.v == v && f.u == u && (f.has_hessians || !hessians)) return f;
+  const double h = stage == 0 ? first_step_s_ : config_.sampling_time_s;
+  if (f.q == q && f.v == v && f.u == u && f.step_s == h && (f.has_hessians || !hessians)) return f;
   f.q = q;
   f.v = v;
   f.u = u;
+  f.step_s = h;
   const bool accelerating = config_.order == 2;
-  if (hessians) dispatch_flow<true>(config_.agents[agent], config_.sampling_time_s, config_.integrator, accelerating, f);
-  else dispatch_flow<false>(config_.agents[agent], config_.sampling_time_s, config_.integrator, accelerating, f);
+  if (hessians) dispatch_flow<true>(config_.agents[agent], h, config_.integrator, accelerating, f);
+  else dispatch_flow<false>(config_.agents[agent], h, config_.integrator, accelerating, f);
   f.has_hessians = hessians;
   return f;
 }
@@ -541,7 +568,7 @@ void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVe
   const bool terminal = stage == config_.horizon;
   constexpr int m = model::kPoseDim;
   const bool accelerating = config_.order == 2;
-  const double h = config_.sampling_time_s;
+  const double h = stage == 0 ? first_step_s_ : config_.sampling_time_s;
   const VectorXd& w = terminal ? config_.P : config_.Q;
   if (terminal && config_.terminal_weight.size() > 0) {
     out.cost = terminal_weight_cost(config_.terminal_weight, x, goal_state_, out.cost_grad.head(nx_));
@@ -572,7 +599,7 @@ void TeamProblem::evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVe
     const auto v = accelerating ? x.segment(m, m) : x.segment(0, 0);
     for (std::size_t i = 0; i < config_.agents.size(); ++i) {
       const int n = config_.agents[i].dof(), o = offsets_[i];
-      const AgentFlow& f = flow(data, static_cast<int>(i), x.segment(o, n), v, u, false);
+      const AgentFlow& f = flow(data, stage, static_cast<int>(i), x.segment(o, n), v, u, false);
       out.next.segment(o, n) = f.next;
       out.next_x.block(o, o, n, n) = f.next_jac.leftCols(n);
       if (accelerating) out.next_x.block(o, m, n, m) = f.next_jac.middleCols(n, m);
@@ -615,7 +642,7 @@ void TeamProblem::lagrangian_hessian(int stage, const ocp::ConstVec& x, const oc
       // the flow's second derivatives only where a multiplier weighs them (a Gauss-Newton call passes none)
       const bool weighted = !lambda.segment(o, n).isZero(0.0) || !mu.segment(r, rate_rows).isZero(0.0);
       if (weighted) {
-        const AgentFlow& f = flow(data, static_cast<int>(i), x.segment(o, n), v, u, true);
+        const AgentFlow& f = flow(data, stage, static_cast<int>(i), x.segment(o, n), v, u, true);
         const int inputs = n + config_.order * m;  // the flow's [q_i; (v_o;) u]
         FlowMatrix local = FlowMatrix::Zero(inputs, inputs);
         for (int c = 0; c < n; ++c) {

@@ -40,6 +40,36 @@ SolverSettings solver_settings(const scenario::Scenario& sc) {
   return s;
 }
 
+bool compensates_latency(const scenario::Scenario& sc) {
+  return sc.simulation.clock == scenario::Clock::realtime && sc.controller.latency_compensation;
+}
+
+policy::CommandLatency command_latency(const scenario::Scenario& sc) { return policy::CommandLatency(16, 0.5 * sc.sampling_time_s); }
+
+namespace {
+
+// a latency the controller may plan over: with the compensation on, in [0, half a period]
+void check_latency(const std::string& who, bool compensates, double latency_s, double sampling_time_s) {
+  if (latency_s != 0.0 && !compensates) throw Error(who + ": a command latency to plan over, but the scenario does not compensate one");
+  if (!(latency_s >= 0.0 && latency_s <= 0.5 * sampling_time_s))
+    throw Error(who + ": the command latency must be in [0, half the sampling time], got " + std::to_string(latency_s) + " s");
+}
+
+}  // namespace
+
+void DnmpcAgent::plan_latency(double latency_s) {
+  check_latency("DnmpcAgent " + std::to_string(id_), estimator_ != nullptr, latency_s, sampling_time_s_);
+  latency_s_ = latency_s;
+  problem_->set_first_step(sampling_time_s_ - latency_s);
+  if (recovery_problem_) recovery_problem_->set_first_step(sampling_time_s_ - latency_s);
+}
+
+void CnmpcTeam::plan_latency(double latency_s) {
+  check_latency("CnmpcTeam", estimator_ != nullptr, latency_s, sampling_time_s_);
+  latency_s_ = latency_s;
+  problem_->set_first_step(sampling_time_s_ - latency_s);
+}
+
 namespace {
 
 // the agents' torque limits as OCP rows (controller.torque_rows), each on its law with the controller's parameters
@@ -71,12 +101,15 @@ VectorXd clamp(const VectorXd& v, const VectorXd& lo, const VectorXd& hi) {
   return out;
 }
 
-// x+ = F(x, u) by stage 0 of `problem`: the controller's own prediction model, for its estimator
-std::function<VectorXd(const VectorXd&, const VectorXd&)> stage_dynamics(const ocp::StageProblem& problem) {
-  return [&problem](const VectorXd& x, const VectorXd& u) {
-    auto data = problem.make_data(0);
-    auto values = ocp::StageValues::sized(problem.state_dim(), problem.input_dim(), problem.constraint_dim(0), false);
-    problem.evaluate(0, x, u, *data, values);
+// x+ = F(x, u) over a whole period by stage 0 of a copy of `problem`: the controller's own prediction model,
+// for its estimator (the copy's first step stays the sampling time while the controller's follows the latency)
+template <class Problem>
+std::function<VectorXd(const VectorXd&, const VectorXd&)> stage_dynamics(const Problem& problem) {
+  auto model = std::make_shared<const Problem>(problem);
+  return [model](const VectorXd& x, const VectorXd& u) {
+    auto data = model->make_data(0);
+    auto values = ocp::StageValues::sized(model->state_dim(), model->input_dim(), model->constraint_dim(0), false);
+    model->evaluate(0, x, u, *data, values);
     return VectorXd(values.next);
   };
 }
@@ -108,15 +141,17 @@ VectorXd per_coordinate(int dof, const scenario::Tolerance& t) {
   return v;
 }
 
-// The estimator the scenario asks for, or none. `q_slots`: where each agent's q is in the controller's state
+// The estimator the scenario asks for (a filter, a measurement delay, the command latency), or none. `q_slots`: where each agent's q is in the controller's state
 // (the rest is taken as measured: rates, or derived by `derive`).
-std::unique_ptr<StateEstimator> make_estimator(const scenario::Scenario& sc, const ocp::StageProblem& problem,
+template <class Problem>
+std::unique_ptr<StateEstimator> make_estimator(const scenario::Scenario& sc, const Problem& problem,
                                                const std::vector<std::pair<int, int>>& q_slots,
                                                std::function<void(VectorXd&)> derive) {
   const auto& spec = sc.controller;
   const int delay = static_cast<int>(std::lround(spec.measurement_delay_s / sc.sampling_time_s));
-  if (!spec.estimator && delay == 0) return nullptr;
+  if (!spec.estimator && delay == 0 && !compensates_latency(sc)) return nullptr;
   StateEstimatorConfig c;
+  c.sampling_time_s = sc.sampling_time_s;
   c.predict = stage_dynamics(problem);
   c.input_dim = problem.input_dim();
   c.delay_periods = delay;
@@ -238,7 +273,7 @@ const Plan& DnmpcAgent::recover(const VectorXd& state) {
 
 const Plan& DnmpcAgent::step(const VectorXd& measured, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher,
                              const std::vector<const policy::ObjectPlan*>& coupled) {
-  planned_from_ = estimator_ ? estimator_->estimate(measured) : measured;
+  planned_from_ = estimator_ ? estimator_->estimate(measured, latency_s_) : measured;
   const Plan& plan = plan_from(planned_from_, leader, higher, coupled);
   if (estimator_) estimator_->applied(command(plan, planned_from_));
   return plan;
@@ -404,7 +439,7 @@ std::vector<VectorXd> CnmpcTeam::step(const std::vector<VectorXd>& q, const std:
     x.segment<model::kPoseDim>(TeamProblem::object_velocity_offset()) = v;
   }
   for (std::size_t i = 0; i < q.size(); ++i) x.segment(problem_->agent_offset(static_cast<int>(i)), q[i].size()) = q[i];
-  if (estimator_) x = estimator_->estimate(x);
+  if (estimator_) x = estimator_->estimate(x, latency_s_);
   const Plan& plan = mpc_->step(x);
   const bool stopped = plan.source == policy::PlanSource::stopped;
   if (dynamic_) {  // every agent is commanded the object's acceleration
@@ -434,6 +469,17 @@ TeamController::TeamController(const scenario::Scenario& sc) : scheme_(sc.scheme
   order_.resize(sc.agents.size());
   for (std::size_t i = 0; i < sc.agents.size(); ++i) order_[sc.agents[i].priority - 1] = static_cast<int>(i);
   for (int index : order_) agents_.push_back(std::make_unique<DnmpcAgent>(sc, index));
+}
+
+void TeamController::plan_latency(const std::vector<double>& latency_s) {
+  if (latency_s.size() != ids_.size())
+    throw Error("TeamController: expected a command latency per agent, got " + std::to_string(latency_s.size()));
+  if (cnmpc_) {
+    if (std::adjacent_find(latency_s.begin(), latency_s.end(), std::not_equal_to<>()) != latency_s.end())
+      throw Error("TeamController: the CNMPC's commands go out together: one command latency for every agent");
+    cnmpc_->plan_latency(latency_s.front());
+  }
+  for (std::size_t r = 0; r < agents_.size(); ++r) agents_[r]->plan_latency(latency_s.at(order_[r]));
 }
 
 TeamCommand TeamController::step(const std::vector<VectorXd>& q, const std::vector<VectorXd>& qd) {

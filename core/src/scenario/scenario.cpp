@@ -438,7 +438,7 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
   if (root["controller"]) {
     const YAML::Node c = root["controller"];
     ControllerSpec& spec = sc.controller;
-    std::set<std::string> keys = {"integrator", "obstacle_margin", "state_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver", "terminal_cost", "estimator", "measurement_delay", "follower_rate_share"};
+    std::set<std::string> keys = {"integrator", "obstacle_margin", "state_margin", "singularity_margin", "soft_constraints", "time_budget", "max_iterations", "solver", "terminal_cost", "estimator", "measurement_delay", "latency_compensation", "follower_rate_share"};
     if (sc.model == Model::dynamic) keys.insert({"inner_loop", "null_space_gain", "model_scale", "tracking_bandwidth", "torque_rows", "torque_headroom"});
     if (r.check_map(c, "controller", keys, {})) {
       if (c["inner_loop"]) {
@@ -504,6 +504,9 @@ Scenario read_scenario(Reader& r, const YAML::Node& root) {
             r.problem("controller.measurement_delay", format_number(*v) + " s is not a whole number of sampling periods");
           else spec.measurement_delay_s = *v;
         }
+      if (c["latency_compensation"])
+        if (auto v = r.choice<bool>(c["latency_compensation"], "controller.latency_compensation", {{"true", true}, {"false", false}}))
+          spec.latency_compensation = *v;
       if (c["follower_rate_share"])
         if (auto v = r.non_negative(c["follower_rate_share"], "controller.follower_rate_share")) {
           if (sc.model != Model::kinematic || sc.scheme != Scheme::dnmpc)

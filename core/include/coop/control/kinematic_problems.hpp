@@ -94,6 +94,11 @@ class AgentProblem : public ocp::StageProblem {
   void set_coupled_plan(int which, const std::vector<model::Pose5>& object_poses);
   /// Each higher-ranked agent's predicted base [xB, yB, psiB], k = 0 .. N.
   void set_higher_ranked_bases(const std::vector<std::vector<Eigen::Vector3d>>& bases);
+  /// The first stage's step (s, in (0, sampling time]): the time from the instant this plan's command acts to
+  /// the next sample, the sampling time less the command latency (the real-time clock's compensation,
+  /// control::DnmpcAgent::plan_latency); every other stage spans the sampling time. Moves derivatives.
+  void set_first_step(double step_s);
+  double first_step() const { return first_step_s_; }
 
   int state_dim() const override { return config_.order * n_; }
   int input_dim() const override { return n_; }
@@ -118,7 +123,7 @@ class AgentProblem : public ocp::StageProblem {
   int follower_rate_rows(int stage) const { return follower_rates_ && stage < config_.horizon ? follower_rates_->rows() : 0; }
   /// The leader's plan moves the coupling rows' values only; the other agents' bases move derivatives.
   unsigned long value_parameter_version() const override { return plan_version_; }
-  unsigned long derivative_parameter_version() const override { return bases_version_; }
+  unsigned long derivative_parameter_version() const override { return bases_version_; }  // and the first step
   void refresh_parameter_rows(int stage, const ocp::ConstVec& x, ocp::StageData& data, ocp::StageValues& out) const override;
 
  private:
@@ -131,6 +136,7 @@ class AgentProblem : public ocp::StageProblem {
   unsigned long plan_version_ = 0, bases_version_ = 0;
   std::vector<model::Pose5> leader_velocities_;  // order-2 followers: v_o1(k), k = 0 .. N
   std::optional<FollowerRateRows> follower_rates_;
+  double first_step_s_;
 };
 
 enum class Integrator { rk4, euler };
@@ -169,6 +175,11 @@ class TeamProblem : public ocp::StageProblem {
   /// x_des: [x_o,des; (0;) q_1,des .. q_N,des]
   const VectorXd& goal_state() const { return goal_state_; }
   int agent_offset(int agent) const { return offsets_[agent]; }
+  /// The first stage's step (s, in (0, sampling time]): the time from the instant this plan's command acts to
+  /// the next sample, the sampling time less the command latency (the real-time clock's compensation,
+  /// control::CnmpcTeam::plan_latency); every other stage spans the sampling time. Moves derivatives.
+  void set_first_step(double step_s);
+  double first_step() const { return first_step_s_; }
 
   int state_dim() const override { return nx_; }
   int input_dim() const override { return model::kPoseDim; }
@@ -206,14 +217,16 @@ class TeamProblem : public ocp::StageProblem {
     VectorXd next, rate;            ///< Phi, J^+(q) w(0)
     MatrixXd next_jac, rate_jac;    ///< n_i x (n_i + 5 order)
     std::vector<MatrixXd> next_hess, rate_hess;  ///< per output, (n_i + 5 order) square (when has_hessians)
+    double step_s = 0.0;            ///< the stage's step
     bool has_hessians = false;
   };
   /// The caller's data of one stage: the flows of its point, one per agent.
   struct StageData : ocp::StageData {
     std::vector<AgentFlow> flows;
   };
-  const AgentFlow& flow(ocp::StageData& data, int agent, const ocp::ConstVec& q, const ocp::ConstVec& v, const ocp::ConstVec& u,
-                        bool hessians = true) const;
+  const AgentFlow& flow(ocp::StageData& data, int stage, int agent, const ocp::ConstVec& q, const ocp::ConstVec& v,
+                        const ocp::ConstVec& u, bool hessians = true) const;
+  unsigned long derivative_parameter_version() const override { return first_step_version_; }
 
  private:
   TeamProblemConfig config_;
@@ -221,6 +234,8 @@ class TeamProblem : public ocp::StageProblem {
   VectorXd goal_state_;
   std::vector<int> offsets_;
   std::unique_ptr<StageConstraints> constraints_;
+  double first_step_s_;
+  unsigned long first_step_version_ = 0;
 };
 
 }  // namespace coop::control

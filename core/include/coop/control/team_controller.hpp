@@ -16,9 +16,17 @@
 #include "coop/control/kinematic_problems.hpp"
 #include "coop/control/mpc.hpp"
 #include "coop/control/state_estimator.hpp"
+#include "coop/policy/command_latency.hpp"
 #include "coop/scenario/scenario.hpp"
 
 namespace coop::control {
+
+/// Whether the scenario's controllers plan over the command latency: the real-time clock with
+/// controller.latency_compensation.
+bool compensates_latency(const scenario::Scenario& scenario);
+/// The command latency a participant of the scenario measures: over its last 16 steps, at most half a period
+/// (a DNMPC follower waits that long for the plans before it moves them on; longer is a stall).
+policy::CommandLatency command_latency(const scenario::Scenario& scenario);
 
 class DnmpcAgent {
  public:
@@ -41,6 +49,12 @@ class DnmpcAgent {
   /// counts as the input applied over the period.
   const Plan& step(const VectorXd& state, const policy::ObjectPlan* leader, const std::vector<const policy::ObjectPlan*>& higher,
                    const std::vector<const policy::ObjectPlan*>& coupled = {});
+  /// The command latency the next steps plan over (the real-time clock with controller.latency_compensation,
+  /// policy::CommandLatency; 0 until set), in [0, h/2]: each step plans from the state predicted to the instant
+  /// its command acts, latency after the measured one, and its first stage spans the rest of the period, so that
+  /// stage 1 is the next sample's instant, as every other agent's stage 1 (the plans stay on the samples' grid).
+  /// Set it before prepare(), whose linearization it moves.
+  void plan_latency(double latency_s);
   /// The state the last step planned from: the measurement, or the estimator's estimate.
   const VectorXd& planned_from() const { return planned_from_; }
   /// The input to apply for `plan` at `state`: its first input, or (stopped) the stop input.
@@ -85,6 +99,7 @@ class DnmpcAgent {
   bool hand_back_ = false;  // the recovery's last plan met the bound: the next step is the hard problem's
   int recovery_steps_ = 0;
   std::unique_ptr<StateEstimator> estimator_;  // null: the measurement as it is
+  double latency_s_ = 0.0;                     // plan_latency()
   VectorXd planned_from_;
 };
 
@@ -94,6 +109,8 @@ class CnmpcTeam {
   /// One period from the agents' measured states (q, and q' for the dynamic model); returns every agent's
   /// input: its joint rates (kinematic), or the object's acceleration (dynamic).
   std::vector<VectorXd> step(const std::vector<VectorXd>& q, const std::vector<VectorXd>& qd = {});
+  /// As DnmpcAgent::plan_latency.
+  void plan_latency(double latency_s);
   /// The plan's object trajectory as the record and the DDS plan carry it (velocities: the dynamic model's).
   policy::ObjectPlan object_plan() const;
   /// The next step's work that needs no state (MpcController::prepare).
@@ -115,6 +132,7 @@ class CnmpcTeam {
   std::unique_ptr<MpcController> mpc_;
   TeamProblem* problem_;  // owned by mpc_
   std::unique_ptr<StateEstimator> estimator_;  // null: the measurement as it is
+  double latency_s_ = 0.0;                     // plan_latency()
 };
 
 /// Commands of one period for the whole team, with what each controller did.
@@ -128,6 +146,10 @@ class TeamController {
   explicit TeamController(const scenario::Scenario& scenario);
   /// One period from the agents' measured q (and q' for the dynamic model).
   TeamCommand step(const std::vector<VectorXd>& q, const std::vector<VectorXd>& qd = {});
+  /// Each controller plans over its agents' command latency (DnmpcAgent::plan_latency), per agent in scenario
+  /// order (the CNMPC's commands go out together: one latency for all): the in-process team under known
+  /// latencies (tests).
+  void plan_latency(const std::vector<double>& latency_s);
 
  private:
   scenario::Scheme scheme_;

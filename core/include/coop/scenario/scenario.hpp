@@ -93,6 +93,10 @@ struct ControllerSpec {
   /// The measurement delay the controllers compensate (s, whole periods): they predict the state forward over
   /// it with the inputs they applied. 0: none
   double measurement_delay_s = 0.0;
+  /// On the real-time clock: the controllers plan from the state at the instant their command will act, the
+  /// command latency they measure on their own clock (policy::CommandLatency), and a DNMPC follower takes the
+  /// higher ranks' plans from that instant too. No effect on the lock-step clock (the plant waits).
+  bool latency_compensation = true;
   /// Kinematic DNMPC: the share of each follower's rate bounds the leader's plan may ask of it (its
   /// follower-rate rows, control/follower_rates.hpp); 0: none (the thesis' leader, which ignores its followers)
   double follower_rate_share = 0.0;
