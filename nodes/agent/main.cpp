@@ -67,7 +67,7 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
   // this agent's newest state not yet answered (handoff.pending() its cycle): q, or [q; q'] for the dynamic model
   Eigen::VectorXd pending_state;
   std::uint32_t last_cycle = 0;
-  // the real-time clock's command latency, from the pending state's arrival to its command
+  // the real-time clock's command latency: the pending state's arrival, the steps' durations
   const bool compensates = control::compensates_latency(sc);
   policy::CommandLatency latency = control::command_latency(sc);
   double state_arrival = 0.0;
@@ -125,6 +125,13 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
         std::vector<const policy::ObjectPlan*> higher, coupled;
         for (int j : agent.avoided_agents()) higher.push_back(&d.plans.at(sc.agents[j].id));
         for (int j : agent.coupled_agents()) coupled.push_back(&d.plans.at(sc.agents[j].id));
+        // on the real-time clock the command acts the latency after the state's instant: plan from there (cycle
+        // 0's commands start the sim's clock: none then)
+        if (compensates && k > 0) {
+          const double start = monotonic_s();
+          latency.step_started(start);
+          agent.plan_latency(latency.after(state_arrival, start));
+        }
         const control::Plan& plan = agent.step(pending_state, leader, higher, coupled);
         if (!agent.is_leader() && plan.source == policy::PlanSource::stopped) {
           // a follower with no plan left stands, and the leader would drag the object through the grasp: the
@@ -138,16 +145,14 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
         if (ctx.options.sends_command(k))
           write_command(command_writer, my_id, k, agent.command(plan, agent.planned_from()), name, kCommandHoldPeriods * sc.sampling_time_s,
                         command_mode(sc, plan.source == policy::PlanSource::stopped));
-        if (k > 0) latency.record(state_arrival, monotonic_s());  // cycle 0's commands start the clock: no latency
+        if (compensates && k > 0) latency.command_sent(monotonic_s());
         if (ctx.options.inject_plan_delay_s > 0 && k % 10 == 5)
           std::this_thread::sleep_for(std::chrono::duration<double>(ctx.options.inject_plan_delay_s));
         write_plan(plan_writer, my_id, k, static_cast<std::uint32_t>(agent.rank()), sc.sampling_time_s, object_plan, report,
                    plan.shifts);
         ctx.report(coop_LIFECYCLE_RUNNING, k, "", plan.result.solve_time_s * 1e3, late);
         // the next cycle's preparation (RTI: shift and linearize), while the state and the plans are on their way:
-        // when they come, only the feedback step is left on the chain. On the real-time clock it plans over the
-        // command latency measured so far (the state predicted to the instant the command acts)
-        if (compensates) agent.plan_latency(latency.estimate_s());
+        // when they come, only the feedback step is left on the chain
         agent.prepare();
         break;
       }

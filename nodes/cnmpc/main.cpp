@@ -54,20 +54,24 @@ ExitCode run_cnmpc(NodeContext& ctx) {
         q[index.at(id)] = state.q;
         if (dynamic) qd[index.at(id)] = state.qdot;
       }
+      // on the real-time clock the commands act the latency after the states' instant: plan from there (cycle
+      // 0's commands start the sim's clock: none then)
+      if (compensates && k > 0) {
+        const double start = monotonic_s();
+        latency.step_started(start);
+        team.plan_latency(latency.after(first_arrival.at(k), start));
+      }
       const auto inputs = team.step(q, qd);
       const control::Plan& plan = team.plan();
       for (std::size_t i = 0; i < sc.agents.size() && ctx.options.sends_command(k); ++i)
         write_command(command_writer, static_cast<std::uint32_t>(sc.agents[i].id), k, inputs[i], kCnmpcName,
                       kCommandHoldPeriods * sc.sampling_time_s, command_mode(sc, plan.source == policy::PlanSource::stopped));
-      if (k > 0) latency.record(first_arrival.at(k), monotonic_s());  // cycle 0's commands start the clock: no latency
+      if (compensates && k > 0) latency.command_sent(monotonic_s());
       const policy::ObjectPlan object_plan = team.object_plan();
       write_plan(plan_writer, kCnmpcPlanId, k, 0, sc.sampling_time_s, object_plan,
                  {kCnmpcName, plan.result, plan.source, object_plan.object_poses}, plan.shifts);
       ctx.report(coop_LIFECYCLE_RUNNING, k, "", plan.result.solve_time_s * 1e3);
-      // the next cycle's preparation while its states are on their way, over the command latency measured so far
-      // (the real-time clock: the states predicted to the instant the commands act)
-      if (compensates) team.plan_latency(latency.estimate_s());
-      team.prepare();
+      team.prepare();  // the next cycle's preparation while its states are on their way
       last_done = k;
       by_cycle.erase(by_cycle.begin(), std::next(it));
       first_arrival.erase(first_arrival.begin(), first_arrival.upper_bound(k));

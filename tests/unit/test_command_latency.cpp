@@ -1,4 +1,4 @@
-// CommandLatency on a fake clock: the median of the last cycles' times from a state's arrival to its command.
+// CommandLatency on a fake clock: the wait since the state's arrival plus the median step.
 #include "coop/policy/command_latency.hpp"
 
 #include <gtest/gtest.h>
@@ -13,33 +13,46 @@ namespace {
 constexpr double kRoundOff = 1e-12;  // differences of times around 10 s
 }  // namespace
 
-TEST(CommandLatency, IsTheMedianOfTheLastCycles) {
+TEST(CommandLatency, IsTheWaitSinceTheArrivalPlusTheMedianStep) {
   CommandLatency latency(5, 0.05);
-  EXPECT_EQ(latency.estimate_s(), 0.0);  // nothing measured yet: plan as the lock-step clock
-  const double cycles[] = {0.001, 0.003, 0.0015, 0.040, 0.002};  // one slow cycle among quick ones
+  EXPECT_EQ(latency.after(1.0, 1.0), 0.0);                   // no step yet, no wait: the lock-step clock's 0
+  EXPECT_NEAR(latency.after(1.0, 1.002), 0.002, kRoundOff);  // the wait alone
+  const double steps[] = {0.001, 0.003, 0.0015, 0.040, 0.002};  // one slow step among quick ones
   double t = 10.0;
-  for (double c : cycles) {
-    latency.record(t, t + c);
+  for (double s : steps) {
+    latency.step_started(t);
+    latency.command_sent(t + s);
     t += 0.1;
   }
-  EXPECT_NEAR(latency.estimate_s(), 0.002, kRoundOff);  // the slow one does not move it
-  for (int i = 0; i < 3; ++i) {  // the window keeps the newest 5: three slow cycles make the median slow
-    latency.record(t, t + 0.010);
+  EXPECT_NEAR(latency.step_s(), 0.002, kRoundOff);  // the median: the slow one does not move it
+  // a follower: its state came at 20.000, its step starts at 20.005 (the leader's plan came then)
+  EXPECT_NEAR(latency.after(20.000, 20.005), 0.007, kRoundOff);
+  EXPECT_NEAR(latency.after(20.006, 20.005), 0.002, kRoundOff);  // an arrival after now: no wait
+  for (int i = 0; i < 3; ++i) {  // the window keeps the newest 5: three slow steps make the median slow
+    latency.step_started(t);
+    latency.command_sent(t + 0.010);
     t += 0.1;
   }
-  EXPECT_NEAR(latency.estimate_s(), 0.010, kRoundOff);
+  EXPECT_NEAR(latency.step_s(), 0.010, kRoundOff);
 }
 
-TEST(CommandLatency, IsBoundedAndIgnoresASendBeforeItsArrival) {
+TEST(CommandLatency, IsBoundedAndIgnoresSendsWithoutAStep) {
   CommandLatency latency(4, 0.02);
-  latency.record(2.0, 1.5);  // not one cycle's times
-  EXPECT_EQ(latency.estimate_s(), 0.0);
-  latency.record(3.0, 3.5);  // a stall: counted as the bound
-  EXPECT_NEAR(latency.estimate_s(), 0.02, kRoundOff);
-  latency.record(4.0, 4.001);  // an even window: the mean of the middle two
-  EXPECT_NEAR(latency.estimate_s(), 0.5 * (0.001 + 0.02), kRoundOff);
-  latency.record(5.0, std::nan(""));  // no time: ignored
-  EXPECT_NEAR(latency.estimate_s(), 0.5 * (0.001 + 0.02), kRoundOff);
+  latency.command_sent(1.0);  // no step started: ignored
+  EXPECT_EQ(latency.step_s(), 0.0);
+  latency.step_started(2.0);
+  latency.command_sent(1.5);  // before the step's start: ignored
+  latency.command_sent(std::nan(""));
+  EXPECT_EQ(latency.step_s(), 0.0);
+  latency.step_started(3.0);
+  latency.command_sent(3.5);  // a stall: counted as the bound
+  EXPECT_NEAR(latency.step_s(), 0.02, kRoundOff);
+  EXPECT_NEAR(latency.after(0.0, 4.0), 0.02, kRoundOff);  // an input older than the bound
+  latency.step_started(4.0);
+  latency.command_sent(4.001);  // an even window: the mean of the middle two
+  EXPECT_NEAR(latency.step_s(), 0.5 * (0.001 + 0.02), kRoundOff);
+  latency.command_sent(4.002);  // a second send of the same step: ignored
+  EXPECT_NEAR(latency.step_s(), 0.5 * (0.001 + 0.02), kRoundOff);
 }
 
 TEST(CommandLatency, RefusesAnEmptyWindowAndANonPositiveBound) {

@@ -90,9 +90,7 @@ void check_first_step(const char* who, double step_s, double sampling_time_s) {
 
 void AgentProblem::set_first_step(double step_s) {
   check_first_step("AgentProblem", step_s, config_.sampling_time_s);
-  if (step_s == first_step_s_) return;
   first_step_s_ = step_s;
-  ++bases_version_;
 }
 
 void AgentProblem::set_leader_plan(const std::vector<model::Pose5>& poses, const std::vector<model::Pose5>& velocities) {
@@ -499,9 +497,7 @@ std::unique_ptr<ocp::StageData> TeamProblem::make_data(int) const {
 
 void TeamProblem::set_first_step(double step_s) {
   check_first_step("TeamProblem", step_s, config_.sampling_time_s);
-  if (step_s == first_step_s_) return;
   first_step_s_ = step_s;
-  ++first_step_version_;
 }
 
 const TeamProblem::AgentFlow& TeamProblem::flow(ocp::StageData& data, int stage, int agent, const ocp::ConstVec& q, const ocp::ConstVec& v,

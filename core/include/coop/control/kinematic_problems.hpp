@@ -96,7 +96,8 @@ class AgentProblem : public ocp::StageProblem {
   void set_higher_ranked_bases(const std::vector<std::vector<Eigen::Vector3d>>& bases);
   /// The first stage's step (s, in (0, sampling time]): the time from the instant this plan's command acts to
   /// the next sample, the sampling time less the command latency (the real-time clock's compensation,
-  /// control::DnmpcAgent::plan_latency); every other stage spans the sampling time. Moves derivatives.
+  /// control::DnmpcAgent::plan_latency); every other stage spans the sampling time. It moves stage 0 alone,
+  /// which every solve evaluates at its measurement (a real-time iteration's preparation stays valid).
   void set_first_step(double step_s);
   double first_step() const { return first_step_s_; }
 
@@ -123,7 +124,7 @@ class AgentProblem : public ocp::StageProblem {
   int follower_rate_rows(int stage) const { return follower_rates_ && stage < config_.horizon ? follower_rates_->rows() : 0; }
   /// The leader's plan moves the coupling rows' values only; the other agents' bases move derivatives.
   unsigned long value_parameter_version() const override { return plan_version_; }
-  unsigned long derivative_parameter_version() const override { return bases_version_; }  // and the first step
+  unsigned long derivative_parameter_version() const override { return bases_version_; }
   void refresh_parameter_rows(int stage, const ocp::ConstVec& x, ocp::StageData& data, ocp::StageValues& out) const override;
 
  private:
@@ -177,7 +178,8 @@ class TeamProblem : public ocp::StageProblem {
   int agent_offset(int agent) const { return offsets_[agent]; }
   /// The first stage's step (s, in (0, sampling time]): the time from the instant this plan's command acts to
   /// the next sample, the sampling time less the command latency (the real-time clock's compensation,
-  /// control::CnmpcTeam::plan_latency); every other stage spans the sampling time. Moves derivatives.
+  /// control::CnmpcTeam::plan_latency); every other stage spans the sampling time. It moves stage 0 alone,
+  /// which every solve evaluates at its measurement (a real-time iteration's preparation stays valid).
   void set_first_step(double step_s);
   double first_step() const { return first_step_s_; }
 
@@ -226,7 +228,6 @@ class TeamProblem : public ocp::StageProblem {
   };
   const AgentFlow& flow(ocp::StageData& data, int stage, int agent, const ocp::ConstVec& q, const ocp::ConstVec& v,
                         const ocp::ConstVec& u, bool hessians = true) const;
-  unsigned long derivative_parameter_version() const override { return first_step_version_; }
 
  private:
   TeamProblemConfig config_;
@@ -235,7 +236,6 @@ class TeamProblem : public ocp::StageProblem {
   std::vector<int> offsets_;
   std::unique_ptr<StageConstraints> constraints_;
   double first_step_s_;
-  unsigned long first_step_version_ = 0;
 };
 
 }  // namespace coop::control

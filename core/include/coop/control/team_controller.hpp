@@ -24,8 +24,9 @@ namespace coop::control {
 /// Whether the scenario's controllers plan over the command latency: the real-time clock with
 /// controller.latency_compensation.
 bool compensates_latency(const scenario::Scenario& scenario);
-/// The command latency a participant of the scenario measures: over its last 16 steps, at most half a period
-/// (a DNMPC follower waits that long for the plans before it moves them on; longer is a stall).
+/// The command latency a participant of the scenario measures: its median step over the last 16, the whole
+/// latency at most half a period (a DNMPC follower waits that long for the plans before it moves them on;
+/// longer is a stall).
 policy::CommandLatency command_latency(const scenario::Scenario& scenario);
 
 class DnmpcAgent {
@@ -53,7 +54,8 @@ class DnmpcAgent {
   /// policy::CommandLatency; 0 until set), in [0, h/2]: each step plans from the state predicted to the instant
   /// its command acts, latency after the measured one, and its first stage spans the rest of the period, so that
   /// stage 1 is the next sample's instant, as every other agent's stage 1 (the plans stay on the samples' grid).
-  /// Set it before prepare(), whose linearization it moves.
+  /// Set it before step(); it moves stage 0 alone, which the real-time iteration's preparation leaves to the
+  /// step.
   void plan_latency(double latency_s);
   /// The state the last step planned from: the measurement, or the estimator's estimate.
   const VectorXd& planned_from() const { return planned_from_; }
