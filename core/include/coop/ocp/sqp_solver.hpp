@@ -68,6 +68,8 @@ class SqpSolver : public OcpSolver {
   void set_time_budget(double seconds) override { settings_.max_wall_time_s = seconds; }
 
   int last_qp_iterations() const { return qp_iterations_; }
+  /// The QP of the last solve's last iteration, as the interior-point method got it (bench/bench_qp.cpp).
+  const OcpQp& last_qp() const { return qp_; }
   const QpResiduals& last_qp_residuals() const { return qp_solution_.residuals; }
 
  private:
