@@ -32,11 +32,12 @@ int ipm_iterations(const OcpQp& qp, const coop::ocp::OcpQpSettings& settings) {
   return sol.iterations;
 }
 
-// The QP an RTI solver on a copy of `problem`, warm-started at `plan`, solves from `state`.
+// The QP an RTI solver on a copy of `problem`, warm-started at `plan` moved on one step (as the controller's
+// RTI is), solves from `state`.
 template <class Problem>
 OcpQp qp_of(const Problem& problem, const coop::control::Plan& plan, const Eigen::VectorXd& state, const coop::ocp::SqpSettings& settings) {
   coop::ocp::SqpSolver solver(problem, settings);
-  solver.set_guess(coop::ocp::StageTrajectory{plan.states, plan.inputs, {}, {}});
+  solver.set_guess(coop::ocp::StageTrajectory{plan.states, plan.inputs, {}, {}}.shifted());
   solver.solve(state);
   return solver.last_qp();
 }

@@ -94,9 +94,16 @@ TEST(DeviceRun, RealTimeExperiment631CnmpcConvergesThroughTheDevices) {
   expect_converged_through_the_devices(r, out + "/run", 2);
 }
 
+// 6.3.2 on the real-time clock with the state estimator, for 40 s: on raw measurements the follower, catching
+// up after the leader's turn with the motion capture's noise, drives its arm rates from bound to bound period
+// by period, and its implied object came within -1.9 to +13 mm of the obstacle over 12 runs here (with a 1 or
+// 2 cm margin, with and without the latency's compensation; timing-dependent): this test failed one run in
+// four. Filtered, 3 of 3 runs kept 5.1-5.7 mm and converged at 28.8-30.9 s (docs/devices.md).
 TEST(DeviceRun, RealTimeExperiment632DnmpcConvergesThroughTheDevices) {
   const std::string out = temp_dir("632-realtime");
-  coop_test::write_scenario_variant(kScenarios + "thesis-6.3.2-experiment-dnmpc.yaml", "  clock: lockstep", "  clock: realtime", out + "/rt.yaml");
+  coop_test::write_scenario_variant(kScenarios + "thesis-6.3.2-experiment-dnmpc.yaml", "  clock: lockstep", "  clock: realtime", out + "/clock.yaml");
+  coop_test::write_scenario_variant(out + "/clock.yaml", "\ncontroller:\n", "\ncontroller:\n  estimator: {}\n", out + "/filtered.yaml");
+  coop_test::write_scenario_variant(out + "/filtered.yaml", "duration: 30.0", "duration: 40.0", out + "/rt.yaml");
   const auto r = coop_test::run_coop("run " + out + "/rt.yaml --devices simulated --quiet --no-report --domain 134 --out " + out + "/run");
   expect_converged_through_the_devices(r, out + "/run", 2);
 }

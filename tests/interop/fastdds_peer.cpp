@@ -367,6 +367,10 @@ int commands(Peer& peer, const std::string& file) {
     std::fprintf(stderr, "coop_fastdds_peer: no reader of coop_AgentCommand matched within 10 s\n");
     return 3;
   }
+  // the writer's match is its side of discovery: the reader's (its endpoint discovery of this writer) may come
+  // later, and a volatile reader takes nothing written before it matched (seen: coop echo got 0 of 3 under a
+  // loaded CI). A second lets both sides finish; the test's echo waits 30 s for the commands.
+  std::this_thread::sleep_for(std::chrono::seconds(1));
   for (auto& c : out) w->write(&c);
   w->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
   std::fprintf(stderr, "coop_fastdds_peer: wrote %zu commands\n", out.size());
