@@ -40,10 +40,12 @@ void expect_converged_through_the_devices(const coop_test::CommandResult& r, con
     return n;
   };
   for (const auto& [name, c] : d["counters"].items()) {
-    // every command sent is taken (real time: also the final cycle's); on the real-time clock a controller that
-    // wakes late plans from the newest state and skips a cycle now and then (2 of 300 seen on a loaded host)
+    // every command sent is taken (real time: also the final cycle's), and the robot takes one in at least 99 %
+    // of the cycles: on the real-time clock a controller that wakes late plans from the newest state and skips
+    // a cycle now and then (2 of 300 seen on a loaded host). Counted at the robot: the record's plans (`sent`)
+    // once missed a follower's first 31 of 300 in a lock-step run whose controller planned every cycle
     EXPECT_GE(c["commands_taken"].get<int>(), sent(name)) << name;
-    EXPECT_GE(sent(name) * 100, s["steps"].get<int>() * 99) << name;
+    EXPECT_GE(c["commands_taken"].get<int>() * 100, s["steps"].get<int>() * 99) << name;
     EXPECT_EQ(c["commands_rejected"].get<int>(), 0) << name;
     // a reply later than its 15 ms timeout happens on a loaded 2-core host: rare, counted, never a fault here
     EXPECT_LE(c["arm_timeouts"].get<int>() * 100, c["arm_transactions"].get<int>()) << name;
