@@ -237,7 +237,10 @@ namespace {
 // command acts, the first stage the rest of the period: stage 1 is the next sample, DnmpcAgent::plan_latency).
 run::Summary run_with_latency(const std::string& file, const std::vector<double>& latency_s, bool compensated) {
   scenario::Scenario sc = nominal(file);
-  sc.simulation.clock = scenario::Clock::realtime;  // the clock the compensation is for (the solves' budget: a period)
+  sc.simulation.clock = scenario::Clock::realtime;  // the clock the compensation is for
+  // the plant here waits for the solves: no wall-clock budget (the real-time clock's is the period), so the
+  // run does not depend on the machine's speed (under ASan team-3's CNMPC ran out of a 0.1 s budget and stopped)
+  sc.controller.time_budget_s = 3600.0;
   sc.controller.latency_compensation = compensated;
   sc.controller.soft_coupling = false;
   control::TeamController controller(sc);
