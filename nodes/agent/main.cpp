@@ -94,9 +94,10 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
     state_reader.take_each_with_info([&](const coop_AgentState& raw, const dds_sample_info_t& info) {
       if (raw.agent_id != my_id) return;
       const auto s = ctx.checker.state(raw, info.publication_handle);
-      if (s && handoff.state_arrived(s->cycle, monotonic_s())) {
+      const double now = monotonic_s();
+      if (s && handoff.state_arrived(s->cycle, now)) {
         pending_state = dynamic ? Eigen::VectorXd((Eigen::VectorXd(2 * s->q.size()) << s->q, s->qdot).finished()) : s->q;
-        state_arrival = monotonic_s();
+        state_arrival = now;
       }
     });
     plan_reader.take_each_with_info([&](const coop_ObjectPlan& raw, const dds_sample_info_t& info) {
