@@ -66,7 +66,7 @@ class QpAsStageProblem : public StageProblem {
 /// the dynamics; the cost pulls away from it, so that some of them are active at the solution.
 /// With `blocks` > 0, each general row r touches one block of the state (block r % blocks of nx / blocks
 /// entries) and the input: a team's rows, each on one agent's joints.
-OcpQp random_qp(std::mt19937& rng, int nx, int nu, int n, int ng, bool with_soft, int blocks = 0) {
+OcpQp random_qp(std::mt19937& rng, int nx, int nu, int n, int ng, bool with_soft, int blocks = 0, bool identity_a = false) {
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
   auto rnd = [&](int r, int c) { return MatrixXd(MatrixXd::NullaryExpr(r, c, [&] { return uni(rng); })); };
   auto margin = [&] { return 0.1 + 0.3 * (1.0 + uni(rng)); };
@@ -86,7 +86,7 @@ OcpQp random_qp(std::mt19937& rng, int nx, int nu, int n, int ng, bool with_soft
     qp.h[k] = 3.0 * rnd(m, 1);
     VectorXd z(m);
     if (k < n) {
-      qp.A[k] = MatrixXd::Identity(nx, nx) + 0.3 * rnd(nx, nx);
+      qp.A[k] = MatrixXd::Identity(nx, nx) + (identity_a ? 0.0 : 0.3) * rnd(nx, nx);
       for (int i = 0; i < nx && blocks > 0; ++i)
         for (int j = 0; j < nx; ++j)
           if ((i / (nx / blocks)) != (j / (nx / blocks))) qp.A[k](i, j) = 0.0;
@@ -248,6 +248,31 @@ TEST(RiccatiIpm, RowsByTheirNonzerosGiveTheDenseSolution) {
     for (int k = 0; k <= qp.dims.horizon; ++k) EXPECT_LE((a.z[k] - b.z[k]).lpNorm<Eigen::Infinity>(), 1e-10) << "stage " << k;
     if (trial % 2 == 0) expect_same_as_ipopt(qp, 1e-6);
   }
+}
+
+// The stage kernels compiled for the problem's sizes (OcpQpSettings::fixed_size_kernels) against those sized
+// at run time, at each compiled size, with dense dynamics and with the kinematic agent's identity (by its
+// nonzeros). The two round differently and a QP solved to 1e-10 pins its solution to ~1e-9: the same solution
+// to 1e-8 within two iterations, and Ipopt's.
+TEST(RiccatiIpm, FixedSizeKernelsGiveTheRunTimeSizedSolution) {
+  std::mt19937 rng(23);
+  OcpQpSettings run_time;
+  run_time.fixed_size_kernels = false;
+  for (const auto& [nx, nu] : {std::pair{6, 6}, {12, 6}, {17, 5}, {22, 5}})
+    for (const bool identity_a : {false, true}) {
+      const OcpQp qp = random_qp(rng, nx, nu, 5, 3, false, 0, identity_a);
+      OcpQpSolution a(qp.dims), b(qp.dims);
+      RiccatiIpm fixed(qp.dims), sized(qp.dims, run_time);
+      const std::string what = std::to_string(nx) + " x " + std::to_string(nu) + (identity_a ? ", A = I" : "");
+      ASSERT_EQ(sized.solve(qp, b), QpStatus::solved) << what << ": " << b.residuals.to_string();
+      ASSERT_EQ(fixed.solve(qp, a), QpStatus::solved) << what << ": " << a.residuals.to_string();
+      EXPECT_NEAR(a.iterations, b.iterations, 2) << what;
+      for (int k = 0; k <= qp.dims.horizon; ++k) {
+        EXPECT_LE((a.z[k] - b.z[k]).lpNorm<Eigen::Infinity>(), 1e-8) << what << ", stage " << k;
+        EXPECT_LE((a.g_mult[k] - b.g_mult[k]).lpNorm<Eigen::Infinity>(), 1e-5) << what << ", stage " << k;
+      }
+      expect_same_as_ipopt(qp, 1e-6);
+    }
 }
 
 // The recursion with P = D + U M U' (OcpQpDims::state_blocks: a team's block-arrow stages) against the dense

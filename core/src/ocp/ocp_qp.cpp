@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "coop/core/error.hpp"
 
@@ -19,26 +20,67 @@ void check_dims(const OcpQpDims& d, const char* who) {
 }
 using Pattern = RiccatiIpm::Pattern;
 
+// Views of the solver's and the QP's dynamic storage with the sizes known at compile time (Eigen::Dynamic:
+// known at run time): the stage kernels below are compiled once per specialized stage size.
+template <int R, int C>
+using Mat = Eigen::Matrix<double, R, C>;
+template <int R, int C>
+Eigen::Map<Mat<R, C>> view(MatrixXd& m) {
+  return {m.data(), m.rows(), m.cols()};
+}
+template <int R, int C>
+Eigen::Map<const Mat<R, C>> view(const MatrixXd& m) {
+  return {m.data(), m.rows(), m.cols()};
+}
+template <int R>
+Eigen::Map<Mat<R, 1>> view(VectorXd& v) {
+  return {v.data(), v.size()};
+}
+template <int R>
+Eigen::Map<const Mat<R, 1>> view(const VectorXd& v) {
+  return {v.data(), v.size()};
+}
+// the first / last n coefficients of v, n fixed at compile time when N is
+template <int N, class V>
+auto head(V&& v, Eigen::Index n) {
+  return v.template segment<N>(0, n);
+}
+template <int N, class V>
+auto tail(V&& v, Eigen::Index n) {
+  return v.template segment<N>(v.size() - n, n);
+}
+constexpr int sum_of(int a, int b) { return a == Eigen::Dynamic || b == Eigen::Dynamic ? Eigen::Dynamic : a + b; }
+
+// a b: coefficient by coefficient when both sizes are fixed (the stages are small: Eigen's blocked product
+// costs more in its set-up than in its arithmetic), else Eigen's choice
+template <class A, class B>
+auto product(const A& a, const B& b) {
+  if constexpr (A::SizeAtCompileTime != Eigen::Dynamic && B::SizeAtCompileTime != Eigen::Dynamic) return a.lazyProduct(b);
+  else return a * b;
+}
+
 // out = X M (assign) for a stage block M
-void times(const MatrixXd& x, const MatrixXd& m, const Pattern& p, MatrixXd& out) {
+template <class X, class M, class Out>
+void times(const X& x, const M& m, const Pattern& p, Out&& out) {
   if (!p.sparse) {
-    out.noalias() = x * m;
+    out.noalias() = product(x, m);
     return;
   }
   out.setZero();
   for (const auto& e : p.entries) out.col(e.col) += e.value * x.col(e.row);
 }
 // out += M' X
-void add_transpose_times(const MatrixXd& m, const Pattern& p, const MatrixXd& x, MatrixXd& out) {
+template <class M, class X, class Out>
+void add_transpose_times(const M& m, const Pattern& p, const X& x, Out&& out) {
   if (!p.sparse) {
-    out.noalias() += m.transpose() * x;
+    out.noalias() += product(m.transpose(), x);
     return;
   }
   for (const auto& e : p.entries) out.row(e.col) += e.value * x.row(e.row);
 }
 // out += M v
-template <class V, class O>
-void add_times_vector(const MatrixXd& m, const Pattern& p, const V& v, O&& out) {
+template <class M, class V, class O>
+void add_times_vector(const M& m, const Pattern& p, const V& v, O&& out) {
   if (!p.sparse) {
     out.noalias() += m * v;
     return;
@@ -46,8 +88,8 @@ void add_times_vector(const MatrixXd& m, const Pattern& p, const V& v, O&& out) 
   for (const auto& e : p.entries) out(e.row) += e.value * v(e.col);
 }
 // out += M' v
-template <class V, class O>
-void add_transpose_times_vector(const MatrixXd& m, const Pattern& p, const V& v, O&& out) {
+template <class M, class V, class O>
+void add_transpose_times_vector(const M& m, const Pattern& p, const V& v, O&& out) {
   if (!p.sparse) {
     out.noalias() += m.transpose() * v;
     return;
@@ -56,9 +98,61 @@ void add_transpose_times_vector(const MatrixXd& m, const Pattern& p, const V& v,
 }
 
 // P is symmetric up to rounding: make it exactly so
-void make_symmetric(MatrixXd& p) {
+template <class M>
+void make_symmetric(M&& p) {
   for (Eigen::Index i = 0; i < p.rows(); ++i)
     for (Eigen::Index j = 0; j < i; ++j) p(i, j) = p(j, i) = 0.5 * (p(i, j) + p(j, i));
+}
+
+// L L' = A, L in A's lower triangle (the upper left as it was) and the reciprocals of L's diagonal in
+// inv_diag (the solves multiply by them: a division's latency is a chain's). False when a pivot is not above
+// zero (or not a number): A is not positive definite.
+template <class M, class V>
+bool cholesky_in_place(M&& a, V&& inv_diag) {
+  const Eigen::Index n = a.rows();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    double d = a(j, j);
+    for (Eigen::Index c = 0; c < j; ++c) d -= a(j, c) * a(j, c);
+    if (!(d > 0.0)) return false;
+    d = std::sqrt(d);
+    a(j, j) = d;
+    const double inv = 1.0 / d;
+    inv_diag(j) = inv;
+    for (Eigen::Index i = j + 1; i < n; ++i) {
+      double x = a(i, j);
+      for (Eigen::Index c = 0; c < j; ++c) x -= a(i, c) * a(j, c);
+      a(i, j) = x * inv;
+    }
+  }
+  return true;
+}
+
+// X = (L L')^-1 X, a row of X at a time (X's columns are independent chains)
+template <class Lower, class V, class X>
+void cholesky_solve_in_place(const Lower& l, const V& inv_diag, X&& x) {
+  const Eigen::Index n = l.rows();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < i; ++j) x.row(i) -= l(i, j) * x.row(j);
+    x.row(i) *= inv_diag(i);
+  }
+  for (Eigen::Index i = n - 1; i >= 0; --i) {
+    for (Eigen::Index j = i + 1; j < n; ++j) x.row(i) -= l(j, i) * x.row(j);
+    x.row(i) *= inv_diag(i);
+  }
+}
+
+// L L' = Rbar; near convergence the active rows' weights reach 1e12 and rounding can cost R + B'PB its
+// definiteness: one retry with a relative shift of the diagonal
+template <int NU>
+bool factor_rbar(MatrixXd& rbar, MatrixXd& lower, VectorXd& inv_diag) {
+  auto r = view<NU, NU>(rbar);
+  auto l = view<NU, NU>(lower);
+  auto d = view<NU>(inv_diag);
+  l = r;
+  if (cholesky_in_place(l, d)) return true;
+  r.diagonal().array() += 1e-10 * (1.0 + r.diagonal().cwiseAbs().maxCoeff());
+  l = r;
+  return cholesky_in_place(l, d);
 }
 
 }  // namespace
@@ -82,13 +176,13 @@ void RiccatiIpm::RowPattern::build(const MatrixXd& g, int width, bool allowed) {
   start.clear();
   col.clear();
   val.clear();
-  sparse = false;
+  by_rows = false;
   if (!allowed || g.rows() == 0) return;
   Eigen::Index nnz = 0;
   for (Eigen::Index j = 0; j < width; ++j)
     for (Eigen::Index i = 0; i < g.rows(); ++i) nnz += g(i, j) != 0.0;
-  if (nnz * 2 > g.rows() * static_cast<Eigen::Index>(width)) return;
-  sparse = true;
+  if (nnz * 2 > g.rows() * static_cast<Eigen::Index>(width) && g.rows() > kFewRows) return;
+  by_rows = true;
   start.push_back(0);
   for (Eigen::Index i = 0; i < g.rows(); ++i) {
     for (Eigen::Index j = 0; j < width; ++j)
@@ -175,6 +269,22 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     for (std::size_t b = 0; b + 1 < block_start_.size(); ++b)
       for (int i = block_start_[b]; i < block_start_[b + 1]; ++i) block_of_[i] = static_cast<int>(b);
   }
+  // the stage kernels compiled for this problem's sizes: the kinematic agent (6, 6), the dynamic agent
+  // (12, 6), the two-agent kinematic and dynamic teams (17, 5), (22, 5); any other: sizes at run time
+  auto use = [this](auto nx_c, auto nu_c) {
+    constexpr int NX = decltype(nx_c)::value, NU = decltype(nu_c)::value;
+    riccati_ = &RiccatiIpm::riccati<NX, NU>;
+    stage_passes_ = &RiccatiIpm::stage_passes<NX, NU>;
+    stage_residuals_ = &RiccatiIpm::stage_residuals<NX, NU>;
+  };
+  using Fixed6 = std::integral_constant<int, 6>;
+  using Fixed5 = std::integral_constant<int, 5>;
+  if (!settings.fixed_size_kernels) use(std::integral_constant<int, Eigen::Dynamic>{}, std::integral_constant<int, Eigen::Dynamic>{});
+  else if (nx == 6 && nu == 6) use(Fixed6{}, Fixed6{});
+  else if (nx == 12 && nu == 6) use(std::integral_constant<int, 12>{}, Fixed6{});
+  else if (nx == 17 && nu == 5) use(std::integral_constant<int, 17>{}, Fixed5{});
+  else if (nx == 22 && nu == 5) use(std::integral_constant<int, 22>{}, Fixed5{});
+  else use(std::integral_constant<int, Eigen::Dynamic>{}, std::integral_constant<int, Eigen::Dynamic>{});
   rank_scratch_a_.setZero(nx);
   rank_scratch_b_.setZero(nx);
   // U M U' pays while its rank is small against nx (measured: docs/ocp.md)
@@ -186,14 +296,13 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     const int cap = 2 * (nz + ng);
     s.rows.reserve(cap);
     for (VectorXd* v : {&s.t, &s.lam, &s.s, &s.nu, &s.dt, &s.dlam, &s.ds, &s.dnu, &s.w, &s.rhs, &s.r_t, &s.r_s, &s.r_lt,
-                        &s.r_ns, &s.c, &s.best_t, &s.best_lam, &s.best_s, &s.best_nu})
+                        &s.r_ns, &s.c, &s.lam_inv, &s.nu_inv, &s.best_t, &s.best_lam, &s.best_s, &s.best_nu})
       v->setZero(cap);
     for (VectorXd* v : {&s.r_z, &s.q, &s.dz}) v->setZero(nz);
     s.gz.setZero(ng);
     s.gv.setZero(ng);
     s.wg.setZero(ng);
     for (VectorXd* v : {&s.r_dyn, &s.dpi, &s.p, &s.v, &s.tmp_x}) v->setZero(nx);
-    s.rbar.setZero(nu);
     s.kff.setZero(nu);
     s.tmp_u.setZero(nu);
     s.Ht.setZero(nz, nz);
@@ -213,7 +322,8 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     s.g_pattern.val.reserve(static_cast<std::size_t>(ng) * nz);
     s.a_pattern.entries.reserve(nx * nx);
     s.b_pattern.entries.reserve(nx * nu);
-    s.llt.compute(MatrixXd::Identity(nu, nu));  // its storage, once (a copy of LLT(nu) reads an unset status)
+    s.L.setZero(nu, nu);
+    s.L_inv_diag.setZero(nu);
     best_z_.push_back(VectorXd::Zero(nz));
     best_pi_.push_back(VectorXd::Zero(nx));
   }
@@ -254,7 +364,7 @@ void RiccatiIpm::general_rows(const OcpQp& qp, int k, const VectorXd& z) {
 void RiccatiIpm::g_times(const OcpQp& qp, int k, const VectorXd& v, VectorXd& out) const {
   const Stage& s = st_[k];
   const RowPattern& p = s.g_pattern;
-  if (!p.sparse) {
+  if (!p.by_rows) {
     out.noalias() = qp.G[k].leftCols(s.g_width) * v.head(s.g_width);
     return;
   }
@@ -269,7 +379,7 @@ template <class Out>
 void RiccatiIpm::g_transpose_subtract(const OcpQp& qp, int k, const VectorXd& v, Out&& out) const {
   const Stage& s = st_[k];
   const RowPattern& p = s.g_pattern;
-  if (!p.sparse) {
+  if (!p.by_rows) {
     out.head(s.g_width).noalias() -= qp.G[k].leftCols(s.g_width).transpose() * v;
     return;
   }
@@ -281,7 +391,7 @@ void RiccatiIpm::add_g_gram(const OcpQp& qp, int k, const VectorXd& w, MatrixXd&
   Stage& s = st_[k];
   const RowPattern& p = s.g_pattern;
   const int width = s.g_width;
-  if (!p.sparse) {
+  if (!p.by_rows) {
     s.WG.leftCols(width).noalias() = w.asDiagonal() * qp.G[k].leftCols(width);
     out.topLeftCorner(width, width).noalias() += qp.G[k].leftCols(width).transpose() * s.WG.leftCols(width);
     return;
@@ -295,10 +405,6 @@ void RiccatiIpm::add_g_gram(const OcpQp& qp, int k, const VectorXd& w, MatrixXd&
   }
 }
 
-double RiccatiIpm::row_direction(int k, const Row& r, const VectorXd& dz) const {
-  return r.sign * (r.general ? st_[k].gz(r.idx) : dz(r.idx));
-}
-
 void RiccatiIpm::build_rows(const OcpQp& qp) {
   num_comp_ = 0;
   for (int k = 0; k <= dims_.horizon; ++k) {
@@ -309,12 +415,16 @@ void RiccatiIpm::build_rows(const OcpQp& qp) {
       if (std::isfinite(qp.z_lo[k](j))) s.rows.push_back({j, false, false, 1.0, qp.z_lo[k](j)});
       if (std::isfinite(qp.z_hi[k](j))) s.rows.push_back({j, false, false, -1.0, qp.z_hi[k](j)});
     }
-    for (int r = 0; r < dims_.ng[k]; ++r) {
-      const bool soft = qp.soft[k][r] != 0;
-      if (std::isfinite(qp.g_lo[k](r))) s.rows.push_back({r, true, soft, 1.0, qp.g_lo[k](r)});
-      if (std::isfinite(qp.g_hi[k](r))) s.rows.push_back({r, true, soft, -1.0, qp.g_hi[k](r)});
+    s.n_bounds = static_cast<int>(s.rows.size());
+    for (const bool soft : {false, true}) {  // the hard rows, then the soft
+      if (soft) s.n_hard = static_cast<int>(s.rows.size());
+      for (int r = 0; r < dims_.ng[k]; ++r) {
+        if ((qp.soft[k][r] != 0) != soft) continue;
+        if (std::isfinite(qp.g_lo[k](r))) s.rows.push_back({r, true, soft, 1.0, qp.g_lo[k](r)});
+        if (std::isfinite(qp.g_hi[k](r))) s.rows.push_back({r, true, soft, -1.0, qp.g_hi[k](r)});
+      }
     }
-    for (const Row& r : s.rows) num_comp_ += r.soft ? 2 : 1;
+    num_comp_ += 2 * static_cast<int>(s.rows.size()) - s.n_hard;
   }
 }
 
@@ -327,42 +437,65 @@ void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
     const VectorXd& z = sol.z[k];
-    s.r_z.noalias() = qp.H[k] * z;
-    s.r_z += qp.h[k];
-    if (k < n) {
-      add_transpose_times_vector(qp.A[k], s.a_pattern, sol.pi[k + 1], s.r_z.head(nx));
-      add_transpose_times_vector(qp.B[k], s.b_pattern, sol.pi[k + 1], s.r_z.tail(dims_.nu));
-      s.r_dyn.setZero();
-      add_times_vector(qp.A[k], s.a_pattern, z.head(nx), s.r_dyn);
-      add_times_vector(qp.B[k], s.b_pattern, z.tail(dims_.nu), s.r_dyn);
-      s.r_dyn += qp.b[k] - sol.z[k + 1].head(nx);
-      equality_residual_ = std::max(equality_residual_, s.r_dyn.lpNorm<Eigen::Infinity>());
-    }
+    (this->*stage_residuals_)(qp, sol, k);
+    if (k < n) equality_residual_ = std::max(equality_residual_, s.r_dyn.lpNorm<Eigen::Infinity>());
     if (k > 0) s.r_z.head(nx) -= sol.pi[k];
     dual_scale_ = std::max(dual_scale_, qp.h[k].lpNorm<Eigen::Infinity>());
     s.wg.setZero();  // here: sum of sigma * lambda per G row
     general_rows(qp, k, z);
-    for (std::size_t i = 0; i < s.rows.size(); ++i) {
+    const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds, nh = s.n_hard, ns = m - nh;
+    for (int i = 0; i < nb; ++i) {
       const Row& r = s.rows[i];
-      if (r.general) s.wg(r.idx) += r.sign * s.lam(i);
-      else s.r_z(r.idx) -= r.sign * s.lam(i);
-      s.c(i) = row_value(k, r, z);
-      s.r_t(i) = s.c(i) + (r.soft ? s.s(i) : 0.0) - s.t(i);
-      inequality_residual_ = std::max(inequality_residual_, std::abs(s.r_t(i)));
-      comp += s.t(i) * s.lam(i);
-      if (r.soft) {
-        s.r_s(i) = rho - s.lam(i) - s.nu(i);
-        dual_residual_ = std::max(dual_residual_, std::abs(s.r_s(i)));
-        dual_scale_ = std::max(dual_scale_, rho);
-        comp += s.s(i) * s.nu(i);
-      }
+      s.r_z(r.idx) -= r.sign * s.lam(i);
+      s.c(i) = r.sign * (z(r.idx) - r.beta);
     }
+    for (int i = nb; i < m; ++i) {
+      const Row& r = s.rows[i];
+      s.wg(r.idx) += r.sign * s.lam(i);
+      s.c(i) = r.sign * (s.gv(r.idx) - r.beta);
+    }
+    s.r_t.head(m) = s.c.head(m) - s.t.head(m);
+    comp += s.t.head(m).dot(s.lam.head(m));
+    if (ns > 0) {
+      s.r_t.segment(nh, ns) += s.s.segment(nh, ns);
+      s.r_s.segment(nh, ns) = rho - s.lam.segment(nh, ns).array() - s.nu.segment(nh, ns).array();
+      dual_residual_ = std::max(dual_residual_, s.r_s.segment(nh, ns).lpNorm<Eigen::Infinity>());
+      dual_scale_ = std::max(dual_scale_, rho);
+      comp += s.s.segment(nh, ns).dot(s.nu.segment(nh, ns));
+    }
+    if (m > 0) inequality_residual_ = std::max(inequality_residual_, s.r_t.head(m).lpNorm<Eigen::Infinity>());
     if (dims_.ng[k] > 0) g_transpose_subtract(qp, k, s.wg, s.r_z);
     const int first = k == 0 ? nx : 0;  // stationarity in x_0 is not asked for: x_0 is fixed
     dual_residual_ = std::max(dual_residual_, s.r_z.tail(s.r_z.size() - first).lpNorm<Eigen::Infinity>());
   }
   mu_ = num_comp_ > 0 ? comp / num_comp_ : 0.0;
   residual_ = std::max(equality_residual_, inequality_residual_);
+}
+
+// r_z = H z + h + A' pi + B' pi (the rows' and pi_k's parts are the caller's) and r_dyn = A x + B u + b - x+
+template <int NX, int NU>
+void RiccatiIpm::stage_residuals(const OcpQp& qp, const OcpQpSolution& sol, int k) {
+  constexpr int NZ = sum_of(NX, NU);
+  const int nx = dims_.nx, nu = dims_.nu;
+  Stage& s = st_[k];
+  if (k == dims_.horizon) {
+    view<NX>(s.r_z).noalias() = view<NX, NX>(qp.H[k]) * view<NX>(sol.z[k]);
+    view<NX>(s.r_z) += view<NX>(qp.h[k]);
+    return;
+  }
+  const auto z = view<NZ>(sol.z[k]);
+  auto r_z = view<NZ>(s.r_z);
+  r_z.noalias() = view<NZ, NZ>(qp.H[k]) * z;
+  r_z += view<NZ>(qp.h[k]);
+  const auto A = view<NX, NX>(qp.A[k]);
+  const auto B = view<NX, NU>(qp.B[k]);
+  const auto pi = view<NX>(sol.pi[k + 1]);
+  add_transpose_times_vector(A, s.a_pattern, pi, head<NX>(r_z, nx));
+  add_transpose_times_vector(B, s.b_pattern, pi, tail<NU>(r_z, nu));
+  auto r_dyn = view<NX>(s.r_dyn);
+  r_dyn = view<NX>(qp.b[k]) - head<NX>(sol.z[k + 1], nx);
+  add_times_vector(A, s.a_pattern, head<NX>(z, nx), r_dyn);
+  add_times_vector(B, s.b_pattern, tail<NU>(z, nu), r_dyn);
 }
 
 bool RiccatiIpm::factorize(const OcpQp& qp) {
@@ -372,13 +505,16 @@ bool RiccatiIpm::factorize(const OcpQp& qp) {
     Stage& s = st_[k];
     s.Ht = qp.H[k];
     s.wg.setZero();
-    for (std::size_t i = 0; i < s.rows.size(); ++i) {
-      const Row& r = s.rows[i];
-      const double W = s.t(i) / s.lam(i) + (r.soft ? s.s(i) / s.nu(i) : 0.0);
-      s.w(i) = 1.0 / W;
-      if (r.general) s.wg(r.idx) += s.w(i);
-      else s.Ht(r.idx, r.idx) += s.w(i);
+    const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds, nh = s.n_hard, ns = m - nh;
+    s.lam_inv.head(m) = s.lam.head(m).cwiseInverse();
+    s.w.head(m) = s.t.head(m).cwiseProduct(s.lam_inv.head(m));  // first 1 / w
+    if (ns > 0) {
+      s.nu_inv.segment(nh, ns) = s.nu.segment(nh, ns).cwiseInverse();
+      s.w.segment(nh, ns) += s.s.segment(nh, ns).cwiseProduct(s.nu_inv.segment(nh, ns));
     }
+    s.w.head(m) = s.w.head(m).cwiseInverse();
+    for (int i = 0; i < nb; ++i) s.Ht(s.rows[i].idx, s.rows[i].idx) += s.w(i);
+    for (int i = nb; i < m; ++i) s.wg(s.rows[i].idx) += s.w(i);
     if (dims_.ng[k] > 0) add_g_gram(qp, k, s.wg, s.Ht);
     scale = std::max(scale, qp.H[k].diagonal().cwiseAbs().maxCoeff());
   }
@@ -388,7 +524,7 @@ bool RiccatiIpm::factorize(const OcpQp& qp) {
   // on its free directions; where it is not, the iterations fail to converge and the caller convexifies.
   double delta = 0.0;
   for (int attempt = 0; attempt < 12; ++attempt) {
-    if (riccati(qp, delta)) return true;
+    if ((this->*riccati_)(qp, delta)) return true;
     delta = delta == 0.0 ? 1e-8 * scale : 10.0 * delta;
   }
   return false;
@@ -404,7 +540,7 @@ bool RiccatiIpm::block_structured(const OcpQp& qp) const {
         if (block_of[i] != block_of[j] && (qp.H[k](i, j) != 0.0 || (k < dims_.horizon && qp.A[k](i, j) != 0.0))) return false;
     const Stage& s = st_[k];
     if (dims_.ng[k] == 0) continue;
-    if (!s.g_pattern.sparse) return false;
+    if (!s.g_pattern.by_rows) return false;
     for (int r = 0; r < dims_.ng[k]; ++r) {
       int block = -1;
       for (int a = s.g_pattern.start[r]; a < s.g_pattern.start[r + 1]; ++a) {
@@ -416,16 +552,6 @@ bool RiccatiIpm::block_structured(const OcpQp& qp) const {
     }
   }
   return true;
-}
-
-bool RiccatiIpm::factor_rbar(Stage& s) {
-  s.llt.compute(s.Rbar);
-  if (s.llt.info() == Eigen::Success) return true;
-  // near convergence the active rows' weights reach 1e12 and rounding can cost R + B'PB its definiteness:
-  // one retry with a relative shift of the diagonal
-  s.Rbar.diagonal().array() += 1e-10 * (1.0 + s.Rbar.diagonal().cwiseAbs().maxCoeff());
-  s.llt.compute(s.Rbar);
-  return s.llt.info() == Eigen::Success;
 }
 
 void RiccatiIpm::apply_p(const Stage& s, const Eigen::Ref<const VectorXd>& v, Eigen::Ref<VectorXd> out) const {
@@ -477,10 +603,9 @@ bool RiccatiIpm::riccati_stage_blocks(const OcpQp& qp, int k, double delta) {
     s.Sbar.noalias() += s.BUM.leftCols(r) * s.V.leftCols(r).transpose();
     s.Rbar.noalias() += s.BUM.leftCols(r) * s.BU.leftCols(r).transpose();
   }
-  if (!factor_rbar(s)) return false;
-  s.K = s.Sbar;
-  s.llt.solveInPlace(s.K);
-  s.K = -s.K;
+  if (!factor_rbar<Eigen::Dynamic>(s.Rbar, s.L, s.L_inv_diag)) return false;
+  s.K = -s.Sbar;
+  cholesky_solve_in_place(s.L, s.L_inv_diag, s.K);
   if (k == 0) return true;
   s.P.diagonal().array() += delta;
   const int rank = r + nu;
@@ -492,7 +617,7 @@ bool RiccatiIpm::riccati_stage_blocks(const OcpQp& qp, int k, double delta) {
     s.M.topLeftCorner(rank, rank).setZero();
     s.M.topLeftCorner(r, r) = next.M.topLeftCorner(r, r);
     s.Rinv.setIdentity();
-    s.llt.solveInPlace(s.Rinv);
+    cholesky_solve_in_place(s.L, s.L_inv_diag, s.Rinv);
     s.M.block(r, r, nu, nu) = -s.Rinv;
     return true;
   }
@@ -508,6 +633,7 @@ bool RiccatiIpm::riccati_stage_blocks(const OcpQp& qp, int k, double delta) {
   return true;
 }
 
+template <int NX, int NU>
 bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
   const int n = dims_.horizon, nx = dims_.nx, nu = dims_.nu;
   st_[n].P = st_[n].Ht;
@@ -522,105 +648,132 @@ bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
     }
     s.low_rank = false;
     s.rank = 0;
-    const MatrixXd& P = st_[k + 1].P;
-    times(P, qp.A[k], s.a_pattern, s.PA);
-    times(P, qp.B[k], s.b_pattern, s.PB);
-    s.Rbar = s.Ht.bottomRightCorner(nu, nu);
-    s.Rbar.diagonal().array() += delta;
-    add_transpose_times(qp.B[k], s.b_pattern, s.PB, s.Rbar);
-    s.Sbar = s.Ht.bottomLeftCorner(nu, nx);
-    add_transpose_times(qp.B[k], s.b_pattern, s.PA, s.Sbar);
-    if (!factor_rbar(s)) return false;
-    s.K = s.Sbar;
-    s.llt.solveInPlace(s.K);
-    s.K = -s.K;
+    const auto P = view<NX, NX>(st_[k + 1].P);
+    const auto A = view<NX, NX>(qp.A[k]);
+    const auto B = view<NX, NU>(qp.B[k]);
+    const auto PA = view<NX, NX>(s.PA);
+    const auto PB = view<NX, NU>(s.PB);
+    auto Rbar = view<NU, NU>(s.Rbar);
+    auto Sbar = view<NU, NX>(s.Sbar);
+    times(P, A, s.a_pattern, view<NX, NX>(s.PA));
+    times(P, B, s.b_pattern, view<NX, NU>(s.PB));
+    Rbar = s.Ht.template bottomRightCorner<NU, NU>(nu, nu);
+    Rbar.diagonal().array() += delta;
+    add_transpose_times(B, s.b_pattern, PB, Rbar);
+    Sbar = s.Ht.template bottomLeftCorner<NU, NX>(nu, nx);
+    add_transpose_times(B, s.b_pattern, PA, Sbar);
+    if (!factor_rbar<NU>(s.Rbar, s.L, s.L_inv_diag)) return false;
+    auto K = view<NU, NX>(s.K);
+    K = -Sbar;
+    cholesky_solve_in_place(view<NU, NU>(s.L), view<NU>(s.L_inv_diag), K);
     if (k > 0) {
-      s.P = s.Ht.topLeftCorner(nx, nx);
-      s.P.diagonal().array() += delta;
-      add_transpose_times(qp.A[k], s.a_pattern, s.PA, s.P);
-      s.P.noalias() += s.Sbar.transpose() * s.K;
-      make_symmetric(s.P);
+      auto Pk = view<NX, NX>(s.P);
+      Pk = s.Ht.template topLeftCorner<NX, NX>(nx, nx);
+      Pk.diagonal().array() += delta;
+      add_transpose_times(A, s.a_pattern, PA, Pk);
+      Pk.noalias() += product(Sbar.transpose(), K);
+      make_symmetric(Pk);
     }
   }
   return true;
 }
 
 void RiccatiIpm::newton_direction(const OcpQp& qp) {
-  const int n = dims_.horizon, nx = dims_.nx, nu = dims_.nu;
+  const int n = dims_.horizon;
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
     s.q = s.r_z;
     s.wg.setZero();  // here: sum of sigma * w * rhs per G row
-    for (std::size_t i = 0; i < s.rows.size(); ++i) {
-      const Row& r = s.rows[i];
-      s.rhs(i) = -s.r_t(i) - s.r_lt(i) / s.lam(i) + (r.soft ? (s.r_ns(i) + s.s(i) * s.r_s(i)) / s.nu(i) : 0.0);
-      const double y = r.sign * s.w(i) * s.rhs(i);
-      if (r.general) s.wg(r.idx) += y;
-      else s.q(r.idx) -= y;
-    }
+    const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds, nh = s.n_hard, ns = m - nh;
+    s.rhs.head(m) = -s.r_t.head(m) - s.r_lt.head(m).cwiseProduct(s.lam_inv.head(m));
+    if (ns > 0)
+      s.rhs.segment(nh, ns).array() += (s.r_ns.segment(nh, ns).array() + s.s.segment(nh, ns).array() * s.r_s.segment(nh, ns).array()) *
+                                       s.nu_inv.segment(nh, ns).array();
+    for (int i = 0; i < nb; ++i) s.q(s.rows[i].idx) -= s.rows[i].sign * s.w(i) * s.rhs(i);
+    for (int i = nb; i < m; ++i) s.wg(s.rows[i].idx) += s.rows[i].sign * s.w(i) * s.rhs(i);
     if (dims_.ng[k] > 0) g_transpose_subtract(qp, k, s.wg, s.q);
   }
-  // backward pass on the vectors
-  st_[n].p = st_[n].q;
-  for (int k = n - 1; k >= 0; --k) {
-    Stage& s = st_[k];
-    const Stage& next = st_[k + 1];
-    s.v = next.p;
-    apply_p(next, s.r_dyn, s.v);
-    s.rbar = s.q.tail(nu);
-    add_transpose_times_vector(qp.B[k], s.b_pattern, s.v, s.rbar);
-    s.kff = s.rbar;
-    s.llt.solveInPlace(s.kff);
-    s.kff = -s.kff;
-    if (k > 0) {
-      s.p = s.q.head(nx);
-      add_transpose_times_vector(qp.A[k], s.a_pattern, s.v, s.p);
-      s.p.noalias() += s.Sbar.transpose() * s.kff;
-    }
-  }
-  // forward pass: dx_0 = 0
-  st_[0].dz.head(nx).setZero();
-  for (int k = 0; k < n; ++k) {
-    Stage& s = st_[k];
-    Stage& next = st_[k + 1];
-    s.dz.tail(nu) = s.kff;
-    s.dz.tail(nu).noalias() += s.K * s.dz.head(nx);
-    next.dz.head(nx) = s.r_dyn;
-    add_times_vector(qp.A[k], s.a_pattern, s.dz.head(nx), next.dz.head(nx));
-    add_times_vector(qp.B[k], s.b_pattern, s.dz.tail(nu), next.dz.head(nx));
-    next.dpi = next.p;
-    apply_p(next, next.dz.head(nx), next.dpi);
-  }
+  (this->*stage_passes_)(qp);
   // the eliminated rows
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
     if (dims_.ng[k] > 0) g_times(qp, k, s.dz, s.gz);
-    for (std::size_t i = 0; i < s.rows.size(); ++i) {
-      const Row& r = s.rows[i];
-      s.dlam(i) = s.w(i) * (s.rhs(i) - row_direction(k, r, s.dz));
-      s.dt(i) = (-s.r_lt(i) - s.t(i) * s.dlam(i)) / s.lam(i);
-      if (r.soft) {
-        s.ds(i) = (-s.r_ns(i) - s.s(i) * s.r_s(i) + s.s(i) * s.dlam(i)) / s.nu(i);
-        s.dnu(i) = s.r_s(i) - s.dlam(i);
-      }
+    const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds, nh = s.n_hard, ns = m - nh;
+    for (int i = 0; i < nb; ++i) s.dlam(i) = s.rows[i].sign * s.dz(s.rows[i].idx);  // first a' dz
+    for (int i = nb; i < m; ++i) s.dlam(i) = s.rows[i].sign * s.gz(s.rows[i].idx);
+    s.dlam.head(m) = s.w.head(m).cwiseProduct(s.rhs.head(m) - s.dlam.head(m));
+    s.dt.head(m) = (-s.r_lt.head(m) - s.t.head(m).cwiseProduct(s.dlam.head(m))).cwiseProduct(s.lam_inv.head(m));
+    if (ns > 0) {
+      const auto seg = [&](VectorXd& v) { return v.segment(nh, ns).array(); };
+      seg(s.ds) = (-seg(s.r_ns) - seg(s.s) * seg(s.r_s) + seg(s.s) * seg(s.dlam)) * seg(s.nu_inv);
+      seg(s.dnu) = seg(s.r_s) - seg(s.dlam);
     }
+  }
+}
+
+// The Newton direction's passes over the stages: backward on the vectors (the Riccati's feedforward), then
+// forward from dx_0 = 0
+template <int NX, int NU>
+void RiccatiIpm::stage_passes(const OcpQp& qp) {
+  const int n = dims_.horizon, nx = dims_.nx, nu = dims_.nu;
+  st_[n].p = st_[n].q;
+  for (int k = n - 1; k >= 0; --k) {
+    Stage& s = st_[k];
+    const Stage& next = st_[k + 1];
+    const auto A = view<NX, NX>(qp.A[k]);
+    const auto B = view<NX, NU>(qp.B[k]);
+    auto v = view<NX>(s.v);
+    v = view<NX>(next.p);
+    if (next.low_rank) apply_p(next, s.r_dyn, s.v);
+    else v.noalias() += view<NX, NX>(next.P) * view<NX>(s.r_dyn);
+    auto kff = view<NU>(s.kff);
+    kff = tail<NU>(s.q, nu);
+    add_transpose_times_vector(B, s.b_pattern, v, kff);
+    cholesky_solve_in_place(view<NU, NU>(s.L), view<NU>(s.L_inv_diag), kff);
+    kff = -kff;
+    if (k > 0) {
+      auto p = view<NX>(s.p);
+      p = head<NX>(s.q, nx);
+      add_transpose_times_vector(A, s.a_pattern, v, p);
+      p.noalias() += view<NU, NX>(s.Sbar).transpose() * kff;
+    }
+  }
+  st_[0].dz.head(nx).setZero();
+  for (int k = 0; k < n; ++k) {
+    Stage& s = st_[k];
+    Stage& next = st_[k + 1];
+    const auto A = view<NX, NX>(qp.A[k]);
+    const auto B = view<NX, NU>(qp.B[k]);
+    const auto dx = head<NX>(s.dz, nx);
+    auto du = tail<NU>(s.dz, nu);
+    du = view<NU>(s.kff);
+    du.noalias() += view<NU, NX>(s.K) * dx;
+    auto next_dx = head<NX>(next.dz, nx);
+    next_dx = view<NX>(s.r_dyn);
+    add_times_vector(A, s.a_pattern, dx, next_dx);
+    add_times_vector(B, s.b_pattern, du, next_dx);
+    next.dpi = next.p;
+    if (next.low_rank) apply_p(next, next.dz.head(nx), next.dpi);
+    else view<NX>(next.dpi).noalias() += view<NX, NX>(next.P) * next_dx;
   }
 }
 
 double RiccatiIpm::max_step() const {
   double alpha = kInf;  // the largest step that keeps the interior (> 1 allowed: the caller clips)
   auto limit = [&alpha](double value, double step) {
-    if (step < 0) alpha = std::min(alpha, -value / step);
+    if (step < 0 && -value > alpha * step) alpha = -value / step;  // -value / step < alpha, divided only then
   };
-  for (const Stage& s : st_)
-    for (std::size_t i = 0; i < s.rows.size(); ++i) {
+  for (const Stage& s : st_) {
+    const int m = static_cast<int>(s.rows.size());
+    for (int i = 0; i < m; ++i) {
       limit(s.t(i), s.dt(i));
       limit(s.lam(i), s.dlam(i));
-      if (s.rows[i].soft) {
-        limit(s.s(i), s.ds(i));
-        limit(s.nu(i), s.dnu(i));
-      }
     }
+    for (int i = s.n_hard; i < m; ++i) {
+      limit(s.s(i), s.ds(i));
+      limit(s.nu(i), s.dnu(i));
+    }
+  }
   return alpha;
 }
 
@@ -641,7 +794,8 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
   blocks_ = block_structured(qp);
   sol.z[0].head(nx) = qp.x_init;
   for (auto& p : sol.pi) p.setZero();
-  // a cold interior start: slacks of the rows at least 0.1 (soft rows take up what the start violates)
+  // a cold interior start: slacks of the rows at least 0.1 (soft rows take up what the start violates), the hard
+  // rows on the central path (t lambda the same for each)
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
     general_rows(qp, k, sol.z[k]);
@@ -655,7 +809,7 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
         s.nu(i) = std::max(rho - s.lam(i), 1e-3);
       } else {
         s.t(i) = std::max(c, 0.1);
-        s.lam(i) = 1.0;
+        s.lam(i) = settings_.start_complementarity > 0 ? settings_.start_complementarity / s.t(i) : 1.0;
       }
     }
   }
@@ -674,7 +828,7 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
     if (error < best_error) {
       best_error = error;
       since_best = 0;
-      save_best(sol);
+      if (error <= settings_.acceptable_tolerance) save_best(sol);  // only such a best is ever restored
     } else if (++since_best >= settings_.stall_iterations) {
       break;  // rounding has the upper hand: take the best below
     }
@@ -684,40 +838,37 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
     }
     // predictor (affine scaling)
     for (auto& s : st_) {
-      const auto m = static_cast<Eigen::Index>(s.rows.size());
+      const int m = static_cast<int>(s.rows.size()), nh = s.n_hard;
       s.r_lt.head(m) = s.t.head(m).cwiseProduct(s.lam.head(m));
-      s.r_ns.head(m) = s.s.head(m).cwiseProduct(s.nu.head(m));
+      s.r_ns.segment(nh, m - nh) = s.s.segment(nh, m - nh).cwiseProduct(s.nu.segment(nh, m - nh));
     }
     newton_direction(qp);
     const double alpha_aff = std::min(1.0, max_step());
     double comp_aff = 0.0;
-    for (const auto& s : st_)
-      for (std::size_t i = 0; i < s.rows.size(); ++i) {
-        comp_aff += (s.t(i) + alpha_aff * s.dt(i)) * (s.lam(i) + alpha_aff * s.dlam(i));
-        if (s.rows[i].soft) comp_aff += (s.s(i) + alpha_aff * s.ds(i)) * (s.nu(i) + alpha_aff * s.dnu(i));
-      }
+    for (const auto& s : st_) {
+      const int m = static_cast<int>(s.rows.size()), nh = s.n_hard;
+      for (int i = 0; i < m; ++i) comp_aff += (s.t(i) + alpha_aff * s.dt(i)) * (s.lam(i) + alpha_aff * s.dlam(i));
+      for (int i = nh; i < m; ++i) comp_aff += (s.s(i) + alpha_aff * s.ds(i)) * (s.nu(i) + alpha_aff * s.dnu(i));
+    }
     const double mu_aff = num_comp_ > 0 ? comp_aff / num_comp_ : 0.0;
     const double sigma = mu_ > 0 ? std::pow(std::clamp(mu_aff / mu_, 0.0, 1.0), 3) : 0.0;
     // corrector and centring on the same factorization
-    for (auto& s : st_)
-      for (std::size_t i = 0; i < s.rows.size(); ++i) {
-        s.r_lt(i) = s.t(i) * s.lam(i) + s.dt(i) * s.dlam(i) - sigma * mu_;
-        if (s.rows[i].soft) s.r_ns(i) = s.s(i) * s.nu(i) + s.ds(i) * s.dnu(i) - sigma * mu_;
-      }
+    for (auto& s : st_) {
+      const int m = static_cast<int>(s.rows.size()), nh = s.n_hard;
+      for (int i = 0; i < m; ++i) s.r_lt(i) = s.t(i) * s.lam(i) + s.dt(i) * s.dlam(i) - sigma * mu_;
+      for (int i = nh; i < m; ++i) s.r_ns(i) = s.s(i) * s.nu(i) + s.ds(i) * s.dnu(i) - sigma * mu_;
+    }
     newton_direction(qp);
     const double alpha = std::min(1.0, settings_.fraction_to_boundary * max_step());
     for (int k = 0; k <= n; ++k) {
       Stage& s = st_[k];
       sol.z[k] += alpha * s.dz;
       if (k > 0) sol.pi[k] += alpha * s.dpi;
-      for (std::size_t i = 0; i < s.rows.size(); ++i) {
-        s.t(i) += alpha * s.dt(i);
-        s.lam(i) += alpha * s.dlam(i);
-        if (s.rows[i].soft) {
-          s.s(i) += alpha * s.ds(i);
-          s.nu(i) += alpha * s.dnu(i);
-        }
-      }
+      const int m = static_cast<int>(s.rows.size()), nh = s.n_hard;
+      s.t.head(m) += alpha * s.dt.head(m);
+      s.lam.head(m) += alpha * s.dlam.head(m);
+      s.s.segment(nh, m - nh) += alpha * s.ds.segment(nh, m - nh);
+      s.nu.segment(nh, m - nh) += alpha * s.dnu.segment(nh, m - nh);
     }
     sol.z[0].head(nx) = qp.x_init;
   }

@@ -63,10 +63,18 @@ struct OcpQpSettings {
   double acceptable_tolerance = 1e-8;
   int stall_iterations = 5;  ///< iterations without a better error that count as a stall
   double fraction_to_boundary = 0.995;
+  /// t lambda of every hard row at the start (lambda = this / t, t the row's slack): a start on the central
+  /// path, where the first steps are long (with lambda = 1 a row far from its bound starts far from it: 8-11
+  /// iterations on the real-time iteration's QPs, 6-8 so; docs/ocp.md)
+  double start_complementarity = 0.0;
   /// Use the general rows by their nonzeros when G is at most half full (a team's rows each touch one agent's
-  /// joints and the input): the weighted G' W G of every Newton step then costs sum of nnz_i^2 instead of
-  /// ng nz^2. Off: always dense (the tests compare the two).
+  /// joints and the input) or has a few rows: the weighted G' W G of every Newton step then costs sum of
+  /// nnz_i^2 instead of ng nz^2. Off: always dense (the tests compare the two).
   bool sparse_rows = true;
+  /// Run the stage kernels compiled for the problem's sizes where there is one (the kinematic and the dynamic
+  /// agent, the two-agent teams: RiccatiIpm's constructor lists them). Off: the kernels sized at run time
+  /// (the tests compare the two).
+  bool fixed_size_kernels = true;
 };
 
 enum class QpStatus { solved, iteration_limit, numerical_failure };
@@ -110,12 +118,14 @@ class RiccatiIpm {
     bool sparse = false;
     void build(const MatrixXd& m);
   };
-  // The general rows G by row: row r's nonzeros are col/val[start[r] .. start[r+1]) (when sparse; capacity
-  // reserved: no allocation).
+  // The general rows G by row: row r's nonzeros are col/val[start[r] .. start[r+1]) (when by_rows: G at most
+  // half full, or at most kFewRows rows, whose dense products cost more in their set-up than in their
+  // arithmetic; capacity reserved: no allocation).
+  static constexpr int kFewRows = 4;
   struct RowPattern {
     std::vector<int> start, col;
     std::vector<double> val;
-    bool sparse = false;
+    bool by_rows = false;
     void build(const MatrixXd& g, int width, bool allowed);
   };
 
@@ -128,29 +138,41 @@ class RiccatiIpm {
     double beta;    // the bound
   };
   struct Stage {
-    std::vector<Row> rows;  // capacity reserved: no allocation when rebuilt
+    std::vector<Row> rows;  // the bounds, the hard general rows, the soft ones (capacity reserved: no allocation)
+    int n_bounds = 0, n_hard = 0;  // rows [0, n_bounds) are bounds, [n_bounds, n_hard) hard general rows
     Pattern a_pattern, b_pattern;
     RowPattern g_pattern;
     int g_width = 0;  // G's columns after these are zero (the rows of the state only): the products skip them
     VectorXd gv;      // G z at the iterate
     VectorXd t, lam, s, nu, dt, dlam, ds, dnu, w, rhs, r_t, r_s, r_lt, r_ns, c;
+    VectorXd lam_inv, nu_inv;  // 1 / lam, 1 / nu at the factorization (the Newton directions multiply)
     VectorXd r_z, q, dz, gz, wg;  // gz: G dz scratch; wg: per G row summed weight
-    VectorXd r_dyn, dpi, p, v, rbar, kff, tmp_x, tmp_u;
+    VectorXd r_dyn, dpi, p, v, kff, tmp_x, tmp_u;
     MatrixXd Ht, WG, P, PA, PB, Rbar, Sbar, K;
     // block form of P (blocks_): P = D + U M U' with D in P (its diagonal blocks; zero elsewhere), `rank`
     // columns of U; rank 0 and !low_rank: P is dense
     MatrixXd U, M, V, BU, BUM, Rinv;
     int rank = 0;
     bool low_rank = false;
-    Eigen::LLT<MatrixXd> llt;
+    MatrixXd L;           // Rbar = L L' (lower triangle; the upper is left as Rbar had it)
+    VectorXd L_inv_diag;  // 1 / L's diagonal
     VectorXd best_t, best_lam, best_s, best_nu;
   };
   void build_rows(const OcpQp& qp);
   void residuals(const OcpQp& qp, const OcpQpSolution& sol);
   bool factorize(const OcpQp& qp);
-  bool riccati(const OcpQp& qp, double delta);  // the recursion on Ht + delta I
+  // The recursion on Ht + delta I, and the Newton direction's passes over the stages, compiled for the
+  // stage sizes NX, NU (Eigen::Dynamic: any). The constructor picks the instance for its dimensions.
+  template <int NX, int NU>
+  bool riccati(const OcpQp& qp, double delta);
+  template <int NX, int NU>
+  void stage_passes(const OcpQp& qp);
+  template <int NX, int NU>
+  void stage_residuals(const OcpQp& qp, const OcpQpSolution& sol, int k);
+  bool (RiccatiIpm::*riccati_)(const OcpQp&, double) = nullptr;
+  void (RiccatiIpm::*stage_passes_)(const OcpQp&) = nullptr;
+  void (RiccatiIpm::*stage_residuals_)(const OcpQp&, const OcpQpSolution&, int) = nullptr;
   bool riccati_stage_blocks(const OcpQp& qp, int k, double delta);  // stage k from P_{k+1} = D + U M U'
-  bool factor_rbar(Stage& s);
   void apply_p(const Stage& s, const Eigen::Ref<const VectorXd>& v, Eigen::Ref<VectorXd> out) const;  // out += P v
   bool block_structured(const OcpQp& qp) const;  // the data have the blocks' structure (dims_.state_blocks)
   void newton_direction(const OcpQp& qp);  // uses r_lt, r_ns of each stage
@@ -165,7 +187,6 @@ class RiccatiIpm {
   void g_transpose_subtract(const OcpQp& qp, int k, const VectorXd& v, Out&& out) const;
   void add_g_gram(const OcpQp& qp, int k, const VectorXd& w, MatrixXd& out);
   double row_value(int k, const Row& r, const VectorXd& z) const;  // c of a row at z (general rows: from gv)
-  double row_direction(int k, const Row& r, const VectorXd& dz) const;  // a' dz (general rows: from gz)
 
   OcpQpDims dims_;
   OcpQpSettings settings_;
