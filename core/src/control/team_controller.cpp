@@ -37,6 +37,7 @@ SolverSettings solver_settings(const scenario::Scenario& sc) {
   // the real-time iteration takes one Gauss-Newton step per sample (as acados' RTI); converged SQP the exact
   // Hessian (quadratic convergence)
   s.sqp.hessian = s.kind == ocp::SolverKind::rti ? ocp::SqpHessian::gauss_newton : ocp::SqpHessian::exact;
+  if (s.kind == ocp::SolverKind::rti) s.sqp.qp = ocp::real_time_qp_settings();
   return s;
 }
 

@@ -820,7 +820,7 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
   for (sol.iterations = 0; sol.iterations < settings_.max_iterations; ++sol.iterations) {
     residuals(qp, sol);
     const double error = kkt_error();
-    if (error <= settings_.tolerance) {
+    if (converged()) {
       sol.status = QpStatus::solved;
       residuals_fresh = true;
       break;

@@ -28,6 +28,12 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
+OcpQpSettings real_time_qp_settings() {
+  OcpQpSettings s;
+  s.start_complementarity = 1.0;
+  return s;
+}
+
 SqpSolver::SqpSolver(const StageProblem& problem, SqpSettings settings)
     : problem_(problem),
       settings_(settings),

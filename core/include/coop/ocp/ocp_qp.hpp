@@ -56,16 +56,16 @@ struct OcpQp {
 
 struct OcpQpSettings {
   int max_iterations = 60;
-  double tolerance = 1e-10;  ///< on the primal residuals (inf-norm), the mean complementarity, and on the dual
-                             ///< residuals relative to max(1, |h|_inf, rho)
+  double tolerance = 1e-10;  ///< on the mean complementarity and on the dual residuals relative to
+                             ///< max(1, |h|_inf, rho)
+  double primal_tolerance = 1e-10;  ///< on the primal residuals (inf-norm): the dynamics and the rows
   /// When rounding stalls the iterations short of `tolerance` (degenerate active rows: the eliminated weights
   /// reach 1e16), the best iterate is returned as solved if its error is below this.
   double acceptable_tolerance = 1e-8;
   int stall_iterations = 5;  ///< iterations without a better error that count as a stall
   double fraction_to_boundary = 0.995;
-  /// t lambda of every hard row at the start (lambda = this / t, t the row's slack): a start on the central
-  /// path, where the first steps are long (with lambda = 1 a row far from its bound starts far from it: 8-11
-  /// iterations on the real-time iteration's QPs, 6-8 so; docs/ocp.md)
+  /// > 0: every hard row starts at t lambda = this (lambda = this / t, t the row's slack), on the central
+  /// path; 0: lambda = 1 (docs/ocp.md: the iterations each takes)
   double start_complementarity = 0.0;
   /// Use the general rows by their nonzeros when G is at most half full (a team's rows each touch one agent's
   /// joints and the input) or has a few rows: the weighted G' W G of every Newton step then costs sum of
@@ -178,6 +178,9 @@ class RiccatiIpm {
   void newton_direction(const OcpQp& qp);  // uses r_lt, r_ns of each stage
   double max_step() const;
   double kkt_error() const { return std::max({residual_, dual_residual_ / dual_scale_, mu_}); }
+  bool converged() const {
+    return residual_ <= settings_.primal_tolerance && std::max(dual_residual_ / dual_scale_, mu_) <= settings_.tolerance;
+  }
   void save_best(const OcpQpSolution& sol);
   void restore_best(OcpQpSolution& sol);
   void general_rows(const OcpQp& qp, int k, const VectorXd& z);  // stage k's gv = G z

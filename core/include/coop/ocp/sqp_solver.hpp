@@ -46,6 +46,13 @@ struct SqpSettings {
   OcpQpSettings qp;
 };
 
+/// The QP settings of a real-time iteration: optimality (dual residuals and complementarity) to 1e-6, the
+/// dynamics and rows to 1e-9, from the central path (lambda = 1 / t). One RTI step is one Newton step of the
+/// NLP, whose own error is far above 1e-6; the rows and the dynamics are held as tightly as the plan's
+/// acceptance needs (kHardRowTolerance). 10-11 -> 4-7 interior-point iterations (docs/ocp.md: the closed
+/// loops and the runs' figures against 1e-10).
+OcpQpSettings real_time_qp_settings();
+
 class SqpSolver : public OcpSolver {
  public:
   SqpSolver(const StageProblem& problem, SqpSettings settings = {});
