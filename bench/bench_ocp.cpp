@@ -99,7 +99,8 @@ BENCHMARK(BM_DnmpcTeam8)->Apply(short_horizon)->Iterations(1)->Unit(benchmark::k
 // The real-time iteration split into preparation and feedback (as the DDS participants run it): per step, what
 // is left on the chain once the state (and the leader's plan) is in, against the same controllers unsplit, in
 // one run (both plan the same, to the bit). Counters: unsplit_ms / feedback_ms / prepare_ms (medians of the
-// chain: the leader's and the follower's summed; CNMPC: its one solve). Argument: horizon.
+// chain: the leader's and the follower's summed; CNMPC: its one solve); DNMPC also each agent's own:
+// leader_ms / follower_ms (unsplit), leader_feedback_ms / follower_feedback_ms. Argument: horizon.
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
@@ -116,24 +117,32 @@ void BM_RtiSplitDnmpc522(benchmark::State& state) {
   auto sc = coop::scenario::load_scenario(std::string(COOP_SOURCE_DIR) + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml");
   sc.controller.solver = coop::ocp::SolverKind::rti;
   sc.horizon = static_cast<int>(state.range(0));
-  std::vector<double> unsplit, feedback, prepare;
+  std::vector<double> unsplit, feedback, prepare, leader_ms, follower_ms, leader_feedback, follower_feedback;
   for (auto _ : state) {
     coop::control::DnmpcAgent leader(sc, 0), follower(sc, 1), leader_u(sc, 0), follower_u(sc, 1);
     std::vector<Eigen::VectorXd> q = {sc.agents[0].initial, sc.agents[1].initial};
     for (int k = 0; k < sc.steps(); ++k) {
       auto t0 = Clock::now();
       leader_u.step(q[0], nullptr, {});
+      const double leader_whole = ms_since(t0);
       const auto plan_u = leader_u.object_plan();
+      const auto t1 = Clock::now();
       follower_u.step(q[1], &plan_u, {});
-      const double whole = ms_since(t0);
+      const double follower_whole = ms_since(t1), whole = ms_since(t0);
       t0 = Clock::now();
       const auto& lp = leader.step(q[0], nullptr, {});
+      const double leader_fed = ms_since(t0);
       const auto plan = leader.object_plan();
+      const auto t2 = Clock::now();
       const auto& fp = follower.step(q[1], &plan, {});
-      const double fed = ms_since(t0);
+      const double follower_fed = ms_since(t2), fed = ms_since(t0);
       if (k > 0) {  // the first step is Ipopt's cold start
         unsplit.push_back(whole);
         feedback.push_back(fed);
+        leader_ms.push_back(leader_whole);
+        follower_ms.push_back(follower_whole);
+        leader_feedback.push_back(leader_fed);
+        follower_feedback.push_back(follower_fed);
       }
       q[0] += sc.sampling_time_s * lp.inputs[0];
       q[1] += sc.sampling_time_s * fp.inputs[0];
@@ -144,6 +153,10 @@ void BM_RtiSplitDnmpc522(benchmark::State& state) {
     }
   }
   report_split(state, unsplit, feedback, prepare);
+  state.counters["leader_ms"] = coop::run::stats_of(leader_ms).median;
+  state.counters["follower_ms"] = coop::run::stats_of(follower_ms).median;
+  state.counters["leader_feedback_ms"] = coop::run::stats_of(leader_feedback).median;
+  state.counters["follower_feedback_ms"] = coop::run::stats_of(follower_feedback).median;
 }
 
 void BM_RtiSplitCnmpc521(benchmark::State& state) {

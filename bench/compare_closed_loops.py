@@ -2,13 +2,15 @@
 """The closed loops of two builds side by side: every scenario in scenarios/ run in process (lock-step, the
 plant without devices) by each build's `coop run`, and the largest difference of their trajectories (states,
 inputs, object poses, plans, each controller's status and solver: every column of trajectory.csv but time and
-the solvers' timing and iteration counts) printed per scenario. A solver change that
+the solvers' timing and iteration counts) printed per scenario, with the figures a user reads beside it
+(convergence time, closest approach, largest grasp error, steps handed to Ipopt after the start-up). A solver change that
 keeps the closed loops must leave every one within the tolerance; exit 1 names those that are not.
 
   bench/compare_closed_loops.py BASE_BUILD/bin/coop NEW_BUILD/bin/coop [--tolerance 1e-8] [SCENARIO ...]
 """
 import argparse
 import csv
+import json
 import pathlib
 import subprocess
 import sys
@@ -23,7 +25,17 @@ def run(coop, scenario, out):
     if not (out / "trajectory.csv").exists():
         raise RuntimeError(f"{coop} {scenario.name}: exit {done.returncode}: {done.stderr.strip()}")
     with open(out / "trajectory.csv") as f:
-        return list(csv.reader(f))
+        rows = list(csv.reader(f))
+    with open(out / "summary.json") as f:
+        return rows, json.load(f)
+
+
+def figures(summary):
+    """The run's figures a user reads: when it converged, how close the object came, the largest grasp error,
+    the steps handed to Ipopt after the start-up."""
+    ipopt = sum(counts.get("ipopt", 0) - 1 for counts in summary["solver_steps"].values())
+    return (summary["converged_at_s"], summary["min_obstacle_clearance"], summary["max_grasp_error"]["position"],
+            ipopt)
 
 
 def difference(a, b):
@@ -47,6 +59,12 @@ def difference(a, b):
     return worst, where
 
 
+def pair(a, b):
+    """base / new, one value when they print the same"""
+    text = [("-" if v is None else f"{v:.6g}") for v in (a, b)]
+    return text[0] if text[0] == text[1] else f"{text[0]} / {text[1]}"
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("base")
@@ -58,10 +76,13 @@ def main():
     failed = []
     with tempfile.TemporaryDirectory(prefix="coop-closed-loops-") as tmp:
         for i, scenario in enumerate(scenarios):
-            a = run(args.base, scenario, pathlib.Path(tmp) / f"{i}-base")
-            b = run(args.new, scenario, pathlib.Path(tmp) / f"{i}-new")
+            a, sa = run(args.base, scenario, pathlib.Path(tmp) / f"{i}-base")
+            b, sb = run(args.new, scenario, pathlib.Path(tmp) / f"{i}-new")
             worst, where = difference(a, b)
-            print(f"{scenario.name:45s} {len(a) - 1:5d} samples  max |difference| {worst:.2e}  {where}")
+            (ta, ca, ga, ia), (tb, cb, gb, ib) = figures(sa), figures(sb)
+            print(f"{scenario.name:40s} {len(a) - 1:4d} samples  max |difference| {worst:.1e} ({where})  "
+                  f"converged at {pair(ta, tb)} s, clearance {pair(ca, cb)} m, grasp {pair(ga, gb)} m, "
+                  f"steps to Ipopt {pair(ia, ib)}")
             if not worst <= args.tolerance:
                 failed.append(scenario.name)
     if failed:
