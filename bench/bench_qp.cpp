@@ -3,7 +3,8 @@
 // process, the RTI): at every 10th step the controller's problem and plan are copied into a fresh RTI solver,
 // which solves that step once, and of those QPs the one that took the interior-point method the most
 // iterations is benchmarked (the obstacle row binding: the hardest of the run); "free" is the first of them
-// (step 10, no row near). Counters: ipm_iterations; the tolerance rows solve the same QP to 1e-8 and 1e-6.
+// (step 10, no row near). Counters: ipm_iterations; the tolerance rows solve the same QP to 1e-8 and 1e-6,
+// the last rows from the real-time iteration's start (ocp::real_time_qp_settings()).
 // Run: build/bench/bench_qp --benchmark_counters_tabular=true   (docs/ocp.md has the table)
 #include <benchmark/benchmark.h>
 
@@ -116,8 +117,8 @@ const CapturedQps& team_qps(int horizon) {
   return cache[horizon];
 }
 
-void solve_qp(benchmark::State& state, const OcpQp& qp, double tolerance) {
-  coop::ocp::OcpQpSettings settings;
+void solve_qp(benchmark::State& state, const OcpQp& qp, double tolerance, bool centred) {
+  coop::ocp::OcpQpSettings settings = centred ? coop::ocp::real_time_qp_settings() : coop::ocp::OcpQpSettings{};
   settings.tolerance = tolerance;
   settings.acceptable_tolerance = std::max(settings.acceptable_tolerance, tolerance);
   RiccatiIpm ipm(qp.dims, settings);
@@ -129,19 +130,23 @@ void solve_qp(benchmark::State& state, const OcpQp& qp, double tolerance) {
   state.counters["ipm_iterations"] = sol.iterations;
 }
 
-// arguments: horizon, which QP (0 free, 1 hardest), tolerance exponent (10: 1e-10, the default)
+// arguments: horizon, which QP (0 free, 1 hardest), tolerance exponent (10: 1e-10, the default), and last
+// (where 1) the real-time iteration's settings (ocp::real_time_qp_settings(): its start on the central path)
 void qp_args(benchmark::internal::Benchmark* b) {
   for (int horizon : {3, 10, 20, 40})
-    for (int which : {0, 1}) b->Args({horizon, which, 10});
+    for (int which : {0, 1}) b->Args({horizon, which, 10, 0});
   for (int horizon : {3, 10, 20, 40})
-    for (int tol : {8, 6}) b->Args({horizon, 1, tol});
+    for (int tol : {8, 6}) b->Args({horizon, 1, tol, 0});
+  for (int horizon : {3, 10, 20, 40})
+    for (int which : {0, 1}) b->Args({horizon, which, 10, 1});
 }
 
 void run(benchmark::State& state, const CapturedQps& c) {
   const bool hardest = state.range(1) == 1;
+  const bool centred = state.range(3) == 1;
   state.SetLabel(std::string(hardest ? "hardest, step " + std::to_string(c.hardest_step) : "free, step 10") + ", tol 1e-" +
-                 std::to_string(state.range(2)));
-  solve_qp(state, hardest ? *c.hardest : *c.free, std::pow(10.0, -static_cast<double>(state.range(2))));
+                 std::to_string(state.range(2)) + (centred ? ", central start" : ""));
+  solve_qp(state, hardest ? *c.hardest : *c.free, std::pow(10.0, -static_cast<double>(state.range(2))), centred);
 }
 
 void BM_QpDnmpc522Leader(benchmark::State& state) { run(state, leader_qps(static_cast<int>(state.range(0)))); }
