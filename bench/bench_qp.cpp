@@ -1,6 +1,6 @@
-// The QP solver alone (ocp::RiccatiIpm) on the QPs the real-time iteration solves: the 5.2.2 DNMPC leader's
-// and the 5.2.1 CNMPC's, at horizons 3, 10, 20 and 40. Each QP is taken from the closed loop (lock-step, in
-// process, the RTI): at every 10th step the controller's problem and plan are copied into a fresh RTI solver,
+// The QP solver alone (ocp::RiccatiIpm) on the QPs the real-time iteration solves: the 5.2.2 DNMPC leader's,
+// its follower's and the 5.2.1 CNMPC's, at horizons 3, 10, 20 and 40. Each QP is taken from the closed loop
+// (lock-step, in process, the RTI): at every 10th step the controller's problem and plan are copied into a fresh RTI solver,
 // which solves that step once, and of those QPs the one that took the interior-point method the most
 // iterations is benchmarked (the obstacle row binding: the hardest of the run); "free" is the first of them
 // (step 10, no row near). Counters: ipm_iterations; the tolerance rows solve the same QP to 1e-8 and 1e-6,
@@ -89,6 +89,29 @@ const CapturedQps& leader_qps(int horizon) {
   return cache[horizon];
 }
 
+// the 5.2.2 follower's QPs, by horizon (its problem holds the leader's plan of the cycle before)
+const CapturedQps& follower_qps(int horizon) {
+  static std::map<int, CapturedQps> cache;
+  if (!cache.count(horizon)) {
+    const auto sc = scenario_at("thesis-5.2.2-kinematic-dnmpc.yaml", horizon);
+    const auto settings = coop::control::solver_settings(sc).sqp;
+    coop::control::DnmpcAgent leader(sc, 0), follower(sc, 1);
+    std::vector<Eigen::VectorXd> q = {sc.agents[0].initial, sc.agents[1].initial};
+    coop::control::Plan last;
+    cache[horizon] = capture(sc, [&](int k) {
+      std::unique_ptr<OcpQp> qp;
+      if (k > 0 && k % 10 == 0) qp = std::make_unique<OcpQp>(qp_of(follower.problem(), last, q[1], settings));
+      const auto leader_plan = leader.step(q[0], nullptr, {});
+      const auto object_plan = leader.object_plan();
+      last = follower.step(q[1], &object_plan, {});
+      q[0] += sc.sampling_time_s * leader.command(leader_plan, q[0]);
+      q[1] += sc.sampling_time_s * follower.command(last, q[1]);
+      return qp;
+    });
+  }
+  return cache[horizon];
+}
+
 // the CNMPC's state of the agents' joints: the mean implied object pose, then each agent's q
 Eigen::VectorXd team_state(const coop::control::TeamProblem& problem, const std::vector<Eigen::VectorXd>& q) {
   Eigen::VectorXd x(problem.state_dim());
@@ -150,8 +173,10 @@ void run(benchmark::State& state, const CapturedQps& c) {
 }
 
 void BM_QpDnmpc522Leader(benchmark::State& state) { run(state, leader_qps(static_cast<int>(state.range(0)))); }
+void BM_QpDnmpc522Follower(benchmark::State& state) { run(state, follower_qps(static_cast<int>(state.range(0)))); }
 void BM_QpCnmpc521(benchmark::State& state) { run(state, team_qps(static_cast<int>(state.range(0)))); }
 BENCHMARK(BM_QpDnmpc522Leader)->Apply(qp_args)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_QpDnmpc522Follower)->Apply(qp_args)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_QpCnmpc521)->Apply(qp_args)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
