@@ -326,6 +326,9 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     s.L_inv_diag.setZero(nu);
     best_z_.push_back(VectorXd::Zero(nz));
     best_pi_.push_back(VectorXd::Zero(nx));
+    previous_rows_.emplace_back();
+    previous_rows_.back().reserve(cap);
+    for (auto* v : {&previous_t_, &previous_lam_, &previous_s_, &previous_nu_}) v->push_back(VectorXd::Zero(cap));
   }
 }
 
@@ -777,9 +780,51 @@ double RiccatiIpm::max_step() const {
   return alpha;
 }
 
-QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
+void RiccatiIpm::warm_start(const OcpQp& qp, OcpQpSolution& sol) {
+  const int n = dims_.horizon;
+  const double floor = settings_.warm_start_floor, rho = qp.soft_penalty;
+  for (int k = 1; k < n; ++k) sol.pi[k] = sol.pi[k + 1];
+  for (int k = 0; k <= n; ++k) {
+    Stage& s = st_[k];
+    const int from = std::min(k + 1, n);  // the stage this one was
+    const std::vector<Row>& old = previous_rows_[from];
+    general_rows(qp, k, sol.z[k]);
+    std::size_t j = 0;  // both row lists are ordered alike (kind, then index, lower side first)
+    for (std::size_t i = 0; i < s.rows.size(); ++i) {
+      const Row& r = s.rows[i];
+      const double c = row_value(k, r, sol.z[k]);
+      auto same = [&r](const Row& o) { return o.general == r.general && o.soft == r.soft && o.idx == r.idx && o.sign == r.sign; };
+      std::size_t m = j;
+      while (m < old.size() && !same(old[m])) ++m;
+      const bool found = m < old.size();
+      if (found) j = m + 1;
+      if (r.soft) {
+        s.s(i) = std::max({found ? previous_s_[from](m) : 0.1, floor, floor - c});
+        s.t(i) = c + s.s(i);
+        s.lam(i) = found ? std::clamp(previous_lam_[from](m), floor, rho - floor) : std::min(1.0, 0.5 * rho);
+        s.nu(i) = std::max(rho - s.lam(i), floor);
+      } else {
+        s.t(i) = std::max(c, floor);
+        s.lam(i) = found ? std::max(previous_lam_[from](m), floor) : settings_.start_complementarity > 0 ? settings_.start_complementarity / s.t(i) : 1.0;
+      }
+    }
+  }
+}
+
+QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
   const int n = dims_.horizon, nx = dims_.nx;
   const double rho = qp.soft_penalty;
+  const bool warm = start == QpStart::previous_moved_on && has_previous_;
+  if (warm)
+    for (int k = 0; k <= n; ++k) {
+      Stage& s = st_[k];
+      std::swap(previous_rows_[k], s.rows);
+      previous_t_[k].swap(s.t);
+      previous_lam_[k].swap(s.lam);
+      previous_s_[k].swap(s.s);
+      previous_nu_[k].swap(s.nu);
+    }
+  has_previous_ = false;
   build_rows(qp);
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
@@ -793,10 +838,11 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
   }
   blocks_ = block_structured(qp);
   sol.z[0].head(nx) = qp.x_init;
-  for (auto& p : sol.pi) p.setZero();
+  if (warm) warm_start(qp, sol);
+  else for (auto& p : sol.pi) p.setZero();
   // a cold interior start: slacks of the rows at least 0.1 (soft rows take up what the start violates), the hard
   // rows on the central path (t lambda the same for each)
-  for (int k = 0; k <= n; ++k) {
+  for (int k = 0; k <= n && !warm; ++k) {
     Stage& s = st_[k];
     general_rows(qp, k, sol.z[k]);
     for (std::size_t i = 0; i < s.rows.size(); ++i) {
@@ -876,6 +922,7 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol) {
     restore_best(sol);
     sol.status = QpStatus::solved;
   }
+  has_previous_ = sol.status == QpStatus::solved;
   // the residuals of the returned iterate, each on its own
   if (!residuals_fresh) residuals(qp, sol);
   sol.residuals = {dual_residual_ / dual_scale_, equality_residual_, inequality_residual_, mu_};

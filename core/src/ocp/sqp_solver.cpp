@@ -113,9 +113,11 @@ void SqpSolver::set_guess(const StageTrajectory& guess) {
     else if (guess.rows.at(k).size() == row_mult_[k].size()) row_mult_[k] = guess.rows[k];
     else throw Error("SqpSolver::set_guess: row multipliers of stage " + std::to_string(k) + " have the wrong size");
   prepared_ = false;
+  moved_on_ = false;
 }
 
 void SqpSolver::shift() {
+  moved_on_ = true;
   const int n = horizon_;
   for (int k = 0; k + 1 < n; ++k) {
     x_[k] = x_[k + 1];
@@ -302,7 +304,9 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state) {
       if (prepared_blocks) set_qp_hessians(true, 0, 0);
       else set_qp_hessians(convexified);
       for (auto& z : qp_solution_.z) z.setZero();
-      qs = ipm_.solve(qp_, qp_solution_);
+      // the real-time iteration's first QP of a step: from the last step's QP moved on, as the iterate was
+      const bool moved_on = settings_.warm_start_qp && mode == SqpMode::real_time_iteration && it == 0 && first_pass && moved_on_;
+      qs = ipm_.solve(qp_, qp_solution_, moved_on ? QpStart::previous_moved_on : QpStart::cold);
       qp_iterations_ += qp_solution_.iterations;
       if (qs == QpStatus::solved) {
         step = 0.0;

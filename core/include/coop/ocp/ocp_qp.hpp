@@ -75,9 +75,18 @@ struct OcpQpSettings {
   /// agent, the two-agent teams: RiccatiIpm's constructor lists them). Off: the kernels sized at run time
   /// (the tests compare the two).
   bool fixed_size_kernels = true;
+  /// A warm start's least slack and multiplier (QpStart::previous_moved_on): off the boundary, where an
+  /// interior point's first steps would be cut short (0.1: 5.3 iterations a real-time step on 5.2.2, 6.0
+  /// cold; 1e-3 and below: more steps handed to Ipopt; docs/ocp.md).
+  double warm_start_floor = 0.1;
 };
 
 enum class QpStatus { solved, iteration_limit, numerical_failure };
+
+/// Where a solve starts. `cold`: an interior point of its own (OcpQpSettings::start_complementarity);
+/// `previous_moved_on`: the last solved QP's slacks and multipliers moved one stage earlier (the real-time
+/// iteration's shift), each at least OcpQpSettings::warm_start_floor, a row the last QP lacked cold.
+enum class QpStart { cold, previous_moved_on };
 std::string to_string(QpStatus s);
 
 /// The solution: primal z_k, dynamics multipliers pi_k (k = 1 .. N; pi_0 unused), and per stage the
@@ -105,7 +114,7 @@ class RiccatiIpm {
  public:
   explicit RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings = {});
   /// Solves `qp` from a cold interior point; `sol.z` on entry is the primal start (x_0 is taken from x_init).
-  QpStatus solve(const OcpQp& qp, OcpQpSolution& sol);
+  QpStatus solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start = QpStart::cold);
 
   // A dynamics block by its nonzeros when it is sparse (at most half full: the double integrators of the
   // dynamic DNMPC, the identities of the kinematic one), else used dense. Capacity reserved: no allocation.
@@ -204,6 +213,11 @@ class RiccatiIpm {
   bool blocks_ = false;           // this solve keeps P in block form
   int max_rank_ = 0;              // beyond this rank P is made dense
   std::vector<VectorXd> best_z_, best_pi_;
+  // the last solve's rows and their slacks and multipliers (a warm start's source; swapped in, no copies)
+  std::vector<std::vector<Row>> previous_rows_;
+  std::vector<VectorXd> previous_t_, previous_lam_, previous_s_, previous_nu_;
+  bool has_previous_ = false;  // the last solve was solved
+  void warm_start(const OcpQp& qp, OcpQpSolution& sol);
 };
 
 }  // namespace coop::ocp

@@ -41,6 +41,10 @@ struct SqpSettings {
   /// trouble (and the controller's Ipopt solves it); each costs one linearization and one QP.
   int rti_corrections = 2;
   double hessian_floor = 1e-6;        ///< smallest eigenvalue of a stage's Hessian block in the QP
+  /// Real-time iteration: a step's first QP starts from the last step's QP moved on (QpStart::
+  /// previous_moved_on) instead of cold. Off: the followers' steps 1.2-1.4x shorter, but a follower with a
+  /// frozen leader plan had 11 of 20 QPs stall at complementarity 0.5 (docs/ocp.md).
+  bool warm_start_qp = false;
   double max_wall_time_s = 1.0;       ///< converged mode: budget of one solve
   SqpHessian hessian = SqpHessian::exact;
   OcpQpSettings qp;
@@ -121,6 +125,7 @@ class SqpSolver : public OcpSolver {
   int qp_iterations_ = 0;
   bool has_solution_ = false;
   bool prepared_ = false;                       // stages k >= 1 of the first QP are built
+  bool moved_on_ = false;                       // shift() since set_guess(): the last QP moved on warm-starts
   unsigned long prepared_values_ = 0, prepared_derivatives_ = 0;  // the problem's parameter versions then
 };
 
