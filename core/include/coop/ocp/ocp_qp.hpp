@@ -82,12 +82,13 @@ struct OcpQpSettings {
 };
 
 enum class QpStatus { solved, iteration_limit, numerical_failure };
+std::string to_string(QpStatus s);
 
 /// Where a solve starts. `cold`: an interior point of its own (OcpQpSettings::start_complementarity);
 /// `previous_moved_on`: the last solved QP's slacks and multipliers moved one stage earlier (the real-time
-/// iteration's shift), each at least OcpQpSettings::warm_start_floor, a row the last QP lacked cold.
+/// iteration's shift), each at least OcpQpSettings::warm_start_floor, a row the last QP lacked cold (and
+/// cold after a solve that was not solved).
 enum class QpStart { cold, previous_moved_on };
-std::string to_string(QpStatus s);
 
 /// The solution: primal z_k, dynamics multipliers pi_k (k = 1 .. N; pi_0 unused), and per stage the
 /// multipliers of the general rows in the NLP's sign (upper side minus lower side: d(f)/d(g_hi)) and the
@@ -113,7 +114,8 @@ struct OcpQpSolution {
 class RiccatiIpm {
  public:
   explicit RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings = {});
-  /// Solves `qp` from a cold interior point; `sol.z` on entry is the primal start (x_0 is taken from x_init).
+  /// Solves `qp` from `start`'s interior point; `sol.z` on entry is the primal start (x_0 is taken from
+  /// x_init).
   QpStatus solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start = QpStart::cold);
 
   // A dynamics block by its nonzeros when it is sparse (at most half full: the double integrators of the
