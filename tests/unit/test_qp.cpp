@@ -259,9 +259,9 @@ TEST(RiccatiIpm, RowsByTheirNonzerosGiveTheDenseSolution) {
 
 // The stage kernels compiled for the problem's sizes (OcpQpSettings::fixed_size_kernels) against those sized
 // at run time, at each compiled size, with dense dynamics and with the kinematic agent's identity (by its
-// nonzeros). The two round differently, and a QP solved to 1e-10 pins its objective but not always its
-// solution (the 12 x 6 one with A = I: 4e-7 apart on aarch64, 2e-9 on x86-64): the same objective to 1e-9,
-// the solution to 1e-6 within two iterations, and Ipopt's.
+// nonzeros). The two round differently, and a QP solved to 1e-10 does not always pin its solution that
+// closely (the 12 x 6 one with A = I: solutions 4e-7 and objectives 5e-9 apart, relative, on aarch64; 2e-9
+// and 1e-12 on x86-64): the same objective to 1e-7, the solution to 1e-6 within two iterations, and Ipopt's.
 TEST(RiccatiIpm, FixedSizeKernelsGiveTheRunTimeSizedSolution) {
   std::mt19937 rng(23);
   OcpQpSettings run_time;
@@ -275,7 +275,7 @@ TEST(RiccatiIpm, FixedSizeKernelsGiveTheRunTimeSizedSolution) {
       ASSERT_EQ(sized.solve(qp, b), QpStatus::solved) << what << ": " << b.residuals.to_string();
       ASSERT_EQ(fixed.solve(qp, a), QpStatus::solved) << what << ": " << a.residuals.to_string();
       EXPECT_NEAR(a.iterations, b.iterations, 2) << what;
-      EXPECT_NEAR(objective(qp, a), objective(qp, b), 1e-9 * std::max(1.0, std::abs(objective(qp, b)))) << what;
+      EXPECT_NEAR(objective(qp, a), objective(qp, b), 1e-7 * std::max(1.0, std::abs(objective(qp, b)))) << what;
       for (int k = 0; k <= qp.dims.horizon; ++k)
         EXPECT_LE((a.z[k] - b.z[k]).lpNorm<Eigen::Infinity>(), 1e-6) << what << ", stage " << k;
       expect_same_as_ipopt(qp, 1e-6);
