@@ -279,11 +279,11 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
   };
   using Fixed6 = std::integral_constant<int, 6>;
   using Fixed5 = std::integral_constant<int, 5>;
-  if (!settings.fixed_size_kernels) use(std::integral_constant<int, Eigen::Dynamic>{}, std::integral_constant<int, Eigen::Dynamic>{});
-  else if (nx == 6 && nu == 6) use(Fixed6{}, Fixed6{});
-  else if (nx == 12 && nu == 6) use(std::integral_constant<int, 12>{}, Fixed6{});
-  else if (nx == 17 && nu == 5) use(std::integral_constant<int, 17>{}, Fixed5{});
-  else if (nx == 22 && nu == 5) use(std::integral_constant<int, 22>{}, Fixed5{});
+  const bool fixed = settings.fixed_size_kernels;
+  if (fixed && nx == 6 && nu == 6) use(Fixed6{}, Fixed6{});
+  else if (fixed && nx == 12 && nu == 6) use(std::integral_constant<int, 12>{}, Fixed6{});
+  else if (fixed && nx == 17 && nu == 5) use(std::integral_constant<int, 17>{}, Fixed5{});
+  else if (fixed && nx == 22 && nu == 5) use(std::integral_constant<int, 22>{}, Fixed5{});
   else use(std::integral_constant<int, Eigen::Dynamic>{}, std::integral_constant<int, Eigen::Dynamic>{});
   rank_scratch_a_.setZero(nx);
   rank_scratch_b_.setZero(nx);
@@ -302,9 +302,8 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     s.gz.setZero(ng);
     s.gv.setZero(ng);
     s.wg.setZero(ng);
-    for (VectorXd* v : {&s.r_dyn, &s.dpi, &s.p, &s.v, &s.tmp_x}) v->setZero(nx);
+    for (VectorXd* v : {&s.r_dyn, &s.dpi, &s.p, &s.v}) v->setZero(nx);
     s.kff.setZero(nu);
-    s.tmp_u.setZero(nu);
     s.Ht.setZero(nz, nz);
     s.WG.setZero(ng, nz);
     s.P.setZero(nx, nx);
@@ -780,6 +779,29 @@ double RiccatiIpm::max_step() const {
   return alpha;
 }
 
+// a cold interior start: slacks of the rows at least 0.1 (soft rows take up what the start violates), the hard
+// rows on the central path (t lambda the same for each) or at lambda = 1
+void RiccatiIpm::cold_start_row(Stage& s, std::size_t i, double c, double rho) const {
+  if (s.rows[i].soft) {
+    s.s(i) = std::max(0.1, 0.1 - c);
+    s.t(i) = c + s.s(i);
+    s.lam(i) = std::min(1.0, 0.5 * rho);
+    s.nu(i) = std::max(rho - s.lam(i), 1e-3);
+  } else {
+    s.t(i) = std::max(c, 0.1);
+    s.lam(i) = settings_.start_complementarity > 0 ? settings_.start_complementarity / s.t(i) : 1.0;
+  }
+}
+
+void RiccatiIpm::cold_start(const OcpQp& qp, OcpQpSolution& sol) {
+  for (auto& p : sol.pi) p.setZero();
+  for (int k = 0; k <= dims_.horizon; ++k) {
+    Stage& s = st_[k];
+    general_rows(qp, k, sol.z[k]);
+    for (std::size_t i = 0; i < s.rows.size(); ++i) cold_start_row(s, i, row_value(k, s.rows[i], sol.z[k]), qp.soft_penalty);
+  }
+}
+
 void RiccatiIpm::warm_start(const OcpQp& qp, OcpQpSolution& sol) {
   const int n = dims_.horizon;
   const double floor = settings_.warm_start_floor, rho = qp.soft_penalty;
@@ -798,14 +820,16 @@ void RiccatiIpm::warm_start(const OcpQp& qp, OcpQpSolution& sol) {
       while (m < old.size() && !same(old[m])) ++m;
       const bool found = m < old.size();
       if (found) j = m + 1;
-      if (r.soft) {
-        s.s(i) = std::max({found ? previous_s_[from](m) : 0.1, floor, floor - c});
+      if (!found) {
+        cold_start_row(s, i, c, rho);
+      } else if (r.soft) {
+        s.s(i) = std::max({previous_s_[from](m), floor, floor - c});
         s.t(i) = c + s.s(i);
-        s.lam(i) = found ? std::clamp(previous_lam_[from](m), floor, rho - floor) : std::min(1.0, 0.5 * rho);
+        s.lam(i) = std::clamp(previous_lam_[from](m), floor, rho - floor);
         s.nu(i) = std::max(rho - s.lam(i), floor);
       } else {
         s.t(i) = std::max(c, floor);
-        s.lam(i) = found ? std::max(previous_lam_[from](m), floor) : settings_.start_complementarity > 0 ? settings_.start_complementarity / s.t(i) : 1.0;
+        s.lam(i) = std::max(previous_lam_[from](m), floor);
       }
     }
   }
@@ -813,7 +837,6 @@ void RiccatiIpm::warm_start(const OcpQp& qp, OcpQpSolution& sol) {
 
 QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
   const int n = dims_.horizon, nx = dims_.nx;
-  const double rho = qp.soft_penalty;
   const bool warm = start == QpStart::previous_moved_on && has_previous_;
   if (warm)
     for (int k = 0; k <= n; ++k) {
@@ -839,26 +862,7 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
   blocks_ = block_structured(qp);
   sol.z[0].head(nx) = qp.x_init;
   if (warm) warm_start(qp, sol);
-  else for (auto& p : sol.pi) p.setZero();
-  // a cold interior start: slacks of the rows at least 0.1 (soft rows take up what the start violates), the hard
-  // rows on the central path (t lambda the same for each)
-  for (int k = 0; k <= n && !warm; ++k) {
-    Stage& s = st_[k];
-    general_rows(qp, k, sol.z[k]);
-    for (std::size_t i = 0; i < s.rows.size(); ++i) {
-      const Row& r = s.rows[i];
-      const double c = row_value(k, r, sol.z[k]);
-      if (r.soft) {
-        s.s(i) = std::max(0.1, 0.1 - c);
-        s.t(i) = c + s.s(i);
-        s.lam(i) = std::min(1.0, 0.5 * rho);
-        s.nu(i) = std::max(rho - s.lam(i), 1e-3);
-      } else {
-        s.t(i) = std::max(c, 0.1);
-        s.lam(i) = settings_.start_complementarity > 0 ? settings_.start_complementarity / s.t(i) : 1.0;
-      }
-    }
-  }
+  else cold_start(qp, sol);
   sol.status = QpStatus::iteration_limit;
   double best_error = kInf;
   int since_best = 0;

@@ -158,7 +158,7 @@ class RiccatiIpm {
     VectorXd t, lam, s, nu, dt, dlam, ds, dnu, w, rhs, r_t, r_s, r_lt, r_ns, c;
     VectorXd lam_inv, nu_inv;  // 1 / lam, 1 / nu at the factorization (the Newton directions multiply)
     VectorXd r_z, q, dz, gz, wg;  // gz: G dz scratch; wg: per G row summed weight
-    VectorXd r_dyn, dpi, p, v, kff, tmp_x, tmp_u;
+    VectorXd r_dyn, dpi, p, v, kff;
     MatrixXd Ht, WG, P, PA, PB, Rbar, Sbar, K;
     // block form of P (blocks_): P = D + U M U' with D in P (its diagonal blocks; zero elsewhere), `rank`
     // columns of U; rank 0 and !low_rank: P is dense
@@ -219,6 +219,8 @@ class RiccatiIpm {
   std::vector<std::vector<Row>> previous_rows_;
   std::vector<VectorXd> previous_t_, previous_lam_, previous_s_, previous_nu_;
   bool has_previous_ = false;  // the last solve was solved
+  void cold_start(const OcpQp& qp, OcpQpSolution& sol);
+  void cold_start_row(Stage& s, std::size_t i, double c, double rho) const;  // row i at c = its value at z
   void warm_start(const OcpQp& qp, OcpQpSolution& sol);
 };
 
