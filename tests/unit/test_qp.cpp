@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <limits>
 #include <random>
 
 #include "coop/ocp/ipopt_solver.hpp"
@@ -325,6 +326,65 @@ TEST(RiccatiIpm, AWarmStartFromTheLastQpMovedOnGivesTheColdSolution) {
   ASSERT_EQ(warm.solve(next, a, QpStart::previous_moved_on), QpStatus::solved);
   ASSERT_EQ(RiccatiIpm(first.dims).solve(next, c), QpStatus::solved);
   EXPECT_EQ(a.iterations, c.iterations) << "after a failed solve the start is cold";
+}
+
+// Mehrotra's step length (OcpQpSettings::step_rule; the real-time iteration's) against the fixed fraction
+// to the boundary, on random QPs with bounds, general and soft rows: the same solution. These
+// are not where it pays (some stall at 1e-9 with either rule): RealTimeIteration.MehrotrasSteps... counts
+// the iterations on the real-time iteration's own QPs.
+TEST(RiccatiIpm, MehrotrasStepsGiveTheFixedFractionsSolution) {
+  std::mt19937 rng(31);
+  OcpQpSettings mehrotra;
+  mehrotra.step_rule = QpStepRule::mehrotra;
+  for (int trial = 0; trial < 12; ++trial) {
+    const bool soft = trial % 3 == 2;
+    const OcpQp qp = random_qp(rng, trial % 2 ? 6 : 12, trial % 2 ? 6 : 3, 4 + trial, 3, soft);
+    OcpQpSolution a(qp.dims), b(qp.dims);
+    ASSERT_EQ(RiccatiIpm(qp.dims, mehrotra).solve(qp, a), QpStatus::solved) << "trial " << trial << ": " << a.residuals.to_string();
+    ASSERT_EQ(RiccatiIpm(qp.dims).solve(qp, b), QpStatus::solved) << "trial " << trial;
+    double worst = 0.0;
+    for (int k = 0; k <= qp.dims.horizon; ++k) worst = std::max(worst, (a.z[k] - b.z[k]).lpNorm<Eigen::Infinity>());
+    // a stall (rounding holds the dual residual near 1e-9 with either rule: the best iterate returned) pins the
+    // solution to ~1e-6 only
+    const auto at_tolerance = [](const OcpQpSolution& s) { return s.residuals.stationarity <= 1e-10 && s.residuals.complementarity <= 1e-10; };
+    EXPECT_LE(worst, at_tolerance(a) && at_tolerance(b) ? 1e-7 : 1e-5) << "trial " << trial << ": " << a.residuals.to_string() << "; "
+                                                                    << b.residuals.to_string();
+  }
+}
+
+// A solve that fails with Mehrotra's steps is made once more from its start with the fixed fraction: its
+// iterations are both solves', its iterate the fixed fraction's alone.
+TEST(RiccatiIpm, AFailedSolveIsMadeOnceMoreWithTheFixedFraction) {
+  std::mt19937 rng(13);
+  OcpQp qp = random_qp(rng, 3, 2, 3, 2, true);
+  for (int k = 0; k <= 3; ++k) std::fill(qp.soft[k].begin(), qp.soft[k].end(), 0);  // contradictory
+  OcpQpSettings mehrotra;
+  mehrotra.step_rule = QpStepRule::mehrotra;
+  OcpQpSolution a(qp.dims), b(qp.dims);
+  const QpStatus with_retry = RiccatiIpm(qp.dims, mehrotra).solve(qp, a);
+  EXPECT_NE(with_retry, QpStatus::solved);
+  EXPECT_EQ(RiccatiIpm(qp.dims).solve(qp, b), with_retry);
+  EXPECT_GT(a.iterations, b.iterations);
+  for (int k = 0; k <= qp.dims.horizon; ++k) EXPECT_EQ(a.z[k], b.z[k]) << "stage " << k;
+}
+
+// Data that are not numbers (a NaN bound, gradient or dynamics offset) are never reported solved, with either
+// step rule.
+TEST(RiccatiIpm, NotANumberInTheDataIsNotReportedSolved) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const QpStepRule rule : {QpStepRule::mehrotra, QpStepRule::fraction_to_boundary})
+    for (int where = 0; where < 4; ++where) {
+      std::mt19937 rng(37);
+      OcpQp qp = random_qp(rng, 6, 3, 5, 2, false);
+      if (where == 0) qp.z_lo[2](1) = nan;
+      if (where == 1) qp.h[3](0) = nan;
+      if (where == 2) qp.b[1](2) = nan;
+      if (where == 3) qp.g_hi[4](0) = nan;
+      OcpQpSettings settings;
+      settings.step_rule = rule;
+      OcpQpSolution sol(qp.dims);
+      EXPECT_NE(RiccatiIpm(qp.dims, settings).solve(qp, sol), QpStatus::solved) << "case " << where;
+    }
 }
 
 // The recursion with P = D + U M U' (OcpQpDims::state_blocks: a team's block-arrow stages) against the dense

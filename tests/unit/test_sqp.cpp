@@ -290,3 +290,52 @@ TEST(RealTimeIteration, APreparedFollowerPlansExactlyWhatAnUnpreparedOneDoes) {
     q[1] += sc.sampling_time_s * b.inputs[0];
   }
 }
+
+// Mehrotra's step length on the real-time iteration's QPs (ocp::real_time_qp_settings()) against the fixed
+// fraction to the boundary, on the QPs of the 5.2.1 team's closed loop (every third step over the first 6 s,
+// the obstacle's pass among them) and of the 5.2.2 leader's: the same solutions (to 1e-8), in fewer
+// iterations (93 against 119 and 69 against 106 when written).
+TEST(RealTimeIteration, MehrotrasStepsSolveItsQpsInFewerIterations) {
+  for (const char* file : {"thesis-5.2.1-kinematic-cnmpc.yaml", "thesis-5.2.2-kinematic-dnmpc.yaml"}) {
+    const auto sc = scenario::load_scenario(kScenarios + file);
+    const control::SolverSettings s = control::solver_settings(sc);
+    ASSERT_EQ(s.sqp.qp.step_rule, ocp::QpStepRule::mehrotra);
+    std::unique_ptr<ocp::StageProblem> problem;
+    VectorXd x;
+    if (sc.scheme == scenario::Scheme::cnmpc) {
+      control::CnmpcTeam team(sc);
+      std::vector<VectorXd> q0;
+      for (const auto& a : sc.agents) q0.push_back(a.initial);
+      x.resize(team.problem().state_dim());
+      x.head<model::kPoseDim>() = control::CnmpcTeam::mean_object_pose(sc.agent_models(), q0);
+      for (std::size_t i = 0; i < q0.size(); ++i) x.segment(team.problem().agent_offset(static_cast<int>(i)), q0[i].size()) = q0[i];
+      problem = std::make_unique<control::TeamProblem>(team.problem());
+    } else {
+      control::DnmpcAgent leader(sc, 0);
+      x = sc.agents[0].initial;
+      problem = std::make_unique<control::AgentProblem>(leader.problem());
+    }
+    control::MpcController mpc(std::move(problem), s);
+    ocp::OcpQpSettings fixed_fraction = s.sqp.qp;
+    fixed_fraction.step_rule = ocp::QpStepRule::fraction_to_boundary;
+    int mehrotra = 0, fixed = 0;
+    for (int k = 0; k < 60; ++k) {
+      const control::Plan& plan = mpc.step(x);
+      ASSERT_TRUE(plan.result.usable()) << file << ", step " << k;
+      x = plan.states[1];
+      if (k % 3 != 0) continue;
+      ocp::SqpSolver rti(mpc.problem(), s.sqp);  // the next step's QP
+      rti.set_guess(ocp::StageTrajectory{plan.states, plan.inputs, {}, {}}.shifted());
+      rti.solve(x);
+      const ocp::OcpQp& qp = rti.last_qp();
+      ocp::OcpQpSolution a(qp.dims), b(qp.dims);
+      ASSERT_EQ(ocp::RiccatiIpm(qp.dims, s.sqp.qp).solve(qp, a), ocp::QpStatus::solved) << file << ", step " << k;
+      ASSERT_EQ(ocp::RiccatiIpm(qp.dims, fixed_fraction).solve(qp, b), ocp::QpStatus::solved) << file << ", step " << k;
+      mehrotra += a.iterations;
+      fixed += b.iterations;
+      for (int j = 0; j <= qp.dims.horizon; ++j)
+        EXPECT_LE((a.z[j] - b.z[j]).lpNorm<Eigen::Infinity>(), 1e-8) << file << ", step " << k << ", stage " << j;
+    }
+    EXPECT_LT(mehrotra, 0.85 * fixed) << file << ": " << mehrotra << " against " << fixed << " iterations";
+  }
+}

@@ -1,6 +1,5 @@
 #include "coop/ocp/ocp_qp.hpp"
 
-#include <cstdio>
 
 #include <algorithm>
 #include <cmath>
@@ -324,6 +323,7 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     s.L.setZero(nu, nu);
     s.L_inv_diag.setZero(nu);
     best_z_.push_back(VectorXd::Zero(nz));
+    entry_z_.push_back(VectorXd::Zero(nz));
     best_pi_.push_back(VectorXd::Zero(nx));
     previous_rows_.emplace_back();
     previous_rows_.back().reserve(cap);
@@ -409,11 +409,13 @@ void RiccatiIpm::add_g_gram(const OcpQp& qp, int k, const VectorXd& w, MatrixXd&
 
 void RiccatiIpm::build_rows(const OcpQp& qp) {
   num_comp_ = 0;
+  bounds_are_numbers_ = true;
   for (int k = 0; k <= dims_.horizon; ++k) {
     Stage& s = st_[k];
     s.rows.clear();
     const int first = k == 0 ? dims_.nx : 0;  // x_0 is fixed: its bounds do not apply
     for (int j = first; j < qp.nz(k); ++j) {
+      if (std::isnan(qp.z_lo[k](j)) || std::isnan(qp.z_hi[k](j))) bounds_are_numbers_ = false;
       if (std::isfinite(qp.z_lo[k](j))) s.rows.push_back({j, false, false, 1.0, qp.z_lo[k](j)});
       if (std::isfinite(qp.z_hi[k](j))) s.rows.push_back({j, false, false, -1.0, qp.z_hi[k](j)});
     }
@@ -422,6 +424,7 @@ void RiccatiIpm::build_rows(const OcpQp& qp) {
       if (soft) s.n_hard = static_cast<int>(s.rows.size());
       for (int r = 0; r < dims_.ng[k]; ++r) {
         if ((qp.soft[k][r] != 0) != soft) continue;
+        if (std::isnan(qp.g_lo[k](r)) || std::isnan(qp.g_hi[k](r))) bounds_are_numbers_ = false;
         if (std::isfinite(qp.g_lo[k](r))) s.rows.push_back({r, true, soft, 1.0, qp.g_lo[k](r)});
         if (std::isfinite(qp.g_hi[k](r))) s.rows.push_back({r, true, soft, -1.0, qp.g_hi[k](r)});
       }
@@ -760,23 +763,77 @@ void RiccatiIpm::stage_passes(const OcpQp& qp) {
   }
 }
 
-double RiccatiIpm::max_step() const {
+double RiccatiIpm::max_step(Blocking* blocking) const {
   double alpha = kInf;  // the largest step that keeps the interior (> 1 allowed: the caller clips)
-  auto limit = [&alpha](double value, double step) {
-    if (step < 0 && -value > alpha * step) alpha = -value / step;  // -value / step < alpha, divided only then
+  const double *v = nullptr, *dv = nullptr, *p = nullptr, *dp = nullptr;
+  auto limit = [&](const double& value, const double& step, const double& partner, const double& partner_step) {
+    if (step < 0 && -value > alpha * step) {  // -value / step < alpha, divided only then
+      alpha = -value / step;
+      v = &value, dv = &step, p = &partner, dp = &partner_step;
+    }
   };
   for (const Stage& s : st_) {
     const int m = static_cast<int>(s.rows.size());
     for (int i = 0; i < m; ++i) {
-      limit(s.t(i), s.dt(i));
-      limit(s.lam(i), s.dlam(i));
+      limit(s.t(i), s.dt(i), s.lam(i), s.dlam(i));
+      limit(s.lam(i), s.dlam(i), s.t(i), s.dt(i));
     }
     for (int i = s.n_hard; i < m; ++i) {
-      limit(s.s(i), s.ds(i));
-      limit(s.nu(i), s.dnu(i));
+      limit(s.s(i), s.ds(i), s.nu(i), s.dnu(i));
+      limit(s.nu(i), s.dnu(i), s.s(i), s.ds(i));
     }
   }
+  if (blocking && v) *blocking = {*v, *dv, *p, *dp};
   return alpha;
+}
+
+double RiccatiIpm::mean_complementarity_at(double alpha) const { return complementarity_at(alpha).mean; }
+
+RiccatiIpm::Complementarity RiccatiIpm::complementarity_at(double alpha) const {
+  double sum = 0.0, least = kInf;
+  for (const Stage& s : st_) {
+    const int m = static_cast<int>(s.rows.size()), nh = s.n_hard;
+    for (int i = 0; i < m; ++i) {
+      const double c = (s.t(i) + alpha * s.dt(i)) * (s.lam(i) + alpha * s.dlam(i));
+      sum += c;
+      least = std::min(least, c);
+    }
+    for (int i = nh; i < m; ++i) {
+      const double c = (s.s(i) + alpha * s.ds(i)) * (s.nu(i) + alpha * s.dnu(i));
+      sum += c;
+      least = std::min(least, c);
+    }
+  }
+  return {num_comp_ > 0 ? sum / num_comp_ : 0.0, least};
+}
+
+// The step along the corrected direction. The fixed fraction: tau times the step to the boundary, which
+// cuts the residuals by 1 - tau an iteration at best (linear convergence; 200x at tau = 0.995). Mehrotra's
+// heuristic (Mehrotra 1992, as in Gertz and Wright's OOQP), once the direction goes nearly all the way
+// (kMehrotraFrom of it before the boundary): as far as leaves the pair that blocks the step at (1 - tau)
+// times the complementarity the whole step would give on average (not below a tenth of the tolerance), so the
+// last iterations converge superlinearly; but no pair left below kNeighbourhood times the mean (the step
+// halved towards tau times the step to the boundary until none is: a pair pushed to the boundary alone
+// makes the Newton systems ill-conditioned, and the dual residual then grows instead of shrinking).
+double RiccatiIpm::step_length() const {
+  constexpr double kMehrotraFrom = 0.9, kNeighbourhood = 1e-2;
+  constexpr int kHalvings = 4;
+  const double tau = settings_.fraction_to_boundary;
+  if (fixed_fraction_steps_) return std::min(1.0, tau * max_step());
+  Blocking b;
+  const double to_boundary = max_step(&b);
+  if (!std::isfinite(to_boundary)) return 1.0;  // no row limits the step
+  const double a_max = std::min(1.0, to_boundary), fixed = tau * a_max;
+  if (a_max < kMehrotraFrom) return fixed;
+  const double mu_full = std::max((1.0 - tau) * mean_complementarity_at(a_max), 0.1 * settings_.tolerance);
+  const double partner = b.partner + a_max * b.partner_step;
+  double alpha = fixed;
+  if (partner > 0) alpha = std::min(a_max, std::max(alpha, (mu_full / partner - b.value) / b.step));
+  for (int i = 0; i < kHalvings && alpha > fixed; ++i, alpha = 0.5 * (alpha + fixed)) {
+    const Complementarity c = complementarity_at(alpha);
+    if (c.least >= kNeighbourhood * c.mean) return alpha;
+  }
+  return fixed;
 }
 
 // a cold interior start: slacks of the rows at least 0.1 (soft rows take up what the start violates), the hard
@@ -835,7 +892,26 @@ void RiccatiIpm::warm_start(const OcpQp& qp, OcpQpSolution& sol) {
   }
 }
 
+// Mehrotra's steps converge superlinearly but can drive a few pairs to the boundary faster than the
+// linear algebra keeps up (a dual residual stalled at 1e-8); the fixed fraction to the boundary is slower and
+// sturdier. A solve that fails with the first is made once more, from a cold start, with the second.
 QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
+  const bool retry = settings_.step_rule == QpStepRule::mehrotra;
+  if (retry)
+    for (int k = 0; k <= dims_.horizon; ++k) entry_z_[k] = sol.z[k];
+  fixed_fraction_steps_ = settings_.step_rule == QpStepRule::fraction_to_boundary;
+  QpStatus status = solve_from(qp, sol, start);
+  if (status != QpStatus::solved && retry) {
+    const int first = sol.iterations;
+    fixed_fraction_steps_ = true;
+    for (int k = 0; k <= dims_.horizon; ++k) sol.z[k] = entry_z_[k];
+    status = solve_from(qp, sol, QpStart::cold);
+    sol.iterations += first;
+  }
+  return status;
+}
+
+QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
   const int n = dims_.horizon, nx = dims_.nx;
   const bool warm = start == QpStart::previous_moved_on && has_previous_;
   if (warm)
@@ -863,11 +939,14 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
   sol.z[0].head(nx) = qp.x_init;
   if (warm) warm_start(qp, sol);
   else cold_start(qp, sol);
-  sol.status = QpStatus::iteration_limit;
+  // a bound that is not a number (+-inf is no bound) fails the solve; so do other data that are not, through
+  // the iterate they reach (below)
+  const bool numbers = bounds_are_numbers_ && qp.x_init.allFinite();
+  sol.status = numbers ? QpStatus::iteration_limit : QpStatus::numerical_failure;
   double best_error = kInf;
   int since_best = 0;
   bool residuals_fresh = false;  // the last residuals() was at the iterate returned
-  for (sol.iterations = 0; sol.iterations < settings_.max_iterations; ++sol.iterations) {
+  for (sol.iterations = 0; numbers && sol.iterations < settings_.max_iterations; ++sol.iterations) {
     residuals(qp, sol);
     const double error = kkt_error();
     if (converged()) {
@@ -882,7 +961,7 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
     } else if (++since_best >= settings_.stall_iterations) {
       break;  // rounding has the upper hand: take the best below
     }
-    if (!factorize(qp) || !std::isfinite(residual_ + dual_residual_)) {
+    if (!factorize(qp) || !std::isfinite(residual_ + dual_residual_ + mu_)) {
       sol.status = QpStatus::numerical_failure;
       break;
     }
@@ -894,13 +973,7 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
     }
     newton_direction(qp);
     const double alpha_aff = std::min(1.0, max_step());
-    double comp_aff = 0.0;
-    for (const auto& s : st_) {
-      const int m = static_cast<int>(s.rows.size()), nh = s.n_hard;
-      for (int i = 0; i < m; ++i) comp_aff += (s.t(i) + alpha_aff * s.dt(i)) * (s.lam(i) + alpha_aff * s.dlam(i));
-      for (int i = nh; i < m; ++i) comp_aff += (s.s(i) + alpha_aff * s.ds(i)) * (s.nu(i) + alpha_aff * s.dnu(i));
-    }
-    const double mu_aff = num_comp_ > 0 ? comp_aff / num_comp_ : 0.0;
+    const double mu_aff = mean_complementarity_at(alpha_aff);
     const double sigma = mu_ > 0 ? std::pow(std::clamp(mu_aff / mu_, 0.0, 1.0), 3) : 0.0;
     // corrector and centring on the same factorization
     for (auto& s : st_) {
@@ -909,7 +982,7 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
       for (int i = nh; i < m; ++i) s.r_ns(i) = s.s(i) * s.nu(i) + s.ds(i) * s.dnu(i) - sigma * mu_;
     }
     newton_direction(qp);
-    const double alpha = std::min(1.0, settings_.fraction_to_boundary * max_step());
+    const double alpha = step_length();
     for (int k = 0; k <= n; ++k) {
       Stage& s = st_[k];
       sol.z[k] += alpha * s.dz;
@@ -926,6 +999,9 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
     restore_best(sol);
     sol.status = QpStatus::solved;
   }
+  if (sol.status == QpStatus::solved)
+    for (int k = 0; k <= n; ++k)
+      if (!sol.z[k].allFinite() || (k > 0 && !sol.pi[k].allFinite())) sol.status = QpStatus::numerical_failure;
   has_previous_ = sol.status == QpStatus::solved;
   // the residuals of the returned iterate, each on its own
   if (!residuals_fresh) residuals(qp, sol);

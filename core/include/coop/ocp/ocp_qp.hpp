@@ -54,6 +54,8 @@ struct OcpQp {
   int nz(int k) const { return k < dims.horizon ? dims.nx + dims.nu : dims.nx; }
 };
 
+enum class QpStepRule { fraction_to_boundary, mehrotra };
+
 struct OcpQpSettings {
   int max_iterations = 60;
   double tolerance = 1e-10;  ///< on the mean complementarity and on the dual residuals relative to
@@ -64,6 +66,11 @@ struct OcpQpSettings {
   double acceptable_tolerance = 1e-8;
   int stall_iterations = 5;  ///< iterations without a better error that count as a stall
   double fraction_to_boundary = 0.995;
+  /// How far each iteration steps (RiccatiIpm::step_length): `fraction_to_boundary` times the step to the
+  /// boundary, or by Mehrotra's heuristic, superlinear at the end (the real-time iteration's QPs, 5.2.1's
+  /// 5.3 -> 3.5 iterations; ocp::real_time_qp_settings(), docs/ocp.md), where a solve that fails is made once
+  /// more with the fixed fraction.
+  QpStepRule step_rule = QpStepRule::fraction_to_boundary;
   /// > 0: every hard row starts at t lambda = this (lambda = this / t, t the row's slack), on the central
   /// path; 0: lambda = 1 (docs/ocp.md: the iterations each takes)
   double start_complementarity = 0.0;
@@ -187,10 +194,23 @@ class RiccatiIpm {
   void apply_p(const Stage& s, const Eigen::Ref<const VectorXd>& v, Eigen::Ref<VectorXd> out) const;  // out += P v
   bool block_structured(const OcpQp& qp) const;  // the data have the blocks' structure (dims_.state_blocks)
   void newton_direction(const OcpQp& qp);  // uses r_lt, r_ns of each stage
-  double max_step() const;
+  struct Blocking {
+    double value = 0, step = 0, partner = 0, partner_step = 0;  ///< the blocking variable, its pair's other
+  };
+  double max_step(Blocking* blocking = nullptr) const;
+  double mean_complementarity_at(double alpha) const;
+  struct Complementarity {
+    double mean, least;
+  };
+  Complementarity complementarity_at(double alpha) const;
+  double step_length() const;
+  QpStatus solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart start);
+  bool fixed_fraction_steps_ = false;  // this solve's steps: the fixed fraction, else Mehrotra's
+  bool bounds_are_numbers_ = true;     // none of the QP's bounds is NaN (build_rows)
+  std::vector<VectorXd> entry_z_;      // the primal start, for a second solve
   double kkt_error() const { return std::max({residual_, dual_residual_ / dual_scale_, mu_}); }
   bool converged() const {
-    return residual_ <= settings_.primal_tolerance && std::max(dual_residual_ / dual_scale_, mu_) <= settings_.tolerance;
+    return residual_ <= settings_.primal_tolerance && dual_residual_ / dual_scale_ <= settings_.tolerance && mu_ <= settings_.tolerance;
   }
   void save_best(const OcpQpSolution& sol);
   void restore_best(OcpQpSolution& sol);

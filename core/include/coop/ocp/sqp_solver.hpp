@@ -50,11 +50,10 @@ struct SqpSettings {
   OcpQpSettings qp;
 };
 
-/// The QP settings of a real-time iteration: optimality (dual residuals and complementarity) to 1e-6, the
-/// dynamics and rows to 1e-9, from the central path (lambda = 1 / t). One RTI step is one Newton step of the
-/// NLP, whose own error is far above 1e-6; the rows and the dynamics are held as tightly as the plan's
-/// acceptance needs (kHardRowTolerance). 10-11 -> 4-7 interior-point iterations (docs/ocp.md: the closed
-/// loops and the runs' figures against 1e-10).
+/// The QP settings of a real-time iteration: the default tolerances (1e-10), from the central path (lambda =
+/// 1 / t for the hard rows) with Mehrotra's step length (a failed solve made once more with the fixed
+/// fraction to the boundary): 5.3 -> 3.5 interior-point iterations a step on 5.2.1, 6.3 -> 5.3 on 5.2.2, no
+/// step more handed to Ipopt (docs/ocp.md).
 OcpQpSettings real_time_qp_settings();
 
 class SqpSolver : public OcpSolver {
