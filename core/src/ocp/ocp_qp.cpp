@@ -836,8 +836,9 @@ double RiccatiIpm::step_length() const {
   return fixed;
 }
 
-// a cold interior start: slacks of the rows at least 0.1 (soft rows take up what the start violates), the hard
-// rows on the central path (t lambda the same for each) or at lambda = 1
+// a cold interior start: slacks of the general rows at least 0.1 (soft rows take up what the start violates),
+// of the bounds at least start_bound_slack; the hard rows on the central path (t lambda the same for each) or
+// at lambda = 1
 void RiccatiIpm::cold_start_row(Stage& s, std::size_t i, double c, double rho) const {
   if (s.rows[i].soft) {
     s.s(i) = std::max(0.1, 0.1 - c);
@@ -845,7 +846,7 @@ void RiccatiIpm::cold_start_row(Stage& s, std::size_t i, double c, double rho) c
     s.lam(i) = std::min(1.0, 0.5 * rho);
     s.nu(i) = std::max(rho - s.lam(i), 1e-3);
   } else {
-    s.t(i) = std::max(c, 0.1);
+    s.t(i) = std::max(c, s.rows[i].general ? 0.1 : settings_.start_bound_slack);
     s.lam(i) = settings_.start_complementarity > 0 ? settings_.start_complementarity / s.t(i) : 1.0;
   }
 }

@@ -31,6 +31,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 OcpQpSettings real_time_qp_settings() {
   OcpQpSettings s;
   s.start_complementarity = 1.0;
+  s.start_bound_slack = 0.01;
   s.step_rule = QpStepRule::mehrotra;
   return s;
 }

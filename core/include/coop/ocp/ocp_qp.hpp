@@ -74,6 +74,9 @@ struct OcpQpSettings {
   /// > 0: every hard row starts at t lambda = this (lambda = this / t, t the row's slack), on the central
   /// path; 0: lambda = 1 (docs/ocp.md: the iterations each takes)
   double start_complementarity = 0.0;
+  /// A cold start's least slack of a bound (the general rows': 0.1), where the start is closer to it. 0.01 in
+  /// the real-time iteration: its CNMPC QPs 15-30 % fewer iterations (docs/ocp.md).
+  double start_bound_slack = 0.1;
   /// Use the general rows by their nonzeros when G is at most half full (a team's rows each touch one agent's
   /// joints and the input) or has a few rows: the weighted G' W G of every Newton step then costs sum of
   /// nnz_i^2 instead of ng nz^2. Off: always dense (the tests compare the two).

@@ -51,9 +51,9 @@ struct SqpSettings {
 };
 
 /// The QP settings of a real-time iteration: the default tolerances (1e-10), from the central path (lambda =
-/// 1 / t for the hard rows) with Mehrotra's step length (a failed solve made once more with the fixed
-/// fraction to the boundary): 5.3 -> 3.5 interior-point iterations a step on 5.2.1, 6.3 -> 5.3 on 5.2.2, no
-/// step more handed to Ipopt (docs/ocp.md).
+/// 1 / t for the hard rows; the bounds' slacks from 0.01) with Mehrotra's step length (a failed solve made
+/// once more with the fixed fraction to the boundary): 5.3 -> 3.0 interior-point iterations a step on 5.2.1,
+/// 6.3 -> 5.3 on 5.2.2, no step more handed to Ipopt (docs/ocp.md).
 OcpQpSettings real_time_qp_settings();
 
 class SqpSolver : public OcpSolver {
