@@ -815,11 +815,11 @@ RiccatiIpm::Complementarity RiccatiIpm::complementarity_at(double alpha) const {
 // last iterations converge superlinearly; but no pair left below kNeighbourhood times the mean (the step
 // halved towards tau times the step to the boundary until none is: a pair pushed to the boundary alone
 // makes the Newton systems ill-conditioned, and the dual residual then grows instead of shrinking).
-double RiccatiIpm::step_length() const {
+double RiccatiIpm::step_length(QpStepRule rule) const {
   constexpr double kMehrotraFrom = 0.9, kNeighbourhood = 1e-2;
   constexpr int kHalvings = 4;
   const double tau = settings_.fraction_to_boundary;
-  if (fixed_fraction_steps_) return std::min(1.0, tau * max_step());
+  if (rule == QpStepRule::fraction_to_boundary) return std::min(1.0, tau * max_step());
   Blocking b;
   const double to_boundary = max_step(&b);
   if (!std::isfinite(to_boundary)) return 1.0;  // no row limits the step
@@ -897,22 +897,19 @@ void RiccatiIpm::warm_start(const OcpQp& qp, OcpQpSolution& sol) {
 // linear algebra keeps up (a dual residual stalled at 1e-8); the fixed fraction to the boundary is slower and
 // sturdier. A solve that fails with the first is made once more, from a cold start, with the second.
 QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
-  const bool retry = settings_.step_rule == QpStepRule::mehrotra;
-  if (retry)
-    for (int k = 0; k <= dims_.horizon; ++k) entry_z_[k] = sol.z[k];
-  fixed_fraction_steps_ = settings_.step_rule == QpStepRule::fraction_to_boundary;
-  QpStatus status = solve_from(qp, sol, start);
-  if (status != QpStatus::solved && retry) {
+  if (settings_.step_rule == QpStepRule::fraction_to_boundary) return solve_from(qp, sol, start, QpStepRule::fraction_to_boundary);
+  for (int k = 0; k <= dims_.horizon; ++k) entry_z_[k] = sol.z[k];
+  QpStatus status = solve_from(qp, sol, start, QpStepRule::mehrotra);
+  if (status != QpStatus::solved) {
     const int first = sol.iterations;
-    fixed_fraction_steps_ = true;
     for (int k = 0; k <= dims_.horizon; ++k) sol.z[k] = entry_z_[k];
-    status = solve_from(qp, sol, QpStart::cold);
+    status = solve_from(qp, sol, QpStart::cold, QpStepRule::fraction_to_boundary);
     sol.iterations += first;
   }
   return status;
 }
 
-QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
+QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart start, QpStepRule steps) {
   const int n = dims_.horizon, nx = dims_.nx;
   const bool warm = start == QpStart::previous_moved_on && has_previous_;
   if (warm)
@@ -983,7 +980,7 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
       for (int i = nh; i < m; ++i) s.r_ns(i) = s.s(i) * s.nu(i) + s.ds(i) * s.dnu(i) - sigma * mu_;
     }
     newton_direction(qp);
-    const double alpha = step_length();
+    const double alpha = step_length(steps);
     for (int k = 0; k <= n; ++k) {
       Stage& s = st_[k];
       sol.z[k] += alpha * s.dz;

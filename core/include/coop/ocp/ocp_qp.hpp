@@ -206,9 +206,8 @@ class RiccatiIpm {
     double mean, least;
   };
   Complementarity complementarity_at(double alpha) const;
-  double step_length() const;
-  QpStatus solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart start);
-  bool fixed_fraction_steps_ = false;  // this solve's steps: the fixed fraction, else Mehrotra's
+  double step_length(QpStepRule rule) const;
+  QpStatus solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart start, QpStepRule steps);
   bool bounds_are_numbers_ = true;     // none of the QP's bounds is NaN (build_rows)
   std::vector<VectorXd> entry_z_;      // the primal start, for a second solve
   double kkt_error() const { return std::max({residual_, dual_residual_ / dual_scale_, mu_}); }
