@@ -339,3 +339,51 @@ TEST(RealTimeIteration, MehrotrasStepsSolveItsQpsInFewerIterations) {
     EXPECT_LT(mehrotra, 0.85 * fixed) << file << ": " << mehrotra << " against " << fixed << " iterations";
   }
 }
+
+// A DNMPC agent's real-time QP from its last one moved on (SqpSettings::warm_start_qp, on for the DNMPC in
+// control::solver_settings): the 5.2.2 follower's closed loop, stepped by the warm-started controller and
+// followed by a cold-started one from the same states and leader plans, plans the same (to 1e-6 rad/s, the
+// QPs' 1e-10 amplified over the run) in fewer interior-point iterations (294 against 434 when written); and
+// with the leader's plan frozen (it no longer fits the plan moved on: a warm start that kept the last slacks
+// and multipliers stalled there in 21 of 96 QPs) in no more (100 against 140), none handed to Ipopt.
+TEST(RealTimeIteration, AFollowersWarmStartSolvesItsQpsInFewerIterations) {
+  const auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml");
+  control::SolverSettings warm = control::solver_settings(sc), cold = warm;
+  ASSERT_EQ(warm.kind, ocp::SolverKind::rti);
+  ASSERT_TRUE(warm.sqp.warm_start_qp);
+  cold.sqp.warm_start_qp = false;
+  control::DnmpcAgent leader(sc, 0);
+  const control::AgentProblem follower = control::DnmpcAgent(sc, 1).problem();
+  control::MpcController a(std::make_unique<control::AgentProblem>(follower), warm), b(std::make_unique<control::AgentProblem>(follower), cold);
+  VectorXd q0 = sc.agents[0].initial, q1 = sc.agents[1].initial;
+  int warm_iterations = 0, cold_iterations = 0;
+  for (int k = 0; k < 60; ++k) {
+    const control::Plan& lp = leader.step(q0, nullptr, {});
+    const auto poses = leader.object_plan().object_poses;
+    for (auto* mpc : {&a, &b}) dynamic_cast<control::AgentProblem&>(mpc->problem()).set_leader_plan(poses);
+    const control::Plan& pa = a.step(q1);
+    const control::Plan& pb = b.step(q1);
+    ASSERT_TRUE(pa.result.usable() && pb.result.usable()) << "step " << k;
+    if (k > 0) {  // the first step is Ipopt's
+      ASSERT_EQ(pa.result.solver, ocp::SolverKind::rti) << "step " << k;
+      warm_iterations += pa.result.qp_iterations;
+      cold_iterations += pb.result.qp_iterations;
+      EXPECT_LE((pa.inputs[0] - pb.inputs[0]).lpNorm<Eigen::Infinity>(), 1e-6) << "step " << k;
+    }
+    q0 += sc.sampling_time_s * lp.inputs[0];
+    q1 += sc.sampling_time_s * pa.inputs[0];
+  }
+  EXPECT_LT(warm_iterations, 0.8 * cold_iterations) << warm_iterations << " against " << cold_iterations << " iterations";
+  EXPECT_EQ(a.ipopt_fallbacks(), 0);
+  // the leader's plan frozen at the last one, the follower held where it is
+  warm_iterations = cold_iterations = 0;
+  for (int k = 0; k < 20; ++k) {
+    const control::Plan& pa = a.step(q1);
+    const control::Plan& pb = b.step(q1);
+    ASSERT_TRUE(pa.result.usable() && pb.result.usable()) << "frozen, step " << k;
+    warm_iterations += pa.result.qp_iterations;
+    cold_iterations += pb.result.qp_iterations;
+  }
+  EXPECT_EQ(a.ipopt_fallbacks(), 0);
+  EXPECT_LE(warm_iterations, cold_iterations) << warm_iterations << " against " << cold_iterations << " iterations, frozen";
+}

@@ -38,6 +38,9 @@ SolverSettings solver_settings(const scenario::Scenario& sc) {
   // Hessian (quadratic convergence)
   s.sqp.hessian = s.kind == ocp::SolverKind::rti ? ocp::SqpHessian::gauss_newton : ocp::SqpHessian::exact;
   if (s.kind == ocp::SolverKind::rti) s.sqp.qp = ocp::real_time_qp_settings();
+  // each DNMPC agent's QP from its last one moved on: a third fewer interior-point iterations; the CNMPC's
+  // central cold start does as well on its own (docs/ocp.md)
+  s.sqp.warm_start_qp = sc.scheme == scenario::Scheme::dnmpc;
   return s;
 }
 

@@ -1,6 +1,5 @@
 #include "coop/ocp/ocp_qp.hpp"
 
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -327,7 +326,7 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     best_pi_.push_back(VectorXd::Zero(nx));
     previous_rows_.emplace_back();
     previous_rows_.back().reserve(cap);
-    for (auto* v : {&previous_t_, &previous_lam_, &previous_s_, &previous_nu_}) v->push_back(VectorXd::Zero(cap));
+    previous_lam_.push_back(VectorXd::Zero(cap));
   }
 }
 
@@ -763,48 +762,43 @@ void RiccatiIpm::stage_passes(const OcpQp& qp) {
   }
 }
 
-double RiccatiIpm::max_step(Blocking* blocking) const {
-  double alpha = kInf;  // the largest step that keeps the interior (> 1 allowed: the caller clips)
+RiccatiIpm::StepScan RiccatiIpm::scan_step() const {
+  StepScan scan;
+  double& alpha = scan.to_boundary;  // the largest step that keeps the interior (> 1 allowed: the caller clips)
   const double *v = nullptr, *dv = nullptr, *p = nullptr, *dp = nullptr;
+  double c0 = 0.0, c1 = 0.0, c2 = 0.0;
   auto limit = [&](const double& value, const double& step, const double& partner, const double& partner_step) {
     if (step < 0 && -value > alpha * step) {  // -value / step < alpha, divided only then
       alpha = -value / step;
       v = &value, dv = &step, p = &partner, dp = &partner_step;
     }
   };
+  auto pair = [&](const double& a, const double& da, const double& b, const double& db) {
+    limit(a, da, b, db);
+    limit(b, db, a, da);
+    c0 += a * b;
+    c1 += a * db + b * da;
+    c2 += da * db;
+  };
   for (const Stage& s : st_) {
     const int m = static_cast<int>(s.rows.size());
-    for (int i = 0; i < m; ++i) {
-      limit(s.t(i), s.dt(i), s.lam(i), s.dlam(i));
-      limit(s.lam(i), s.dlam(i), s.t(i), s.dt(i));
-    }
-    for (int i = s.n_hard; i < m; ++i) {
-      limit(s.s(i), s.ds(i), s.nu(i), s.dnu(i));
-      limit(s.nu(i), s.dnu(i), s.s(i), s.ds(i));
-    }
+    for (int i = 0; i < m; ++i) pair(s.t(i), s.dt(i), s.lam(i), s.dlam(i));
+    for (int i = s.n_hard; i < m; ++i) pair(s.s(i), s.ds(i), s.nu(i), s.dnu(i));
   }
-  if (blocking && v) *blocking = {*v, *dv, *p, *dp};
-  return alpha;
+  if (v) scan.blocking = {*v, *dv, *p, *dp};
+  const double n = num_comp_ > 0 ? static_cast<double>(num_comp_) : 1.0;
+  scan.mean0 = c0 / n, scan.mean1 = c1 / n, scan.mean2 = c2 / n;
+  return scan;
 }
 
-double RiccatiIpm::mean_complementarity_at(double alpha) const { return complementarity_at(alpha).mean; }
-
-RiccatiIpm::Complementarity RiccatiIpm::complementarity_at(double alpha) const {
-  double sum = 0.0, least = kInf;
+double RiccatiIpm::least_complementarity_at(double alpha) const {
+  double least = kInf;
   for (const Stage& s : st_) {
     const int m = static_cast<int>(s.rows.size()), nh = s.n_hard;
-    for (int i = 0; i < m; ++i) {
-      const double c = (s.t(i) + alpha * s.dt(i)) * (s.lam(i) + alpha * s.dlam(i));
-      sum += c;
-      least = std::min(least, c);
-    }
-    for (int i = nh; i < m; ++i) {
-      const double c = (s.s(i) + alpha * s.ds(i)) * (s.nu(i) + alpha * s.dnu(i));
-      sum += c;
-      least = std::min(least, c);
-    }
+    for (int i = 0; i < m; ++i) least = std::min(least, (s.t(i) + alpha * s.dt(i)) * (s.lam(i) + alpha * s.dlam(i)));
+    for (int i = nh; i < m; ++i) least = std::min(least, (s.s(i) + alpha * s.ds(i)) * (s.nu(i) + alpha * s.dnu(i)));
   }
-  return {num_comp_ > 0 ? sum / num_comp_ : 0.0, least};
+  return least;
 }
 
 // The step along the corrected direction. The fixed fraction: tau times the step to the boundary, which
@@ -815,24 +809,22 @@ RiccatiIpm::Complementarity RiccatiIpm::complementarity_at(double alpha) const {
 // last iterations converge superlinearly; but no pair left below kNeighbourhood times the mean (the step
 // halved towards tau times the step to the boundary until none is: a pair pushed to the boundary alone
 // makes the Newton systems ill-conditioned, and the dual residual then grows instead of shrinking).
-double RiccatiIpm::step_length(QpStepRule rule) const {
+double RiccatiIpm::step_length(QpStepRule rule, const StepScan& scan) const {
   constexpr double kMehrotraFrom = 0.9, kNeighbourhood = 1e-2;
   constexpr int kHalvings = 4;
   const double tau = settings_.fraction_to_boundary;
-  if (rule == QpStepRule::fraction_to_boundary) return std::min(1.0, tau * max_step());
-  Blocking b;
-  const double to_boundary = max_step(&b);
+  const double to_boundary = scan.to_boundary;
+  if (rule == QpStepRule::fraction_to_boundary) return std::min(1.0, tau * to_boundary);
   if (!std::isfinite(to_boundary)) return 1.0;  // no row limits the step
+  const Blocking& b = scan.blocking;
   const double a_max = std::min(1.0, to_boundary), fixed = tau * a_max;
   if (a_max < kMehrotraFrom) return fixed;
-  const double mu_full = std::max((1.0 - tau) * mean_complementarity_at(a_max), 0.1 * settings_.tolerance);
+  const double mu_full = std::max((1.0 - tau) * scan.mean_at(a_max), 0.1 * settings_.tolerance);
   const double partner = b.partner + a_max * b.partner_step;
   double alpha = fixed;
   if (partner > 0) alpha = std::min(a_max, std::max(alpha, (mu_full / partner - b.value) / b.step));
-  for (int i = 0; i < kHalvings && alpha > fixed; ++i, alpha = 0.5 * (alpha + fixed)) {
-    const Complementarity c = complementarity_at(alpha);
-    if (c.least >= kNeighbourhood * c.mean) return alpha;
-  }
+  for (int i = 0; i < kHalvings && alpha > fixed; ++i, alpha = 0.5 * (alpha + fixed))
+    if (least_complementarity_at(alpha) >= kNeighbourhood * scan.mean_at(alpha)) return alpha;
   return fixed;
 }
 
@@ -860,9 +852,14 @@ void RiccatiIpm::cold_start(const OcpQp& qp, OcpQpSolution& sol) {
   }
 }
 
+// The last solve's multipliers moved on a stage, each hard row's kept within warm_start_band of the cold
+// start's central path (t lambda = start_complementarity, or 1): a row's slack is the cold start's, from the
+// linearization, so a multiplier the last QP drove to 0 (an inactive row) or up (an active one) starts off the
+// path by at most the band's factor. The soft rows start cold (their warm slacks and multipliers near rho
+// stalled: docs/ocp.md).
 void RiccatiIpm::warm_start(const OcpQp& qp, OcpQpSolution& sol) {
   const int n = dims_.horizon;
-  const double floor = settings_.warm_start_floor, rho = qp.soft_penalty;
+  const double band = settings_.warm_start_band, centre = settings_.start_complementarity > 0 ? settings_.start_complementarity : 1.0;
   for (int k = 1; k < n; ++k) sol.pi[k] = sol.pi[k + 1];
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
@@ -873,22 +870,14 @@ void RiccatiIpm::warm_start(const OcpQp& qp, OcpQpSolution& sol) {
     for (std::size_t i = 0; i < s.rows.size(); ++i) {
       const Row& r = s.rows[i];
       const double c = row_value(k, r, sol.z[k]);
+      cold_start_row(s, i, c, qp.soft_penalty);
+      if (r.soft) continue;
       auto same = [&r](const Row& o) { return o.general == r.general && o.soft == r.soft && o.idx == r.idx && o.sign == r.sign; };
       std::size_t m = j;
       while (m < old.size() && !same(old[m])) ++m;
-      const bool found = m < old.size();
-      if (found) j = m + 1;
-      if (!found) {
-        cold_start_row(s, i, c, rho);
-      } else if (r.soft) {
-        s.s(i) = std::max({previous_s_[from](m), floor, floor - c});
-        s.t(i) = c + s.s(i);
-        s.lam(i) = std::clamp(previous_lam_[from](m), floor, rho - floor);
-        s.nu(i) = std::max(rho - s.lam(i), floor);
-      } else {
-        s.t(i) = std::max(c, floor);
-        s.lam(i) = std::max(previous_lam_[from](m), floor);
-      }
+      if (m == old.size()) continue;  // a row the last QP lacked: cold
+      j = m + 1;
+      s.lam(i) = std::clamp(previous_lam_[from](m), centre / (band * s.t(i)), band * centre / s.t(i));
     }
   }
 }
@@ -916,10 +905,7 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
     for (int k = 0; k <= n; ++k) {
       Stage& s = st_[k];
       std::swap(previous_rows_[k], s.rows);
-      previous_t_[k].swap(s.t);
       previous_lam_[k].swap(s.lam);
-      previous_s_[k].swap(s.s);
-      previous_nu_[k].swap(s.nu);
     }
   has_previous_ = false;
   build_rows(qp);
@@ -970,8 +956,8 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
       s.r_ns.segment(nh, m - nh) = s.s.segment(nh, m - nh).cwiseProduct(s.nu.segment(nh, m - nh));
     }
     newton_direction(qp);
-    const double alpha_aff = std::min(1.0, max_step());
-    const double mu_aff = mean_complementarity_at(alpha_aff);
+    const StepScan affine = scan_step();
+    const double mu_aff = affine.mean_at(std::min(1.0, affine.to_boundary));
     const double sigma = mu_ > 0 ? std::pow(std::clamp(mu_aff / mu_, 0.0, 1.0), 3) : 0.0;
     // corrector and centring on the same factorization
     for (auto& s : st_) {
@@ -980,7 +966,7 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
       for (int i = nh; i < m; ++i) s.r_ns(i) = s.s(i) * s.nu(i) + s.ds(i) * s.dnu(i) - sigma * mu_;
     }
     newton_direction(qp);
-    const double alpha = step_length(steps);
+    const double alpha = step_length(steps, scan_step());
     for (int k = 0; k <= n; ++k) {
       Stage& s = st_[k];
       sol.z[k] += alpha * s.dz;

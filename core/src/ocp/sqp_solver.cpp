@@ -411,6 +411,7 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state) {
       }
   }
   if (result.usable()) has_solution_ = true;
+  result.qp_iterations = qp_iterations_;
   result.solve_time_s = seconds_since(t0);
   return result;
 }

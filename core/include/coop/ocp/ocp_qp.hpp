@@ -19,6 +19,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -85,10 +86,10 @@ struct OcpQpSettings {
   /// agent, the two-agent teams: RiccatiIpm's constructor lists them). Off: the kernels sized at run time
   /// (the tests compare the two).
   bool fixed_size_kernels = true;
-  /// A warm start's least slack and multiplier (QpStart::previous_moved_on): off the boundary, where an
-  /// interior point's first steps would be cut short (0.1: 5.3 iterations a real-time step on 5.2.2, 6.0
-  /// cold; 1e-3 and below: more steps handed to Ipopt; docs/ocp.md).
-  double warm_start_floor = 0.1;
+  /// A warm start's (QpStart::previous_moved_on) hard rows take the last solve's multipliers within this
+  /// factor of the cold start's central path (t lambda in [c / band, c band], c = start_complementarity or 1):
+  /// 100: the DNMPC agents' real-time QPs a third fewer iterations (5.2.2 5.3 -> 3.5; docs/ocp.md).
+  double warm_start_band = 100.0;
 };
 
 enum class QpStatus { solved, iteration_limit, numerical_failure };
@@ -96,7 +97,7 @@ std::string to_string(QpStatus s);
 
 /// Where a solve starts. `cold`: an interior point of its own (OcpQpSettings::start_complementarity);
 /// `previous_moved_on`: the last solved QP's slacks and multipliers moved one stage earlier (the real-time
-/// iteration's shift), each at least OcpQpSettings::warm_start_floor, a row the last QP lacked cold (and
+/// iteration's shift), each within OcpQpSettings::warm_start_band of the central path, a row the last QP lacked cold (and
 /// cold after a solve that was not solved).
 enum class QpStart { cold, previous_moved_on };
 
@@ -200,13 +201,18 @@ class RiccatiIpm {
   struct Blocking {
     double value = 0, step = 0, partner = 0, partner_step = 0;  ///< the blocking variable, its pair's other
   };
-  double max_step(Blocking* blocking = nullptr) const;
-  double mean_complementarity_at(double alpha) const;
-  struct Complementarity {
-    double mean, least;
+  // One pass over the rows along the direction: the step to the boundary, the pair that blocks it, and the
+  // mean complementarity at any step alpha, mean0 + alpha mean1 + alpha^2 mean2 (each pair's product is
+  // quadratic in alpha)
+  struct StepScan {
+    double to_boundary = std::numeric_limits<double>::infinity();  ///< > 1 allowed: the caller clips
+    Blocking blocking;
+    double mean0 = 0, mean1 = 0, mean2 = 0;
+    double mean_at(double alpha) const { return mean0 + alpha * (mean1 + alpha * mean2); }
   };
-  Complementarity complementarity_at(double alpha) const;
-  double step_length(QpStepRule rule) const;
+  StepScan scan_step() const;
+  double least_complementarity_at(double alpha) const;
+  double step_length(QpStepRule rule, const StepScan& scan) const;
   QpStatus solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart start, QpStepRule steps);
   bool bounds_are_numbers_ = true;     // none of the QP's bounds is NaN (build_rows)
   std::vector<VectorXd> entry_z_;      // the primal start, for a second solve
@@ -237,9 +243,9 @@ class RiccatiIpm {
   bool blocks_ = false;           // this solve keeps P in block form
   int max_rank_ = 0;              // beyond this rank P is made dense
   std::vector<VectorXd> best_z_, best_pi_;
-  // the last solve's rows and their slacks and multipliers (a warm start's source; swapped in, no copies)
+  // the last solve's rows and their multipliers (a warm start's source; swapped in, no copies)
   std::vector<std::vector<Row>> previous_rows_;
-  std::vector<VectorXd> previous_t_, previous_lam_, previous_s_, previous_nu_;
+  std::vector<VectorXd> previous_lam_;
   bool has_previous_ = false;  // the last solve was solved
   void cold_start(const OcpQp& qp, OcpQpSolution& sol);
   void cold_start_row(Stage& s, std::size_t i, double c, double rho) const;  // row i at c = its value at z

@@ -19,6 +19,7 @@ struct SolveResult {
   SolveStatus status = SolveStatus::failed;
   SolverKind solver = SolverKind::ipopt;  ///< the solver whose plan this is (after a fallback: Ipopt)
   int iterations = 0;
+  int qp_iterations = 0;      ///< sqp / rti: the interior-point iterations of its QPs
   double solve_time_s = 0.0;  ///< wall time of the whole call
   double objective = 0.0;
   double max_slack = 0.0;     ///< largest soft-constraint violation

@@ -42,8 +42,8 @@ struct SqpSettings {
   int rti_corrections = 2;
   double hessian_floor = 1e-6;        ///< smallest eigenvalue of a stage's Hessian block in the QP
   /// Real-time iteration: a step's first QP starts from the last step's QP moved on (QpStart::
-  /// previous_moved_on) instead of cold. Off: the followers' steps 1.2-1.4x shorter, but a follower with a
-  /// frozen leader plan had 11 of 20 QPs stall at complementarity 0.5 (docs/ocp.md).
+  /// previous_moved_on: its multipliers) instead of cold. On for the DNMPC agents (control::solver_settings:
+  /// 5.2.2's QPs 5.3 -> 3.5 iterations), off for the CNMPC, whose QPs it does not help (docs/ocp.md).
   bool warm_start_qp = false;
   double max_wall_time_s = 1.0;       ///< converged mode: budget of one solve
   SqpHessian hessian = SqpHessian::exact;
