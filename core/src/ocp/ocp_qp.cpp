@@ -365,8 +365,8 @@ void RiccatiIpm::general_rows(const OcpQp& qp, int k, const VectorXd& z) {
 void RiccatiIpm::g_times(const OcpQp& qp, int k, const VectorXd& v, VectorXd& out) const {
   const Stage& s = st_[k];
   const RowPattern& p = s.g_pattern;
-  if (!p.by_rows) {
-    out.noalias() = qp.G[k].leftCols(s.g_width) * v.head(s.g_width);
+  if (!p.by_rows) {  // coefficient-based: Eigen's GEMV set-up costs more than a follower's 6 x 6 (3-5 % of its QP)
+    out.noalias() = qp.G[k].leftCols(s.g_width).lazyProduct(v.head(s.g_width));
     return;
   }
   for (int r = 0; r < dims_.ng[k]; ++r) {
@@ -381,7 +381,7 @@ void RiccatiIpm::g_transpose_subtract(const OcpQp& qp, int k, const VectorXd& v,
   const Stage& s = st_[k];
   const RowPattern& p = s.g_pattern;
   if (!p.by_rows) {
-    out.head(s.g_width).noalias() -= qp.G[k].leftCols(s.g_width).transpose() * v;
+    out.head(s.g_width).noalias() -= qp.G[k].leftCols(s.g_width).transpose().lazyProduct(v);
     return;
   }
   for (int r = 0; r < dims_.ng[k]; ++r)
@@ -808,7 +808,10 @@ double RiccatiIpm::least_complementarity_at(double alpha) const {
 // times the complementarity the whole step would give on average (not below a tenth of the tolerance), so the
 // last iterations converge superlinearly; but no pair left below kNeighbourhood times the mean (the step
 // halved towards tau times the step to the boundary until none is: a pair pushed to the boundary alone
-// makes the Newton systems ill-conditioned, and the dual residual then grows instead of shrinking).
+// makes the Newton systems ill-conditioned, and the dual residual then grows instead of shrinking). The
+// neighbourhood is above the 1 - tau the heuristic leaves its blocking pair at, so it mostly takes a step
+// between the two; below it (1e-3) the QPs take 3-10 % fewer iterations but ill-conditioned ones stall
+// elsewhere (docs/ocp.md).
 double RiccatiIpm::step_length(QpStepRule rule, const StepScan& scan) const {
   constexpr double kMehrotraFrom = 0.9, kNeighbourhood = 1e-2;
   constexpr int kHalvings = 4;
