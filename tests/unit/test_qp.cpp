@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 
+#include "coop/core/error.hpp"
 #include "coop/ocp/ipopt_solver.hpp"
 #include "coop/ocp/ocp_qp.hpp"
 #include "coop/ocp/transcription.hpp"
@@ -326,6 +329,17 @@ TEST(RiccatiIpm, AWarmStartFromTheLastQpMovedOnGivesTheColdSolution) {
   ASSERT_EQ(warm.solve(next, a, QpStart::previous_moved_on), QpStatus::solved);
   ASSERT_EQ(RiccatiIpm(first.dims).solve(next, c), QpStatus::solved);
   EXPECT_EQ(a.iterations, c.iterations) << "after a failed solve the start is cold";
+  // a band that is no band (below 1: an empty range for the multipliers) is refused, by name
+  for (const double band : {0.5, 0.0, std::nan("")}) {
+    OcpQpSettings bad_band;
+    bad_band.warm_start_band = band;
+    try {
+      RiccatiIpm ipm(first.dims, bad_band);
+      ADD_FAILURE() << "warm_start_band " << band << " accepted";
+    } catch (const coop::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("warm_start_band"), std::string::npos) << e.what();
+    }
+  }
 }
 
 // Mehrotra's step length (OcpQpSettings::step_rule; the real-time iteration's) against the fixed fraction

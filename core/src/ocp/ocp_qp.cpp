@@ -255,6 +255,8 @@ OcpQpSolution::OcpQpSolution(const OcpQpDims& d) {
 
 RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(dims), settings_(settings) {
   check_dims(dims, "RiccatiIpm");
+  if (!(settings.warm_start_band >= 1.0) || !std::isfinite(settings.warm_start_band))
+    throw Error("RiccatiIpm: warm_start_band must be a finite factor of at least 1, got " + std::to_string(settings.warm_start_band));
   const int n = dims.horizon, nx = dims.nx, nu = dims.nu;
   if (dims.state_blocks.size() > 1) {
     block_start_.push_back(0);
