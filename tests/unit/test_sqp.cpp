@@ -9,6 +9,7 @@
 #include "coop/ocp/transcription.hpp"
 
 using namespace coop;
+using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 namespace {
@@ -386,4 +387,91 @@ TEST(RealTimeIteration, AFollowersWarmStartSolvesItsQpsInFewerIterations) {
   }
   EXPECT_EQ(a.ipopt_fallbacks(), 0);
   EXPECT_LE(warm_iterations, cold_iterations) << warm_iterations << " against " << cold_iterations << " iterations, frozen";
+}
+
+namespace {
+
+// Another problem's stages, its evaluations counted, its stages alike or not as told, its derivative parameters
+// bumped at will (a change the solver must see).
+class CountedProblem : public ocp::StageProblem {
+ public:
+  CountedProblem(std::unique_ptr<ocp::StageProblem> inner, bool alike) : inner_(std::move(inner)), alike_(alike) {}
+  std::unique_ptr<ocp::StageData> make_data(int stage) const override { return inner_->make_data(stage); }
+  int state_dim() const override { return inner_->state_dim(); }
+  int input_dim() const override { return inner_->input_dim(); }
+  int horizon() const override { return inner_->horizon(); }
+  std::vector<int> state_blocks() const override { return inner_->state_blocks(); }
+  int constraint_dim(int stage) const override { return inner_->constraint_dim(stage); }
+  ocp::ConstraintBounds constraint_bounds(int stage) const override { return inner_->constraint_bounds(stage); }
+  void state_bounds(int stage, VectorXd& lo, VectorXd& hi) const override { inner_->state_bounds(stage, lo, hi); }
+  void input_bounds(int stage, VectorXd& lo, VectorXd& hi) const override { inner_->input_bounds(stage, lo, hi); }
+  double soft_penalty() const override { return inner_->soft_penalty(); }
+  unsigned long value_parameter_version() const override { return inner_->value_parameter_version(); }
+  unsigned long derivative_parameter_version() const override { return inner_->derivative_parameter_version() + bumps; }
+  void refresh_parameter_rows(int stage, const ocp::ConstVec& x, ocp::StageData& data, ocp::StageValues& out) const override {
+    inner_->refresh_parameter_rows(stage, x, data, out);
+  }
+  bool stages_alike() const override { return alike_; }
+  void evaluate(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, ocp::StageData& data, ocp::StageValues& out) const override {
+    ++evaluations;
+    inner_->evaluate(stage, x, u, data, out);
+  }
+  void lagrangian_hessian(int stage, const ocp::ConstVec& x, const ocp::ConstVec& u, double cost_weight, const ocp::ConstVec& dyn_mult,
+                          const ocp::ConstVec& con_mult, ocp::StageData& data, MatrixXd& hessian) const override {
+    inner_->lagrangian_hessian(stage, x, u, cost_weight, dyn_mult, con_mult, data, hessian);
+  }
+  mutable int evaluations = 0;
+  unsigned long bumps = 0;
+
+ private:
+  std::unique_ptr<ocp::StageProblem> inner_;
+  bool alike_;
+};
+
+}  // namespace
+
+// The real-time iteration's preparation takes the last step's evaluation where it still holds: the terminal
+// stage's (x_N did not move) for every problem, and for a team, whose stages 1 .. N-1 are alike, stage k + 1's
+// for stage k after the shift. The 5.2.1 team's closed loop (horizon 10) planned so and by evaluating every
+// stage again is the same to the bit; its preparation evaluates one stage (N-1) instead of N - 1, and all N once a
+// derivative parameter changed since the step.
+TEST(RealTimeIteration, ThePreparationTakesTheStepsEvaluationMovedOnAndPlansTheSame) {
+  auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.1-kinematic-cnmpc.yaml");
+  sc.horizon = 10;  // 8 stages moved on
+  control::CnmpcTeam team(sc);
+  ASSERT_TRUE(team.problem().stages_alike());
+  std::vector<VectorXd> q0;
+  for (const auto& a : sc.agents) q0.push_back(a.initial);
+  VectorXd x(team.problem().state_dim());
+  x.head<model::kPoseDim>() = control::CnmpcTeam::mean_object_pose(sc.agent_models(), q0);
+  for (std::size_t i = 0; i < q0.size(); ++i) x.segment(team.problem().agent_offset(static_cast<int>(i)), q0[i].size()) = q0[i];
+  const control::SolverSettings s = control::solver_settings(sc);
+  ASSERT_EQ(s.kind, ocp::SolverKind::rti);
+  auto counted = [&](bool alike) { return std::make_unique<CountedProblem>(std::make_unique<control::TeamProblem>(team.problem()), alike); };
+  control::MpcController moved(counted(true), s), evaluated(counted(false), s);
+  auto& moved_problem = dynamic_cast<CountedProblem&>(moved.problem());
+  auto& evaluated_problem = dynamic_cast<CountedProblem&>(evaluated.problem());
+  const int n = moved.problem().horizon();
+  ASSERT_GE(n, 3);
+  int rti_steps = 0;
+  for (int k = 0; k < 60; ++k) {  // past the obstacle (1.0-2.0 s)
+    const control::Plan& a = moved.step(x);
+    const control::Plan& b = evaluated.step(x);
+    ASSERT_TRUE(a.result.usable()) << "step " << k;
+    ASSERT_EQ(a.result.solver, b.result.solver) << "step " << k;
+    for (std::size_t i = 0; i < a.inputs.size(); ++i) ASSERT_EQ(a.inputs[i], b.inputs[i]) << "step " << k << ", input " << i;
+    for (std::size_t i = 0; i < a.states.size(); ++i) ASSERT_EQ(a.states[i], b.states[i]) << "step " << k << ", state " << i;
+    const bool rti = a.result.solver == ocp::SolverKind::rti;
+    if (k == 30) ++moved_problem.bumps;  // as a parameter set after the step
+    moved_problem.evaluations = evaluated_problem.evaluations = 0;
+    moved.prepare();
+    evaluated.prepare();
+    if (rti) {
+      ++rti_steps;
+      EXPECT_EQ(moved_problem.evaluations, k == 30 ? n : 1) << "step " << k;
+      EXPECT_EQ(evaluated_problem.evaluations, n - 1) << "step " << k;
+    }
+    x = a.states[1];
+  }
+  EXPECT_GE(rti_steps, 55);
 }

@@ -58,6 +58,7 @@ SqpSolver::SqpSolver(const StageProblem& problem, SqpSettings settings)
   dyn_mult_.assign(n, VectorXd::Zero(nx_));
   row_mult_.resize(n + 1);
   values_.resize(n + 1);
+  evaluated_.assign(n + 1, 0);
   hessians_.resize(n + 1);
   for (int k = 0; k <= n; ++k) {
     const int ng = problem.constraint_dim(k), cols = k < n ? w : nx_;
@@ -116,6 +117,8 @@ void SqpSolver::set_guess(const StageTrajectory& guess) {
     else throw Error("SqpSolver::set_guess: row multipliers of stage " + std::to_string(k) + " have the wrong size");
   prepared_ = false;
   moved_on_ = false;
+  evaluated_at_iterate_ = false;
+  std::fill(evaluated_.begin(), evaluated_.end(), 0);
 }
 
 void SqpSolver::shift() {
@@ -130,6 +133,19 @@ void SqpSolver::shift() {
   for (int k = 0; k < n; ++k)
     if (row_mult_[k].size() == row_mult_[k + 1].size()) row_mult_[k] = row_mult_[k + 1];
   prepared_ = false;
+  // After a real-time step, the step's evaluation still holds for the terminal stage (x_N did not move) and,
+  // when the stages are alike, stage k + 1's for stage k, k = 1 .. N-2 (stage N-1 has a new point, stage 0 is
+  // evaluated at the state)
+  std::fill(evaluated_.begin(), evaluated_.end(), 0);
+  if (evaluated_at_iterate_) {
+    evaluated_[n] = 1;
+    if (problem_.stages_alike() && n >= 3) {
+      std::rotate(values_.begin() + 1, values_.begin() + 2, values_.begin() + n);  // stage 1's to N-1 (sized alike)
+      std::rotate(data_.begin() + 1, data_.begin() + 2, data_.begin() + n);
+      std::fill(evaluated_.begin() + 1, evaluated_.begin() + n - 1, 1);
+    }
+  }
+  evaluated_at_iterate_ = false;
 }
 
 void SqpSolver::evaluate_stage(int k, const std::vector<VectorXd>& x, const std::vector<VectorXd>& u,
@@ -144,10 +160,15 @@ void SqpSolver::evaluate_all(const std::vector<VectorXd>& x, const std::vector<V
 }
 
 void SqpSolver::prepare() {
+  // the evaluation shift() kept holds while the derivative parameters are those it was made with; its value
+  // parameters were the step's (of the next stage, for a stage moved on)
+  const bool kept = problem_.derivative_parameter_version() == evaluated_derivatives_;
   for (int k = 1; k <= horizon_; ++k) {
-    evaluate_stage(k, x_, u_, values_);
+    if (kept && evaluated_[k]) problem_.refresh_parameter_rows(k, x_[k], *data_[k], values_[k]);
+    else evaluate_stage(k, x_, u_, values_);
     build_qp_stage(k);
   }
+  std::fill(evaluated_.begin(), evaluated_.end(), 0);
   // Gauss-Newton: the blocks are convexified in any case (exact: only when the exact Hessian fails)
   if (settings_.hessian == SqpHessian::gauss_newton) set_qp_hessians(true, 1);
   prepared_values_ = problem_.value_parameter_version();
@@ -162,8 +183,28 @@ void SqpSolver::set_qp_hessians(bool convexify, int first_stage, int last_stage)
   }
 }
 
+namespace {
+
+// Gershgorin: every eigenvalue of a symmetric H lies within its row's |off-diagonal| sum of a diagonal entry,
+// so H - floor I is positive definite when each diagonal entry exceeds floor by more than that sum (a
+// Gauss-Newton block: diagonal weights, a few small couplings), found without a factorization. H's lower
+// triangle, as the Cholesky factorization reads it.
+bool above_floor_by_rows(const MatrixXd& h, double floor) {
+  const Eigen::Index n = h.rows();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double off = 0.0;
+    for (Eigen::Index j = 0; j < i; ++j) off += std::abs(h(i, j));
+    for (Eigen::Index j = i + 1; j < n; ++j) off += std::abs(h(j, i));
+    if (!(h(i, i) - off > floor)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 void SqpSolver::regularize(int k) {
   MatrixXd& H = qp_.H[k];
+  if (above_floor_by_rows(H, settings_.hessian_floor)) return;  // the Hessian as it is, as the Cholesky test below finds
   const bool terminal = k == horizon_;
   MatrixXd& shifted = terminal ? shifted_terminal_ : shifted_big_;
   auto& llt = terminal ? llt_terminal_ : llt_big_;
@@ -286,6 +327,8 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state) {
     }
   }
   prepared_ = false;  // what follows moves the iterate
+  evaluated_at_iterate_ = false;
+  std::fill(evaluated_.begin(), evaluated_.end(), 0);
   x_[0] = initial_state;
   evaluate_stage(0, x_, u_, values_);
   build_qp_stage(0);
@@ -376,6 +419,8 @@ SolveResult SqpSolver::solve(const VectorXd& initial_state) {
         if (k < n) u_[k] += qp_solution_.z[k].tail(nu_);
       }
       evaluate_all(x_, u_, values_);
+      evaluated_at_iterate_ = true;
+      evaluated_derivatives_ = problem_.derivative_parameter_version();
     }
     for (int k = 0; k <= n; ++k) {
       if (k < n) dyn_mult_[k] += alpha * (qp_solution_.pi[k + 1] - dyn_mult_[k]);

@@ -189,6 +189,9 @@ class TeamProblem : public ocp::StageProblem {
   /// rows on its own joints and the shared input). The dynamic model's agent flows also take the object's
   /// velocity, so its QP finds A not block diagonal and stays dense.
   std::vector<int> state_blocks() const override;
+  /// True: the stages k = 1 .. N-1 differ in nothing (the same step, cost, rows: obstacles and singularities
+  /// have no parameters), so the real-time iteration moves their post-step evaluation on (ocp::SqpSolver).
+  bool stages_alike() const override { return true; }
   int horizon() const override { return config_.horizon; }
   int constraint_dim(int stage) const override;
   ocp::ConstraintBounds constraint_bounds(int stage) const override;

@@ -65,9 +65,12 @@ class SqpSolver : public OcpSolver {
   }
   /// States and inputs are clipped into their bounds; empty multipliers are zero.
   void set_guess(const StageTrajectory& guess) override;
-  /// Moves the iterate and its multipliers one stage earlier, the last stage repeated (the next warm start).
+  /// Moves the iterate and its multipliers one stage earlier, the last stage repeated (the next warm start);
+  /// after a real-time step the step's evaluation of the terminal stage is kept, and of a problem whose stages
+  /// are alike (StageProblem::stages_alike) the other stages' moved with them.
   void shift() override;
   /// Linearizes the stages k >= 1 at the iterate (the first QP's data but stage 0's): what needs no state.
+  /// Stages whose evaluation shift() kept are not evaluated again (their parameter rows refreshed).
   void prepare() override;
   /// One solve (one QP in RTI mode) from the iterate with x_0 = initial_state. solved / acceptable: usable.
   /// On trouble, result.trouble says what (with the QP's residuals when the QP failed).
@@ -125,6 +128,10 @@ class SqpSolver : public OcpSolver {
   bool has_solution_ = false;
   bool prepared_ = false;                       // stages k >= 1 of the first QP are built
   bool moved_on_ = false;                       // shift() since set_guess(): the last QP moved on warm-starts
+  // values_ (and data_) are the evaluation of every stage at the iterate, since the last real-time step
+  bool evaluated_at_iterate_ = false;
+  unsigned long evaluated_derivatives_ = 0;     // the problem's derivative-parameter version then
+  std::vector<char> evaluated_;                 // per stage: values_ kept from the last step by shift()
   unsigned long prepared_values_ = 0, prepared_derivatives_ = 0;  // the problem's parameter versions then
 };
 

@@ -102,6 +102,12 @@ class StageProblem {
   /// Rewrites out.g's rows that depend on value parameters, at the point of the stage's last evaluate().
   virtual void refresh_parameter_rows(int /*stage*/, const ConstVec& /*x*/, StageData& /*data*/, StageValues& /*out*/) const {}
 
+  /// True when the stages 1 .. N-1 are one function of (x_k, u_k), but for the rows refresh_parameter_rows()
+  /// rewrites, and their data interchangeable (make_data the same for every such k): a stage's evaluation then
+  /// serves the stage before it at the same point, so the real-time iteration's preparation takes the
+  /// post-step evaluation of stage k + 1 for stage k after the shift instead of evaluating again.
+  virtual bool stages_alike() const { return false; }
+
   /// Values and first derivatives at stage k; at k = N, u is empty and `next`/`next_*` are untouched.
   virtual void evaluate(int stage, const ConstVec& x, const ConstVec& u, StageData& data, StageValues& out) const = 0;
   /// H (overwritten) = cost_weight * d2 l_k + sum_i dyn_mult_i d2 F_k,i + sum_j con_mult_j d2 g_k,j,
