@@ -420,6 +420,7 @@ class CountedProblem : public ocp::StageProblem {
                           const ocp::ConstVec& con_mult, ocp::StageData& data, MatrixXd& hessian) const override {
     inner_->lagrangian_hessian(stage, x, u, cost_weight, dyn_mult, con_mult, data, hessian);
   }
+  ocp::StageProblem& inner() { return *inner_; }
   mutable int evaluations = 0;
   unsigned long bumps = 0;
 
@@ -472,6 +473,48 @@ TEST(RealTimeIteration, ThePreparationTakesTheStepsEvaluationMovedOnAndPlansTheS
       EXPECT_EQ(evaluated_problem.evaluations, n - 1) << "step " << k;
     }
     x = a.states[1];
+  }
+  EXPECT_GE(rti_steps, 55);
+}
+
+// A follower's stages are alike but for the leader's plan (its coupling rows): its preparation moves the step's
+// evaluation on, made with the last plan, and the rows are refreshed from the plan it has (a new one, or the
+// same one frozen). The 5.2.2 follower's closed loop (horizon 10) planned so and by evaluating every stage
+// again is the same to the bit.
+TEST(RealTimeIteration, AFollowersPreparationMovesItsEvaluationOnAndRefreshesTheLeadersPlan) {
+  auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml");
+  sc.controller.solver = ocp::SolverKind::rti;
+  sc.horizon = 10;
+  const control::SolverSettings s = control::solver_settings(sc);
+  control::DnmpcAgent leader(sc, 0);
+  const control::AgentProblem follower = control::DnmpcAgent(sc, 1).problem();
+  ASSERT_TRUE(follower.stages_alike());
+  auto counted = [&](bool alike) { return std::make_unique<CountedProblem>(std::make_unique<control::AgentProblem>(follower), alike); };
+  control::MpcController moved(counted(true), s), evaluated(counted(false), s);
+  auto& moved_problem = dynamic_cast<CountedProblem&>(moved.problem());
+  VectorXd q0 = sc.agents[0].initial, q1 = sc.agents[1].initial;
+  int rti_steps = 0;
+  for (int k = 0; k < 60; ++k) {
+    const control::Plan& lp = leader.step(q0, nullptr, {});
+    const auto poses = leader.object_plan().object_poses;
+    if (k < 40)  // then the plan frozen: the rows moved on are refreshed from the same plan
+      for (auto* mpc : {&moved, &evaluated})
+        dynamic_cast<control::AgentProblem&>(dynamic_cast<CountedProblem&>(mpc->problem()).inner()).set_leader_plan(poses);
+    const control::Plan& a = moved.step(q1);
+    const control::Plan& b = evaluated.step(q1);
+    ASSERT_TRUE(a.result.usable()) << "step " << k;
+    ASSERT_EQ(a.result.solver, b.result.solver) << "step " << k;
+    for (std::size_t i = 0; i < a.inputs.size(); ++i) ASSERT_EQ(a.inputs[i], b.inputs[i]) << "step " << k << ", input " << i;
+    for (std::size_t i = 0; i < a.states.size(); ++i) ASSERT_EQ(a.states[i], b.states[i]) << "step " << k << ", state " << i;
+    moved_problem.evaluations = 0;
+    moved.prepare();
+    evaluated.prepare();
+    if (a.result.solver == ocp::SolverKind::rti) {
+      ++rti_steps;
+      EXPECT_EQ(moved_problem.evaluations, 1) << "step " << k;
+    }
+    q0 += sc.sampling_time_s * lp.inputs[0];
+    q1 += sc.sampling_time_s * a.inputs[0];
   }
   EXPECT_GE(rti_steps, 55);
 }

@@ -125,6 +125,9 @@ class AgentProblem : public ocp::StageProblem {
   /// The leader's plan moves the coupling rows' values only; the other agents' bases move derivatives.
   unsigned long value_parameter_version() const override { return plan_version_; }
   unsigned long derivative_parameter_version() const override { return bases_version_; }
+  /// True without agents to avoid: the stages k = 1 .. N-1 then differ only in the leader's plan (the
+  /// coupling rows, refreshed); the other agents' predicted bases move a stage's derivatives.
+  bool stages_alike() const override { return agent_agent_ == nullptr; }
   void refresh_parameter_rows(int stage, const ocp::ConstVec& x, ocp::StageData& data, ocp::StageValues& out) const override;
 
  private:
