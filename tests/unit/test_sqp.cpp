@@ -448,7 +448,9 @@ TEST(RealTimeIteration, ThePreparationTakesTheStepsEvaluationMovedOnAndPlansTheS
   for (std::size_t i = 0; i < q0.size(); ++i) x.segment(team.problem().agent_offset(static_cast<int>(i)), q0[i].size()) = q0[i];
   const control::SolverSettings s = control::solver_settings(sc);
   ASSERT_EQ(s.kind, ocp::SolverKind::rti);
-  auto counted = [&](bool alike) { return std::make_unique<CountedProblem>(std::make_unique<control::TeamProblem>(team.problem()), alike); };
+  auto counted = [&](bool alike) {
+    return std::make_unique<CountedProblem>(std::make_unique<control::TeamProblem>(team.problem()), alike);
+  };
   control::MpcController moved(counted(true), s), evaluated(counted(false), s);
   auto& moved_problem = dynamic_cast<CountedProblem&>(moved.problem());
   auto& evaluated_problem = dynamic_cast<CountedProblem&>(evaluated.problem());
@@ -489,7 +491,9 @@ TEST(RealTimeIteration, AFollowersPreparationMovesItsEvaluationOnAndRefreshesThe
   control::DnmpcAgent leader(sc, 0);
   const control::AgentProblem follower = control::DnmpcAgent(sc, 1).problem();
   ASSERT_TRUE(follower.stages_alike());
-  auto counted = [&](bool alike) { return std::make_unique<CountedProblem>(std::make_unique<control::AgentProblem>(follower), alike); };
+  auto counted = [&](bool alike) {
+    return std::make_unique<CountedProblem>(std::make_unique<control::AgentProblem>(follower), alike);
+  };
   control::MpcController moved(counted(true), s), evaluated(counted(false), s);
   auto& moved_problem = dynamic_cast<CountedProblem&>(moved.problem());
   VectorXd q0 = sc.agents[0].initial, q1 = sc.agents[1].initial;

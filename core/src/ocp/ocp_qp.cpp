@@ -538,12 +538,15 @@ bool RiccatiIpm::factorize(const OcpQp& qp) {
 
 bool RiccatiIpm::block_structured(const OcpQp& qp) const {
   if (block_start_.empty() || !settings_.sparse_rows) return false;
-  const int nx = dims_.nx;
+  const int n = dims_.horizon, nx = dims_.nx;
   const std::vector<int>& block_of = block_of_;
-  for (int k = 0; k <= dims_.horizon; ++k) {
+  // the recursion keeps P in block form from the terminal stage back while its rank (nu a stage) is at most
+  // max_rank_: only those stages' data need the structure (stage k's P from stage k + 1's)
+  const int block_stages = max_rank_ / std::max(dims_.nu, 1) + 1;
+  for (int k = std::max(0, n - block_stages); k <= n; ++k) {
     for (int j = 0; j < nx; ++j)
       for (int i = 0; i < nx; ++i)
-        if (block_of[i] != block_of[j] && (qp.H[k](i, j) != 0.0 || (k < dims_.horizon && qp.A[k](i, j) != 0.0))) return false;
+        if (block_of[i] != block_of[j] && (qp.H[k](i, j) != 0.0 || (k < n && qp.A[k](i, j) != 0.0))) return false;
     const Stage& s = st_[k];
     if (dims_.ng[k] == 0) continue;
     if (!s.g_pattern.by_rows) return false;

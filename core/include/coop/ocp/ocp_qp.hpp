@@ -196,7 +196,7 @@ class RiccatiIpm {
   void (RiccatiIpm::*stage_residuals_)(const OcpQp&, const OcpQpSolution&, int) = nullptr;
   bool riccati_stage_blocks(const OcpQp& qp, int k, double delta);  // stage k from P_{k+1} = D + U M U'
   void apply_p(const Stage& s, const Eigen::Ref<const VectorXd>& v, Eigen::Ref<VectorXd> out) const;  // out += P v
-  bool block_structured(const OcpQp& qp) const;  // the data have the blocks' structure (dims_.state_blocks)
+  bool block_structured(const OcpQp& qp) const;  // the stages the block recursion runs over have the blocks' structure
   void newton_direction(const OcpQp& qp);  // uses r_lt, r_ns of each stage
   struct Blocking {
     double value = 0, step = 0, partner = 0, partner_step = 0;  ///< the blocking variable, its pair's other
