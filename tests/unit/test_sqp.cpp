@@ -429,6 +429,14 @@ class CountedProblem : public ocp::StageProblem {
   bool alike_;
 };
 
+// two controllers' plans of one step the same to the bit, by the same solver
+void expect_same_plans(const control::Plan& a, const control::Plan& b, int step) {
+  ASSERT_EQ(a.result.solver, b.result.solver) << "step " << step;
+  ASSERT_EQ(a.inputs.size(), b.inputs.size());
+  for (std::size_t i = 0; i < a.inputs.size(); ++i) ASSERT_EQ(a.inputs[i], b.inputs[i]) << "step " << step << ", input " << i;
+  for (std::size_t i = 0; i < a.states.size(); ++i) ASSERT_EQ(a.states[i], b.states[i]) << "step " << step << ", state " << i;
+}
+
 }  // namespace
 
 // The real-time iteration's preparation takes the last step's evaluation where it still holds: the terminal
@@ -461,9 +469,7 @@ TEST(RealTimeIteration, ThePreparationTakesTheStepsEvaluationMovedOnAndPlansTheS
     const control::Plan& a = moved.step(x);
     const control::Plan& b = evaluated.step(x);
     ASSERT_TRUE(a.result.usable()) << "step " << k;
-    ASSERT_EQ(a.result.solver, b.result.solver) << "step " << k;
-    for (std::size_t i = 0; i < a.inputs.size(); ++i) ASSERT_EQ(a.inputs[i], b.inputs[i]) << "step " << k << ", input " << i;
-    for (std::size_t i = 0; i < a.states.size(); ++i) ASSERT_EQ(a.states[i], b.states[i]) << "step " << k << ", state " << i;
+    ASSERT_NO_FATAL_FAILURE(expect_same_plans(a, b, k));
     const bool rti = a.result.solver == ocp::SolverKind::rti;
     if (k == 30) ++moved_problem.bumps;  // as a parameter set after the step
     moved_problem.evaluations = evaluated_problem.evaluations = 0;
@@ -507,9 +513,7 @@ TEST(RealTimeIteration, AFollowersPreparationMovesItsEvaluationOnAndRefreshesThe
     const control::Plan& a = moved.step(q1);
     const control::Plan& b = evaluated.step(q1);
     ASSERT_TRUE(a.result.usable()) << "step " << k;
-    ASSERT_EQ(a.result.solver, b.result.solver) << "step " << k;
-    for (std::size_t i = 0; i < a.inputs.size(); ++i) ASSERT_EQ(a.inputs[i], b.inputs[i]) << "step " << k << ", input " << i;
-    for (std::size_t i = 0; i < a.states.size(); ++i) ASSERT_EQ(a.states[i], b.states[i]) << "step " << k << ", state " << i;
+    ASSERT_NO_FATAL_FAILURE(expect_same_plans(a, b, k));
     moved_problem.evaluations = 0;
     moved.prepare();
     evaluated.prepare();
