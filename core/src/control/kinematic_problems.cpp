@@ -308,7 +308,7 @@ void pseudo_inverse_rate(const model::AgentModel& agent, const S* q, const S* u,
   for (int r = 0; r < m; ++r)
     for (int c = 0; c <= r; ++c) {
       S acc = zero;
-      for (int k = 0; k < n; ++k) acc += j(r, k) * j(c, k);
+      for (int k = 0; k < n; ++k) model::add_product(acc, j(r, k), j(c, k));
       g[r][c] = acc;
       g[c][r] = acc;
     }
@@ -318,18 +318,18 @@ void pseudo_inverse_rate(const model::AgentModel& agent, const S* q, const S* u,
     const S inv = reciprocal(g[p][p]);
     for (int r = p + 1; r < m; ++r) {
       const S f = g[r][p] * inv;
-      for (int c = p; c < m; ++c) g[r][c] -= f * g[p][c];
-      mu[r] -= f * mu[p];
+      for (int c = p; c < m; ++c) model::subtract_product(g[r][c], f, g[p][c]);
+      model::subtract_product(mu[r], f, mu[p]);
     }
   }
   for (int r = m - 1; r >= 0; --r) {
     S acc = mu[r];
-    for (int c = r + 1; c < m; ++c) acc -= g[r][c] * mu[c];
+    for (int c = r + 1; c < m; ++c) model::subtract_product(acc, g[r][c], mu[c]);
     mu[r] = acc * reciprocal(g[r][r]);
   }
   for (int k = 0; k < n; ++k) {
     S acc = zero;
-    for (int r = 0; r < m; ++r) acc += j(r, k) * mu[r];
+    for (int r = 0; r < m; ++r) model::add_product(acc, j(r, k), mu[r]);
     w[k] = acc;
   }
 }

@@ -117,9 +117,27 @@ class Dual1T {
   friend Dual1 operator*(const Dual1& a, double c) { return Dual1(a.v_ * c, a.g_ * c); }
   friend Dual1 operator*(double c, const Dual1& a) { return a * c; }
   friend Dual1 operator/(const Dual1& a, double c) { return a * (1.0 / c); }
-  Dual1& operator+=(const Dual1& b) { return *this = *this + b; }
-  Dual1& operator-=(const Dual1& b) { return *this = *this - b; }
+  // in place, without a temporary (the same arithmetic as a + b, a - b)
+  Dual1& operator+=(const Dual1& b) {
+    v_ += b.v_;
+    g_ += b.g_;
+    return *this;
+  }
+  Dual1& operator-=(const Dual1& b) {
+    v_ -= b.v_;
+    g_ -= b.g_;
+    return *this;
+  }
   Dual1& operator*=(const Dual1& b) { return *this = *this * b; }
+  /// *this += a b and *this -= a b, in place (the same arithmetic as *this + a * b)
+  void add_product(const Dual1& a, const Dual1& b) {
+    v_ += a.v_ * b.v_;
+    g_ += a.g_ * b.v_ + b.g_ * a.v_;
+  }
+  void subtract_product(const Dual1& a, const Dual1& b) {
+    v_ -= a.v_ * b.v_;
+    g_ -= a.g_ * b.v_ + b.g_ * a.v_;
+  }
 
   static Dual1 chain(const Dual1& a, double f, double df) { return Dual1(f, a.g_ * df); }
   friend Dual1 sin(const Dual1& a) { return chain(a, std::sin(a.v_), std::cos(a.v_)); }
@@ -141,6 +159,25 @@ class Dual1T {
 
 // Plain doubles take the same templated code paths.
 inline double reciprocal(double a) { return 1.0 / a; }
+// acc += a b and acc -= a b for each scalar type: in place for first-order duals (no temporary)
+inline void add_product(double& acc, double a, double b) { acc += a * b; }
+inline void subtract_product(double& acc, double a, double b) { acc -= a * b; }
+template <int N>
+void add_product(Dual1T<N>& acc, const Dual1T<N>& a, const Dual1T<N>& b) {
+  acc.add_product(a, b);
+}
+template <int N>
+void subtract_product(Dual1T<N>& acc, const Dual1T<N>& a, const Dual1T<N>& b) {
+  acc.subtract_product(a, b);
+}
+template <int N>
+void add_product(Dual2T<N>& acc, const Dual2T<N>& a, const Dual2T<N>& b) {
+  acc += a * b;
+}
+template <int N>
+void subtract_product(Dual2T<N>& acc, const Dual2T<N>& a, const Dual2T<N>& b) {
+  acc -= a * b;
+}
 inline double zero_like(double) { return 0.0; }
 template <int N>
 Dual2T<N> zero_like(const Dual2T<N>& like) {
