@@ -76,6 +76,37 @@ void add_transpose_times(const M& m, const Pattern& p, const X& x, Out&& out) {
   }
   for (const auto& e : p.entries) out.row(e.col) += e.value * x.row(e.row);
 }
+// out += X' M for a stage block M
+template <class X, class M, class Out>
+void add_transposed_times(const X& x, const M& m, const Pattern& p, Out&& out) {
+  if (!p.sparse) {
+    out.noalias() += product(x.transpose(), m);
+    return;
+  }
+  for (const auto& e : p.entries) out.col(e.col) += e.value * x.row(e.row).transpose();
+}
+// the lower triangle of out += M' X, for a product known to be symmetric (A' P A)
+template <class M, class X, class Out>
+void add_lower_transpose_times(const M& m, const Pattern& p, const X& x, Out&& out) {
+  if (!p.sparse) {
+    out.noalias() += product(m.transpose(), x);
+    return;
+  }
+  for (const auto& e : p.entries)
+    for (Eigen::Index c = 0; c <= e.col; ++c) out(e.col, c) += e.value * x(e.row, c);
+}
+// the lower triangle of out += X' Y, for a product known to be symmetric (Sbar' K)
+template <class X, class Y, class Out>
+void add_lower_transposed_product(const X& x, const Y& y, Out&& out) {
+  for (Eigen::Index c = 0; c < out.cols(); ++c)
+    for (Eigen::Index r = c; r < out.rows(); ++r) out(r, c) += x.col(r).dot(y.col(c));
+}
+// the upper triangle from the lower
+template <class M>
+void mirror_lower(M&& p) {
+  for (Eigen::Index c = 1; c < p.cols(); ++c)
+    for (Eigen::Index r = 0; r < c; ++r) p(r, c) = p(c, r);
+}
 // out += M v
 template <class M, class V, class O>
 void add_times_vector(const M& m, const Pattern& p, const V& v, O&& out) {
@@ -670,7 +701,7 @@ bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
     Rbar.diagonal().array() += delta;
     add_transpose_times(B, s.b_pattern, PB, Rbar);
     Sbar = s.Ht.template bottomLeftCorner<NU, NX>(nu, nx);
-    add_transpose_times(B, s.b_pattern, PA, Sbar);
+    add_transposed_times(PB, A, s.a_pattern, Sbar);  // B'P A = (P B)' A: P is symmetric
     if (!factor_rbar<NU>(s.Rbar, s.L, s.L_inv_diag)) return false;
     auto K = view<NU, NX>(s.K);
     K = -Sbar;
@@ -679,9 +710,10 @@ bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
       auto Pk = view<NX, NX>(s.P);
       Pk = s.Ht.template topLeftCorner<NX, NX>(nx, nx);
       Pk.diagonal().array() += delta;
-      add_transpose_times(A, s.a_pattern, PA, Pk);
-      Pk.noalias() += product(Sbar.transpose(), K);
-      make_symmetric(Pk);
+      // P = Q + A'P A + Sbar' K, symmetric: the lower triangle, mirrored
+      add_lower_transpose_times(A, s.a_pattern, PA, Pk);
+      add_lower_transposed_product(Sbar, K, Pk);
+      mirror_lower(Pk);
     }
   }
   return true;
