@@ -76,16 +76,16 @@ void add_transpose_times(const M& m, const Pattern& p, const X& x, Out&& out) {
   }
   for (const auto& e : p.entries) out.row(e.col) += e.value * x.row(e.row);
 }
-// out += X' M for a stage block M
+// out += X' M for a dense X and a stage block M (add_transpose_times is M' X)
 template <class X, class M, class Out>
-void add_transposed_times(const X& x, const M& m, const Pattern& p, Out&& out) {
+void add_dense_transpose_times(const X& x, const M& m, const Pattern& p, Out&& out) {
   if (!p.sparse) {
     out.noalias() += product(x.transpose(), m);
     return;
   }
   for (const auto& e : p.entries) out.col(e.col) += e.value * x.row(e.row).transpose();
 }
-// the lower triangle of out += M' X, for a product known to be symmetric (A' P A)
+// the lower triangle of out += M' X, for a product known to be symmetric (A' P A); a dense M adds it whole
 template <class M, class X, class Out>
 void add_lower_transpose_times(const M& m, const Pattern& p, const X& x, Out&& out) {
   if (!p.sparse) {
@@ -701,7 +701,7 @@ bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
     Rbar.diagonal().array() += delta;
     add_transpose_times(B, s.b_pattern, PB, Rbar);
     Sbar = s.Ht.template bottomLeftCorner<NU, NX>(nu, nx);
-    add_transposed_times(PB, A, s.a_pattern, Sbar);  // B'P A = (P B)' A: P is symmetric
+    add_dense_transpose_times(PB, A, s.a_pattern, Sbar);  // B'P A = (P B)' A: P is symmetric
     if (!factor_rbar<NU>(s.Rbar, s.L, s.L_inv_diag)) return false;
     auto K = view<NU, NX>(s.K);
     K = -Sbar;
