@@ -118,7 +118,8 @@ Bytes SimArbotix::handle(const Packet& p) {
   }
 }
 
-void SimArbotix::advance(double dt_s) {
+double SimArbotix::advance(double dt_s) {
+  double moved_s = 0.0;
   for (auto& [id, s] : servos_) {
     if (!s.present || s.table[reg::kTorqueEnable] == 0) {
       put_word(s.table, reg::kPresentSpeed, 0);
@@ -129,12 +130,14 @@ void SimArbotix::advance(double dt_s) {
     const double speed_ticks = (units == 0 ? no_load_units(s.model) : units) * s.model.rad_s_per_speed_unit / s.model.rad_per_tick;
     const double step = std::clamp(goal - s.position, -speed_ticks * dt_s, speed_ticks * dt_s);
     s.position += step;
+    if (step != 0.0) moved_s = std::max(moved_s, std::min(dt_s, std::abs(step) / speed_ticks));
     const double speed = dt_s > 0 ? std::abs(step) / dt_s * s.model.rad_per_tick / s.model.rad_s_per_speed_unit : 0.0;
     const auto raw = static_cast<std::uint16_t>(std::min(1023L, std::lround(speed)) | (step < 0 ? 0x400 : 0));
     put_word(s.table, reg::kPresentSpeed, raw);
     s.table[46] = std::abs(goal - s.position) > 0.5 ? 1 : 0;  // Moving
     sync_present(s);
   }
+  return moved_s;
 }
 
 void SimArbotix::set_present(std::uint8_t id, bool present) { servos_.at(id).present = present; }

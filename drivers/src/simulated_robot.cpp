@@ -1,7 +1,10 @@
 #include "coop/drivers/simulated_robot.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "coop/core/error.hpp"
 #include "coop/drivers/mecanum.hpp"
@@ -28,11 +31,24 @@ void link(const std::string& target, const std::string& path) {
   if (ec) throw Error("SimulatedRobot: cannot link " + path + " to " + target + ": " + ec.message());
 }
 
+double steady_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+bool base_at_rest(double vx, double vy, double wz) { return std::hypot(vx, vy) < 1e-3 && std::abs(wz) < 0.01; }
+
 }  // namespace
 
 SimulatedRobot::SimulatedRobot(const RobotConfig& config, const std::vector<double>& q0, bool free_running)
-    : config_(config), arbotix_(servos(config, q0)), x_(q0[0]), y_(q0[1]), psi_(q0[2]) {
+    : config_(config),
+      free_running_(free_running),
+      arbotix_(servos(config, q0)),
+      x_(q0[0]),
+      y_(q0[1]),
+      psi_(q0[2]),
+      base_moved_at_s_(-std::numeric_limits<double>::infinity()),
+      arm_moved_at_s_(-std::numeric_limits<double>::infinity()) {
   constexpr double kTick = 0.001;
+  // free-running, each device's thread moves it on by the steady clock's steps from (about) now
+  base_clock_s_ = arm_clock_s_ = free_running ? steady_s() : 0.0;
   // on a pty linked at the configured path, or behind the configured TCP port
   auto device = [&](const std::string& where, SimulatedSerialDevice::Answer answer, SimulatedSerialDevice::Advance advance) {
     std::string why;
@@ -46,7 +62,7 @@ SimulatedRobot::SimulatedRobot(const RobotConfig& config, const std::vector<doub
   };
   arm_device_ = device(config.arm_serial.device, [this](const Bytes& b) { return arbotix_.receive(b); },
                        [this, free_running](double dt) {
-                         if (free_running) arbotix_.advance(dt);
+                         if (free_running) move_arm(dt);
                        });
   base_device_ = device(
       config.base_serial.device,
@@ -80,12 +96,40 @@ void SimulatedRobot::move_base(double dt) {
     y_ += (s * twist.vx_m_s + c * twist.vy_m_s) * step;
     psi_ += twist.wz_rad_s * step;
     done += step;
+    if (!base_at_rest(c * twist.vx_m_s - s * twist.vy_m_s, s * twist.vx_m_s + c * twist.vy_m_s, twist.wz_rad_s)) base_moved_at_s_ = base_clock_s_ + done;
   }
+  base_clock_s_ += dt;
+}
+
+void SimulatedRobot::move_arm(double dt) {
+  const double moved = arbotix_.advance(dt);
+  if (moved > 0) arm_moved_at_s_ = arm_clock_s_ + moved;
+  arm_clock_s_ += dt;
 }
 
 void SimulatedRobot::advance(double dt) {
-  arm_device_->with_device([&] { arbotix_.advance(dt); });
+  arm_device_->with_device([&] { move_arm(dt); });
   base_device_->with_device([&] { move_base(dt); });
+}
+
+double SimulatedRobot::clock_s() {
+  if (free_running_) return steady_s();
+  double t = 0;
+  base_device_->with_device([&] { t = base_clock_s_; });
+  return t;
+}
+
+double SimulatedRobot::last_motion_s() {
+  double base = 0, arm = 0;
+  base_device_->with_device([&] { base = base_moved_at_s_; });
+  arm_device_->with_device([&] { arm = arm_moved_at_s_; });
+  return std::max(base, arm);
+}
+
+bool SimulatedRobot::at_rest(const std::vector<double>& r) {
+  bool rest = r.size() >= 3 && base_at_rest(r[0], r[1], r[2]);
+  for (std::size_t j = 3; j < r.size(); ++j) rest = rest && std::abs(r[j]) < 0.01;
+  return rest;
 }
 
 std::vector<double> SimulatedRobot::state() {

@@ -318,8 +318,12 @@ ExitCode run(NodeContext& ctx, const Options& o) {
     return ExitCode::ok;
   }
   publish_ready(true);  // the cycles whose frames came before the Stop
-  // a Stop: the world runs on until every robot is at rest (base < 1 mm/s and 0.01 rad/s, joints < 0.01 rad/s)
+  // a Stop: the world runs on until every robot is at rest (SimulatedRobot::at_rest), for at most 1 s; when
+  // each came to rest is its own devices' record (last_motion_s), not when this loop looked: on a loaded host
+  // (the sanitizers' build, the other participants' exits) the look came up to 70 ms late (measured)
   stop_at = monotonic_s();
+  std::vector<double> robot_stop_at;
+  for (auto& r : robots) robot_stop_at.push_back(r->clock_s());
   spdlog::warn("coop-sim: Stop: {}; watching the robots come to rest", stop_reason);
   std::vector<double> at_rest(robots.size(), -1.0);
   for (double t = 0; t <= 1.0 + 1e-9; t += 0.005) {
@@ -328,17 +332,13 @@ ExitCode run(NodeContext& ctx, const Options& o) {
     } else {
       for (auto& r : robots) r->advance(0.005);
     }
-    const double since = realtime ? monotonic_s() - stop_at : t + 0.005;
     bool all = true;
     for (std::size_t i = 0; i < robots.size(); ++i) {
-      const auto v = robots[i]->rates();
-      bool rest = std::hypot(v[0], v[1]) < 1e-3 && std::abs(v[2]) < 0.01;
-      for (std::size_t j = 3; j < v.size(); ++j) rest = rest && std::abs(v[j]) < 0.01;
-      if (rest && at_rest[i] < 0) at_rest[i] = since;
-      if (!rest) at_rest[i] = -1.0;  // moved again: not at rest yet
-      all = all && at_rest[i] >= 0;
+      const bool rest = drivers::SimulatedRobot::at_rest(robots[i]->rates());
+      at_rest[i] = rest ? std::max(0.0, robots[i]->last_motion_s() - robot_stop_at[i]) : -1.0;
+      all = all && rest;
     }
-    if (all && since > 0.3) break;
+    if (all && robots.front()->clock_s() - robot_stop_at.front() > 0.3) break;
   }
   nlohmann::json out;
   out["stop_reason"] = stop_reason;

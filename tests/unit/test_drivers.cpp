@@ -5,8 +5,10 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <chrono>
+#include <limits>
 #include <memory>
 #include <random>
 #include <stdexcept>
@@ -25,6 +27,8 @@
 #include "coop/drivers/sim_arbotix.hpp"
 #include "coop/drivers/sim_base_board.hpp"
 #include "coop/drivers/sim_qtm_server.hpp"
+#include "coop/drivers/simulated_robot.hpp"
+#include "coop/drivers/robot_config.hpp"
 
 using coop::drivers::Bytes;
 namespace dxl = coop::drivers::dynamixel;
@@ -607,6 +611,7 @@ TEST(ArmDriver, WhenTheCommandsStopEveryServoIsAtRestWithinTheLead) {
       sim.advance(k % 2 ? 0.03 : 0.01);
     }
     arm.cycle({rate, -rate, 0.5 * rate}, 0.02);  // the last write
+    auto looked_at_late = sim;                     // the same servos, moved on in one step
     double last_move_s = 0.0;
     std::vector<double> before = {sim.position_tick(2), sim.position_tick(3), sim.position_tick(4)};
     for (int i = 1; i <= 400; ++i) {  // 0.4 s in steps of 1 ms
@@ -617,6 +622,8 @@ TEST(ArmDriver, WhenTheCommandsStopEveryServoIsAtRestWithinTheLead) {
     }
     EXPECT_GT(last_move_s, 0.01) << rate << " rad/s: it was moving";
     EXPECT_LE(last_move_s, settings.lead_s + 1e-3) << rate << " rad/s";
+    // what one step of 0.4 s says of how long a servo moved is what 400 steps of 1 ms saw
+    EXPECT_NEAR(looked_at_late.advance(0.4), last_move_s, 1e-3) << rate << " rad/s";
   }
 }
 
@@ -835,6 +842,44 @@ TEST(BaseDriver, TheEStopLatchesUntilAnExplicitArm) {
   ASSERT_TRUE(base.arm(&why));
   b.drive(20, 0.2);
   EXPECT_GT(sim.wheel_rad_s()[1], 1.0);
+}
+
+// A robot's simulated devices record when it last moved in their own time: a watcher that looks 0.5 s late
+// (a loaded host) learns when the e-stop's braking (first order, 20 ms) brought the base under 1 mm/s.
+TEST(SimulatedRobot, KnowsWhenItCameToRestHoweverLateItIsAsked) {
+  auto config = coop::drivers::load_robot_config(std::string(COOP_SOURCE_DIR) + "/config/robots/lab-robot-1.yaml");
+  const auto dir = std::filesystem::temp_directory_path() / ("coop-simulated-robot-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  config.arm_serial.device = (dir / "arm").string();
+  config.base_serial.device = (dir / "base").string();
+  coop::drivers::SimulatedRobot world(config, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, false);  // stepped
+  EXPECT_TRUE(coop::drivers::SimulatedRobot::at_rest(world.rates()));
+  EXPECT_EQ(world.last_motion_s(), -std::numeric_limits<double>::infinity()) << "it never moved";
+  coop::drivers::SerialPort port(config.base_serial.device, config.base_serial.baud);
+  std::string why;
+  ASSERT_TRUE(port.open(&why)) << why;
+  coop::drivers::SerialLink link(port);
+  coop::drivers::BaseDriver base(link, {});
+  ASSERT_TRUE(base.hello(&why) && base.arm(&why)) << why;
+  for (int k = 0; k < 50; ++k) {  // 1 s at 0.2 m/s along x
+    base.cycle(0.0, 0.2, 0.0, 0.0);
+    world.advance(0.02);
+  }
+  const auto v = world.rates();
+  const double v0 = std::hypot(v[0], v[1]);
+  ASSERT_NEAR(v0, 0.2, 1e-3);
+  EXPECT_FALSE(coop::drivers::SimulatedRobot::at_rest(v));
+  EXPECT_NEAR(world.last_motion_s(), 1.0, 1e-9) << "moving in its last millisecond";
+  ASSERT_TRUE(base.stop(1, &why)) << why;
+  const double stopped_at = world.clock_s();
+  EXPECT_DOUBLE_EQ(stopped_at, 1.0);
+  world.advance(0.5);
+  EXPECT_TRUE(coop::drivers::SimulatedRobot::at_rest(world.rates()));
+  // |v| = v0 exp(-t / 0.02 s) (each 1 ms step exact): above 1 mm/s until 0.02 ln(v0 / 1e-3) = 0.106 s
+  const double analytic = 0.02 * std::log(v0 / 1e-3);
+  EXPECT_GE(world.last_motion_s() - stopped_at, analytic - 1e-3 - 1e-9);
+  EXPECT_LE(world.last_motion_s() - stopped_at, analytic + 1e-9);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(BaseDriver, ABoardThatRebootsIsReportedAndItsEncodersReZeroed) {

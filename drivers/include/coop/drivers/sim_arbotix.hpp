@@ -26,7 +26,8 @@ class SimArbotix {
   /// The host's bytes (any chunking); returns what the board sends back (possibly nothing).
   Bytes receive(const Bytes& bytes);
   /// Every servo with torque on moves toward its goal for dt_s at its Moving Speed (0: its no-load speed).
-  void advance(double dt_s);
+  /// Returns how long within dt_s a servo moved, the longest of them (dt_s: one still moves; 0: none moved).
+  double advance(double dt_s);
 
   /// Fault switches.
   void set_present(std::uint8_t id, bool present);

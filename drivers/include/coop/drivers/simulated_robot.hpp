@@ -35,8 +35,17 @@ class SimulatedRobot {
   std::vector<double> state();
   /// The world rates now: the base's from its wheels, the joints' from the servos' present speeds.
   std::vector<double> rates();
+  /// At rest: the base under 1 mm/s and 0.01 rad/s, every joint under 0.01 rad/s (`rates` as rates() gives them).
+  static bool at_rest(const std::vector<double>& rates);
   /// Stepped mode: every device moves dt_s on.
   void advance(double dt_s);
+
+  /// The robot's clock (s): free-running, the steady clock; stepped, the time advance() has moved it on.
+  double clock_s();
+  /// When, on clock_s(), the robot last moved: the end of the last 1 ms of the base's motion above the rest
+  /// speeds, or the moment a servo reached its goal (-infinity: never). Each device's own time, so a watcher
+  /// that looks late (a loaded host) still learns when the robot came to rest, to the millisecond.
+  double last_motion_s();
 
   void set_servo_error(std::uint8_t id, std::uint8_t bits);
   void unplug_arm();
@@ -44,10 +53,14 @@ class SimulatedRobot {
 
  private:
   void move_base(double dt_s);  // under the base's lock
+  void move_arm(double dt_s);   // under the arm's lock
   RobotConfig config_;
+  bool free_running_;
   SimArbotix arbotix_;
   SimBaseBoard board_;
   double x_ = 0, y_ = 0, psi_ = 0;
+  double base_clock_s_ = 0, arm_clock_s_ = 0;  // each device's time on clock_s(), under its lock
+  double base_moved_at_s_, arm_moved_at_s_;    // the end of its last motion, on clock_s()
   std::unique_ptr<SimulatedSerialDevice> arm_device_, base_device_;
   std::vector<std::string> links_;
 };
