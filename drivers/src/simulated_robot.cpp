@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <limits>
 
 #include "coop/core/error.hpp"
 #include "coop/drivers/mecanum.hpp"
@@ -43,9 +42,7 @@ SimulatedRobot::SimulatedRobot(const RobotConfig& config, const std::vector<doub
       arbotix_(servos(config, q0)),
       x_(q0[0]),
       y_(q0[1]),
-      psi_(q0[2]),
-      base_moved_at_s_(-std::numeric_limits<double>::infinity()),
-      arm_moved_at_s_(-std::numeric_limits<double>::infinity()) {
+      psi_(q0[2]) {
   constexpr double kTick = 0.001;
   // free-running, each device's thread moves it on by the steady clock's steps from (about) now
   base_clock_s_ = arm_clock_s_ = free_running ? steady_s() : 0.0;

@@ -8,6 +8,7 @@
 // each device moves on its own thread on the wall clock. Stepped (lock-step clock): nothing moves until
 // advance(dt). Faults: a servo's error bits, an absent servo, the arm's cable pulled, the base board's reboot.
 #include <array>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -60,7 +61,8 @@ class SimulatedRobot {
   SimBaseBoard board_;
   double x_ = 0, y_ = 0, psi_ = 0;
   double base_clock_s_ = 0, arm_clock_s_ = 0;  // each device's time on clock_s(), under its lock
-  double base_moved_at_s_, arm_moved_at_s_;    // the end of its last motion, on clock_s()
+  double base_moved_at_s_ = -std::numeric_limits<double>::infinity();  // the end of its last motion, on clock_s()
+  double arm_moved_at_s_ = -std::numeric_limits<double>::infinity();
   std::unique_ptr<SimulatedSerialDevice> arm_device_, base_device_;
   std::vector<std::string> links_;
 };
