@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <new>
 #include <type_traits>
 
 #include "coop/core/error.hpp"
@@ -321,14 +322,14 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
   // U M U' pays while its rank is small against nx (measured: docs/ocp.md)
   max_rank_ = nx / 4;
   st_.resize(n + 1);
+  int row_capacity = 0;
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
     const int nz = k < n ? nx + nu : nx, ng = dims.ng[k];
     const int cap = 2 * (nz + ng);
     s.rows.reserve(cap);
-    for (VectorXd* v : {&s.t, &s.lam, &s.s, &s.nu, &s.dt, &s.dlam, &s.ds, &s.dnu, &s.w, &s.rhs, &s.r_t, &s.r_s, &s.r_lt,
-                        &s.r_ns, &s.c, &s.lam_inv, &s.nu_inv, &s.best_t, &s.best_lam, &s.best_s, &s.best_nu})
-      v->setZero(cap);
+    row_capacity += cap;
+    for (VectorXd* v : {&s.s, &s.nu, &s.ds, &s.dnu, &s.r_s, &s.r_ns, &s.nu_inv, &s.best_s, &s.best_nu}) v->setZero(cap);
     for (VectorXd* v : {&s.r_z, &s.q, &s.dz}) v->setZero(nz);
     s.gz.setZero(ng);
     s.gv.setZero(ng);
@@ -359,29 +360,33 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     best_pi_.push_back(VectorXd::Zero(nx));
     previous_rows_.emplace_back();
     previous_rows_.back().reserve(cap);
-    previous_lam_.push_back(VectorXd::Zero(cap));
   }
+  for (VectorXd* v : {&rows_.t, &rows_.lam, &rows_.dt, &rows_.dlam, &rows_.w, &rows_.rhs, &rows_.r_t, &rows_.r_lt, &rows_.c,
+                      &rows_.lam_inv, &rows_.best_t, &rows_.best_lam, &previous_lam_})
+    v->setZero(row_capacity);
+  previous_offset_.assign(n + 1, 0);
+  seat_rows();
 }
 
 void RiccatiIpm::save_best(const OcpQpSolution& sol) {
+  rows_.best_t.head(rows_.size) = rows_.t.head(rows_.size);
+  rows_.best_lam.head(rows_.size) = rows_.lam.head(rows_.size);
   for (int k = 0; k <= dims_.horizon; ++k) {
     Stage& s = st_[k];
     best_z_[k] = sol.z[k];
     best_pi_[k] = sol.pi[k];
-    s.best_t = s.t;
-    s.best_lam = s.lam;
     s.best_s = s.s;
     s.best_nu = s.nu;
   }
 }
 
 void RiccatiIpm::restore_best(OcpQpSolution& sol) {
+  rows_.t.head(rows_.size) = rows_.best_t.head(rows_.size);
+  rows_.lam.head(rows_.size) = rows_.best_lam.head(rows_.size);
   for (int k = 0; k <= dims_.horizon; ++k) {
     Stage& s = st_[k];
     sol.z[k] = best_z_[k];
     sol.pi[k] = best_pi_[k];
-    s.t = s.best_t;
-    s.lam = s.best_lam;
     s.s = s.best_s;
     s.nu = s.best_nu;
   }
@@ -445,24 +450,59 @@ void RiccatiIpm::build_rows(const OcpQp& qp) {
   for (int k = 0; k <= dims_.horizon; ++k) {
     Stage& s = st_[k];
     s.rows.clear();
+    // each row written in place: a Row built on the stack and copied in was read back before its narrow
+    // fields' stores had landed (a store-forwarding stall on every row: 3 % of a follower's step)
+    auto add = [&s](int idx, bool general, bool soft, double sign, double beta) {
+      Row& r = s.rows.emplace_back();
+      r.idx = idx;
+      r.general = general;
+      r.soft = soft;
+      r.sign = sign;
+      r.beta = beta;
+    };
     const int first = k == 0 ? dims_.nx : 0;  // x_0 is fixed: its bounds do not apply
     for (int j = first; j < qp.nz(k); ++j) {
-      if (std::isnan(qp.z_lo[k](j)) || std::isnan(qp.z_hi[k](j))) bounds_are_numbers_ = false;
-      if (std::isfinite(qp.z_lo[k](j))) s.rows.push_back({j, false, false, 1.0, qp.z_lo[k](j)});
-      if (std::isfinite(qp.z_hi[k](j))) s.rows.push_back({j, false, false, -1.0, qp.z_hi[k](j)});
+      const double lo = qp.z_lo[k](j), hi = qp.z_hi[k](j);
+      if (std::isnan(lo) || std::isnan(hi)) bounds_are_numbers_ = false;
+      if (std::isfinite(lo)) add(j, false, false, 1.0, lo);
+      if (std::isfinite(hi)) add(j, false, false, -1.0, hi);
     }
     s.n_bounds = static_cast<int>(s.rows.size());
     for (const bool soft : {false, true}) {  // the hard rows, then the soft
       if (soft) s.n_hard = static_cast<int>(s.rows.size());
       for (int r = 0; r < dims_.ng[k]; ++r) {
         if ((qp.soft[k][r] != 0) != soft) continue;
-        if (std::isnan(qp.g_lo[k](r)) || std::isnan(qp.g_hi[k](r))) bounds_are_numbers_ = false;
-        if (std::isfinite(qp.g_lo[k](r))) s.rows.push_back({r, true, soft, 1.0, qp.g_lo[k](r)});
-        if (std::isfinite(qp.g_hi[k](r))) s.rows.push_back({r, true, soft, -1.0, qp.g_hi[k](r)});
+        const double lo = qp.g_lo[k](r), hi = qp.g_hi[k](r);
+        if (std::isnan(lo) || std::isnan(hi)) bounds_are_numbers_ = false;
+        if (std::isfinite(lo)) add(r, true, soft, 1.0, lo);
+        if (std::isfinite(hi)) add(r, true, soft, -1.0, hi);
       }
     }
     num_comp_ += 2 * static_cast<int>(s.rows.size()) - s.n_hard;
   }
+  seat_rows();
+}
+
+void RiccatiIpm::seat_rows() {
+  int offset = 0;
+  for (Stage& s : st_) {
+    const int m = static_cast<int>(s.rows.size());
+    s.offset = offset;
+    // Eigen's way to point a Map elsewhere: construct it again in place
+    auto seat = [offset, m](Stage::RowVector& view, VectorXd& array) { new (&view) Stage::RowVector(array.data() + offset, m); };
+    seat(s.t, rows_.t);
+    seat(s.lam, rows_.lam);
+    seat(s.dt, rows_.dt);
+    seat(s.dlam, rows_.dlam);
+    seat(s.w, rows_.w);
+    seat(s.rhs, rows_.rhs);
+    seat(s.r_t, rows_.r_t);
+    seat(s.r_lt, rows_.r_lt);
+    seat(s.c, rows_.c);
+    seat(s.lam_inv, rows_.lam_inv);
+    offset += m;
+  }
+  rows_.size = offset;
 }
 
 void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
@@ -491,19 +531,22 @@ void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
       s.wg(r.idx) += r.sign * s.lam(i);
       s.c(i) = r.sign * (s.gv(r.idx) - r.beta);
     }
-    s.r_t.head(m) = s.c.head(m) - s.t.head(m);
-    comp += s.t.head(m).dot(s.lam.head(m));
     if (ns > 0) {
-      s.r_t.segment(nh, ns) += s.s.segment(nh, ns);
       s.r_s.segment(nh, ns) = rho - s.lam.segment(nh, ns).array() - s.nu.segment(nh, ns).array();
       dual_residual_ = std::max(dual_residual_, s.r_s.segment(nh, ns).lpNorm<Eigen::Infinity>());
       dual_scale_ = std::max(dual_scale_, rho);
       comp += s.s.segment(nh, ns).dot(s.nu.segment(nh, ns));
     }
-    if (m > 0) inequality_residual_ = std::max(inequality_residual_, s.r_t.head(m).lpNorm<Eigen::Infinity>());
     if (dims_.ng[k] > 0) g_transpose_subtract(qp, k, s.wg, s.r_z);
     const int first = k == 0 ? nx : 0;  // stationarity in x_0 is not asked for: x_0 is fixed
     dual_residual_ = std::max(dual_residual_, s.r_z.tail(s.r_z.size() - first).lpNorm<Eigen::Infinity>());
+  }
+  const int rows = rows_.size;
+  rows_.r_t.head(rows) = rows_.c.head(rows) - rows_.t.head(rows);
+  for_soft_rows([](Stage& s, int nh, int ns) { s.r_t.segment(nh, ns) += s.s.segment(nh, ns); });
+  if (rows > 0) {
+    inequality_residual_ = rows_.r_t.head(rows).lpNorm<Eigen::Infinity>();
+    comp += rows_.t.head(rows).dot(rows_.lam.head(rows));
   }
   mu_ = num_comp_ > 0 ? comp / num_comp_ : 0.0;
   residual_ = std::max(equality_residual_, inequality_residual_);
@@ -536,20 +579,20 @@ void RiccatiIpm::stage_residuals(const OcpQp& qp, const OcpQpSolution& sol, int 
 }
 
 bool RiccatiIpm::factorize(const OcpQp& qp) {
-  const int n = dims_.horizon;
+  const int n = dims_.horizon, rows = rows_.size;
   double scale = 1.0;
+  rows_.lam_inv.head(rows) = rows_.lam.head(rows).cwiseInverse();
+  rows_.w.head(rows) = rows_.t.head(rows).cwiseProduct(rows_.lam_inv.head(rows));  // first 1 / w
+  for_soft_rows([](Stage& s, int nh, int ns) {
+    s.nu_inv.segment(nh, ns) = s.nu.segment(nh, ns).cwiseInverse();
+    s.w.segment(nh, ns) += s.s.segment(nh, ns).cwiseProduct(s.nu_inv.segment(nh, ns));
+  });
+  rows_.w.head(rows) = rows_.w.head(rows).cwiseInverse();
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
     s.Ht = qp.H[k];
     s.wg.setZero();
-    const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds, nh = s.n_hard, ns = m - nh;
-    s.lam_inv.head(m) = s.lam.head(m).cwiseInverse();
-    s.w.head(m) = s.t.head(m).cwiseProduct(s.lam_inv.head(m));  // first 1 / w
-    if (ns > 0) {
-      s.nu_inv.segment(nh, ns) = s.nu.segment(nh, ns).cwiseInverse();
-      s.w.segment(nh, ns) += s.s.segment(nh, ns).cwiseProduct(s.nu_inv.segment(nh, ns));
-    }
-    s.w.head(m) = s.w.head(m).cwiseInverse();
+    const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds;
     for (int i = 0; i < nb; ++i) s.Ht(s.rows[i].idx, s.rows[i].idx) += s.w(i);
     for (int i = nb; i < m; ++i) s.wg(s.rows[i].idx) += s.w(i);
     if (dims_.ng[k] > 0) add_g_gram(qp, k, s.wg, s.Ht);
@@ -720,16 +763,17 @@ bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
 }
 
 void RiccatiIpm::newton_direction(const OcpQp& qp) {
-  const int n = dims_.horizon;
+  const int n = dims_.horizon, rows = rows_.size;
+  rows_.rhs.head(rows) = -rows_.r_t.head(rows) - rows_.r_lt.head(rows).cwiseProduct(rows_.lam_inv.head(rows));
+  for_soft_rows([](Stage& s, int nh, int ns) {
+    s.rhs.segment(nh, ns).array() += (s.r_ns.segment(nh, ns).array() + s.s.segment(nh, ns).array() * s.r_s.segment(nh, ns).array()) *
+                                     s.nu_inv.segment(nh, ns).array();
+  });
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
     s.q = s.r_z;
     s.wg.setZero();  // here: sum of sigma * w * rhs per G row
-    const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds, nh = s.n_hard, ns = m - nh;
-    s.rhs.head(m) = -s.r_t.head(m) - s.r_lt.head(m).cwiseProduct(s.lam_inv.head(m));
-    if (ns > 0)
-      s.rhs.segment(nh, ns).array() += (s.r_ns.segment(nh, ns).array() + s.s.segment(nh, ns).array() * s.r_s.segment(nh, ns).array()) *
-                                       s.nu_inv.segment(nh, ns).array();
+    const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds;
     for (int i = 0; i < nb; ++i) s.q(s.rows[i].idx) -= s.rows[i].sign * s.w(i) * s.rhs(i);
     for (int i = nb; i < m; ++i) s.wg(s.rows[i].idx) += s.rows[i].sign * s.w(i) * s.rhs(i);
     if (dims_.ng[k] > 0) g_transpose_subtract(qp, k, s.wg, s.q);
@@ -739,17 +783,17 @@ void RiccatiIpm::newton_direction(const OcpQp& qp) {
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
     if (dims_.ng[k] > 0) g_times(qp, k, s.dz, s.gz);
-    const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds, nh = s.n_hard, ns = m - nh;
+    const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds;
     for (int i = 0; i < nb; ++i) s.dlam(i) = s.rows[i].sign * s.dz(s.rows[i].idx);  // first a' dz
     for (int i = nb; i < m; ++i) s.dlam(i) = s.rows[i].sign * s.gz(s.rows[i].idx);
-    s.dlam.head(m) = s.w.head(m).cwiseProduct(s.rhs.head(m) - s.dlam.head(m));
-    s.dt.head(m) = (-s.r_lt.head(m) - s.t.head(m).cwiseProduct(s.dlam.head(m))).cwiseProduct(s.lam_inv.head(m));
-    if (ns > 0) {
-      const auto seg = [&](VectorXd& v) { return v.segment(nh, ns).array(); };
-      seg(s.ds) = (-seg(s.r_ns) - seg(s.s) * seg(s.r_s) + seg(s.s) * seg(s.dlam)) * seg(s.nu_inv);
-      seg(s.dnu) = seg(s.r_s) - seg(s.dlam);
-    }
   }
+  rows_.dlam.head(rows) = rows_.w.head(rows).cwiseProduct(rows_.rhs.head(rows) - rows_.dlam.head(rows));
+  rows_.dt.head(rows) = (-rows_.r_lt.head(rows) - rows_.t.head(rows).cwiseProduct(rows_.dlam.head(rows))).cwiseProduct(rows_.lam_inv.head(rows));
+  for_soft_rows([](Stage& s, int nh, int ns) {
+    const auto seg = [nh, ns](auto& v) { return v.segment(nh, ns).array(); };
+    seg(s.ds) = (-seg(s.r_ns) - seg(s.s) * seg(s.r_s) + seg(s.s) * seg(s.dlam)) * seg(s.nu_inv);
+    seg(s.dnu) = seg(s.r_s) - seg(s.dlam);
+  });
 }
 
 // The Newton direction's passes over the stages: backward on the vectors (the Riccati's feedforward), then
@@ -817,11 +861,9 @@ RiccatiIpm::StepScan RiccatiIpm::scan_step() const {
     c1 += a * db + b * da;
     c2 += da * db;
   };
-  for (const Stage& s : st_) {
-    const int m = static_cast<int>(s.rows.size());
-    for (int i = 0; i < m; ++i) pair(s.t(i), s.dt(i), s.lam(i), s.dlam(i));
-    for (int i = s.n_hard; i < m; ++i) pair(s.s(i), s.ds(i), s.nu(i), s.dnu(i));
-  }
+  for (int i = 0; i < rows_.size; ++i) pair(rows_.t(i), rows_.dt(i), rows_.lam(i), rows_.dlam(i));
+  for (const Stage& s : st_)
+    for (int i = s.n_hard, m = static_cast<int>(s.rows.size()); i < m; ++i) pair(s.s(i), s.ds(i), s.nu(i), s.dnu(i));
   if (v) scan.blocking = {*v, *dv, *p, *dp};
   const double n = num_comp_ > 0 ? static_cast<double>(num_comp_) : 1.0;
   scan.mean0 = c0 / n, scan.mean1 = c1 / n, scan.mean2 = c2 / n;
@@ -830,11 +872,11 @@ RiccatiIpm::StepScan RiccatiIpm::scan_step() const {
 
 double RiccatiIpm::least_complementarity_at(double alpha) const {
   double least = kInf;
-  for (const Stage& s : st_) {
-    const int m = static_cast<int>(s.rows.size()), nh = s.n_hard;
-    for (int i = 0; i < m; ++i) least = std::min(least, (s.t(i) + alpha * s.dt(i)) * (s.lam(i) + alpha * s.dlam(i)));
-    for (int i = nh; i < m; ++i) least = std::min(least, (s.s(i) + alpha * s.ds(i)) * (s.nu(i) + alpha * s.dnu(i)));
-  }
+  const RowArrays& r = rows_;
+  for (int i = 0; i < r.size; ++i) least = std::min(least, (r.t(i) + alpha * r.dt(i)) * (r.lam(i) + alpha * r.dlam(i)));
+  for (const Stage& s : st_)
+    for (int i = s.n_hard, m = static_cast<int>(s.rows.size()); i < m; ++i)
+      least = std::min(least, (s.s(i) + alpha * s.ds(i)) * (s.nu(i) + alpha * s.dnu(i)));
   return least;
 }
 
@@ -917,7 +959,7 @@ void RiccatiIpm::warm_start(const OcpQp& qp, OcpQpSolution& sol) {
       while (m < old.size() && !same(old[m])) ++m;
       if (m == old.size()) continue;  // a row the last QP lacked: cold
       j = m + 1;
-      s.lam(i) = std::clamp(previous_lam_[from](m), centre / (band * s.t(i)), band * centre / s.t(i));
+      s.lam(i) = std::clamp(previous_lam_(previous_offset_[from] + static_cast<int>(m)), centre / (band * s.t(i)), band * centre / s.t(i));
     }
   }
 }
@@ -941,12 +983,14 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
 QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart start, QpStepRule steps) {
   const int n = dims_.horizon, nx = dims_.nx;
   const bool warm = start == QpStart::previous_moved_on && has_previous_;
-  if (warm)
+  if (warm) {
     for (int k = 0; k <= n; ++k) {
       Stage& s = st_[k];
       std::swap(previous_rows_[k], s.rows);
-      previous_lam_[k].swap(s.lam);
+      previous_offset_[k] = s.offset;
     }
+    previous_lam_.swap(rows_.lam);  // the views are seated on the new array by build_rows
+  }
   has_previous_ = false;
   build_rows(qp);
   for (int k = 0; k <= n; ++k) {
@@ -990,33 +1034,32 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
       break;
     }
     // predictor (affine scaling)
-    for (auto& s : st_) {
-      const int m = static_cast<int>(s.rows.size()), nh = s.n_hard;
-      s.r_lt.head(m) = s.t.head(m).cwiseProduct(s.lam.head(m));
-      s.r_ns.segment(nh, m - nh) = s.s.segment(nh, m - nh).cwiseProduct(s.nu.segment(nh, m - nh));
-    }
+    const int rows = rows_.size;
+    rows_.r_lt.head(rows) = rows_.t.head(rows).cwiseProduct(rows_.lam.head(rows));
+    for_soft_rows([](Stage& s, int nh, int ns) { s.r_ns.segment(nh, ns) = s.s.segment(nh, ns).cwiseProduct(s.nu.segment(nh, ns)); });
     newton_direction(qp);
     const StepScan affine = scan_step();
     const double mu_aff = affine.mean_at(std::min(1.0, affine.to_boundary));
     const double sigma = mu_ > 0 ? std::pow(std::clamp(mu_aff / mu_, 0.0, 1.0), 3) : 0.0;
     // corrector and centring on the same factorization
-    for (auto& s : st_) {
-      const int m = static_cast<int>(s.rows.size()), nh = s.n_hard;
-      for (int i = 0; i < m; ++i) s.r_lt(i) = s.t(i) * s.lam(i) + s.dt(i) * s.dlam(i) - sigma * mu_;
-      for (int i = nh; i < m; ++i) s.r_ns(i) = s.s(i) * s.nu(i) + s.ds(i) * s.dnu(i) - sigma * mu_;
-    }
+    const double target = sigma * mu_;
+    rows_.r_lt.head(rows) = (rows_.t.head(rows).array() * rows_.lam.head(rows).array() + rows_.dt.head(rows).array() * rows_.dlam.head(rows).array()) - target;
+    for_soft_rows([target](Stage& s, int nh, int ns) {
+      s.r_ns.segment(nh, ns) = (s.s.segment(nh, ns).array() * s.nu.segment(nh, ns).array() + s.ds.segment(nh, ns).array() * s.dnu.segment(nh, ns).array()) - target;
+    });
     newton_direction(qp);
     const double alpha = step_length(steps, scan_step());
     for (int k = 0; k <= n; ++k) {
       Stage& s = st_[k];
       sol.z[k] += alpha * s.dz;
       if (k > 0) sol.pi[k] += alpha * s.dpi;
-      const int m = static_cast<int>(s.rows.size()), nh = s.n_hard;
-      s.t.head(m) += alpha * s.dt.head(m);
-      s.lam.head(m) += alpha * s.dlam.head(m);
-      s.s.segment(nh, m - nh) += alpha * s.ds.segment(nh, m - nh);
-      s.nu.segment(nh, m - nh) += alpha * s.dnu.segment(nh, m - nh);
     }
+    rows_.t.head(rows) += alpha * rows_.dt.head(rows);
+    rows_.lam.head(rows) += alpha * rows_.dlam.head(rows);
+    for_soft_rows([alpha](Stage& s, int nh, int ns) {
+      s.s.segment(nh, ns) += alpha * s.ds.segment(nh, ns);
+      s.nu.segment(nh, ns) += alpha * s.dnu.segment(nh, ns);
+    });
     sol.z[0].head(nx) = qp.x_init;
   }
   if (sol.status != QpStatus::solved && best_error <= settings_.acceptable_tolerance) {

@@ -166,8 +166,15 @@ class RiccatiIpm {
     RowPattern g_pattern;
     int g_width = 0;  // G's columns after these are zero (the rows of the state only): the products skip them
     VectorXd gv;      // G z at the iterate
-    VectorXd t, lam, s, nu, dt, dlam, ds, dnu, w, rhs, r_t, r_s, r_lt, r_ns, c;
-    VectorXd lam_inv, nu_inv;  // 1 / lam, 1 / nu at the factorization (the Newton directions multiply)
+    // Per row: this stage's part of the solver's arrays over every stage's rows (RowArrays; re-seated by
+    // build_rows), so that the passes over all rows are single loops, not one short loop a stage
+    using RowVector = Eigen::Map<VectorXd>;
+    RowVector t{nullptr, 0}, lam{nullptr, 0}, dt{nullptr, 0}, dlam{nullptr, 0}, w{nullptr, 0}, rhs{nullptr, 0}, r_t{nullptr, 0},
+        r_lt{nullptr, 0}, c{nullptr, 0}, lam_inv{nullptr, 0};
+    int offset = 0;  // of the first row in the arrays
+    // the soft rows' slacks and multipliers, by the stage's row index (rows [n_hard, rows.size()))
+    VectorXd s, nu, ds, dnu, r_s, r_ns;
+    VectorXd nu_inv;  // 1 / lam, 1 / nu at the factorization (the Newton directions multiply: lam_inv above)
     VectorXd r_z, q, dz, gz, wg;  // gz: G dz scratch; wg: per G row summed weight
     VectorXd r_dyn, dpi, p, v, kff;
     MatrixXd Ht, WG, P, PA, PB, Rbar, Sbar, K;
@@ -178,8 +185,22 @@ class RiccatiIpm {
     bool low_rank = false;
     MatrixXd L;           // Rbar = L L' (lower triangle; the upper is left as Rbar had it)
     VectorXd L_inv_diag;  // 1 / L's diagonal
-    VectorXd best_t, best_lam, best_s, best_nu;
+    VectorXd best_s, best_nu;
   };
+  // every stage's rows in one array per quantity, stage after stage (Stage::offset); capacity for every row
+  // a stage can have: no allocation per solve
+  struct RowArrays {
+    VectorXd t, lam, dt, dlam, w, rhs, r_t, r_lt, c, lam_inv, best_t, best_lam;
+    int size = 0;  // rows in this solve
+  };
+  RowArrays rows_;
+  void seat_rows();  // the stages' views at their offsets
+  // f(stage, n_hard, soft rows) for each stage with soft rows
+  template <class F>
+  void for_soft_rows(F&& f) {
+    for (Stage& s : st_)
+      if (const int ns = static_cast<int>(s.rows.size()) - s.n_hard; ns > 0) f(s, s.n_hard, ns);
+  }
   void build_rows(const OcpQp& qp);
   void residuals(const OcpQp& qp, const OcpQpSolution& sol);
   bool factorize(const OcpQp& qp);
@@ -245,7 +266,8 @@ class RiccatiIpm {
   std::vector<VectorXd> best_z_, best_pi_;
   // the last solve's rows and their multipliers (a warm start's source; swapped in, no copies)
   std::vector<std::vector<Row>> previous_rows_;
-  std::vector<VectorXd> previous_lam_;
+  VectorXd previous_lam_;            // by the previous solve's offsets
+  std::vector<int> previous_offset_;
   bool has_previous_ = false;  // the last solve was solved
   void cold_start(const OcpQp& qp, OcpQpSolution& sol);
   void cold_start_row(Stage& s, std::size_t i, double c, double rho) const;  // row i at c = its value at z
