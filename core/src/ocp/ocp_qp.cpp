@@ -134,44 +134,44 @@ void make_symmetric(M&& p) {
     for (Eigen::Index j = 0; j < i; ++j) p(i, j) = p(j, i) = 0.5 * (p(i, j) + p(j, i));
 }
 
-// L L' = A, L in A's lower triangle (the upper left as it was) and the reciprocals of L's diagonal in
-// inv_diag (the solves multiply by them: a division's latency is a chain's). False when a pivot is not above
-// zero (or not a number): A is not positive definite.
+// L D L' = A (L unit lower triangular): L below A's diagonal, D on it, 1 / D in inv_diag; A's upper triangle
+// is the work space (L D by rows). No square roots: the Riccati recursion is one chain of dependent
+// factorizations, stage after stage, and a square root's latency was a Cholesky column's; each column keeps
+// one division (the solves multiply by its reciprocal). False when a pivot is not above zero (or not a
+// number): A is not positive definite.
 template <class M, class V>
-bool cholesky_in_place(M&& a, V&& inv_diag) {
+bool ldlt_in_place(M&& a, V&& inv_diag) {
   const Eigen::Index n = a.rows();
   for (Eigen::Index j = 0; j < n; ++j) {
+    for (Eigen::Index c = 0; c < j; ++c) a(c, j) = a(j, c) * a(c, c);  // (L D)(j, c), kept above the diagonal
     double d = a(j, j);
-    for (Eigen::Index c = 0; c < j; ++c) d -= a(j, c) * a(j, c);
+    for (Eigen::Index c = 0; c < j; ++c) d -= a(j, c) * a(c, j);
     if (!(d > 0.0)) return false;
-    d = std::sqrt(d);
     a(j, j) = d;
     const double inv = 1.0 / d;
     inv_diag(j) = inv;
     for (Eigen::Index i = j + 1; i < n; ++i) {
       double x = a(i, j);
-      for (Eigen::Index c = 0; c < j; ++c) x -= a(i, c) * a(j, c);
+      for (Eigen::Index c = 0; c < j; ++c) x -= a(i, c) * a(c, j);
       a(i, j) = x * inv;
     }
   }
   return true;
 }
 
-// X = (L L')^-1 X, a row of X at a time (X's columns are independent chains)
+// X = (L D L')^-1 X, a row of X at a time (X's columns are independent chains)
 template <class Lower, class V, class X>
-void cholesky_solve_in_place(const Lower& l, const V& inv_diag, X&& x) {
+void ldlt_solve_in_place(const Lower& l, const V& inv_diag, X&& x) {
   const Eigen::Index n = l.rows();
-  for (Eigen::Index i = 0; i < n; ++i) {
+  for (Eigen::Index i = 1; i < n; ++i)
     for (Eigen::Index j = 0; j < i; ++j) x.row(i) -= l(i, j) * x.row(j);
-    x.row(i) *= inv_diag(i);
-  }
   for (Eigen::Index i = n - 1; i >= 0; --i) {
-    for (Eigen::Index j = i + 1; j < n; ++j) x.row(i) -= l(j, i) * x.row(j);
     x.row(i) *= inv_diag(i);
+    for (Eigen::Index j = i + 1; j < n; ++j) x.row(i) -= l(j, i) * x.row(j);
   }
 }
 
-// L L' = Rbar; near convergence the active rows' weights reach 1e12 and rounding can cost R + B'PB its
+// L D L' = Rbar; near convergence the active rows' weights reach 1e12 and rounding can cost R + B'PB its
 // definiteness: one retry with a relative shift of the diagonal
 template <int NU>
 bool factor_rbar(MatrixXd& rbar, MatrixXd& lower, VectorXd& inv_diag) {
@@ -179,10 +179,10 @@ bool factor_rbar(MatrixXd& rbar, MatrixXd& lower, VectorXd& inv_diag) {
   auto l = view<NU, NU>(lower);
   auto d = view<NU>(inv_diag);
   l = r;
-  if (cholesky_in_place(l, d)) return true;
+  if (ldlt_in_place(l, d)) return true;
   r.diagonal().array() += 1e-10 * (1.0 + r.diagonal().cwiseAbs().maxCoeff());
   l = r;
-  return cholesky_in_place(l, d);
+  return ldlt_in_place(l, d);
 }
 
 }  // namespace
@@ -581,13 +581,20 @@ void RiccatiIpm::stage_residuals(const OcpQp& qp, const OcpQpSolution& sol, int 
 bool RiccatiIpm::factorize(const OcpQp& qp) {
   const int n = dims_.horizon, rows = rows_.size;
   double scale = 1.0;
-  rows_.lam_inv.head(rows) = rows_.lam.head(rows).cwiseInverse();
-  rows_.w.head(rows) = rows_.t.head(rows).cwiseProduct(rows_.lam_inv.head(rows));  // first 1 / w
+  // 1 / lambda and w = lambda / t from one division a row, 1 / (t lambda) (a division costs as much as ten
+  // products: the two this takes the place of were a third of the factorization's own time)
+  {
+    auto t = rows_.t.head(rows).array(), lam = rows_.lam.head(rows).array();
+    auto lam_inv = rows_.lam_inv.head(rows).array(), w = rows_.w.head(rows).array();
+    w = (t * lam).inverse();  // here: 1 / (t lambda)
+    lam_inv = t * w;
+    w *= lam * lam;
+  }
+  // a soft row: w = 1 / (t / lambda + s / nu)
   for_soft_rows([](Stage& s, int nh, int ns) {
     s.nu_inv.segment(nh, ns) = s.nu.segment(nh, ns).cwiseInverse();
-    s.w.segment(nh, ns) += s.s.segment(nh, ns).cwiseProduct(s.nu_inv.segment(nh, ns));
+    s.w.segment(nh, ns) = (s.t.segment(nh, ns).cwiseProduct(s.lam_inv.segment(nh, ns)) + s.s.segment(nh, ns).cwiseProduct(s.nu_inv.segment(nh, ns))).cwiseInverse();
   });
-  rows_.w.head(rows) = rows_.w.head(rows).cwiseInverse();
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[k];
     s.Ht = qp.H[k];
@@ -688,7 +695,7 @@ bool RiccatiIpm::riccati_stage_blocks(const OcpQp& qp, int k, double delta) {
   }
   if (!factor_rbar<Eigen::Dynamic>(s.Rbar, s.L, s.L_inv_diag)) return false;
   s.K = -s.Sbar;
-  cholesky_solve_in_place(s.L, s.L_inv_diag, s.K);
+  ldlt_solve_in_place(s.L, s.L_inv_diag, s.K);
   if (k == 0) return true;
   s.P.diagonal().array() += delta;
   const int rank = r + nu;
@@ -700,7 +707,7 @@ bool RiccatiIpm::riccati_stage_blocks(const OcpQp& qp, int k, double delta) {
     s.M.topLeftCorner(rank, rank).setZero();
     s.M.topLeftCorner(r, r) = next.M.topLeftCorner(r, r);
     s.Rinv.setIdentity();
-    cholesky_solve_in_place(s.L, s.L_inv_diag, s.Rinv);
+    ldlt_solve_in_place(s.L, s.L_inv_diag, s.Rinv);
     s.M.block(r, r, nu, nu) = -s.Rinv;
     return true;
   }
@@ -748,7 +755,7 @@ bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
     if (!factor_rbar<NU>(s.Rbar, s.L, s.L_inv_diag)) return false;
     auto K = view<NU, NX>(s.K);
     K = -Sbar;
-    cholesky_solve_in_place(view<NU, NU>(s.L), view<NU>(s.L_inv_diag), K);
+    ldlt_solve_in_place(view<NU, NU>(s.L), view<NU>(s.L_inv_diag), K);
     if (k > 0) {
       auto Pk = view<NX, NX>(s.P);
       Pk = s.Ht.template topLeftCorner<NX, NX>(nx, nx);
@@ -814,7 +821,7 @@ void RiccatiIpm::stage_passes(const OcpQp& qp) {
     auto kff = view<NU>(s.kff);
     kff = tail<NU>(s.q, nu);
     add_transpose_times_vector(B, s.b_pattern, v, kff);
-    cholesky_solve_in_place(view<NU, NU>(s.L), view<NU>(s.L_inv_diag), kff);
+    ldlt_solve_in_place(view<NU, NU>(s.L), view<NU>(s.L_inv_diag), kff);
     kff = -kff;
     if (k > 0) {
       auto p = view<NX>(s.p);

@@ -183,8 +183,8 @@ class RiccatiIpm {
     MatrixXd U, M, V, BU, BUM, Rinv;
     int rank = 0;
     bool low_rank = false;
-    MatrixXd L;           // Rbar = L L' (lower triangle; the upper is left as Rbar had it)
-    VectorXd L_inv_diag;  // 1 / L's diagonal
+    MatrixXd L;           // Rbar = L D L': L below the diagonal (unit), D on it; the upper triangle is work space
+    VectorXd L_inv_diag;  // 1 / D
     VectorXd best_s, best_nu;
   };
   // every stage's rows in one array per quantity, stage after stage (Stage::offset); capacity for every row
