@@ -850,30 +850,34 @@ void RiccatiIpm::stage_passes(const OcpQp& qp) {
   }
 }
 
-RiccatiIpm::StepScan RiccatiIpm::scan_step() const {
+// mean0 and mean1 are the caller's: the mean complementarity at the iterate, and its slope along a Newton
+// direction, which the Newton equations fix (t dlambda + lambda dt = -r_lt each row); only the step's own
+// products dt dlambda, and the step to the boundary, take a pass over the rows
+RiccatiIpm::StepScan RiccatiIpm::scan_step(double mean0, double mean1) const {
   StepScan scan;
   double& alpha = scan.to_boundary;  // the largest step that keeps the interior (> 1 allowed: the caller clips)
   const double *v = nullptr, *dv = nullptr, *p = nullptr, *dp = nullptr;
-  double c0 = 0.0, c1 = 0.0, c2 = 0.0;
   auto limit = [&](const double& value, const double& step, const double& partner, const double& partner_step) {
     if (step < 0 && -value > alpha * step) {  // -value / step < alpha, divided only then
       alpha = -value / step;
       v = &value, dv = &step, p = &partner, dp = &partner_step;
     }
   };
-  auto pair = [&](const double& a, const double& da, const double& b, const double& db) {
-    limit(a, da, b, db);
-    limit(b, db, a, da);
-    c0 += a * b;
-    c1 += a * db + b * da;
-    c2 += da * db;
-  };
-  for (int i = 0; i < rows_.size; ++i) pair(rows_.t(i), rows_.dt(i), rows_.lam(i), rows_.dlam(i));
+  const RowArrays& r = rows_;
+  for (int i = 0; i < r.size; ++i) {
+    limit(r.t(i), r.dt(i), r.lam(i), r.dlam(i));
+    limit(r.lam(i), r.dlam(i), r.t(i), r.dt(i));
+  }
+  double c2 = r.size > 0 ? r.dt.head(r.size).dot(r.dlam.head(r.size)) : 0.0;
   for (const Stage& s : st_)
-    for (int i = s.n_hard, m = static_cast<int>(s.rows.size()); i < m; ++i) pair(s.s(i), s.ds(i), s.nu(i), s.dnu(i));
+    for (int i = s.n_hard, m = static_cast<int>(s.rows.size()); i < m; ++i) {
+      limit(s.s(i), s.ds(i), s.nu(i), s.dnu(i));
+      limit(s.nu(i), s.dnu(i), s.s(i), s.ds(i));
+      c2 += s.ds(i) * s.dnu(i);
+    }
   if (v) scan.blocking = {*v, *dv, *p, *dp};
   const double n = num_comp_ > 0 ? static_cast<double>(num_comp_) : 1.0;
-  scan.mean0 = c0 / n, scan.mean1 = c1 / n, scan.mean2 = c2 / n;
+  scan.mean0 = mean0, scan.mean1 = mean1, scan.mean2 = c2 / n;
   return scan;
 }
 
@@ -1045,7 +1049,7 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
     rows_.r_lt.head(rows) = rows_.t.head(rows).cwiseProduct(rows_.lam.head(rows));
     for_soft_rows([](Stage& s, int nh, int ns) { s.r_ns.segment(nh, ns) = s.s.segment(nh, ns).cwiseProduct(s.nu.segment(nh, ns)); });
     newton_direction(qp);
-    const StepScan affine = scan_step();
+    const StepScan affine = scan_step(mu_, -mu_);  // the affine direction's r_lt is t lambda: slope -mu
     const double mu_aff = affine.mean_at(std::min(1.0, affine.to_boundary));
     const double sigma = mu_ > 0 ? std::pow(std::clamp(mu_aff / mu_, 0.0, 1.0), 3) : 0.0;
     // corrector and centring on the same factorization
@@ -1055,7 +1059,8 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
       s.r_ns.segment(nh, ns) = (s.s.segment(nh, ns).array() * s.nu.segment(nh, ns).array() + s.ds.segment(nh, ns).array() * s.dnu.segment(nh, ns).array()) - target;
     });
     newton_direction(qp);
-    const double alpha = step_length(steps, scan_step());
+    // the corrected direction's r_lt is t lambda + dt dlambda (affine) - sigma mu
+    const double alpha = step_length(steps, scan_step(mu_, -(mu_ + affine.mean2 - target)));
     for (int k = 0; k <= n; ++k) {
       Stage& s = st_[k];
       sol.z[k] += alpha * s.dz;

@@ -224,14 +224,14 @@ class RiccatiIpm {
   };
   // One pass over the rows along the direction: the step to the boundary, the pair that blocks it, and the
   // mean complementarity at any step alpha, mean0 + alpha mean1 + alpha^2 mean2 (each pair's product is
-  // quadratic in alpha)
+  // quadratic in alpha; mean0 and mean1 known before the pass, scan_step)
   struct StepScan {
     double to_boundary = std::numeric_limits<double>::infinity();  ///< > 1 allowed: the caller clips
     Blocking blocking;
     double mean0 = 0, mean1 = 0, mean2 = 0;
     double mean_at(double alpha) const { return mean0 + alpha * (mean1 + alpha * mean2); }
   };
-  StepScan scan_step() const;
+  StepScan scan_step(double mean0, double mean1) const;
   double least_complementarity_at(double alpha) const;
   double step_length(QpStepRule rule, const StepScan& scan) const;
   QpStatus solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart start, QpStepRule steps);
