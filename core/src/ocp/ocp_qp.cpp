@@ -818,17 +818,19 @@ void RiccatiIpm::stage_passes(const OcpQp& qp) {
     v = view<NX>(next.p);
     if (next.low_rank) apply_p(next, s.r_dyn, s.v);
     else v.noalias() += view<NX, NX>(next.P) * view<NX>(s.r_dyn);
+    // g = q_u + B'v, kff = -Rbar^-1 g, and p = q_x + A'v + Sbar' kff = q_x + A'v + K' g: p from g, not from
+    // kff, so the solve for kff is off the chain from stage to stage (its latency was the backward pass's)
     auto kff = view<NU>(s.kff);
     kff = tail<NU>(s.q, nu);
     add_transpose_times_vector(B, s.b_pattern, v, kff);
-    ldlt_solve_in_place(view<NU, NU>(s.L), view<NU>(s.L_inv_diag), kff);
-    kff = -kff;
     if (k > 0) {
       auto p = view<NX>(s.p);
       p = head<NX>(s.q, nx);
       add_transpose_times_vector(A, s.a_pattern, v, p);
-      p.noalias() += view<NU, NX>(s.Sbar).transpose() * kff;
+      p.noalias() += view<NU, NX>(s.K).transpose() * kff;
     }
+    ldlt_solve_in_place(view<NU, NU>(s.L), view<NU>(s.L_inv_diag), kff);
+    kff = -kff;
   }
   st_[0].dz.head(nx).setZero();
   for (int k = 0; k < n; ++k) {
@@ -884,7 +886,8 @@ RiccatiIpm::StepScan RiccatiIpm::scan_step(double mean0, double mean1) const {
 double RiccatiIpm::least_complementarity_at(double alpha) const {
   double least = kInf;
   const RowArrays& r = rows_;
-  for (int i = 0; i < r.size; ++i) least = std::min(least, (r.t(i) + alpha * r.dt(i)) * (r.lam(i) + alpha * r.dlam(i)));
+  if (r.size > 0)  // Eigen's reduction: packets and partial minima, not one chain of dependent minima
+    least = ((r.t.head(r.size) + alpha * r.dt.head(r.size)).array() * (r.lam.head(r.size) + alpha * r.dlam.head(r.size)).array()).minCoeff();
   for (const Stage& s : st_)
     for (int i = s.n_hard, m = static_cast<int>(s.rows.size()); i < m; ++i)
       least = std::min(least, (s.s(i) + alpha * s.ds(i)) * (s.nu(i) + alpha * s.dnu(i)));
