@@ -174,7 +174,7 @@ class RiccatiIpm {
     int offset = 0;  // of the first row in the arrays
     // the soft rows' slacks and multipliers, by the stage's row index (rows [n_hard, rows.size()))
     VectorXd s, nu, ds, dnu, r_s, r_ns;
-    VectorXd nu_inv;  // 1 / lam, 1 / nu at the factorization (the Newton directions multiply: lam_inv above)
+    VectorXd nu_inv;  // 1 / nu at the factorization (the Newton directions multiply; 1 / lambda: lam_inv above)
     VectorXd r_z, q, dz, gz, wg;  // gz: G dz scratch; wg: per G row summed weight
     VectorXd r_dyn, dpi, p, v, kff;
     MatrixXd Ht, WG, P, PA, PB, Rbar, Sbar, K;
