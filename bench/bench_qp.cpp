@@ -8,6 +8,8 @@
 // Run: build/bench/bench_qp --benchmark_counters_tabular=true   (docs/ocp.md has the table)
 #include <benchmark/benchmark.h>
 
+#include "coop/service/cpu_variant.hpp"
+
 #include <cmath>
 #include <map>
 #include <memory>
@@ -181,4 +183,13 @@ BENCHMARK(BM_QpCnmpc521)->Apply(qp_args)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// the CPU's build of the solver, as the programs run it (COOP_CPU_VARIANT=baseline: the baseline's), named in the context
+int main(int argc, char** argv) {
+  coop::service::exec_cpu_variant(argv);
+  benchmark::AddCustomContext("coop_cpu_variant", coop::service::cpu_variant());
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -6,6 +6,14 @@ include(GNUInstallDirs)
 
 set(coop_programs coop coop-sim coop-agent coop-cnmpc coop-mocap coop-actuator coop-ros2-mirror)
 install(TARGETS ${coop_programs} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# each CPU variant's solver programs (the top CMakeLists.txt), re-executed by the baseline ones on a CPU that runs them
+foreach(variant ${COOP_CPU_VARIANTS})
+  set(files "")
+  foreach(program coop coop-sim coop-agent coop-cnmpc)
+    list(APPEND files ${CMAKE_BINARY_DIR}/libexec/coop/${variant}/${program})
+  endforeach()
+  install(PROGRAMS ${files} DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/coop/${variant})
+endforeach()
 # what the package holds, as one target (the arm64 cross-build builds it and the unit tests only)
 add_custom_target(coop_programs DEPENDS ${coop_programs})
 

@@ -3,18 +3,20 @@ add_subdirectory(dds)
 
 # The executables: thin shells around core/ and sim/, each linking only the modules it uses.
 add_executable(coop coop/main.cpp coop/dds_run.cpp coop/run_record.cpp coop/run_files.cpp coop/record.cpp coop/device_files.cpp coop/echo.cpp)
-target_link_libraries(coop PRIVATE coop::inproc coop::report coop_dds CLI11::CLI11 nlohmann_json::nlohmann_json coop_warnings)
-add_dependencies(coop coop-sim coop-agent coop-cnmpc coop-mocap coop-actuator)
+target_link_libraries(coop PRIVATE coop::inproc coop::report coop_dds coop::cpu_variant CLI11::CLI11 nlohmann_json::nlohmann_json coop_warnings)
+if(NOT COOP_CPU_VARIANT)  # a CPU variant's coop runs the baseline's participants (each re-executes its own variant)
+  add_dependencies(coop coop-sim coop-agent coop-cnmpc coop-mocap coop-actuator)
+endif()
 # coop run --secure finds deploy/security/make-pki.sh in the source tree of its build (installed: share/coop)
-target_compile_definitions(coop PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(coop PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COOP_VERSION="${PROJECT_VERSION}")
 set_target_properties(coop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 # The DDS participants, each its own process. The simulated plant plans nothing: no solver stack.
 add_executable(coop-sim sim/main.cpp sim/devices.cpp)
-target_link_libraries(coop-sim PRIVATE coop_dds coop::plant coop::simulated_devices nlohmann_json::nlohmann_json coop_warnings)
+target_link_libraries(coop-sim PRIVATE coop_dds coop::plant coop::simulated_devices coop::cpu_variant nlohmann_json::nlohmann_json coop_warnings)
 foreach(node agent cnmpc)
   add_executable(coop-${node} ${node}/main.cpp)
-  target_link_libraries(coop-${node} PRIVATE coop_dds coop::control coop_warnings)
+  target_link_libraries(coop-${node} PRIVATE coop_dds coop::control coop::cpu_variant coop_warnings)
 endforeach()
 # The robot side: the motion capture and one actuator per robot (drivers, no solver stack).
 add_executable(coop-mocap mocap/main.cpp)

@@ -25,12 +25,12 @@ include(GoogleTest)
 gtest_discover_tests(coop_unit_tests PROPERTIES LABELS unit)
 
 # The service manager's protocol (nodes/service), against sockets of the test's own.
-add_executable(coop_service_tests unit/test_systemd_notify.cpp)
-target_link_libraries(coop_service_tests PRIVATE coop::service spdlog::spdlog GTest::gtest_main coop_warnings)
+add_executable(coop_service_tests unit/test_systemd_notify.cpp unit/test_cpu_variant.cpp)
+target_link_libraries(coop_service_tests PRIVATE coop::service coop::cpu_variant spdlog::spdlog GTest::gtest_main coop_warnings)
 gtest_discover_tests(coop_service_tests PROPERTIES LABELS unit)
 
-add_executable(coop_cli_tests cli/test_validate.cpp cli/test_run.cpp cli/test_report.cpp cli/test_limits.cpp)
-target_link_libraries(coop_cli_tests PRIVATE coop::report GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
+add_executable(coop_cli_tests cli/test_validate.cpp cli/test_run.cpp cli/test_report.cpp cli/test_limits.cpp cli/test_cpu_variant.cpp)
+target_link_libraries(coop_cli_tests PRIVATE coop::report coop::cpu_variant GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
 target_compile_definitions(coop_cli_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                   COOP_BINARY="$<TARGET_FILE:coop>")
 add_dependencies(coop_cli_tests coop)

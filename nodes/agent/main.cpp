@@ -14,6 +14,7 @@
 #include "coop/control/team_controller.hpp"
 #include "coop/dds/node.hpp"
 #include "coop/policy/plan_handoff.hpp"
+#include "coop/service/cpu_variant.hpp"
 
 using namespace coop;
 using namespace coop::dds;
@@ -165,6 +166,7 @@ ExitCode run_agent(NodeContext& ctx, int agent_id) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  coop::service::exec_cpu_variant(argv);
   CLI::App app{"coop-agent: one robot's decentralized NMPC as a DDS participant"};
   NodeOptions options;
   add_common_options(app, options);

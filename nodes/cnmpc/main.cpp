@@ -4,6 +4,7 @@
 
 #include "coop/control/team_controller.hpp"
 #include "coop/dds/node.hpp"
+#include "coop/service/cpu_variant.hpp"
 
 using namespace coop;
 using namespace coop::dds;
@@ -84,6 +85,7 @@ ExitCode run_cnmpc(NodeContext& ctx) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  coop::service::exec_cpu_variant(argv);
   CLI::App app{"coop-cnmpc: the centralized NMPC of the team as a DDS participant"};
   NodeOptions options;
   add_common_options(app, options);

@@ -25,6 +25,7 @@
 #include "run_files.hpp"
 #include "coop/run/recorder.hpp"
 #include "coop/scenario/scenario.hpp"
+#include "coop/service/cpu_variant.hpp"
 #include "coop/sim/inproc_run.hpp"
 
 namespace {
@@ -60,7 +61,7 @@ std::string default_out_dir(const std::string& name) { return coop::run_files::t
 // deploy/security/make-pki.sh: installed in share/coop/security beside bin/, or in the source tree of this build
 std::string make_pki_script() {
   namespace fs = std::filesystem;
-  const fs::path bin = fs::canonical("/proc/self/exe").parent_path();
+  const fs::path bin = coop::service::program_dir();
   for (const fs::path& p : {bin / "../share/coop/security/make-pki.sh", fs::path(COOP_SOURCE_DIR "/deploy/security/make-pki.sh")})
     if (fs::exists(p)) return fs::canonical(p).string();
   return "";
@@ -154,7 +155,7 @@ int run(const RunOptions& options) {
       coop::dds_run::Options o;
       o.scenario_path = options.scenario;
       o.out_dir = out;
-      o.bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
+      o.bin_dir = coop::service::program_dir();
       o.domain = static_cast<std::uint32_t>(options.domain >= 0 ? options.domain : 1 + getpid() % 200);
       o.plan_wait_s = options.plan_wait_s;
       o.lockstep_timeout_s = options.lockstep_timeout_s;
@@ -239,10 +240,13 @@ bool publish_once(int domain, const std::string& security_dir, const coop::dds::
 }  // namespace
 
 int main(int argc, char** argv) {
+  coop::service::exec_cpu_variant(argv);
   CLI::App app{"coop: a team of mobile manipulators carrying one rigidly grasped object under NMPC"};
   app.require_subcommand(1);
   bool verbose = false;
   app.add_flag("-v,--verbose", verbose, "log debug messages");
+  app.set_version_flag("--version", std::string("coop " COOP_VERSION " (") + coop::service::cpu_variant() + " build)",
+                       "print the version and the CPU build that runs (baseline, or the variant this CPU runs)");
 
   std::vector<std::string> files;
   CLI::App* validate_cmd = app.add_subcommand("validate", "check scenario files without running them: prints OK per "

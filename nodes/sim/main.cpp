@@ -20,6 +20,7 @@
 #include "coop/sim/delay_line.hpp"
 #include "coop/sim/dynamic_team.hpp"
 #include "coop/sim/kinematic_plant.hpp"
+#include "coop/service/cpu_variant.hpp"
 #include "devices.hpp"
 
 using namespace coop;
@@ -335,6 +336,7 @@ ExitCode run_sim(NodeContext& ctx, bool without_recorder) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  coop::service::exec_cpu_variant(argv);
   CLI::App app{"coop-sim: the simulated team plant as a DDS participant (lock-step or real-time clock)"};
   NodeOptions options;
   add_common_options(app, options);
