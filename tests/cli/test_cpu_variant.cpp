@@ -95,7 +95,7 @@ TEST(CpuVariant, TheVariantsClosedLoopIsTheBaselinesUpToRounding) {
       largest = std::max(largest, std::abs(x - y));
     }
   }
-  // measured 9.6e-10 (docs/deploy.md); a variant whose objects disagree with the baseline's on a layout or an
+  // measured 3.4e-11 (docs/deploy.md); a variant whose objects disagree with the baseline's on a layout or an
   // allocation crashes or runs another loop
   EXPECT_LT(largest, 1e-6);
   std::filesystem::remove_all(dir);
