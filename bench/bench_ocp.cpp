@@ -5,7 +5,7 @@
 // Run: build/bench/bench_ocp --benchmark_counters_tabular=true   (docs/ocp.md has the table)
 #include <benchmark/benchmark.h>
 
-#include "coop/service/cpu_variant.hpp"
+#include "cpu_variant_main.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -194,13 +194,4 @@ BENCHMARK(BM_RtiSplitCnmpc521)->Arg(3)->Arg(10)->Arg(20)->Iterations(1)->Unit(be
 
 }  // namespace
 
-// the CPU's build of the solver, as the programs run it (COOP_CPU_VARIANT=baseline: the baseline's), named in the context
-int main(int argc, char** argv) {
-  coop::service::exec_cpu_variant(argv);
-  benchmark::AddCustomContext("coop_cpu_variant", coop::service::cpu_variant());
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return run_benchmarks_on_this_cpus_build(argc, argv); }
