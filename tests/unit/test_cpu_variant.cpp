@@ -51,6 +51,13 @@ TEST(CpuVariant, AVariantAskedForIsTakenOrRefusedSayingWhy) {
   EXPECT_EQ(error_of("x86-64-v2", {"x86-64-v3"}, kEveryFile),
             "COOP_CPU_VARIANT=x86-64-v2: this build has no such CPU variant (it has baseline, auto, x86-64-v4, x86-64-v3)");
   EXPECT_EQ(error_of("x86-64-v4", {"x86-64-v3"}, kEveryFile), "COOP_CPU_VARIANT=x86-64-v4: this CPU cannot run it");
+  // a build that made none (a sanitizer or cross build) refuses a variant asked for too
+  try {
+    choose_cpu_variant("x86-64-v3", {}, cpu({"x86-64-v3"}), kEveryFile);
+    ADD_FAILURE() << "a build without variants took COOP_CPU_VARIANT=x86-64-v3";
+  } catch (const coop::Error& e) {
+    EXPECT_STREQ(e.what(), "COOP_CPU_VARIANT=x86-64-v3: this build has no such CPU variant (it has baseline, auto)");
+  }
   EXPECT_EQ(error_of("x86-64-v3", {"x86-64-v3"}, [](const std::string&) { return false; }),
             "COOP_CPU_VARIANT=x86-64-v3: the program's variant is not installed");
 }

@@ -84,17 +84,20 @@ std::string program_dir() {
 }
 
 void exec_cpu_variant(char** argv) {
-  const auto built = built_cpu_variants();
-  if (built.empty()) return;  // a variant, or a build that made none
+  if (std::string(cpu_variant()) != "baseline") return;  // a variant re-executes nothing
+  // the setting is checked in every baseline program, also in a build that made no variant (a wrong setting is
+  // an error there too, not a silent baseline)
   std::error_code ec;
-  const auto exe = std::filesystem::canonical("/proc/self/exe", ec);
-  if (ec) return;  // no /proc: stay the baseline, which runs anywhere
-  const auto file_exists = [&](const std::string& v) { return access(cpu_variant_path(exe.string(), v).c_str(), X_OK) == 0; };
+  const auto exe = std::filesystem::canonical("/proc/self/exe", ec);  // no /proc: no variant's file is found
+  const auto file_exists = [&](const std::string& v) {
+    return !ec && access(cpu_variant_path(exe.string(), v).c_str(), X_OK) == 0;
+  };
+  const std::string name = ec ? std::string("coop") : exe.filename().string();
   std::optional<std::string> variant;
   try {
-    variant = choose_cpu_variant(std::getenv(kSetting), built, cpu_runs, file_exists);
+    variant = choose_cpu_variant(std::getenv(kSetting), built_cpu_variants(), cpu_runs, file_exists);
   } catch (const Error& e) {
-    std::fprintf(stderr, "%s: %s\n", exe.filename().c_str(), e.what());
+    std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
     std::exit(code(ExitCode::bad_input));
   }
   if (!variant) return;
@@ -103,7 +106,7 @@ void exec_cpu_variant(char** argv) {
   setenv(kProgramDir, exe.parent_path().c_str(), 1);
   execv(path.c_str(), argv);
   // only on failure: say so and stay the baseline, which computes the same
-  std::fprintf(stderr, "%s: cannot run %s (%s); running the baseline build\n", exe.filename().c_str(), path.c_str(),
+  std::fprintf(stderr, "%s: cannot run %s (%s); running the baseline build\n", name.c_str(), path.c_str(),
                std::strerror(errno));
 }
 
