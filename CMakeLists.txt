@@ -31,11 +31,12 @@ if(COOP_FUZZ)  # every library instrumented for coverage and checked; the fuzz t
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# CPU variants (docs/deploy.md): the solver programs (coop, coop-agent, coop-cnmpc and the solver's benchmarks)
-# built once more for each CPU level named here, by a build of this tree of its own (every library the programs
-# link compiled for that CPU: Eigen's layouts and allocations differ by CPU level, so no object of one build
-# may meet one of another) into <build>/libexec/coop/<variant>/, installed in libexec/coop/<variant>/. A baseline
-# program re-executes its variant at start when the CPU runs it (coop::service::exec_cpu_variant).
+# CPU variants (docs/deploy.md): the programs that solve or integrate (coop, coop-sim, coop-agent, coop-cnmpc; the
+# package installs these) and the solver's benchmarks built once more for each CPU level named here, by a build of
+# this tree of its own (every library the programs link compiled for that CPU: Eigen's layouts and allocations
+# differ by CPU level, so no object of one build may meet one of another) into <build>/libexec/coop/<variant>/,
+# installed in libexec/coop/<variant>/. A baseline program re-executes its variant at start when the CPU runs it
+# (coop::service::exec_cpu_variant).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND NOT CMAKE_CROSSCOMPILING AND NOT COOP_SANITIZE AND NOT COOP_FUZZ
    AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set(coop_default_cpu_variants x86-64-v3)
@@ -49,7 +50,8 @@ if(COOP_CPU_VARIANT)
   add_compile_options(-march=${COOP_CPU_VARIANT})
   set(COOP_CPU_VARIANTS "")
 endif()
-set(coop_variant_programs coop coop-sim coop-agent coop-cnmpc)
+set(coop_variant_installed_programs coop coop-sim coop-agent coop-cnmpc)  # deploy/ installs their variants
+set(coop_variant_programs ${coop_variant_installed_programs})
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(spdlog REQUIRED)

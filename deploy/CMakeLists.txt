@@ -9,7 +9,7 @@ install(TARGETS ${coop_programs} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # each CPU variant's solver programs (the top CMakeLists.txt), re-executed by the baseline ones on a CPU that runs them
 foreach(variant ${COOP_CPU_VARIANTS})
   set(files "")
-  foreach(program coop coop-sim coop-agent coop-cnmpc)
+  foreach(program ${coop_variant_installed_programs})
     list(APPEND files ${CMAKE_BINARY_DIR}/libexec/coop/${variant}/${program})
   endforeach()
   install(PROGRAMS ${files} DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/coop/${variant})

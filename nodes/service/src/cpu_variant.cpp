@@ -57,15 +57,16 @@ std::optional<std::string> choose_cpu_variant(const char* setting, const std::ve
       if (cpu_runs_variant(v) && file_exists(v)) return v;
     return std::nullopt;
   }
+  const auto refused = [&wanted](const std::string& why) { return Error(std::string(kSetting) + "=" + wanted + ": " + why); };
   std::string names = "baseline, auto";
   bool known = false;
   for (const auto& v : built) {
     names += ", " + v;
     known = known || v == wanted;
   }
-  if (!known) throw Error(std::string(kSetting) + "=" + wanted + ": this build has no such CPU variant (it has " + names + ")");
-  if (!cpu_runs_variant(wanted)) throw Error(std::string(kSetting) + "=" + wanted + ": this CPU cannot run it");
-  if (!file_exists(wanted)) throw Error(std::string(kSetting) + "=" + wanted + ": the program's variant is not installed");
+  if (!known) throw refused("this build has no such CPU variant (it has " + names + ")");
+  if (!cpu_runs_variant(wanted)) throw refused("this CPU cannot run it");
+  if (!file_exists(wanted)) throw refused("the program's variant is not installed");
   return wanted;
 }
 
@@ -78,9 +79,7 @@ std::string program_dir() {
 #ifdef COOP_CPU_VARIANT
   if (const char* dir = std::getenv(kProgramDir); dir != nullptr && *dir != '\0') return dir;
 #endif
-  std::error_code ec;
-  const auto exe = std::filesystem::canonical("/proc/self/exe", ec);
-  return ec ? std::string(".") : exe.parent_path().string();
+  return std::filesystem::canonical("/proc/self/exe").parent_path().string();  // throws, naming the path, without /proc
 }
 
 void exec_cpu_variant(char** argv) {
