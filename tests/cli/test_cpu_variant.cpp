@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "coop/service/cpu_variant.hpp"
+#include "../scratch_dir.hpp"
 #include "run_coop.hpp"
 
 namespace {
@@ -65,8 +66,7 @@ TEST(CpuVariant, TheVariantThisCpuRunsIsTheOneThatRuns) {
 TEST(CpuVariant, TheVariantsClosedLoopIsTheBaselinesUpToRounding) {
   const std::string variant = runnable_variant();
   if (variant.empty()) GTEST_SKIP() << "this build made no CPU variant this CPU runs";
-  const auto dir = std::filesystem::temp_directory_path() / ("coop-test-cpu-variant-" + std::to_string(getpid()));
-  std::filesystem::remove_all(dir);
+  const std::filesystem::path dir = coop_test::scratch_dir("cpu-variant");
   const std::string scenario = std::string(COOP_SOURCE_DIR) + "/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml";
   for (const std::string& setting : std::vector<std::string>{"baseline", variant}) {
     const auto r = run_with(setting, "run --transport inproc --no-report -q --out " + (dir / setting).string() + " " + scenario);

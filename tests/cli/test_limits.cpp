@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "coop/core/limits.hpp"
+#include "../scratch_dir.hpp"
 #include "run_coop.hpp"
 
 namespace {
@@ -69,8 +70,7 @@ std::string scenario_text(const Shape& s) {
 }
 
 std::string write(const std::string& name, const Shape& s) {
-  const auto dir = std::filesystem::temp_directory_path() / ("coop-limits-" + std::to_string(getpid()));
-  std::filesystem::create_directories(dir);
+  static const std::filesystem::path dir = coop_test::scratch_dir("limits");
   const auto path = (dir / (name + ".yaml")).string();
   std::ofstream(path) << scenario_text(s);
   return path;

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "coop/report/report.hpp"
+#include "../scratch_dir.hpp"
 #include "run_coop.hpp"
 
 namespace {
@@ -69,9 +70,7 @@ bool well_formed(const std::string& html, std::string& why) {
 
 std::string make_run(const std::string& name, const std::string& scenario, const std::string& duration = "duration: 20.0",
                      const std::string& shorter = "duration: 3.0", int expected_exit = 1) {
-  const auto dir = std::filesystem::temp_directory_path() / ("coop-report-" + name + "-" + std::to_string(getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
+  const std::filesystem::path dir = coop_test::scratch_dir("report-" + name);
   coop_test::write_scenario_variant(std::string(COOP_SOURCE_DIR) + "/scenarios/" + scenario, duration, shorter,
                                     (dir / "short.yaml").string());  // short: past the obstacle
   std::string out;

@@ -1,6 +1,7 @@
 // `coop run` as a user runs it: the files it writes, its exit status, its refusals.
 #include <gtest/gtest.h>
 
+#include "../scratch_dir.hpp"
 #include "run_coop.hpp"
 #include <sys/wait.h>
 #include <unistd.h>
@@ -19,11 +20,7 @@ inline Result run(const std::string& args) { return coop_test::run_coop(args); }
 
 const std::string kSource = COOP_SOURCE_DIR;
 
-std::string temp_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("coop-test-" + name + "-" + std::to_string(getpid()));
-  std::filesystem::remove_all(dir);
-  return dir.string();
-}
+std::string temp_dir(const std::string& name) { return coop_test::scratch_path(name); }
 
 }  // namespace
 

@@ -15,15 +15,12 @@
 
 #include <gtest/gtest.h>
 
+#include "../scratch_dir.hpp"
+
 namespace coop_test {
 
-/// An empty folder under the system's temporary one: coop-<kind>-<name>-<pid>.
-inline std::string temp_dir(const std::string& kind, const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("coop-" + kind + "-" + name + "-" + std::to_string(getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir.string();
-}
+/// An empty folder KIND-NAME in the test process's scratch folder.
+inline std::string temp_dir(const std::string& kind, const std::string& name) { return scratch_dir(kind + "-" + name); }
 
 inline std::string read_file(const std::string& path) {
   std::ifstream in(path);

@@ -29,6 +29,7 @@
 #include "coop/drivers/sim_qtm_server.hpp"
 #include "coop/drivers/simulated_robot.hpp"
 #include "coop/drivers/robot_config.hpp"
+#include "../scratch_dir.hpp"
 
 using coop::drivers::Bytes;
 namespace dxl = coop::drivers::dynamixel;
@@ -848,8 +849,7 @@ TEST(BaseDriver, TheEStopLatchesUntilAnExplicitArm) {
 // (a loaded host) learns when the e-stop's braking (first order, 20 ms) brought the base under 1 mm/s.
 TEST(SimulatedRobot, KnowsWhenItCameToRestHoweverLateItIsAsked) {
   auto config = coop::drivers::load_robot_config(std::string(COOP_SOURCE_DIR) + "/config/robots/lab-robot-1.yaml");
-  const auto dir = std::filesystem::temp_directory_path() / ("coop-simulated-robot-" + std::to_string(getpid()));
-  std::filesystem::create_directories(dir);
+  const std::filesystem::path dir = coop_test::scratch_dir("simulated-robot");
   config.arm_serial.device = (dir / "arm").string();
   config.base_serial.device = (dir / "base").string();
   coop::drivers::SimulatedRobot world(config, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, false);  // stepped
