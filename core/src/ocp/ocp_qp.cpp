@@ -952,7 +952,8 @@ void RiccatiIpm::cold_start(const OcpQp& qp, OcpQpSolution& sol) {
 // start's central path (t lambda = start_complementarity, or 1): a row's slack is the cold start's, from the
 // linearization, so a multiplier the last QP drove to 0 (an inactive row) or up (an active one) starts off the
 // path by at most the band's factor. The soft rows start cold (their warm slacks and multipliers near rho
-// stalled: docs/ocp.md).
+// stalled: docs/ocp.md). The dynamics' multipliers are the last ones moved on, refitted to the rows' after the
+// first residuals (fit_dynamics_multipliers).
 void RiccatiIpm::warm_start(const OcpQp& qp, OcpQpSolution& sol) {
   const int n = dims_.horizon;
   const double band = settings_.warm_start_band, centre = settings_.start_complementarity > 0 ? settings_.start_complementarity : 1.0;
@@ -976,6 +977,41 @@ void RiccatiIpm::warm_start(const OcpQp& qp, OcpQpSolution& sol) {
       s.lam(i) = std::clamp(previous_lam_(previous_offset_[from] + static_cast<int>(m)), centre / (band * s.t(i)), band * centre / s.t(i));
     }
   }
+}
+
+// A warm start's dynamics multipliers, after its first residuals: pi + delta instead of the moved-on pi where
+// that leaves the smaller stationarity residual, delta_k = r_x,k + A_k' delta_{k+1} from the terminal stage back
+// (r the residuals of the moved-on pi): the pi that leaves none in the states at the start's z and row
+// multipliers, its residual in the inputs r_u,k + B_k' delta_{k+1}. The rows' moved and clamped multipliers and
+// the new linearization no longer fit the last pi; where A mixes the states strongly (a random QP) delta can
+// grow stage to stage, hence the choice. The residuals are linear in pi: they are updated, not recomputed.
+void RiccatiIpm::fit_dynamics_multipliers(const OcpQp& qp, OcpQpSolution& sol) {
+  const int n = dims_.horizon, nx = dims_.nx, nu = dims_.nu;
+  double moved = 0.0, fitted = 0.0, soft = 0.0;  // the stationarity residuals of the two, the soft rows' own
+  for (int k = n; k >= 0; --k) {
+    Stage& s = st_[k];
+    const int first = k == 0 ? nx : 0;  // x_0 is fixed: no stationarity in it
+    moved = std::max(moved, s.r_z.tail(s.r_z.size() - first).lpNorm<Eigen::Infinity>());
+    if (const int nh = s.n_hard, ns = static_cast<int>(s.rows.size()) - nh; ns > 0)
+      soft = std::max(soft, s.r_s.segment(nh, ns).lpNorm<Eigen::Infinity>());
+    s.dz = s.r_z;  // here: the residual with pi + delta but for - delta_k
+    if (k < n) {
+      add_transpose_times_vector(qp.A[k], s.a_pattern, st_[k + 1].dpi, s.dz.head(nx));
+      add_transpose_times_vector(qp.B[k], s.b_pattern, st_[k + 1].dpi, s.dz.tail(nu));
+      fitted = std::max(fitted, s.dz.tail(nu).lpNorm<Eigen::Infinity>());
+    }
+    if (k > 0) s.dpi = s.dz.head(nx);  // delta_k
+  }
+  if (!(fitted < moved)) return;
+  for (int k = 0; k <= n; ++k) {
+    Stage& s = st_[k];
+    s.r_z = s.dz;
+    if (k > 0) {
+      sol.pi[k] += s.dpi;
+      s.r_z.head(nx).setZero();
+    }
+  }
+  dual_residual_ = std::max(fitted, soft);
 }
 
 // Mehrotra's steps converge superlinearly but can drive a few pairs to the boundary faster than the
@@ -1030,6 +1066,7 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
   bool residuals_fresh = false;  // the last residuals() was at the iterate returned
   for (sol.iterations = 0; numbers && sol.iterations < settings_.max_iterations; ++sol.iterations) {
     residuals(qp, sol);
+    if (warm && sol.iterations == 0) fit_dynamics_multipliers(qp, sol);
     const double error = kkt_error();
     if (converged()) {
       sol.status = QpStatus::solved;

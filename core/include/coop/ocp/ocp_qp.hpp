@@ -96,9 +96,10 @@ enum class QpStatus { solved, iteration_limit, numerical_failure };
 std::string to_string(QpStatus s);
 
 /// Where a solve starts. `cold`: an interior point of its own (OcpQpSettings::start_complementarity);
-/// `previous_moved_on`: the cold start's slacks with the last solved QP's multipliers moved one stage earlier
-/// (the real-time iteration's shift), each hard row's within OcpQpSettings::warm_start_band of the central
-/// path; soft rows and a row the last QP lacked cold (and all cold after a solve that was not solved).
+/// `previous_moved_on`: the cold start's slacks with the last solved QP's row multipliers moved one stage
+/// earlier (the real-time iteration's shift), each hard row's within OcpQpSettings::warm_start_band of the
+/// central path, and the dynamics' multipliers that then leave no stationarity residual in the states; soft
+/// rows and a row the last QP lacked cold (and all cold after a solve that was not solved).
 enum class QpStart { cold, previous_moved_on };
 
 /// The solution: primal z_k, dynamics multipliers pi_k (k = 1 .. N; pi_0 unused), and per stage the
@@ -272,6 +273,7 @@ class RiccatiIpm {
   void cold_start(const OcpQp& qp, OcpQpSolution& sol);
   void cold_start_row(Stage& s, std::size_t i, double c, double rho) const;  // row i at c = its value at z
   void warm_start(const OcpQp& qp, OcpQpSolution& sol);
+  void fit_dynamics_multipliers(const OcpQp& qp, OcpQpSolution& sol);
 };
 
 }  // namespace coop::ocp
