@@ -3,6 +3,8 @@
 // fallback from the real-time iteration to Ipopt.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "coop/control/team_controller.hpp"
 #include "coop/ocp/ipopt_solver.hpp"
 #include "coop/ocp/sqp_solver.hpp"
@@ -387,6 +389,28 @@ TEST(RealTimeIteration, AFollowersWarmStartSolvesItsQpsInFewerIterations) {
   }
   EXPECT_EQ(a.ipopt_fallbacks(), 0);
   EXPECT_LE(warm_iterations, cold_iterations) << warm_iterations << " against " << cold_iterations << " iterations, frozen";
+}
+
+// A warm start refits the dynamics' multipliers to the rows' moved-on and clamped ones (RiccatiIpm's
+// fit_dynamics_multipliers): the 5.2.2 leader's real-time QPs over its closed loop take 2 interior-point
+// iterations at the median (3 with the last multipliers moved on alone: 94 of its 199 QPs took 2, now 139).
+TEST(RealTimeIteration, ALeadersWarmStartedQpsTakeTwoIterationsAtTheMedian) {
+  const auto sc = scenario::load_scenario(kScenarios + "thesis-5.2.2-kinematic-dnmpc.yaml");
+  control::DnmpcAgent leader(sc, 0);
+  VectorXd q = sc.agents[0].initial;
+  std::vector<int> iterations;
+  for (int k = 0; k < sc.steps(); ++k) {
+    const control::Plan& p = leader.step(q, nullptr, {});
+    ASSERT_TRUE(p.result.usable()) << "step " << k;
+    if (k > 0) {  // the first step is Ipopt's
+      ASSERT_EQ(p.result.solver, ocp::SolverKind::rti) << "step " << k;
+      iterations.push_back(p.result.qp_iterations);
+    }
+    q += sc.sampling_time_s * p.inputs[0];
+  }
+  ASSERT_EQ(iterations.size(), 199u);
+  std::nth_element(iterations.begin(), iterations.begin() + 99, iterations.end());
+  EXPECT_EQ(iterations[99], 2);
 }
 
 namespace {
