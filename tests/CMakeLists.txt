@@ -70,7 +70,15 @@ add_executable(coop_device_tests dds/test_device_runs.cpp)
 target_link_libraries(coop_device_tests PRIVATE coop::report GTest::gtest_main nlohmann_json::nlohmann_json coop_warnings)
 target_compile_definitions(coop_device_tests PRIVATE COOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COOP_BINARY="$<TARGET_FILE:coop>")
 add_dependencies(coop_device_tests coop)
-gtest_discover_tests(coop_device_tests TEST_FILTER "-*RealTime*" PROPERTIES LABELS devices TIMEOUT 300)
+# under the sanitizers the lock-step runs through the devices run alone too: eight processes of the slower
+# build beside another test on 2 cores once let two status writers' 0.2 s leases lapse at once (a 2 s run of
+# 6.3.1 stopped as a lost participant, seen in CI); the plain build runs them beside the others
+if(COOP_SANITIZE)
+  set(device_tests_alone TRUE)
+else()
+  set(device_tests_alone FALSE)
+endif()
+gtest_discover_tests(coop_device_tests TEST_FILTER "-*RealTime*" PROPERTIES LABELS devices TIMEOUT 300 RUN_SERIAL ${device_tests_alone})
 # the real-time convergence runs measure control on the wall clock: the sanitizers' build solves ~20x slower
 # (6.3.1 CNMPC: 6.3 ms median, 129 ms max per solve against a 0.1 s period, 6 processes on 2 cores) and would
 # measure that; its memory checks of the same code are the lock-step runs and the real-time fault runs
