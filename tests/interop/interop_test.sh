@@ -204,10 +204,13 @@ PY
       touch "$out.stop"
       wait $sniffer
     }
-    sniffing pinned.count observed_run pinned 216 "$src/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml"
+    # heard from its first cycle (heard_run): a run through coop run can end (0.5 s) before a Fast DDS reader
+    # on a loaded host has matched its writers, and then the reader has nothing (seen in CI)
+    sniffing pinned.count heard_run pinned 216 "$src/scenarios/thesis-5.2.2-kinematic-dnmpc.yaml"
     read -r frames pinned < pinned.count
     say "pinned: $frames frames on a second interface during a run with Fast DDS reading, $pinned RTPS"
-    [ -f "$work/pinned/summary.json" ] && [ -s pinned.fastdds.jsonl ] || fail "the pinned run or its Fast DDS reader had nothing"
+    compgen -G "$work/pinned/*/summary.json" > /dev/null || fail "the pinned run wrote no summary: $(cat pinned.record.log)"
+    [ -s pinned.fastdds.jsonl ] || fail "the pinned run's Fast DDS reader read nothing: $(cat pinned.peer.log)"
     unpinned_peer() { env -u FASTRTPS_DEFAULT_PROFILES_FILE "$peer" --unpinned 217 echo 4 > /dev/null 2> unpinned.log; }
     sniffing unpinned.count unpinned_peer
     read -r frames unpinned < unpinned.count
