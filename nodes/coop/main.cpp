@@ -187,7 +187,11 @@ int run(const RunOptions& options) {
     return kExitOutputFailed;
   }
   const auto failures = s.failures();
-  if (!options.quiet) coop::run_files::print(s, out, options.report);
+  if (!options.quiet) {
+    coop::run_files::print(s, out, options.report);
+  } else if (!failures.empty()) {  // quiet prints nothing while running, but a failed task still says why
+    for (const auto& f : failures) std::cerr << "coop run: " << sc.name << ": failed: " << f << " (" << out << "/summary.json)\n";
+  }
   if (!participant_failure.empty()) {
     std::cerr << "coop run: " << participant_failure << "\n";
     if (!failure_log_tail.empty()) std::cerr << "  the end of its log:\n" << failure_log_tail;
@@ -263,7 +267,7 @@ int main(int argc, char** argv) {
                       "dds (default): every participant its own DDS process on a private domain, on the loopback "
                       "interface; inproc: controllers and plant in this process")
       ->check(CLI::IsMember({"inproc", "dds"}));
-  run_cmd->add_flag("-q,--quiet", run_options.quiet, "print nothing while running");
+  run_cmd->add_flag("-q,--quiet", run_options.quiet, "print nothing while running (a failed task still names its failures)");
   run_cmd->add_option("--domain", run_options.domain, "DDS domain id (default: chosen from the process id)")
       ->check(CLI::Range(0, 232));
   run_cmd->add_option("--plan-wait", run_options.plan_wait_s,

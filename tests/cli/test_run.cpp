@@ -70,6 +70,10 @@ TEST(CoopRun, FailedTaskExitsOneAndSaysWhy) {
   const Result r = run("run " + out + "/short.yaml --transport inproc --out " + out + "/run");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("not converged"), std::string::npos) << r.output;
+  // quiet prints nothing while running, but a failed task still names its failure and where the summary is
+  const Result quiet = run("run " + out + "/short.yaml --transport inproc --quiet --no-report --out " + out + "/quiet");
+  EXPECT_EQ(quiet.exit_code, 1) << quiet.output;
+  EXPECT_NE(quiet.output.find("failed: not converged (" + out + "/quiet/summary.json)"), std::string::npos) << quiet.output;
   std::filesystem::remove_all(out);
 }
 
