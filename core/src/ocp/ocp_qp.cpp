@@ -50,6 +50,38 @@ auto tail(V&& v, Eigen::Index n) {
 }
 constexpr int sum_of(int a, int b) { return a == Eigen::Dynamic || b == Eigen::Dynamic ? Eigen::Dynamic : a + b; }
 
+// The general rows' products for a stage whose G is dense on its first W variables (W = g_width, fixed at
+// compile time): out = G v, out -= G' v, out += G' diag(w) G. Eigen's products of run-time sizes cost a
+// follower's 6 x 6 coupling rows more in their set-up than in their arithmetic.
+template <int W>
+Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, W>> dense_rows(const MatrixXd& g) {
+  return {g.data(), g.rows(), W};
+}
+template <int W>
+void dense_times(const MatrixXd& g, const VectorXd& v, VectorXd& out) {
+  out.noalias() = dense_rows<W>(g).lazyProduct(v.template head<W>());
+}
+template <int W>
+void dense_transpose_subtract(const MatrixXd& g, const VectorXd& v, VectorXd& out) {
+  out.template head<W>().noalias() -= dense_rows<W>(g).transpose().lazyProduct(v);
+}
+template <int W>
+void dense_add_gram(const MatrixXd& g, const VectorXd& w, MatrixXd& out) {
+  const auto rows = dense_rows<W>(g);
+  Eigen::Matrix<double, W, W> sum = Eigen::Matrix<double, W, W>::Zero();
+  for (Eigen::Index r = 0; r < rows.rows(); ++r) {
+    if (w(r) == 0.0) continue;
+    const Eigen::Matrix<double, W, 1> row = rows.row(r).transpose();
+    sum.noalias() += (w(r) * row) * row.transpose();
+  }
+  out.template topLeftCorner<W, W>() += sum;
+}
+template <int W>
+constexpr RiccatiIpm::DenseRowKernels dense_row_kernels() {
+  if constexpr (W == Eigen::Dynamic) return {};
+  else return {W, &dense_times<W>, &dense_transpose_subtract<W>, &dense_add_gram<W>};
+}
+
 // a b: coefficient by coefficient when both sizes are fixed (the stages are small: Eigen's blocked product
 // costs more in its set-up than in its arithmetic), else Eigen's choice
 template <class A, class B>
@@ -308,6 +340,7 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     riccati_ = &RiccatiIpm::riccati<NX, NU>;
     stage_passes_ = &RiccatiIpm::stage_passes<NX, NU>;
     stage_residuals_ = &RiccatiIpm::stage_residuals<NX, NU>;
+    dense_rows_ = {dense_row_kernels<NX>(), dense_row_kernels<sum_of(NX, NU)>()};
   };
   using Fixed6 = std::integral_constant<int, 6>;
   using Fixed5 = std::integral_constant<int, 5>;
@@ -400,11 +433,18 @@ void RiccatiIpm::general_rows(const OcpQp& qp, int k, const VectorXd& z) {
   if (dims_.ng[k] > 0) g_times(qp, k, z, st_[k].gv);
 }
 
+const RiccatiIpm::DenseRowKernels* RiccatiIpm::dense_row_kernels_for(int width) const {
+  for (const DenseRowKernels& d : dense_rows_)
+    if (d.times && d.width == width) return &d;
+  return nullptr;
+}
+
 void RiccatiIpm::g_times(const OcpQp& qp, int k, const VectorXd& v, VectorXd& out) const {
   const Stage& s = st_[k];
   const RowPattern& p = s.g_pattern;
-  if (!p.by_rows) {  // coefficient-based: Eigen's GEMV set-up costs more than a follower's 6 x 6 (3-5 % of its QP)
-    out.noalias() = qp.G[k].leftCols(s.g_width).lazyProduct(v.head(s.g_width));
+  if (!p.by_rows) {
+    if (const DenseRowKernels* d = dense_row_kernels_for(s.g_width)) return d->times(qp.G[k], v, out);
+    out.noalias() = qp.G[k].leftCols(s.g_width).lazyProduct(v.head(s.g_width));  // coefficient-based: as above
     return;
   }
   for (int r = 0; r < dims_.ng[k]; ++r) {
@@ -414,11 +454,11 @@ void RiccatiIpm::g_times(const OcpQp& qp, int k, const VectorXd& v, VectorXd& ou
   }
 }
 
-template <class Out>
-void RiccatiIpm::g_transpose_subtract(const OcpQp& qp, int k, const VectorXd& v, Out&& out) const {
+void RiccatiIpm::g_transpose_subtract(const OcpQp& qp, int k, const VectorXd& v, VectorXd& out) const {
   const Stage& s = st_[k];
   const RowPattern& p = s.g_pattern;
   if (!p.by_rows) {
+    if (const DenseRowKernels* d = dense_row_kernels_for(s.g_width)) return d->transpose_subtract(qp.G[k], v, out);
     out.head(s.g_width).noalias() -= qp.G[k].leftCols(s.g_width).transpose().lazyProduct(v);
     return;
   }
@@ -431,6 +471,7 @@ void RiccatiIpm::add_g_gram(const OcpQp& qp, int k, const VectorXd& w, MatrixXd&
   const RowPattern& p = s.g_pattern;
   const int width = s.g_width;
   if (!p.by_rows) {
+    if (const DenseRowKernels* d = dense_row_kernels_for(width)) return d->add_gram(qp.G[k], w, out);
     s.WG.leftCols(width).noalias() = w.asDiagonal() * qp.G[k].leftCols(width);
     out.topLeftCorner(width, width).noalias() += qp.G[k].leftCols(width).transpose() * s.WG.leftCols(width);
     return;

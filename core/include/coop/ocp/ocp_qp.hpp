@@ -19,6 +19,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <limits>
 #include <string>
 #include <vector>
@@ -247,9 +248,23 @@ class RiccatiIpm {
   void general_rows(const OcpQp& qp, int k, const VectorXd& z);  // stage k's gv = G z
   // out = G v, out -= G' v, Ht += G' diag(w) G over stage k's general rows (by their pattern)
   void g_times(const OcpQp& qp, int k, const VectorXd& v, VectorXd& out) const;
-  template <class Out>
-  void g_transpose_subtract(const OcpQp& qp, int k, const VectorXd& v, Out&& out) const;
+  void g_transpose_subtract(const OcpQp& qp, int k, const VectorXd& v, VectorXd& out) const;
   void add_g_gram(const OcpQp& qp, int k, const VectorXd& w, MatrixXd& out);
+
+ public:  // (named by the kernels' definitions in ocp_qp.cpp)
+  // The three products for a dense G on a stage's first `width` variables, compiled for that width
+  // (width = nx: rows on the states alone, as the coupling rows; nx + nu: on the inputs too). Empty (width
+  // 0) where the stage sizes are known at run time only.
+  struct DenseRowKernels {
+    int width = 0;
+    void (*times)(const MatrixXd& g, const VectorXd& v, VectorXd& out) = nullptr;
+    void (*transpose_subtract)(const MatrixXd& g, const VectorXd& v, VectorXd& out) = nullptr;
+    void (*add_gram)(const MatrixXd& g, const VectorXd& w, MatrixXd& out) = nullptr;
+  };
+
+ private:
+  std::array<DenseRowKernels, 2> dense_rows_{};
+  const DenseRowKernels* dense_row_kernels_for(int width) const;
   double row_value(int k, const Row& r, const VectorXd& z) const;  // c of a row at z (general rows: from gv)
 
   OcpQpDims dims_;
