@@ -593,6 +593,31 @@ void RiccatiIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
   residual_ = std::max(equality_residual_, inequality_residual_);
 }
 
+// The residuals after a step alpha along a Newton direction of the true system: the stationarity, the
+// dynamics, the rows' and the soft rows' residuals are linear in the iterate and the direction zeroes them,
+// so each is (1 - alpha) times what it was; only the complementarity is computed again (one product a row).
+// It saves residuals() in all but the first iteration; a solve that looks converged is checked by residuals()
+// before it is taken as converged (rounding, which the prediction does not see, can leave it short).
+void RiccatiIpm::scale_residuals(double factor) {
+  const int n = dims_.horizon, rows = rows_.size;
+  double comp = 0.0;
+  for (int k = 0; k <= n; ++k) {
+    Stage& s = st_[k];
+    s.r_z *= factor;
+    if (k < n) s.r_dyn *= factor;
+    if (const int nh = s.n_hard, ns = static_cast<int>(s.rows.size()) - nh; ns > 0) {
+      s.r_s.segment(nh, ns) *= factor;
+      comp += s.s.segment(nh, ns).dot(s.nu.segment(nh, ns));
+    }
+  }
+  if (rows > 0) {
+    rows_.r_t.head(rows) *= factor;
+    comp += rows_.t.head(rows).dot(rows_.lam.head(rows));
+  }
+  for (double* r : {&residual_, &dual_residual_, &equality_residual_, &inequality_residual_}) *r *= factor;
+  mu_ = num_comp_ > 0 ? comp / num_comp_ : 0.0;
+}
+
 // r_z = H z + h + A' pi + B' pi (the rows' and pi_k's parts are the caller's) and r_dyn = A x + B u + b - x+
 template <int NX, int NU>
 void RiccatiIpm::stage_residuals(const OcpQp& qp, const OcpQpSolution& sol, int k) {
@@ -652,7 +677,10 @@ bool RiccatiIpm::factorize(const OcpQp& qp) {
   // on its free directions; where it is not, the iterations fail to converge and the caller convexifies.
   double delta = 0.0;
   for (int attempt = 0; attempt < 12; ++attempt) {
-    if ((this->*riccati_)(qp, delta)) return true;
+    if ((this->*riccati_)(qp, delta)) {
+      exact_newton_ = delta == 0.0;
+      return true;
+    }
     delta = delta == 0.0 ? 1e-8 * scale : 10.0 * delta;
   }
   return false;
@@ -1105,9 +1133,13 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
   double best_error = kInf;
   int since_best = 0;
   bool residuals_fresh = false;  // the last residuals() was at the iterate returned
+  double last_alpha = 0.0;          // the last step's length along an exact Newton direction (0: none)
   for (sol.iterations = 0; numbers && sol.iterations < settings_.max_iterations; ++sol.iterations) {
-    residuals(qp, sol);
+    const bool predicted = last_alpha > 0.0;
+    if (predicted) scale_residuals(1.0 - last_alpha);
+    else residuals(qp, sol);
     if (warm && sol.iterations == 0) fit_dynamics_multipliers(qp, sol);
+    if (predicted && converged()) residuals(qp, sol);  // converged only as computed
     const double error = kkt_error();
     if (converged()) {
       sol.status = QpStatus::solved;
@@ -1142,6 +1174,7 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
     newton_direction(qp);
     // the corrected direction's r_lt is t lambda + dt dlambda (affine) - sigma mu
     const double alpha = step_length(steps, scan_step(mu_, -(mu_ + affine.mean2 - target)));
+    last_alpha = exact_newton_ ? alpha : 0.0;
     for (int k = 0; k <= n; ++k) {
       Stage& s = st_[k];
       sol.z[k] += alpha * s.dz;

@@ -205,6 +205,8 @@ class RiccatiIpm {
   }
   void build_rows(const OcpQp& qp);
   void residuals(const OcpQp& qp, const OcpQpSolution& sol);
+  void scale_residuals(double factor);  // after a step along an exact Newton direction (below)
+  bool exact_newton_ = false;           // the last factorization is of the true system (no inertia correction)
   bool factorize(const OcpQp& qp);
   // The recursion on Ht + delta I, and the Newton direction's passes over the stages, compiled for the
   // stage sizes NX, NU (Eigen::Dynamic: any). The constructor picks the instance for its dimensions.
