@@ -340,6 +340,7 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     riccati_ = &RiccatiIpm::riccati<NX, NU>;
     stage_passes_ = &RiccatiIpm::stage_passes<NX, NU>;
     stage_residuals_ = &RiccatiIpm::stage_residuals<NX, NU>;
+    stage_hessian_ = &RiccatiIpm::stage_hessian<NX, NU>;
     dense_rows_ = {dense_row_kernels<NX>(), dense_row_kernels<sum_of(NX, NU)>()};
   };
   using Fixed6 = std::integral_constant<int, 6>;
@@ -644,6 +645,19 @@ void RiccatiIpm::stage_residuals(const OcpQp& qp, const OcpQpSolution& sol, int 
   add_times_vector(B, s.b_pattern, tail<NU>(z, nu), r_dyn);
 }
 
+// Ht = H + the rows' weights: a bound's on its diagonal entry, the general rows' G' W G
+template <int NX, int NU>
+void RiccatiIpm::stage_hessian(const OcpQp& qp, int k) {
+  Stage& s = st_[k];
+  if (k == dims_.horizon) view<NX, NX>(s.Ht) = view<NX, NX>(qp.H[k]);
+  else view<sum_of(NX, NU), sum_of(NX, NU)>(s.Ht) = view<sum_of(NX, NU), sum_of(NX, NU)>(qp.H[k]);
+  s.wg.setZero();
+  const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds;
+  for (int i = 0; i < nb; ++i) s.Ht(s.rows[i].idx, s.rows[i].idx) += s.w(i);
+  for (int i = nb; i < m; ++i) s.wg(s.rows[i].idx) += s.w(i);
+  if (dims_.ng[k] > 0) add_g_gram(qp, k, s.wg, s.Ht);
+}
+
 bool RiccatiIpm::factorize(const OcpQp& qp) {
   const int n = dims_.horizon, rows = rows_.size;
   double scale = 1.0;
@@ -661,16 +675,7 @@ bool RiccatiIpm::factorize(const OcpQp& qp) {
     s.nu_inv.segment(nh, ns) = s.nu.segment(nh, ns).cwiseInverse();
     s.w.segment(nh, ns) = (s.t.segment(nh, ns).cwiseProduct(s.lam_inv.segment(nh, ns)) + s.s.segment(nh, ns).cwiseProduct(s.nu_inv.segment(nh, ns))).cwiseInverse();
   });
-  for (int k = 0; k <= n; ++k) {
-    Stage& s = st_[k];
-    s.Ht = qp.H[k];
-    s.wg.setZero();
-    const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds;
-    for (int i = 0; i < nb; ++i) s.Ht(s.rows[i].idx, s.rows[i].idx) += s.w(i);
-    for (int i = nb; i < m; ++i) s.wg(s.rows[i].idx) += s.w(i);
-    if (dims_.ng[k] > 0) add_g_gram(qp, k, s.wg, s.Ht);
-    scale = std::max(scale, qp.H[k].diagonal().cwiseAbs().maxCoeff());
-  }
+  for (int k = 0; k <= n; ++k) (this->*stage_hessian_)(qp, k);
   // An indefinite Hessian (the SQP's exact one) can leave R + B'PB indefinite: then the Newton system is
   // solved with H + delta I, delta grown tenfold until the recursion succeeds (Ipopt's inertia correction).
   // The residuals keep the true H, so the iterates still go to the true QP's solution where it is convex
@@ -681,6 +686,8 @@ bool RiccatiIpm::factorize(const OcpQp& qp) {
       exact_newton_ = delta == 0.0;
       return true;
     }
+    if (delta == 0.0)
+      for (int k = 0; k <= n; ++k) scale = std::max(scale, qp.H[k].diagonal().cwiseAbs().maxCoeff());
     delta = delta == 0.0 ? 1e-8 * scale : 10.0 * delta;
   }
   return false;

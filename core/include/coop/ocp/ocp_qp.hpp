@@ -219,6 +219,9 @@ class RiccatiIpm {
   bool (RiccatiIpm::*riccati_)(const OcpQp&, double) = nullptr;
   void (RiccatiIpm::*stage_passes_)(const OcpQp&) = nullptr;
   void (RiccatiIpm::*stage_residuals_)(const OcpQp&, const OcpQpSolution&, int) = nullptr;
+  template <int NX, int NU>
+  void stage_hessian(const OcpQp& qp, int k);
+  void (RiccatiIpm::*stage_hessian_)(const OcpQp&, int) = nullptr;
   bool riccati_stage_blocks(const OcpQp& qp, int k, double delta);  // stage k from P_{k+1} = D + U M U'
   void apply_p(const Stage& s, const Eigen::Ref<const VectorXd>& v, Eigen::Ref<VectorXd> out) const;  // out += P v
   bool block_structured(const OcpQp& qp) const;  // the stages the block recursion runs over have the blocks' structure
