@@ -370,6 +370,31 @@ TEST(RiccatiIpm, MehrotrasStepsGiveTheFixedFractionsSolution) {
   }
 }
 
+// An iteration whose affine (predictor) step alone ends the solve takes it without the corrector: its
+// residuals, scaled by 1 - alpha, and the mean complementarity it leaves within the tolerances. One Newton
+// solve fewer; the solution the fixed fraction's, every residual reported (computed) within the tolerances.
+TEST(RiccatiIpm, AnAffineStepThatEndsTheSolveIsTakenWithoutTheCorrector) {
+  std::mt19937 rng(31);
+  OcpQpSettings mehrotra;
+  mehrotra.step_rule = QpStepRule::mehrotra;
+  int ended_by_the_affine_step = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    const OcpQp qp = random_qp(rng, trial % 2 ? 6 : 12, trial % 2 ? 6 : 3, 4 + trial, 3, trial % 3 == 2);
+    OcpQpSolution a(qp.dims), b(qp.dims);
+    if (RiccatiIpm(qp.dims, mehrotra).solve(qp, a) != QpStatus::solved) continue;
+    ASSERT_EQ(RiccatiIpm(qp.dims).solve(qp, b), QpStatus::solved) << "trial " << trial;
+    // one or two solves an iteration (a predicted end the computed residuals refuse iterates on)
+    ASSERT_GE(a.newton_solves, a.iterations) << "trial " << trial;
+    ASSERT_LE(a.newton_solves, 2 * a.iterations) << "trial " << trial;
+    const bool at_tolerance = a.residuals.stationarity <= 1e-10 && a.residuals.equality <= 1e-10 && a.residuals.inequality <= 1e-10 &&
+                              a.residuals.complementarity <= 1e-10;
+    if (a.newton_solves == 2 * a.iterations || !at_tolerance) continue;  // a stall (the best iterate): as above
+    ++ended_by_the_affine_step;
+    for (int k = 0; k <= qp.dims.horizon; ++k) EXPECT_LE((a.z[k] - b.z[k]).lpNorm<Eigen::Infinity>(), 1e-7) << "trial " << trial << ", stage " << k;
+  }
+  EXPECT_GE(ended_by_the_affine_step, 1);
+}
+
 // A solve that fails with Mehrotra's steps is made once more from its start with the fixed fraction: its
 // iterations are both solves', its iterate the fixed fraction's alone.
 TEST(RiccatiIpm, AFailedSolveIsMadeOnceMoreWithTheFixedFraction) {

@@ -1098,12 +1098,29 @@ QpStatus RiccatiIpm::solve(const OcpQp& qp, OcpQpSolution& sol, QpStart start) {
   for (int k = 0; k <= dims_.horizon; ++k) entry_z_[k] = sol.z[k];
   QpStatus status = solve_from(qp, sol, start, QpStepRule::mehrotra);
   if (status != QpStatus::solved) {
-    const int first = sol.iterations;
+    const int first = sol.iterations, first_solves = sol.newton_solves;
     for (int k = 0; k <= dims_.horizon; ++k) sol.z[k] = entry_z_[k];
     status = solve_from(qp, sol, QpStart::cold, QpStepRule::fraction_to_boundary);
     sol.iterations += first;
+    sol.newton_solves += first_solves;
   }
   return status;
+}
+
+// the iterate moved alpha along the last Newton direction (x_0 stays where it is: dx_0 = 0)
+void RiccatiIpm::take_step(OcpQpSolution& sol, double alpha) {
+  const int rows = rows_.size;
+  for (int k = 0; k <= dims_.horizon; ++k) {
+    Stage& s = st_[k];
+    sol.z[k] += alpha * s.dz;
+    if (k > 0) sol.pi[k] += alpha * s.dpi;
+  }
+  rows_.t.head(rows) += alpha * rows_.dt.head(rows);
+  rows_.lam.head(rows) += alpha * rows_.dlam.head(rows);
+  for_soft_rows([alpha](Stage& s, int nh, int ns) {
+    s.s.segment(nh, ns) += alpha * s.ds.segment(nh, ns);
+    s.nu.segment(nh, ns) += alpha * s.dnu.segment(nh, ns);
+  });
 }
 
 QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart start, QpStepRule steps) {
@@ -1141,6 +1158,7 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
   int since_best = 0;
   bool residuals_fresh = false;  // the last residuals() was at the iterate returned
   double last_alpha = 0.0;          // the last step's length along an exact Newton direction (0: none)
+  sol.newton_solves = 0;
   for (sol.iterations = 0; numbers && sol.iterations < settings_.max_iterations; ++sol.iterations) {
     const bool predicted = last_alpha > 0.0;
     if (predicted) scale_residuals(1.0 - last_alpha);
@@ -1169,7 +1187,26 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
     rows_.r_lt.head(rows) = rows_.t.head(rows).cwiseProduct(rows_.lam.head(rows));
     for_soft_rows([](Stage& s, int nh, int ns) { s.r_ns.segment(nh, ns) = s.s.segment(nh, ns).cwiseProduct(s.nu.segment(nh, ns)); });
     newton_direction(qp);
+    ++sol.newton_solves;
     const StepScan affine = scan_step(mu_, -mu_);  // the affine direction's r_lt is t lambda: slope -mu
+    if (exact_newton_) {
+      // the corrector saved where the affine direction's own step ends the solve: its residuals, (1 - alpha)
+      // times these, and the mean complementarity it leaves within the tolerances (the last iteration of most
+      // warm real-time QPs: a step of 0.9999 leaving a mean complementarity of 1e-12 to 1e-10). What ends the
+      // solve is then checked on residuals computed, as after any predicted step.
+      // (the whole step to the boundary first: the step rule's own search is only worth it where even that ends it)
+      auto ends = [this, &affine](double a) {
+        const double left = 1.0 - a;
+        return residual_ * left <= settings_.primal_tolerance && dual_residual_ / dual_scale_ * left <= settings_.tolerance &&
+               affine.mean_at(a) <= settings_.tolerance;
+      };
+      double a = std::min(1.0, affine.to_boundary);
+      if (ends(a) && ends(a = step_length(steps, affine))) {
+        take_step(sol, a);
+        last_alpha = a;
+        continue;
+      }
+    }
     const double mu_aff = affine.mean_at(std::min(1.0, affine.to_boundary));
     const double sigma = mu_ > 0 ? std::pow(std::clamp(mu_aff / mu_, 0.0, 1.0), 3) : 0.0;
     // corrector and centring on the same factorization
@@ -1179,21 +1216,11 @@ QpStatus RiccatiIpm::solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart sta
       s.r_ns.segment(nh, ns) = (s.s.segment(nh, ns).array() * s.nu.segment(nh, ns).array() + s.ds.segment(nh, ns).array() * s.dnu.segment(nh, ns).array()) - target;
     });
     newton_direction(qp);
+    ++sol.newton_solves;
     // the corrected direction's r_lt is t lambda + dt dlambda (affine) - sigma mu
     const double alpha = step_length(steps, scan_step(mu_, -(mu_ + affine.mean2 - target)));
     last_alpha = exact_newton_ ? alpha : 0.0;
-    for (int k = 0; k <= n; ++k) {
-      Stage& s = st_[k];
-      sol.z[k] += alpha * s.dz;
-      if (k > 0) sol.pi[k] += alpha * s.dpi;
-    }
-    rows_.t.head(rows) += alpha * rows_.dt.head(rows);
-    rows_.lam.head(rows) += alpha * rows_.dlam.head(rows);
-    for_soft_rows([alpha](Stage& s, int nh, int ns) {
-      s.s.segment(nh, ns) += alpha * s.ds.segment(nh, ns);
-      s.nu.segment(nh, ns) += alpha * s.dnu.segment(nh, ns);
-    });
-    sol.z[0].head(nx) = qp.x_init;
+    take_step(sol, alpha);
   }
   if (sol.status != QpStatus::solved && best_error <= settings_.acceptable_tolerance) {
     restore_best(sol);

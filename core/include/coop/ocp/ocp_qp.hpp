@@ -122,6 +122,9 @@ struct OcpQpSolution {
   double max_slack = 0.0;
   QpStatus status = QpStatus::numerical_failure;
   int iterations = 0;
+  /// Newton systems solved on the iterations' factorizations: two an iteration (the affine predictor, the
+  /// corrector), one in an iteration whose affine step alone ends the solve
+  int newton_solves = 0;
 };
 
 class RiccatiIpm {
@@ -241,6 +244,7 @@ class RiccatiIpm {
   StepScan scan_step(double mean0, double mean1) const;
   double least_complementarity_at(double alpha) const;
   double step_length(QpStepRule rule, const StepScan& scan) const;
+  void take_step(OcpQpSolution& sol, double alpha);
   QpStatus solve_from(const OcpQp& qp, OcpQpSolution& sol, QpStart start, QpStepRule steps);
   bool bounds_are_numbers_ = true;     // none of the QP's bounds is NaN (build_rows)
   std::vector<VectorXd> entry_z_;      // the primal start, for a second solve
