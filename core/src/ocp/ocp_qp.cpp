@@ -109,15 +109,6 @@ void add_transpose_times(const M& m, const Pattern& p, const X& x, Out&& out) {
   }
   for (const auto& e : p.entries) out.row(e.col) += e.value * x.row(e.row);
 }
-// out += X' M for a dense X and a stage block M (add_transpose_times is M' X)
-template <class X, class M, class Out>
-void add_dense_transpose_times(const X& x, const M& m, const Pattern& p, Out&& out) {
-  if (!p.sparse) {
-    out.noalias() += product(x.transpose(), m);
-    return;
-  }
-  for (const auto& e : p.entries) out.col(e.col) += e.value * x.row(e.row).transpose();
-}
 // the lower triangle of out += M' X, for a product known to be symmetric (A' P A); a dense M adds it whole
 template <class M, class X, class Out>
 void add_lower_transpose_times(const M& m, const Pattern& p, const X& x, Out&& out) {
@@ -128,11 +119,12 @@ void add_lower_transpose_times(const M& m, const Pattern& p, const X& x, Out&& o
   for (const auto& e : p.entries)
     for (Eigen::Index c = 0; c <= e.col; ++c) out(e.col, c) += e.value * x(e.row, c);
 }
-// the lower triangle of out += X' Y, for a product known to be symmetric (Sbar' K)
+// out += X Y' by columns of X (contiguous: whole-column products), for a product known to be symmetric
+// (Sbar' K = St Kt'): the caller mirrors its lower triangle
 template <class X, class Y, class Out>
-void add_lower_transposed_product(const X& x, const Y& y, Out&& out) {
-  for (Eigen::Index c = 0; c < out.cols(); ++c)
-    for (Eigen::Index r = c; r < out.rows(); ++r) out(r, c) += x.col(r).dot(y.col(c));
+void add_product_transposed(const X& x, const Y& y, Out&& out) {
+  for (Eigen::Index j = 0; j < x.cols(); ++j)
+    for (Eigen::Index c = 0; c < out.cols(); ++c) out.col(c) += y(c, j) * x.col(j);
 }
 // the upper triangle from the lower
 template <class M>
@@ -200,6 +192,18 @@ void ldlt_solve_in_place(const Lower& l, const V& inv_diag, X&& x) {
   for (Eigen::Index i = n - 1; i >= 0; --i) {
     x.row(i) *= inv_diag(i);
     for (Eigen::Index j = i + 1; j < n; ++j) x.row(i) -= l(j, i) * x.row(j);
+  }
+}
+// Xt = Xt (L D L')^-1, i.e. X = (L D L')^-1 X on X's transpose: X's rows are Xt's columns, contiguous (the
+// same operations on each coefficient as ldlt_solve_in_place, a column at a time)
+template <class Lower, class V, class Xt>
+void ldlt_solve_transposed_in_place(const Lower& l, const V& inv_diag, Xt&& xt) {
+  const Eigen::Index n = l.rows();
+  for (Eigen::Index i = 1; i < n; ++i)
+    for (Eigen::Index j = 0; j < i; ++j) xt.col(i) -= l(i, j) * xt.col(j);
+  for (Eigen::Index i = n - 1; i >= 0; --i) {
+    xt.col(i) *= inv_diag(i);
+    for (Eigen::Index j = i + 1; j < n; ++j) xt.col(i) -= l(j, i) * xt.col(j);
   }
 }
 
@@ -380,8 +384,8 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     s.PA.setZero(nx, nx);
     s.PB.setZero(nx, nu);
     s.Rbar.setZero(nu, nu);
-    s.Sbar.setZero(nu, nx);
-    s.K.setZero(nu, nx);
+    s.St.setZero(nx, nu);
+    s.Kt.setZero(nx, nu);
     s.g_pattern.start.reserve(ng + 1);
     s.g_pattern.col.reserve(static_cast<std::size_t>(ng) * nz);
     s.g_pattern.val.reserve(static_cast<std::size_t>(ng) * nz);
@@ -748,13 +752,13 @@ bool RiccatiIpm::riccati_stage_blocks(const OcpQp& qp, int k, double delta) {
   const int r = next.rank;
   s.Rbar = s.Ht.bottomRightCorner(nu, nu);
   s.Rbar.diagonal().array() += delta;
-  s.Sbar = s.Ht.bottomLeftCorner(nu, nx);
+  s.St = s.Ht.bottomLeftCorner(nu, nx).transpose();
   if (k > 0) s.P.setZero();
   for (std::size_t b = 0; b + 1 < block_start_.size(); ++b) {
     const int o = block_start_[b], w = block_start_[b + 1] - o;
     auto DA = s.PA.block(o, o, w, w);
     DA.noalias() = D.block(o, o, w, w) * qp.A[k].block(o, o, w, w);
-    s.Sbar.middleCols(o, w).noalias() += qp.B[k].middleRows(o, w).transpose() * DA;
+    s.St.middleRows(o, w).noalias() += DA.transpose() * qp.B[k].middleRows(o, w);
     s.PB.middleRows(o, w).noalias() = D.block(o, o, w, w) * qp.B[k].middleRows(o, w);
     s.Rbar.noalias() += qp.B[k].middleRows(o, w).transpose() * s.PB.middleRows(o, w);
     if (k > 0) {
@@ -766,12 +770,12 @@ bool RiccatiIpm::riccati_stage_blocks(const OcpQp& qp, int k, double delta) {
   if (r > 0) {
     s.BU.leftCols(r).noalias() = qp.B[k].transpose() * next.U.leftCols(r);
     s.BUM.leftCols(r).noalias() = s.BU.leftCols(r) * next.M.topLeftCorner(r, r);
-    s.Sbar.noalias() += s.BUM.leftCols(r) * s.V.leftCols(r).transpose();
+    s.St.noalias() += s.V.leftCols(r) * s.BUM.leftCols(r).transpose();
     s.Rbar.noalias() += s.BUM.leftCols(r) * s.BU.leftCols(r).transpose();
   }
   if (!factor_rbar<Eigen::Dynamic>(s.Rbar, s.L, s.L_inv_diag)) return false;
-  s.K = -s.Sbar;
-  ldlt_solve_in_place(s.L, s.L_inv_diag, s.K);
+  s.Kt = -s.St;
+  ldlt_solve_transposed_in_place(s.L, s.L_inv_diag, s.Kt);
   if (k == 0) return true;
   s.P.diagonal().array() += delta;
   const int rank = r + nu;
@@ -779,7 +783,7 @@ bool RiccatiIpm::riccati_stage_blocks(const OcpQp& qp, int k, double delta) {
     s.low_rank = true;
     s.rank = rank;
     s.U.leftCols(r) = s.V.leftCols(r);
-    s.U.middleCols(r, nu) = s.Sbar.transpose();
+    s.U.middleCols(r, nu) = s.St;
     s.M.topLeftCorner(rank, rank).setZero();
     s.M.topLeftCorner(r, r) = next.M.topLeftCorner(r, r);
     s.Rinv.setIdentity();
@@ -794,7 +798,7 @@ bool RiccatiIpm::riccati_stage_blocks(const OcpQp& qp, int k, double delta) {
     s.U.leftCols(r).noalias() = s.V.leftCols(r) * next.M.topLeftCorner(r, r);
     s.P.noalias() += s.U.leftCols(r) * s.V.leftCols(r).transpose();
   }
-  s.P.noalias() += s.Sbar.transpose() * s.K;
+  s.P.noalias() += s.St * s.Kt.transpose();
   make_symmetric(s.P);
   return true;
 }
@@ -820,25 +824,25 @@ bool RiccatiIpm::riccati(const OcpQp& qp, double delta) {
     const auto PA = view<NX, NX>(s.PA);
     const auto PB = view<NX, NU>(s.PB);
     auto Rbar = view<NU, NU>(s.Rbar);
-    auto Sbar = view<NU, NX>(s.Sbar);
+    auto St = view<NX, NU>(s.St);
     times(P, A, s.a_pattern, view<NX, NX>(s.PA));
     times(P, B, s.b_pattern, view<NX, NU>(s.PB));
     Rbar = s.Ht.template bottomRightCorner<NU, NU>(nu, nu);
     Rbar.diagonal().array() += delta;
     add_transpose_times(B, s.b_pattern, PB, Rbar);
-    Sbar = s.Ht.template bottomLeftCorner<NU, NX>(nu, nx);
-    add_dense_transpose_times(PB, A, s.a_pattern, Sbar);  // B'P A = (P B)' A: P is symmetric
+    St = s.Ht.template bottomLeftCorner<NU, NX>(nu, nx).transpose();
+    add_transpose_times(A, s.a_pattern, PB, St);  // A'P B
     if (!factor_rbar<NU>(s.Rbar, s.L, s.L_inv_diag)) return false;
-    auto K = view<NU, NX>(s.K);
-    K = -Sbar;
-    ldlt_solve_in_place(view<NU, NU>(s.L), view<NU>(s.L_inv_diag), K);
+    auto Kt = view<NX, NU>(s.Kt);
+    Kt = -St;
+    ldlt_solve_transposed_in_place(view<NU, NU>(s.L), view<NU>(s.L_inv_diag), Kt);
     if (k > 0) {
       auto Pk = view<NX, NX>(s.P);
       Pk = s.Ht.template topLeftCorner<NX, NX>(nx, nx);
       Pk.diagonal().array() += delta;
       // P = Q + A'P A + Sbar' K, symmetric: the lower triangle, mirrored
       add_lower_transpose_times(A, s.a_pattern, PA, Pk);
-      add_lower_transposed_product(Sbar, K, Pk);
+      add_product_transposed(St, Kt, Pk);
       mirror_lower(Pk);
     }
   }
@@ -903,7 +907,7 @@ void RiccatiIpm::stage_passes(const OcpQp& qp) {
       auto p = view<NX>(s.p);
       p = head<NX>(s.q, nx);
       add_transpose_times_vector(A, s.a_pattern, v, p);
-      p.noalias() += view<NU, NX>(s.K).transpose() * kff;
+      p.noalias() += view<NX, NU>(s.Kt) * kff;
     }
     ldlt_solve_in_place(view<NU, NU>(s.L), view<NU>(s.L_inv_diag), kff);
     kff = -kff;
@@ -917,7 +921,7 @@ void RiccatiIpm::stage_passes(const OcpQp& qp) {
     const auto dx = head<NX>(s.dz, nx);
     auto du = tail<NU>(s.dz, nu);
     du = view<NU>(s.kff);
-    du.noalias() += view<NU, NX>(s.K) * dx;
+    du.noalias() += view<NX, NU>(s.Kt).transpose() * dx;
     auto next_dx = head<NX>(next.dz, nx);
     next_dx = view<NX>(s.r_dyn);
     add_times_vector(A, s.a_pattern, dx, next_dx);

@@ -182,7 +182,9 @@ class RiccatiIpm {
     VectorXd nu_inv;  // 1 / nu at the factorization (the Newton directions multiply; 1 / lambda: lam_inv above)
     VectorXd r_z, q, dz, gz, wg;  // gz: G dz scratch; wg: per G row summed weight
     VectorXd r_dyn, dpi, p, v, kff;
-    MatrixXd Ht, WG, P, PA, PB, Rbar, Sbar, K;
+    // Sbar and the feedback gain K = -Rbar^-1 Sbar kept transposed (St = Sbar', Kt = K': nx x nu), so that
+    // the solve for K and the products with it run down contiguous columns
+    MatrixXd Ht, WG, P, PA, PB, Rbar, St, Kt;
     // block form of P (blocks_): P = D + U M U' with D in P (its diagonal blocks; zero elsewhere), `rank`
     // columns of U; rank 0 and !low_rank: P is dense
     MatrixXd U, M, V, BU, BUM, Rinv;
