@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <new>
 #include <type_traits>
@@ -932,32 +933,102 @@ void RiccatiIpm::stage_passes(const OcpQp& qp) {
   }
 }
 
+namespace {
+
+// Four doubles at a time (GCC's vector extension: one AVX register on x86-64-v3, two SSE2 or NEON halves
+// elsewhere), for the step scan's pass over every row
+// (passed only by reference: a 32-byte vector by value has another ABI with AVX than without)
+using Lanes = double __attribute__((vector_size(32)));
+
+// The pair that blocks a step: the least value / -step over the pairs whose step is below zero. Candidates
+// are compared by cross products (value * den < num * -step, the dens at least 0) so that only the winner
+// is divided; a pair whose step is not below zero is no candidate (its -step taken as 0, never less than a
+// bound's num * 0).
+struct Blocker {
+  double num = 1.0, den = 0.0;  // the least ratio so far (den 0: none)
+  long code = -1;               // whose (scan_step's numbering)
+  bool consider(double value, double step, long who) {  // true: it is the least so far
+    const double down = step < 0 ? -step : 0.0;
+    if (!(value * den < num * down)) return false;
+    num = value, den = down, code = who;
+    return true;
+  }
+};
+
+}  // namespace
+
 // mean0 and mean1 are the caller's: the mean complementarity at the iterate, and its slope along a Newton
 // direction, which the Newton equations fix (t dlambda + lambda dt = -r_lt each row); only the step's own
-// products dt dlambda, and the step to the boundary, take a pass over the rows
+// products dt dlambda, and the step to the boundary, take a pass over the rows. The pass over the row arrays
+// runs four rows at a time without a branch (a branch on each step's sign was a coin toss row to row): each
+// lane keeps its own least ratio, the lanes' then compared. A pair is numbered 2 row + (0: t, 1: lambda),
+// a soft row's pair after them.
 RiccatiIpm::StepScan RiccatiIpm::scan_step(double mean0, double mean1) const {
   StepScan scan;
-  double& alpha = scan.to_boundary;  // the largest step that keeps the interior (> 1 allowed: the caller clips)
-  const double *v = nullptr, *dv = nullptr, *p = nullptr, *dp = nullptr;
-  auto limit = [&](const double& value, const double& step, const double& partner, const double& partner_step) {
-    if (step < 0 && -value > alpha * step) {  // -value / step < alpha, divided only then
-      alpha = -value / step;
-      v = &value, dv = &step, p = &partner, dp = &partner_step;
-    }
-  };
   const RowArrays& r = rows_;
-  for (int i = 0; i < r.size; ++i) {
-    limit(r.t(i), r.dt(i), r.lam(i), r.dlam(i));
-    limit(r.lam(i), r.dlam(i), r.t(i), r.dt(i));
+  const int rows = r.size, whole = rows - rows % 8;
+  const double *t = r.t.data(), *dt = r.dt.data(), *lam = r.lam.data(), *dlam = r.dlam.data();
+  const Lanes zero = {0.0, 0.0, 0.0, 0.0}, one = {1.0, 1.0, 1.0, 1.0}, sixteen = {16.0, 16.0, 16.0, 16.0};
+  // four independent chains of least ratios (t's and lambda's pairs, rows 8 i .. 8 i + 3 and 8 i + 4 .. 8 i + 7):
+  // a chain's compare and blend wait on its last one, so one chain alone ran at its latency
+  struct Chain {
+    Lanes num, den, code;
+  };
+  Chain chains[4];
+  for (Chain& c : chains) c = {one, zero, -one};
+  Lanes c2_lanes = zero;
+  Lanes first_code = {0.0, 2.0, 4.0, 6.0};  // the t pairs' numbers of rows 8 i .. 8 i + 3 (lambda's: one more)
+  auto take = [&zero](Chain& c, const Lanes& value, const Lanes& step, const Lanes& code) {
+    const Lanes down = step < zero ? -step : zero;
+    const auto better = value * c.den < c.num * down;
+    c.num = better ? value : c.num;
+    c.den = better ? down : c.den;
+    c.code = better ? code : c.code;
+  };
+  const Lanes eight = {8.0, 8.0, 8.0, 8.0};
+  for (int i = 0; i < whole; i += 8, first_code += sixteen) {
+    for (int half = 0; half < 2; ++half) {
+      const int o = i + 4 * half;
+      Lanes tv, dtv, lv, dlv;
+      std::memcpy(&tv, t + o, sizeof tv);
+      std::memcpy(&dtv, dt + o, sizeof dtv);
+      std::memcpy(&lv, lam + o, sizeof lv);
+      std::memcpy(&dlv, dlam + o, sizeof dlv);
+      const Lanes code = half == 0 ? first_code : first_code + eight;
+      take(chains[2 * half], tv, dtv, code);
+      take(chains[2 * half + 1], lv, dlv, code + one);
+      c2_lanes += dtv * dlv;
+    }
   }
-  double c2 = r.size > 0 ? r.dt.head(r.size).dot(r.dlam.head(r.size)) : 0.0;
+  Blocker best;
+  for (const Chain& c : chains)
+    for (int lane = 0; lane < 4; ++lane)
+      if (c.num[lane] * best.den < best.num * c.den[lane]) best.num = c.num[lane], best.den = c.den[lane], best.code = static_cast<long>(c.code[lane]);
+  double c2 = c2_lanes[0] + c2_lanes[1] + c2_lanes[2] + c2_lanes[3];
+  for (int i = whole; i < rows; ++i) {
+    best.consider(t[i], dt[i], 2L * i);
+    best.consider(lam[i], dlam[i], 2L * i + 1);
+    c2 += dt[i] * dlam[i];
+  }
+  const Stage* soft_stage = nullptr;  // the soft row's stage where one blocks
   for (const Stage& s : st_)
     for (int i = s.n_hard, m = static_cast<int>(s.rows.size()); i < m; ++i) {
-      limit(s.s(i), s.ds(i), s.nu(i), s.dnu(i));
-      limit(s.nu(i), s.dnu(i), s.s(i), s.ds(i));
+      if (best.consider(s.s(i), s.ds(i), 2L * rows + 2L * i)) soft_stage = &s;
+      if (best.consider(s.nu(i), s.dnu(i), 2L * rows + 2L * i + 1)) soft_stage = &s;
       c2 += s.ds(i) * s.dnu(i);
     }
-  if (v) scan.blocking = {*v, *dv, *p, *dp};
+  if (best.den > 0.0) {
+    scan.to_boundary = best.num / best.den;
+    const long c = best.code;
+    if (c < 2L * rows) {
+      const int i = static_cast<int>(c / 2);
+      scan.blocking = c % 2 == 0 ? Blocking{t[i], dt[i], lam[i], dlam[i]} : Blocking{lam[i], dlam[i], t[i], dt[i]};
+    } else {
+      const int i = static_cast<int>((c - 2L * rows) / 2);
+      const Stage& s = *soft_stage;
+      scan.blocking = c % 2 == 0 ? Blocking{s.s(i), s.ds(i), s.nu(i), s.dnu(i)} : Blocking{s.nu(i), s.dnu(i), s.s(i), s.ds(i)};
+    }
+  }
   const double n = num_comp_ > 0 ? static_cast<double>(num_comp_) : 1.0;
   scan.mean0 = mean0, scan.mean1 = mean1, scan.mean2 = c2 / n;
   return scan;
