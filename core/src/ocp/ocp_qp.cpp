@@ -401,7 +401,7 @@ RiccatiIpm::RiccatiIpm(const OcpQpDims& dims, OcpQpSettings settings) : dims_(di
     previous_rows_.back().reserve(cap);
   }
   for (VectorXd* v : {&rows_.t, &rows_.lam, &rows_.dt, &rows_.dlam, &rows_.w, &rows_.rhs, &rows_.r_t, &rows_.r_lt, &rows_.c,
-                      &rows_.lam_inv, &rows_.best_t, &rows_.best_lam, &previous_lam_})
+                      &rows_.lam_inv, &rows_.sign, &rows_.sw, &rows_.best_t, &rows_.best_lam, &previous_lam_})
     v->setZero(row_capacity);
   previous_offset_.assign(n + 1, 0);
   seat_rows();
@@ -528,6 +528,8 @@ void RiccatiIpm::build_rows(const OcpQp& qp) {
     num_comp_ += 2 * static_cast<int>(s.rows.size()) - s.n_hard;
   }
   seat_rows();
+  for (Stage& s : st_)
+    for (std::size_t i = 0; i < s.rows.size(); ++i) s.sign(static_cast<Eigen::Index>(i)) = s.rows[i].sign;
 }
 
 void RiccatiIpm::seat_rows() {
@@ -547,6 +549,8 @@ void RiccatiIpm::seat_rows() {
     seat(s.r_lt, rows_.r_lt);
     seat(s.c, rows_.c);
     seat(s.lam_inv, rows_.lam_inv);
+    seat(s.sign, rows_.sign);
+    seat(s.sw, rows_.sw);
     offset += m;
   }
   rows_.size = offset;
@@ -680,6 +684,7 @@ bool RiccatiIpm::factorize(const OcpQp& qp) {
     s.nu_inv.segment(nh, ns) = s.nu.segment(nh, ns).cwiseInverse();
     s.w.segment(nh, ns) = (s.t.segment(nh, ns).cwiseProduct(s.lam_inv.segment(nh, ns)) + s.s.segment(nh, ns).cwiseProduct(s.nu_inv.segment(nh, ns))).cwiseInverse();
   });
+  rows_.sw.head(rows) = rows_.sign.head(rows).cwiseProduct(rows_.w.head(rows));
   for (int k = 0; k <= n; ++k) (this->*stage_hessian_)(qp, k);
   // An indefinite Hessian (the SQP's exact one) can leave R + B'PB indefinite: then the Newton system is
   // solved with H + delta I, delta grown tenfold until the recursion succeeds (Ipopt's inertia correction).
@@ -862,8 +867,8 @@ void RiccatiIpm::newton_direction(const OcpQp& qp) {
     s.q = s.r_z;
     s.wg.setZero();  // here: sum of sigma * w * rhs per G row
     const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds;
-    for (int i = 0; i < nb; ++i) s.q(s.rows[i].idx) -= s.rows[i].sign * s.w(i) * s.rhs(i);
-    for (int i = nb; i < m; ++i) s.wg(s.rows[i].idx) += s.rows[i].sign * s.w(i) * s.rhs(i);
+    for (int i = 0; i < nb; ++i) s.q(s.rows[i].idx) -= s.sw(i) * s.rhs(i);
+    for (int i = nb; i < m; ++i) s.wg(s.rows[i].idx) += s.sw(i) * s.rhs(i);
     if (dims_.ng[k] > 0) g_transpose_subtract(qp, k, s.wg, s.q);
   }
   (this->*stage_passes_)(qp);
@@ -872,10 +877,10 @@ void RiccatiIpm::newton_direction(const OcpQp& qp) {
     Stage& s = st_[k];
     if (dims_.ng[k] > 0) g_times(qp, k, s.dz, s.gz);
     const int m = static_cast<int>(s.rows.size()), nb = s.n_bounds;
-    for (int i = 0; i < nb; ++i) s.dlam(i) = s.rows[i].sign * s.dz(s.rows[i].idx);  // first a' dz
-    for (int i = nb; i < m; ++i) s.dlam(i) = s.rows[i].sign * s.gz(s.rows[i].idx);
+    for (int i = 0; i < nb; ++i) s.dlam(i) = s.dz(s.rows[i].idx);  // first the row's variable or G row along dz
+    for (int i = nb; i < m; ++i) s.dlam(i) = s.gz(s.rows[i].idx);
   }
-  rows_.dlam.head(rows) = rows_.w.head(rows).cwiseProduct(rows_.rhs.head(rows) - rows_.dlam.head(rows));
+  rows_.dlam.head(rows) = rows_.w.head(rows).cwiseProduct(rows_.rhs.head(rows) - rows_.sign.head(rows).cwiseProduct(rows_.dlam.head(rows)));
   rows_.dt.head(rows) = (-rows_.r_lt.head(rows) - rows_.t.head(rows).cwiseProduct(rows_.dlam.head(rows))).cwiseProduct(rows_.lam_inv.head(rows));
   for_soft_rows([](Stage& s, int nh, int ns) {
     const auto seg = [nh, ns](auto& v) { return v.segment(nh, ns).array(); };

@@ -175,7 +175,7 @@ class RiccatiIpm {
     // build_rows), so that the passes over all rows are single loops, not one short loop a stage
     using RowVector = Eigen::Map<VectorXd>;
     RowVector t{nullptr, 0}, lam{nullptr, 0}, dt{nullptr, 0}, dlam{nullptr, 0}, w{nullptr, 0}, rhs{nullptr, 0}, r_t{nullptr, 0},
-        r_lt{nullptr, 0}, c{nullptr, 0}, lam_inv{nullptr, 0};
+        r_lt{nullptr, 0}, c{nullptr, 0}, lam_inv{nullptr, 0}, sign{nullptr, 0}, sw{nullptr, 0};
     int offset = 0;  // of the first row in the arrays
     // the soft rows' slacks and multipliers, by the stage's row index (rows [n_hard, rows.size()))
     VectorXd s, nu, ds, dnu, r_s, r_ns;
@@ -197,7 +197,9 @@ class RiccatiIpm {
   // every stage's rows in one array per quantity, stage after stage (Stage::offset); capacity for every row
   // a stage can have: no allocation per solve
   struct RowArrays {
-    VectorXd t, lam, dt, dlam, w, rhs, r_t, r_lt, c, lam_inv, best_t, best_lam;
+    // sign: each row's Row::sign (+1 lower, -1 upper), for the passes over the arrays; sw = sign w (the
+    // factorization's): what a Newton direction's elimination scatters
+    VectorXd t, lam, dt, dlam, w, rhs, r_t, r_lt, c, lam_inv, sign, sw, best_t, best_lam;
     int size = 0;  // rows in this solve
   };
   RowArrays rows_;
