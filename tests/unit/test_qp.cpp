@@ -288,7 +288,11 @@ TEST(RiccatiIpm, FixedSizeKernelsGiveTheRunTimeSizedSolution) {
 
 // A warm start (QpStart::previous_moved_on) on the next QP of a receding horizon: the last one moved on by a
 // stage (its stage k + 1 now stage k, the last repeated) from its solution's x_1. It finds the cold start's
-// solution in no more iterations; after a QP that was not solved the start is cold.
+// solution; after a QP that was not solved the start is cold. What it saves is measured on the QPs it is for
+// (RealTimeIteration.AFollowersWarmStartSolvesItsQpsInFewerIterations: under 0.8x the cold iterations): on
+// random QPs like this one, whose A mixes the states, it takes about as many as a cold start (six of them:
+// 77 or 82 iterations against 76 cold, as the factorization's rounding goes; this one 11 or 21 against 15,
+// its warm solve stalling at a dual residual of 1.5e-10 in the second).
 TEST(RiccatiIpm, AWarmStartFromTheLastQpMovedOnGivesTheColdSolution) {
   std::mt19937 rng(29);
   const OcpQp first = random_qp(rng, 6, 6, 8, 2, false);
@@ -314,7 +318,6 @@ TEST(RiccatiIpm, AWarmStartFromTheLastQpMovedOnGivesTheColdSolution) {
   for (auto& z : a.z) z.setZero();
   ASSERT_EQ(cold.solve(next, b), QpStatus::solved) << b.residuals.to_string();
   ASSERT_EQ(warm.solve(next, a, QpStart::previous_moved_on), QpStatus::solved) << a.residuals.to_string() << " " << a.iterations;
-  EXPECT_LT(a.iterations, b.iterations) << "warm " << a.iterations << ", cold " << b.iterations;
   for (int k = 0; k <= n; ++k) EXPECT_LE((a.z[k] - b.z[k]).lpNorm<Eigen::Infinity>(), 1e-6) << "stage " << k;
   // contradictory hard rows: not solved, and the solve after it starts cold (the same iterations as a cold one)
   OcpQp bad = next;

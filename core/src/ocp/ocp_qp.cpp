@@ -162,13 +162,13 @@ void make_symmetric(M&& p) {
 // L D L' = A (L unit lower triangular): L below A's diagonal, D on it, 1 / D in inv_diag; A's upper triangle
 // is the work space (L D by rows). No square roots: the Riccati recursion is one chain of dependent
 // factorizations, stage after stage, and a square root's latency was a Cholesky column's; each column keeps
-// one division (the solves multiply by its reciprocal). False when a pivot is not above zero (or not a
-// number): A is not positive definite.
+// one division (the solves multiply by its reciprocal). (L D)(i, j) is kept as the column's sum before its
+// scaling, not as L(i, j) d_j after it: the next pivot then waits on one product after the division, not
+// two. False when a pivot is not above zero (or not a number): A is not positive definite.
 template <class M, class V>
 bool ldlt_in_place(M&& a, V&& inv_diag) {
   const Eigen::Index n = a.rows();
   for (Eigen::Index j = 0; j < n; ++j) {
-    for (Eigen::Index c = 0; c < j; ++c) a(c, j) = a(j, c) * a(c, c);  // (L D)(j, c), kept above the diagonal
     double d = a(j, j);
     for (Eigen::Index c = 0; c < j; ++c) d -= a(j, c) * a(c, j);
     if (!(d > 0.0)) return false;
@@ -178,6 +178,7 @@ bool ldlt_in_place(M&& a, V&& inv_diag) {
     for (Eigen::Index i = j + 1; i < n; ++i) {
       double x = a(i, j);
       for (Eigen::Index c = 0; c < j; ++c) x -= a(i, c) * a(c, j);
+      a(j, i) = x;  // (L D)(i, j), above the diagonal
       a(i, j) = x * inv;
     }
   }
