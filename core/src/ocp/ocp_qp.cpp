@@ -941,10 +941,15 @@ void RiccatiIpm::stage_passes(const OcpQp& qp) {
 
 namespace {
 
-// Four doubles at a time (GCC's vector extension: one AVX register on x86-64-v3, two SSE2 or NEON halves
-// elsewhere), for the step scan's pass over every row
-// (passed only by reference: a 32-byte vector by value has another ABI with AVX than without)
-using Lanes = double __attribute__((vector_size(32)));
+// A register of doubles (GCC's vector extension), for the step scan's pass over every row: four with AVX (the
+// x86-64-v3 build), else two (SSE2, NEON: a wider vector the compiler splits there ran the scan 5x slower).
+// Passed only by reference (a vector by value can have another ABI with AVX than without).
+#if defined(__AVX__)
+constexpr int kLanes = 4;
+#else
+constexpr int kLanes = 2;
+#endif
+using Lanes = double __attribute__((vector_size(kLanes * sizeof(double))));
 
 // The pair that blocks a step: the least value / -step over the pairs whose step is below zero. Candidates
 // are compared by cross products (value * den < num * -step, the dens at least 0) so that only the winner
@@ -966,24 +971,26 @@ struct Blocker {
 // mean0 and mean1 are the caller's: the mean complementarity at the iterate, and its slope along a Newton
 // direction, which the Newton equations fix (t dlambda + lambda dt = -r_lt each row); only the step's own
 // products dt dlambda, and the step to the boundary, take a pass over the rows. The pass over the row arrays
-// runs four rows at a time without a branch (a branch on each step's sign was a coin toss row to row): each
+// runs a register of rows at a time without a branch (a branch on each step's sign was a coin toss row to row): each
 // lane keeps its own least ratio, the lanes' then compared. A pair is numbered 2 row + (0: t, 1: lambda),
 // a soft row's pair after them.
 RiccatiIpm::StepScan RiccatiIpm::scan_step(double mean0, double mean1) const {
   StepScan scan;
   const RowArrays& r = rows_;
-  const int rows = r.size, whole = rows - rows % 8;
+  constexpr int kGroup = 2 * kLanes;  // rows a pass of the loop takes
+  const int rows = r.size, whole = rows - rows % kGroup;
   const double *t = r.t.data(), *dt = r.dt.data(), *lam = r.lam.data(), *dlam = r.dlam.data();
-  const Lanes zero = {0.0, 0.0, 0.0, 0.0}, one = {1.0, 1.0, 1.0, 1.0}, sixteen = {16.0, 16.0, 16.0, 16.0};
-  // four independent chains of least ratios (t's and lambda's pairs, rows 8 i .. 8 i + 3 and 8 i + 4 .. 8 i + 7):
-  // a chain's compare and blend wait on its last one, so one chain alone ran at its latency
+  const Lanes zero = {}, one = zero + 1.0;
+  // four independent chains of least ratios (t's and lambda's pairs of the group's two halves): a chain's
+  // compare and blend wait on its last one, so one chain alone ran at its latency
   struct Chain {
     Lanes num, den, code;
   };
   Chain chains[4];
-  for (Chain& c : chains) c = {one, zero, -one};
+  for (Chain& c : chains) c = {one, zero, zero - 1.0};
   Lanes c2_lanes = zero;
-  Lanes first_code = {0.0, 2.0, 4.0, 6.0};  // the t pairs' numbers of rows 8 i .. 8 i + 3 (lambda's: one more)
+  Lanes first_code;  // the t pairs' numbers of the group's first half (lambda's: one more)
+  for (int lane = 0; lane < kLanes; ++lane) first_code[lane] = 2.0 * lane;
   auto take = [&zero](Chain& c, const Lanes& value, const Lanes& step, const Lanes& code) {
     const Lanes down = step < zero ? -step : zero;
     const auto better = value * c.den < c.num * down;
@@ -991,16 +998,15 @@ RiccatiIpm::StepScan RiccatiIpm::scan_step(double mean0, double mean1) const {
     c.den = better ? down : c.den;
     c.code = better ? code : c.code;
   };
-  const Lanes eight = {8.0, 8.0, 8.0, 8.0};
-  for (int i = 0; i < whole; i += 8, first_code += sixteen) {
+  for (int i = 0; i < whole; i += kGroup, first_code += 2.0 * kGroup) {
     for (int half = 0; half < 2; ++half) {
-      const int o = i + 4 * half;
+      const int o = i + kLanes * half;
       Lanes tv, dtv, lv, dlv;
       std::memcpy(&tv, t + o, sizeof tv);
       std::memcpy(&dtv, dt + o, sizeof dtv);
       std::memcpy(&lv, lam + o, sizeof lv);
       std::memcpy(&dlv, dlam + o, sizeof dlv);
-      const Lanes code = half == 0 ? first_code : first_code + eight;
+      const Lanes code = half == 0 ? first_code : first_code + 2.0 * kLanes;
       take(chains[2 * half], tv, dtv, code);
       take(chains[2 * half + 1], lv, dlv, code + one);
       c2_lanes += dtv * dlv;
@@ -1008,9 +1014,10 @@ RiccatiIpm::StepScan RiccatiIpm::scan_step(double mean0, double mean1) const {
   }
   Blocker best;
   for (const Chain& c : chains)
-    for (int lane = 0; lane < 4; ++lane)
+    for (int lane = 0; lane < kLanes; ++lane)
       if (c.num[lane] * best.den < best.num * c.den[lane]) best.num = c.num[lane], best.den = c.den[lane], best.code = static_cast<long>(c.code[lane]);
-  double c2 = c2_lanes[0] + c2_lanes[1] + c2_lanes[2] + c2_lanes[3];
+  double c2 = 0.0;
+  for (int lane = 0; lane < kLanes; ++lane) c2 += c2_lanes[lane];
   for (int i = whole; i < rows; ++i) {
     best.consider(t[i], dt[i], 2L * i);
     best.consider(lam[i], dlam[i], 2L * i + 1);
