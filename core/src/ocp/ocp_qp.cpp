@@ -185,19 +185,8 @@ bool ldlt_in_place(M&& a, V&& inv_diag) {
   return true;
 }
 
-// X = (L D L')^-1 X, a row of X at a time (X's columns are independent chains)
-template <class Lower, class V, class X>
-void ldlt_solve_in_place(const Lower& l, const V& inv_diag, X&& x) {
-  const Eigen::Index n = l.rows();
-  for (Eigen::Index i = 1; i < n; ++i)
-    for (Eigen::Index j = 0; j < i; ++j) x.row(i) -= l(i, j) * x.row(j);
-  for (Eigen::Index i = n - 1; i >= 0; --i) {
-    x.row(i) *= inv_diag(i);
-    for (Eigen::Index j = i + 1; j < n; ++j) x.row(i) -= l(j, i) * x.row(j);
-  }
-}
-// Xt = Xt (L D L')^-1, i.e. X = (L D L')^-1 X on X's transpose: X's rows are Xt's columns, contiguous (the
-// same operations on each coefficient as ldlt_solve_in_place, a column at a time)
+// Xt = Xt (L D L')^-1, i.e. X = (L D L')^-1 X on X's transpose, a column of Xt (a row of X) at a time: X's
+// columns are independent chains. K's rows are Kt's columns, contiguous.
 template <class Lower, class V, class Xt>
 void ldlt_solve_transposed_in_place(const Lower& l, const V& inv_diag, Xt&& xt) {
   const Eigen::Index n = l.rows();
@@ -207,6 +196,11 @@ void ldlt_solve_transposed_in_place(const Lower& l, const V& inv_diag, Xt&& xt) 
     xt.col(i) *= inv_diag(i);
     for (Eigen::Index j = i + 1; j < n; ++j) xt.col(i) -= l(j, i) * xt.col(j);
   }
+}
+// X = (L D L')^-1 X
+template <class Lower, class V, class X>
+void ldlt_solve_in_place(const Lower& l, const V& inv_diag, X&& x) {
+  ldlt_solve_transposed_in_place(l, inv_diag, x.transpose());
 }
 
 // L D L' = Rbar; near convergence the active rows' weights reach 1e12 and rounding can cost R + B'PB its
