@@ -936,7 +936,8 @@ void RiccatiIpm::stage_passes(const OcpQp& qp) {
 namespace {
 
 // A register of doubles (GCC's vector extension), for the step scan's pass over every row: four with AVX (the
-// x86-64-v3 build), else two (SSE2, NEON: a wider vector the compiler splits there ran the scan 5x slower).
+// x86-64-v3 build), else two (SSE2, NEON: a wider vector, which the compiler splits there, made the baseline
+// build's 5.2.2 follower step 1.7x slower).
 // Passed only by reference (a vector by value can have another ABI with AVX than without).
 #if defined(__AVX__)
 constexpr int kLanes = 4;
@@ -965,9 +966,9 @@ struct Blocker {
 // mean0 and mean1 are the caller's: the mean complementarity at the iterate, and its slope along a Newton
 // direction, which the Newton equations fix (t dlambda + lambda dt = -r_lt each row); only the step's own
 // products dt dlambda, and the step to the boundary, take a pass over the rows. The pass over the row arrays
-// runs a register of rows at a time without a branch (a branch on each step's sign was a coin toss row to row): each
-// lane keeps its own least ratio, the lanes' then compared. A pair is numbered 2 row + (0: t, 1: lambda),
-// a soft row's pair after them.
+// runs a register of rows at a time, without a branch, in independent chains of compares (the scalar scan,
+// one pair after the other, ran at the latency of its one chain): each lane keeps its own least ratio, the
+// lanes' then compared. A pair is numbered 2 row + (0: t, 1: lambda), a soft row's pair after them.
 RiccatiIpm::StepScan RiccatiIpm::scan_step(double mean0, double mean1) const {
   StepScan scan;
   const RowArrays& r = rows_;
