@@ -404,7 +404,11 @@ TEST(DdsRun, CoopRecordRecordsADeploymentsRunAsCoopRunWould) {
   const auto s = summary_of(runs[0]);
   EXPECT_TRUE(s["converged"].get<bool>());
   EXPECT_EQ(s["steps"].get<int>(), 200);
-  const auto inproc = run_thesis_522("--transport inproc", out + "/inproc");
+  // the run in one process in the participants' environment (spawn_participant's: no OPENBLAS_CORETYPE):
+  // OpenBLAS picks its kernels by the CPU unless told, and Ipopt's first step in another kernel differs in its
+  // last digits, which the closed loop amplifies to ~1e-9
+  const auto inproc = coop_test::run_coop_raw("env -i " + std::string(COOP_BINARY) + " run " + scenario +
+                                              " --quiet --no-report --transport inproc --out " + out + "/inproc");
   ASSERT_EQ(inproc.exit_code, 0) << inproc.output;
   EXPECT_LE(max_series_difference(runs[0], out + "/inproc"), 1e-9) << "the recorded run = the run in one process";
   EXPECT_NE(read_file(out + "/record.log").find("coop record: ended: converged"), std::string::npos);

@@ -156,7 +156,11 @@ wait_team() {  # wait_team SECONDS: every process of the team ends (killed after
 expect_like_one_process() {  # expect_like_one_process NAME: its recorded run converged, the same as in one process
   local run
   run=$(ls -d "$work/runs-$1"/thesis-5.2.2-kinematic-dnmpc-*) || fail "no run recorded"
-  [ -d "$work/inproc" ] || "$bin/coop" run "$scenario" --transport inproc --out "$work/inproc" --no-report -q || fail "the run in one process"
+  # the run in one process in the participants' environment (env -i, as they start): OpenBLAS picks its kernels
+  # by the CPU unless OPENBLAS_CORETYPE says otherwise, and Ipopt's first step in another kernel differs in
+  # its last digits, which the closed loop amplifies to ~1e-9
+  [ -d "$work/inproc" ] || env -i PATH=/usr/bin:/bin "$bin/coop" run "$scenario" --transport inproc --out "$work/inproc" --no-report -q \
+    || fail "the run in one process"
   python3 - "$run" "$work/inproc" <<'PY' || fail "the run across namespaces differs from the run in one process"
 import csv, json, sys
 a, b = sys.argv[1], sys.argv[2]
