@@ -1009,8 +1009,7 @@ RiccatiIpm::StepScan RiccatiIpm::scan_step(double mean0, double mean1) const {
   }
   Blocker best;
   for (const Chain& c : chains)
-    for (int lane = 0; lane < kLanes; ++lane)
-      if (c.num[lane] * best.den < best.num * c.den[lane]) best.num = c.num[lane], best.den = c.den[lane], best.code = static_cast<long>(c.code[lane]);
+    for (int lane = 0; lane < kLanes; ++lane) best.consider(c.num[lane], -c.den[lane], static_cast<long>(c.code[lane]));
   double c2 = 0.0;
   for (int lane = 0; lane < kLanes; ++lane) c2 += c2_lanes[lane];
   for (int i = whole; i < rows; ++i) {
